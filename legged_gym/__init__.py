@@ -1,0 +1,6 @@
+"""Go2 multi-view depth parkour on MuJoCo Warp, in the layout of legged_gym."""
+
+import os
+
+LEGGED_GYM_ROOT_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+LEGGED_GYM_ENVS_DIR = os.path.join(LEGGED_GYM_ROOT_DIR, "legged_gym", "envs")

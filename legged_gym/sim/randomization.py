@@ -1,0 +1,103 @@
+"""Domain randomisation through per-world (batched) MuJoCo Warp model fields.
+
+Each parameter is sampled per world when that world resets and written into the model field
+that really governs it in the physics, so the randomisation cannot be a label only:
+- friction: the terrain geoms' sliding friction. Robot geoms carry 0.4 (below the range) and
+  MuJoCo combines two geoms' friction by max, so the terrain value is the contact's value.
+- added base mass and CoM offset: `body_mass` / `body_ipos` of the base, with
+  `body_subtreemass` of the base and the world updated to match (the CoM computation uses it).
+  `body_invweight0`, which only scales constraint softness, keeps the nominal value.
+- motor strength s_p, s_d per joint: the position actuators' gains, kp·s_p and kd·s_d.
+- pushes: a horizontal velocity kick of uniform direction and magnitude U(0, max).
+"""
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+from legged_gym.sim.backend import WarpSim
+
+
+@dataclass
+class DomainRandCfg:
+    randomize_friction: bool = True
+    friction_range: tuple = (0.6, 2.0)
+    randomize_base_mass: bool = True
+    added_mass_range: tuple = (0.0, 3.0)
+    randomize_base_com: bool = True
+    com_displacement_range: tuple = (-0.2, 0.2)
+    randomize_motor: bool = True
+    motor_strength_range: tuple = (0.8, 1.2)
+    push_robots: bool = True
+    push_interval_s: float = 8.0
+    max_push_vel_xy: float = 0.5
+
+
+def _uniform(shape, low, high, generator, device):
+    return low + (high - low) * torch.rand(shape, generator=generator, device=device)
+
+
+class DomainRandomizer:
+    """Holds each world's sampled parameters and writes them into the simulator's model."""
+
+    def __init__(self, sim: WarpSim, cfg: DomainRandCfg, terrain_geom_ids, base_body_id: int, generator):
+        self.sim, self.cfg, self.gen = sim, cfg, generator
+        n, dev = sim.num_worlds, sim.device
+        self.terrain_geom_ids = torch.as_tensor(terrain_geom_ids, device=dev, dtype=torch.long)
+        self.base = base_body_id
+        self.nominal_kp = sim.actuator_gainprm[0, :, 0].clone()
+        self.nominal_kd = -sim.actuator_biasprm[0, :, 2].clone()
+        self.nominal_base_mass = sim.body_mass[0, base_body_id].clone()
+        self.nominal_base_ipos = sim.body_ipos[0, base_body_id].clone()
+        self.nominal_subtreemass = sim.body_subtreemass[0].clone()
+        # The world body and the base are the bodies whose subtree holds the base.
+        self.mass_carriers = torch.tensor([0, base_body_id], device=dev)
+        nu = sim.actuator_gainprm.shape[1]
+        self.friction = torch.ones(n, device=dev)
+        self.added_mass = torch.zeros(n, device=dev)
+        self.com_offset = torch.zeros(n, 3, device=dev)
+        self.kp_scale = torch.ones(n, nu, device=dev)
+        self.kd_scale = torch.ones(n, nu, device=dev)
+
+    def resample(self, mask: torch.Tensor):
+        """Draw new parameters for the masked worlds and write every world's values to the model."""
+        c, n, dev, g = self.cfg, self.sim.num_worlds, self.sim.device, self.gen
+        nu = self.kp_scale.shape[1]
+        m1, m2 = mask, mask.unsqueeze(1)
+        if c.randomize_friction:
+            self.friction = torch.where(m1, _uniform(n, *c.friction_range, g, dev), self.friction)
+        if c.randomize_base_mass:
+            self.added_mass = torch.where(m1, _uniform(n, *c.added_mass_range, g, dev), self.added_mass)
+        if c.randomize_base_com:
+            self.com_offset = torch.where(m2, _uniform((n, 3), *c.com_displacement_range, g, dev), self.com_offset)
+        if c.randomize_motor:
+            self.kp_scale = torch.where(m2, _uniform((n, nu), *c.motor_strength_range, g, dev), self.kp_scale)
+            self.kd_scale = torch.where(m2, _uniform((n, nu), *c.motor_strength_range, g, dev), self.kd_scale)
+        self.apply()
+
+    def apply(self):
+        sim = self.sim
+        sim.geom_friction[:, self.terrain_geom_ids, 0] = self.friction.unsqueeze(1)
+        sim.body_mass[:, self.base] = self.nominal_base_mass + self.added_mass
+        sim.body_subtreemass[:] = self.nominal_subtreemass
+        sim.body_subtreemass[:, self.mass_carriers] += self.added_mass.unsqueeze(1)
+        sim.body_ipos[:, self.base] = self.nominal_base_ipos + self.com_offset
+        kp = self.nominal_kp * self.kp_scale
+        sim.actuator_gainprm[:, :, 0] = kp
+        sim.actuator_biasprm[:, :, 1] = -kp
+        sim.actuator_biasprm[:, :, 2] = -self.nominal_kd * self.kd_scale
+
+    def push_velocity(self) -> torch.Tensor:
+        """Horizontal kick per world: uniform direction, magnitude U(0, max_push_vel_xy)."""
+        n, dev = self.sim.num_worlds, self.sim.device
+        angle = _uniform(n, 0.0, 2 * math.pi, self.gen, dev)
+        speed = _uniform(n, 0.0, self.cfg.max_push_vel_xy, self.gen, dev)
+        return torch.stack([speed * torch.cos(angle), speed * torch.sin(angle)], dim=1)
+
+    def privileged_params(self) -> torch.Tensor:
+        """(N, 29): added mass, CoM offset (3), friction, s_p − 1 (12), s_d − 1 (12), as the baseline."""
+        return torch.cat(
+            [self.added_mass.unsqueeze(1), self.com_offset, self.friction.unsqueeze(1), self.kp_scale - 1, self.kd_scale - 1],
+            dim=1,
+        )
