@@ -114,7 +114,7 @@ def test_options(model):
     o = model.opt
     assert o.timestep == pytest.approx(0.005)
     assert o.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    assert o.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+    assert o.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     assert o.solver == mujoco.mjtSolver.mjSOL_NEWTON
     assert o.iterations == 4 and o.ls_iterations == 10
     np.testing.assert_allclose(o.gravity, [0, 0, -9.81])

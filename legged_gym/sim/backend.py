@@ -47,7 +47,7 @@ class SimCfg:
     dt: float = 0.005  # 200 Hz physics
     decimation: int = 4  # 50 Hz control
     nconmax: int = 32  # expected contacts per world (pool = nconmax * num_worlds)
-    njmax: int = 160  # constraint rows per world (pyramidal condim-3 contact = 4 rows)
+    njmax: int = 128  # constraint rows per world (elliptic condim-3 contact = 3 rows)
     use_cuda_graph: bool = True
     max_qvel: float = 1e3  # a world moving faster than this has diverged
 

@@ -19,10 +19,12 @@
   <!--
     200 Hz physics (the policy runs at 50 Hz with decimation 4).
     implicitfast: the actuator kv term (and any joint damping) is integrated implicitly.
-    pyramidal cone + Newton with few iterations: cheap and well supported in MuJoCo Warp.
+    elliptic cone: with the pyramidal cone the contact softness grows with friction (feet sink
+    20 mm at mu 2.0 vs 0.8 mm at mu 0.6), which would tie the friction randomisation to sinking;
+    the elliptic cone (impratio 1) sinks 2.8 mm at every mu. Newton with few iterations.
     iterations / ls_iterations are tunable (speed vs. constraint accuracy).
   -->
-  <option timestep="0.005" integrator="implicitfast" cone="pyramidal" solver="Newton"
+  <option timestep="0.005" integrator="implicitfast" cone="elliptic" solver="Newton"
           iterations="4" ls_iterations="10"/>
 
   <default>
