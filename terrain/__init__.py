@@ -1,0 +1,42 @@
+"""Extreme-parkour terrain as per-tile box lists (tile-local frame) plus grids derived from them."""
+
+from terrain.boxes import BOX_DIM, TileSpec, aabb_box, quat_to_mat, static_boxes, tilted_box
+from terrain.config import (
+    NUM_GOALS,
+    TerrainCfg,
+    TerrainType,
+    camera_terrain_cfg,
+    eval_terrain_cfg,
+    fixed_terrain_cfg,
+    teacher_terrain_cfg,
+)
+from terrain.generators import GENERATORS, generate
+from terrain.grid import TerrainSet, build_terrain, choose_tile, tile_grid
+from terrain.raster import Grid, box_tops, edge_mask, raster_heights, surface_heights
+
+__all__ = [
+    "BOX_DIM",
+    "GENERATORS",
+    "NUM_GOALS",
+    "Grid",
+    "TerrainCfg",
+    "TerrainSet",
+    "TerrainType",
+    "TileSpec",
+    "aabb_box",
+    "box_tops",
+    "build_terrain",
+    "camera_terrain_cfg",
+    "choose_tile",
+    "edge_mask",
+    "eval_terrain_cfg",
+    "fixed_terrain_cfg",
+    "generate",
+    "quat_to_mat",
+    "raster_heights",
+    "static_boxes",
+    "surface_heights",
+    "teacher_terrain_cfg",
+    "tile_grid",
+    "tilted_box",
+]

@@ -1,0 +1,108 @@
+"""Terrain configuration: one dataclass plus the presets of the baseline's three uses.
+
+Obstacle ranges that never change between uses (gap size formula, hurdle heights, ...) live in
+terrain/generators.py next to the code that draws them; this file holds what a run may change.
+"""
+
+from dataclasses import dataclass, field, replace
+from enum import IntEnum
+
+# Waypoints per tile: start-platform goal, 6 obstacle goals, final goal (baseline `num_goals`).
+NUM_GOALS = 8
+
+
+class TerrainType(IntEnum):
+    """Tile types, numbered as the baseline's `env_class` so logs and rewards can be compared."""
+
+    PARKOUR = 15  # tilted ramps over a pit
+    HURDLE = 16
+    FLAT = 17
+    STEP = 18
+    GAP = 19
+    DEMO = 20
+
+    @classmethod
+    def from_name(cls, name: str) -> "TerrainType":
+        return cls[name.upper()]
+
+
+def _teacher_proportions() -> dict:
+    return {"parkour": 0.2, "hurdle": 0.2, "flat": 0.2, "step": 0.2, "gap": 0.2, "demo": 0.0}
+
+
+@dataclass
+class TerrainCfg:
+    # Tile: x ∈ [0, tile_length] forward, y ∈ [-tile_width/2, tile_width/2].
+    tile_length: float = 18.0
+    tile_width: float = 4.0
+    num_rows: int = 10  # difficulty axis
+    num_cols: int = 40  # type axis
+    # Type share per name (keys: TerrainType names in lower case; missing = 0; normalised).
+    proportions: dict = field(default_factory=_teacher_proportions)
+    # True: difficulty = row/(num_rows-1), type from the column. False: both drawn per tile.
+    curriculum: bool = True
+    difficulty_range: tuple = (0.0, 1.0)  # non-curriculum difficulty U(lo, hi)
+    fixed_type: str | None = None  # every tile of this type (overrides proportions)
+    fixed_difficulty: float | None = None  # every tile at this difficulty
+    seed: int = 0
+    # Lateral offset range of goals / obstacle bands (teacher ±0.4, camera ±0.1).
+    y_range: tuple = (-0.4, 0.4)
+    platform_len: float = 2.5  # flat start platform at height 0
+    spawn_xy: tuple = (1.0, 0.0)  # baseline env origin: tile start + 1 m
+    goal_end_margin: float = 0.45  # final goal x <= tile_length - margin
+    # Obstacle geometry is drawn on the baseline's 5 cm lattice whatever the raster scale.
+    lattice: float = 0.05
+    # Geometry limits.
+    z_bottom: float = -1.5  # every walking surface box reaches down here (below the 1 m pits)
+    max_boxes: int = 32
+    border_size: float = 2.0  # flat ground at 0 around the tile (static boxes)
+    pad_width: float = 0.1  # baseline's 0.1 m rim at height 0 inside the tile edge
+    # Derived grids.
+    horizontal_scale: float = 0.05  # height grid cell size
+    edge_width: float = 0.05  # cells whose centre is this close to a step are edge cells
+    edge_rise: float = 0.075  # a neighbour height difference above this is a step
+
+    def type_probabilities(self) -> list:
+        """Normalised share of each TerrainType, in enum order (the curriculum's column order)."""
+        unknown = set(self.proportions) - {t.name.lower() for t in TerrainType}
+        if unknown:
+            raise ValueError(f"unknown terrain types in proportions: {sorted(unknown)}")
+        p = [float(self.proportions.get(t.name.lower(), 0.0)) for t in TerrainType]
+        if min(p) < 0 or sum(p) <= 0:
+            raise ValueError(f"proportions must be >= 0 with a positive sum, got {self.proportions}")
+        return [v / sum(p) for v in p]
+
+
+def teacher_terrain_cfg(**overrides) -> TerrainCfg:
+    """Teacher (scandots) training: 10 × 40 curriculum, five parkour types at 0.2 each."""
+    return replace(TerrainCfg(), **overrides)
+
+
+def camera_terrain_cfg(**overrides) -> TerrainCfg:
+    """Student (depth) distillation: 10 × 20 tiles at 10 cm, with demo courses, narrow goal band."""
+    cfg = TerrainCfg(
+        num_cols=20,
+        horizontal_scale=0.1,
+        proportions={"parkour": 0.2, "hurdle": 0.2, "flat": 0.05, "step": 0.2, "gap": 0.2, "demo": 0.15},
+        y_range=(-0.1, 0.1),
+    )
+    return replace(cfg, **overrides)
+
+
+def eval_terrain_cfg(**overrides) -> TerrainCfg:
+    """Evaluation: 5 × 5 tiles, random difficulty U(0, 1), four obstacle types at 0.25 each."""
+    cfg = TerrainCfg(
+        num_rows=5,
+        num_cols=5,
+        curriculum=False,
+        difficulty_range=(0.0, 1.0),
+        proportions={"parkour": 0.25, "hurdle": 0.25, "step": 0.25, "gap": 0.25},
+    )
+    return replace(cfg, **overrides)
+
+
+def fixed_terrain_cfg(terrain: str, difficulty: float, **overrides) -> TerrainCfg:
+    """Every tile the same type at one difficulty (e.g. `play.py --terrain gap --difficulty 0.5`)."""
+    TerrainType.from_name(terrain)  # fail early on a typo
+    cfg = TerrainCfg(num_rows=5, num_cols=5, curriculum=False, fixed_type=terrain, fixed_difficulty=difficulty)
+    return replace(cfg, **overrides)
