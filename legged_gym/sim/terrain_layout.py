@@ -32,7 +32,7 @@ class TerrainLayout:
             raise ValueError(f"terrain needs {k} consecutive slot geoms, the model has {list(slot_ids)}")
         self.sim = sim
         self.slots = slice(int(slot_ids[0]), int(slot_ids[0]) + k)
-        tiles = torch.as_tensor(_padded_tile_boxes(boxes, num_boxes), device=sim.device)
+        tiles = torch.as_tensor(_padded_tile_boxes(boxes, num_boxes), dtype=torch.float32, device=sim.device)
         self.pos = tiles[..., 0:3].contiguous()
         self.half = tiles[..., 3:6].contiguous()
         self.mat = quat_to_mat(tiles[..., 6:10]).contiguous()

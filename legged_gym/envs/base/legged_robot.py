@@ -1,0 +1,318 @@
+"""The vectorised Go2 parkour env (rsl-rl VecEnv) on MuJoCo Warp.
+
+Every env-side quantity is a torch tensor on the sim device. Resets are masked writes, so the
+step path has no per-env Python loop, no `nonzero()` and no host round trip.
+"""
+
+import math
+
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+import terrain as terrain_pkg
+from legged_gym.envs.go2 import parkour
+from legged_gym.envs.go2.obs_layout import ObsLayout
+from legged_gym.envs.go2.rewards import RewardState, total_reward
+from legged_gym.sensors.scandots import ScandotCfg, ScandotSensor
+from legged_gym.sim.backend import SimCfg
+from legged_gym.sim.randomization import DomainRandCfg
+from legged_gym.sim.scene import JOINTS, Go2Scene
+from legged_gym.utils.config import class_to_dict
+from legged_gym.utils.math import euler_xyz_from_quat, quat_rotate_inverse
+
+TERRAIN_PRESETS = {
+    "teacher": terrain_pkg.teacher_terrain_cfg,
+    "camera": terrain_pkg.camera_terrain_cfg,
+    "eval": terrain_pkg.eval_terrain_cfg,
+}
+
+
+def make_terrain_cfg(cfg_terrain, seed: int):
+    if cfg_terrain.preset not in TERRAIN_PRESETS:
+        raise ValueError(f"unknown terrain preset '{cfg_terrain.preset}'; choose from {sorted(TERRAIN_PRESETS)}")
+    overrides = {"seed": seed}
+    for key in ("num_rows", "num_cols"):
+        if getattr(cfg_terrain, key) is not None:
+            overrides[key] = getattr(cfg_terrain, key)
+    if cfg_terrain.only_type is not None:
+        overrides["fixed_type"] = cfg_terrain.only_type
+    if cfg_terrain.difficulty is not None:
+        overrides["fixed_difficulty"] = cfg_terrain.difficulty
+    return TERRAIN_PRESETS[cfg_terrain.preset](**overrides)
+
+
+class LeggedRobot(VecEnv):
+    def __init__(self, cfg, device: str = "cpu"):
+        self.cfg = cfg
+        self.device = torch.device(device)
+        self.num_envs = cfg.env.num_envs
+        self.num_actions = cfg.env.num_actions
+        self.layout = ObsLayout(history_len=cfg.env.history_len)
+        self.dt = cfg.sim.dt * cfg.control.decimation
+        self.max_episode_length = int(math.ceil(cfg.env.episode_length_s / self.dt))
+
+        self.terrain = terrain_pkg.build_terrain(make_terrain_cfg(cfg.terrain, cfg.seed))
+        sim_cfg = SimCfg(dt=cfg.sim.dt, decimation=cfg.control.decimation, nconmax=cfg.sim.nconmax,
+                         njmax=cfg.sim.njmax, use_cuda_graph=cfg.sim.use_cuda_graph)
+        dr = cfg.domain_rand
+        dr_cfg = DomainRandCfg(**{k: getattr(dr, k) for k in DomainRandCfg.__dataclass_fields__})
+        self.scene = Go2Scene(self.terrain, self.num_envs, device, sim_cfg, dr_cfg, seed=cfg.seed)
+        self.sim = self.scene.sim
+        self.gen = self.scene.generator
+        self._set_nominal_gains()
+        self.scandots = ScandotSensor(ScandotCfg(), self.scene.heights, self.scene.origin_xy,
+                                      self.scene.horizontal_scale)
+        self._init_buffers()
+        self.reset()
+
+    # ---- setup -------------------------------------------------------------------------------
+    def _set_nominal_gains(self):
+        """Write the config's Kp/Kd as the actuators' nominal gains (before motor randomisation)."""
+        r = self.scene.randomizer
+        r.nominal_kp[:] = self.cfg.control.stiffness
+        r.nominal_kd[:] = self.cfg.control.damping
+        r.apply()
+
+    def _init_buffers(self):
+        n, dev = self.num_envs, self.device
+        z = lambda *shape, dtype=torch.float32: torch.zeros(*shape, device=dev, dtype=dtype)  # noqa: E731
+        self.default_dof_pos = torch.tensor([self.cfg.init_state.default_joint_angles[j] for j in JOINTS], device=dev)
+        self.hip_ids = torch.tensor([0, 3, 6, 9], device=dev)
+        rows, cols = self.terrain.tile_types.shape
+        self.num_levels = rows
+        self.column = torch.div(torch.arange(n, device=dev) * cols, n, rounding_mode="floor")
+        if self.cfg.terrain.curriculum:
+            max_init = min(self.cfg.terrain.max_init_terrain_level, rows - 1)
+            self.level = torch.randint(0, max_init + 1, (n,), generator=self.gen, device=dev)
+        else:  # evaluation: every tile gets envs in turn, levels stay fixed
+            flat = torch.arange(n, device=dev) % (rows * cols)
+            self.level, self.column = flat // cols, flat % cols
+        self.episode_length_buf = z(n, dtype=torch.long)
+        self.common_step_counter = 0
+        self.reset_buf = z(n, dtype=torch.bool)
+        self.time_out_buf = z(n, dtype=torch.bool)
+        self.commands = z(n)
+        self.goal_idx = z(n, dtype=torch.long)
+        self.reach_timer = z(n, dtype=torch.long)
+        self.actions = z(n, self.num_actions)
+        self.last_actions = z(n, self.num_actions)
+        self.action_history = z(n, 2, self.num_actions)
+        self.last_dof_vel = z(n, 12)
+        self.last_torques = z(n, 12)
+        self.last_contact = z(n, 4, dtype=torch.bool)
+        self.obs_history = z(n, self.layout.history_len, self.layout.n_proprio)
+        self.obs_buf = z(n, self.layout.num_obs)
+        self.rew_buf = z(n)
+        self.bad_world_count = z((), dtype=torch.long)
+        names = [k for k, w in class_to_dict(self.cfg.rewards.scales).items() if w != 0]
+        self.reward_scales = {k: getattr(self.cfg.rewards.scales, k) for k in names}
+        self.episode_sums = {k: z(n) for k in names}
+        self.last_episode = {f"rew_{k}": z(n) for k in names}
+        self.last_episode.update(goals_reached=z(n), terrain_level=z(n))
+        self.push_interval = int(math.ceil(self.cfg.domain_rand.push_interval_s / self.dt))
+        self.command_interval = int(math.ceil(self.cfg.commands.resampling_time / self.dt))
+        self.goal_delay_steps = int(round(self.cfg.env.reach_goal_delay / self.dt))
+
+    # ---- VecEnv ------------------------------------------------------------------------------
+    def get_observations(self) -> TensorDict:
+        return TensorDict({"policy": self.obs_buf}, batch_size=[self.num_envs], device=self.device)
+
+    def reset(self):
+        self._reset(torch.ones(self.num_envs, dtype=torch.bool, device=self.device), initial=True)
+        self._refresh_state()
+        self._update_contacts()
+        self._compute_observations()
+        return self.get_observations()
+
+    def step(self, actions: torch.Tensor):
+        clip = self.cfg.control.clip_actions
+        self.actions = torch.clamp(actions, -clip, clip)
+        self.action_history = torch.cat([self.action_history[:, 1:], self.actions.unsqueeze(1)], dim=1)
+        applied = self.action_history[:, -1 - self.cfg.control.action_delay]
+        self.sim.ctrl.copy_(self.default_dof_pos + self.cfg.control.action_scale * applied)
+        self.sim.step()
+        self._post_physics_step()
+        extras = {"time_outs": self.time_out_buf, "episode": self.last_episode}
+        return self.get_observations(), self.rew_buf, self.reset_buf.long(), extras
+
+    # ---- step internals ----------------------------------------------------------------------
+    def _post_physics_step(self):
+        self.episode_length_buf += 1
+        self.common_step_counter += 1
+        self._refresh_state()
+        self._update_contacts()
+        self._update_goals()
+        bad = self.sim.unhealthy_worlds()
+        self._check_termination(bad)
+        self._compute_reward(bad)
+        self.last_actions = self.actions.clone()
+        self.last_dof_vel = self.dof_vel.clone()
+        self.last_torques = self.torques.clone()
+        self._reset(self.reset_buf)
+        if self.cfg.domain_rand.push_robots and self.common_step_counter % self.push_interval == 0:
+            self.sim.qvel[:, 0:2] += self.scene.randomizer.push_velocity()
+        resample = (self.episode_length_buf % self.command_interval) == 0
+        self.commands = torch.where(resample, self._sample_commands(), self.commands)
+        self._refresh_state()
+        self._compute_observations()
+
+    def _refresh_state(self):
+        sim, scene = self.sim, self.scene
+        self.base_pos = sim.qpos[:, 0:3]
+        self.base_quat = sim.qpos[:, 3:7]
+        self.base_lin_vel_world = sim.qvel[:, 0:3]
+        self.base_lin_vel = quat_rotate_inverse(self.base_quat, self.base_lin_vel_world)
+        self.base_ang_vel = sim.qvel[:, 3:6]  # MuJoCo's free-joint angular velocity is in the body frame
+        self.roll, self.pitch, self.yaw = euler_xyz_from_quat(self.base_quat)
+        self.dof_pos = sim.qpos[:, scene.joint_qpos]
+        self.dof_vel = sim.qvel[:, scene.joint_dof]
+        self.torques = sim.actuator_force
+        self.foot_force = sim.body_contact_force[:, scene.foot_bodies]
+        self.foot_pos = sim.xpos[:, scene.foot_bodies]
+        self.tile_ids = scene.tile_index(self.level, self.column)
+        self.env_goals = scene.goals[self.tile_ids]
+        self.is_flat = scene.tile_types[self.tile_ids] == int(terrain_pkg.TerrainType.FLAT)
+
+    def _update_contacts(self):
+        """Foot contact = force above 2 N now or at the previous step (the baseline's filter)."""
+        contact = self.foot_force.norm(dim=-1) > 2.0
+        self.contact_filt = contact | self.last_contact
+        self.last_contact = contact
+
+    def _update_goals(self):
+        cur = parkour.goal_at(self.env_goals, self.goal_idx)
+        dist = (cur[:, :2] - self.base_pos[:, :2]).norm(dim=1)
+        self.goal_idx, self.reach_timer = parkour.advance_goals(
+            self.goal_idx, self.reach_timer, dist, self.cfg.env.next_goal_threshold, self.goal_delay_steps,
+            self.cfg.env.num_goals,
+        )
+        self._update_heading()
+
+    def _update_heading(self):
+        cur = parkour.goal_at(self.env_goals, self.goal_idx)[:, :2]
+        nxt = parkour.goal_at(self.env_goals, self.goal_idx + 1)[:, :2]
+        base_xy = self.base_pos[:, :2]
+        to_goal = cur - base_xy
+        self.goal_dir = to_goal / to_goal.norm(dim=1, keepdim=True).clamp(min=1e-5)
+        self.delta_yaw = parkour.heading_error(cur, base_xy, self.yaw)
+        self.delta_next_yaw = parkour.heading_error(nxt, base_xy, self.yaw)
+
+    def _check_termination(self, bad: torch.Tensor):
+        fell = (self.roll.abs() > 1.5) | (self.pitch.abs() > 1.5) | (self.base_pos[:, 2] < -0.25)
+        timed_out = self.episode_length_buf > self.max_episode_length
+        finished = self.goal_idx >= self.cfg.env.num_goals
+        self.fell_buf = fell & ~bad
+        # A diverged world is reset without blame; like a time-out it is not a policy failure.
+        self.time_out_buf = timed_out | finished | bad
+        self.reset_buf = self.fell_buf | self.time_out_buf
+        self.bad_world_count += bad.sum()
+
+    def _reward_state(self) -> RewardState:
+        ix, iy = self.scene.cell_index(self.foot_pos[..., :2])
+        on_edge = self.scene.edge_mask[self.tile_ids.unsqueeze(1).expand_as(ix), ix, iy]
+        return RewardState(
+            base_lin_vel_world=self.base_lin_vel_world, base_lin_vel_body=self.base_lin_vel,
+            base_ang_vel_body=self.base_ang_vel, goal_dir_xy=self.goal_dir, command_vel=self.commands,
+            delta_yaw=self.delta_yaw, dof_pos_error=self.dof_pos - self.default_dof_pos, dof_vel=self.dof_vel,
+            last_dof_vel=self.last_dof_vel, dt=self.dt, hip_ids=self.hip_ids,
+            penalised_contact_force=self.sim.body_contact_force[:, self.scene.penalised_bodies],
+            actions=self.actions, last_actions=self.last_actions, torques=self.torques,
+            last_torques=self.last_torques, foot_contact_force=self.foot_force, foot_contact=self.contact_filt,
+            foot_on_edge=on_edge,
+        )
+
+    def _compute_reward(self, bad: torch.Tensor):
+        reward, terms = total_reward(self._reward_state(), self.reward_scales,
+                                     self.cfg.rewards.only_positive_rewards)
+        self.rew_buf = torch.where(bad, torch.zeros_like(reward), reward)
+        for name, value in terms.items():
+            self.episode_sums[name] += torch.where(bad, torch.zeros_like(value), value)
+
+    def _sample_commands(self):
+        return parkour.sample_commands(self.num_envs, self.cfg.commands.lin_vel_x, self.gen, self.device)
+
+    # ---- reset -------------------------------------------------------------------------------
+    def _reset(self, mask: torch.Tensor, initial: bool = False):
+        """Reset the masked envs: curriculum, tile, randomisation, state and buffers."""
+        n, dev = self.num_envs, self.device
+        m1 = mask.unsqueeze(1)
+        if not initial:
+            self._record_episode(mask)
+            if self.cfg.terrain.curriculum:
+                distance = (self.base_pos[:, :2] - self.scene.spawn[self.tile_ids, :2]).norm(dim=1)
+                new_level = parkour.update_levels(
+                    self.level, distance, self.commands, self.cfg.env.episode_length_s,
+                    self.cfg.terrain.move_up_ratio, self.cfg.terrain.move_down_ratio, self.num_levels, self.gen,
+                )
+                self.level = torch.where(mask, new_level, self.level)
+        tile_ids = self.scene.tile_index(self.level, self.column)
+        self.scene.layout.place(tile_ids, mask)
+        self.scene.randomizer.resample(mask)
+
+        spawn = self.scene.spawn[tile_ids] + torch.tensor([0.0, 0.0, self.cfg.init_state.base_height], device=dev)
+        noise = self.cfg.init_state.joint_noise
+        joints = self.default_dof_pos + noise * (2 * torch.rand(n, 12, generator=self.gen, device=dev) - 1)
+        joints = torch.maximum(torch.minimum(joints, self.scene.joint_range[:, 1]), self.scene.joint_range[:, 0])
+        qpos = self.scene.default_qpos(spawn, joints)
+        self.sim.reset_worlds(mask, qpos, torch.zeros_like(self.sim.qvel))
+        self.sim.ctrl.copy_(torch.where(m1, self.default_dof_pos.expand(n, -1), self.sim.ctrl))
+
+        zero = lambda buf: buf.masked_fill(mask.view(-1, *([1] * (buf.dim() - 1))), 0)  # noqa: E731
+        self.episode_length_buf = zero(self.episode_length_buf)
+        self.goal_idx = zero(self.goal_idx)
+        self.reach_timer = zero(self.reach_timer)
+        self.actions, self.last_actions = zero(self.actions), zero(self.last_actions)
+        self.action_history = zero(self.action_history)
+        self.last_dof_vel, self.last_torques = zero(self.last_dof_vel), zero(self.last_torques)
+        self.last_contact = zero(self.last_contact)
+        self.obs_history = zero(self.obs_history)
+        for name in self.episode_sums:
+            self.episode_sums[name] = zero(self.episode_sums[name])
+        self.commands = torch.where(mask, self._sample_commands(), self.commands)
+
+    def _record_episode(self, done: torch.Tensor):
+        """Keep each env's last finished episode's statistics (logged without a host sync)."""
+        ep = self.last_episode
+        for name, total in self.episode_sums.items():
+            key = f"rew_{name}"
+            ep[key] = torch.where(done, total / self.cfg.env.episode_length_s, ep[key])
+        reached = self.goal_idx.clamp(max=self.cfg.env.num_goals - 1).float() / (self.cfg.env.num_goals - 1)
+        ep["goals_reached"] = torch.where(done, reached, ep["goals_reached"])
+        ep["terrain_level"] = self.level.float()
+
+    # ---- observations ------------------------------------------------------------------------
+    def _proprio(self) -> torch.Tensor:
+        s = self.cfg.normalization
+        flat = self.is_flat.float().unsqueeze(1)
+        return torch.cat(
+            [
+                self.base_ang_vel * s.ang_vel,
+                self.roll.unsqueeze(1), self.pitch.unsqueeze(1),
+                self.delta_yaw.unsqueeze(1), self.delta_next_yaw.unsqueeze(1),
+                self.commands.unsqueeze(1),
+                1.0 - flat, flat,
+                self.dof_pos - self.default_dof_pos,
+                self.dof_vel * s.dof_vel,
+                self.action_history[:, -1],
+                self.contact_filt.float() - 0.5,
+            ],
+            dim=1,
+        )
+
+    def _compute_observations(self):
+        self._update_heading()
+        proprio = self._proprio()
+        heights = self.scandots.measure(self.tile_ids, self.base_pos[:, :2], self.yaw)
+        scan = torch.clamp(self.base_pos[:, 2:3] - 0.3 - heights, -1.0, 1.0)
+        priv_explicit = self.base_lin_vel * self.cfg.normalization.lin_vel
+        priv_latent = self.scene.randomizer.privileged_params()
+        obs = torch.cat([proprio, scan, priv_explicit, priv_latent, self.obs_history.flatten(1)], dim=1)
+        clip = self.cfg.normalization.clip_observations
+        self.obs_buf = torch.clamp(obs, -clip, clip)
+        y0, y1 = self.layout.yaw_slice
+        hist_frame = proprio.clone()
+        hist_frame[:, y0:y1] = 0.0
+        fresh = (self.episode_length_buf <= 1).view(-1, 1, 1)
+        rolled = torch.cat([self.obs_history[:, 1:], hist_frame.unsqueeze(1)], dim=1)
+        self.obs_history = torch.where(fresh, hist_frame.unsqueeze(1).expand_as(self.obs_history), rolled)

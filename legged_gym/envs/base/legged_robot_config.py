@@ -1,0 +1,114 @@
+"""Defaults of the parkour env and its PPO training, legged_gym style (subclass to override).
+
+Numbers follow the paper, then the extreme-parkour baseline (shared/reference/extreme_parkour_facts.md).
+"""
+
+from legged_gym.utils.config import BaseConfig
+
+
+class LeggedRobotCfg(BaseConfig):
+    seed = 1
+
+    class env:
+        num_envs = 4096
+        episode_length_s = 20.0
+        num_actions = 12
+        history_len = 10
+        num_goals = 8
+        next_goal_threshold = 0.3  # m (Go2 reference)
+        reach_goal_delay = 0.1  # s inside the radius before the goal counts
+
+    class terrain:
+        preset = "teacher"  # teacher | camera | eval  (terrain/config.py)
+        num_rows = None  # None: the preset's value
+        num_cols = None
+        max_init_terrain_level = 5
+        curriculum = True
+        # Curriculum (baseline): up when walked > 0.8·v_cmd·T, down when < 0.4·v_cmd·T.
+        move_up_ratio = 0.8
+        move_down_ratio = 0.4
+        only_type = None  # e.g. "gap": every tile of this type (play / evaluation)
+        difficulty = None  # fixed difficulty with only_type
+
+    class commands:
+        lin_vel_x = (0.3, 0.8)  # m/s
+        resampling_time = 6.0  # s
+
+    class init_state:
+        base_height = 0.34  # m above the spawn ground; the feet touch down within a few steps
+        default_joint_angles = {  # PD target at action 0
+            "FL_hip_joint": 0.1, "FR_hip_joint": -0.1, "RL_hip_joint": 0.1, "RR_hip_joint": -0.1,
+            "FL_thigh_joint": 0.8, "FR_thigh_joint": 0.8, "RL_thigh_joint": 1.0, "RR_thigh_joint": 1.0,
+            "FL_calf_joint": -1.5, "FR_calf_joint": -1.5, "RL_calf_joint": -1.5, "RR_calf_joint": -1.5,
+        }
+        joint_noise = 0.1  # reset noise U(−n, n) rad around the default (baseline: U(0, 0.9), see README)
+
+    class control:
+        stiffness = 30.0  # Kp, N·m/rad
+        damping = 0.6  # Kd, N·m·s/rad
+        action_scale = 0.25
+        clip_actions = 4.8  # = 1.2 rad / action_scale, as the baseline
+        decimation = 4
+        action_delay = 0  # control steps (0 or 1)
+        delay_switch_iteration = None  # teacher: set to 8000 to switch 0 → 1 like the baseline
+
+    class domain_rand:
+        randomize_friction = True
+        friction_range = (0.6, 2.0)
+        randomize_base_mass = True
+        added_mass_range = (0.0, 3.0)
+        randomize_base_com = True
+        com_displacement_range = (-0.2, 0.2)
+        randomize_motor = True
+        motor_strength_range = (0.8, 1.2)
+        push_robots = True
+        push_interval_s = 8.0
+        max_push_vel_xy = 0.5
+
+    class rewards:
+        only_positive_rewards = True
+
+        class scales:
+            tracking_goal_vel = 1.5
+            tracking_yaw = 0.5
+            lin_vel_z = -1.0
+            ang_vel_xy = -0.05
+            dof_error = -0.04
+            dof_acc = -2.5e-7  # the paper's weight of 1 is a typo (every step would clip to 0)
+            hip_pos = -0.5
+            collision = -10.0
+            action_rate = -0.1
+            delta_torques = -1.0e-7
+            torques = -1.0e-5
+            feet_stumble = -1.0
+            feet_edge = -1.0
+
+    class normalization:
+        ang_vel = 0.25
+        lin_vel = 2.0
+        dof_vel = 0.05
+        clip_observations = 100.0
+
+    class sim:
+        dt = 0.005
+        nconmax = 32
+        njmax = 128
+        use_cuda_graph = True
+
+
+class LeggedRobotCfgPPO(BaseConfig):
+    seed = 1
+    runner_class_name = "rsl_rl_ext.runners.teacher_runner:TeacherRunner"
+
+    class runner:
+        num_steps_per_env = 24
+        max_iterations = 15000
+        save_interval = 100
+        experiment_name = "go2_parkour_teacher"
+        run_name = ""
+        logger = "tensorboard"
+        resume = False
+        load_run = -1
+        checkpoint = -1
+        obs_groups = {"actor": ["policy"], "critic": ["policy"]}
+        check_for_nan = True

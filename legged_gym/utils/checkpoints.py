@@ -1,0 +1,54 @@
+"""Log folders and checkpoints: logs/<experiment>/<date_run>/model_N.pt, as legged_gym."""
+
+import os
+import re
+from datetime import datetime
+
+from legged_gym import LEGGED_GYM_ROOT_DIR
+
+LOG_ROOT = os.path.join(LEGGED_GYM_ROOT_DIR, "logs")
+_MODEL_RE = re.compile(r"^model_(\d+)\.pt$")
+
+
+class CheckpointError(FileNotFoundError):
+    pass
+
+
+def new_run_dir(experiment: str, run_name: str = "", root: str = LOG_ROOT) -> str:
+    stamp = datetime.now().strftime("%b%d_%H-%M-%S")
+    return os.path.join(root, experiment, stamp + (f"_{run_name}" if run_name else ""))
+
+
+def _runs(experiment_dir: str) -> list:
+    if not os.path.isdir(experiment_dir):
+        raise CheckpointError(f"no runs: {experiment_dir} does not exist")
+    runs = sorted(d for d in os.listdir(experiment_dir) if os.path.isdir(os.path.join(experiment_dir, d)))
+    if not runs:
+        raise CheckpointError(f"no runs in {experiment_dir}")
+    return runs
+
+
+def checkpoint_iterations(run_dir: str) -> list:
+    return sorted(int(m.group(1)) for f in os.listdir(run_dir) if (m := _MODEL_RE.match(f)))
+
+
+def resolve_checkpoint(experiment: str, load_run=None, checkpoint=None, root: str = LOG_ROOT) -> str:
+    """Path of model_N.pt: run `load_run` (default latest, or a path), iteration `checkpoint` (default last)."""
+    if load_run is not None and os.path.isfile(str(load_run)):
+        return str(load_run)
+    exp_dir = os.path.join(root, experiment)
+    if load_run in (None, -1, "-1"):
+        run_dir = os.path.join(exp_dir, _runs(exp_dir)[-1])
+    elif os.path.isdir(str(load_run)):
+        run_dir = str(load_run)
+    else:
+        run_dir = os.path.join(exp_dir, str(load_run))
+        if not os.path.isdir(run_dir):
+            raise CheckpointError(f"run '{load_run}' not found in {exp_dir}; runs: {', '.join(_runs(exp_dir))}")
+    its = checkpoint_iterations(run_dir)
+    if not its:
+        raise CheckpointError(f"no model_N.pt in {run_dir}")
+    it = its[-1] if checkpoint in (None, -1) else int(checkpoint)
+    if it not in its:
+        raise CheckpointError(f"model_{it}.pt not in {run_dir}; available: {its}")
+    return os.path.join(run_dir, f"model_{it}.pt")

@@ -1,0 +1,69 @@
+"""Command-line flags of legged_gym's scripts, and how they override the task configs."""
+
+import argparse
+
+import torch
+
+
+def default_device() -> str:
+    return "cuda:0" if torch.cuda.is_available() else "cpu"
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def _device(text: str) -> str:
+    try:
+        dev = torch.device(text)
+    except RuntimeError as err:
+        raise argparse.ArgumentTypeError(f"not a torch device: {text!r}") from err
+    if dev.type not in ("cpu", "cuda"):
+        raise argparse.ArgumentTypeError(f"device must be cpu or cuda[:N], got {text!r}")
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise argparse.ArgumentTypeError(f"device {text!r} asked for but CUDA is not available here")
+    return text
+
+
+def base_parser(description: str, default_task: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--task", default=default_task, help="registered task name")
+    p.add_argument("--num_envs", type=_positive_int, help="override env.num_envs")
+    p.add_argument("--seed", type=int, help="override the seed")
+    p.add_argument("--device", type=_device, default=default_device(), help="cpu or cuda[:N] (default: cuda if present)")
+    p.add_argument("--headless", action="store_true", help="no viewer window")
+    p.add_argument("--experiment_name", help="log folder under logs/ (default: the task's)")
+    p.add_argument("--run_name", help="suffix of the run folder")
+    p.add_argument("--load_run", help="run folder to load from (default: the latest)")
+    p.add_argument("--checkpoint", type=int, help="model_N.pt to load (default: the last)")
+    return p
+
+
+def train_parser() -> argparse.ArgumentParser:
+    p = base_parser("Train a policy (PPO teacher or DAgger student).", "go2_parkour_teacher")
+    p.add_argument("--max_iterations", type=_positive_int, help="learning iterations to run")
+    p.add_argument("--resume", action="store_true", help="continue from --load_run/--checkpoint")
+    p.add_argument("--logger", choices=("tensorboard", "wandb"), help="log writer")
+    p.add_argument("--teacher", help="student only: teacher run folder (or checkpoint file) to distil from")
+    return p
+
+
+def apply_overrides(args, env_cfg, train_cfg):
+    """Copy the flags that were given onto the configs (unset flags keep the task's values)."""
+    if args.num_envs is not None:
+        env_cfg.env.num_envs = args.num_envs
+    if args.seed is not None:
+        env_cfg.seed = train_cfg.seed = args.seed
+    r = train_cfg.runner
+    for flag in ("experiment_name", "run_name", "load_run", "checkpoint"):
+        if getattr(args, flag, None) is not None:
+            setattr(r, flag, getattr(args, flag))
+    if getattr(args, "max_iterations", None) is not None:
+        r.max_iterations = args.max_iterations
+    if getattr(args, "resume", False):
+        r.resume = True
+    if getattr(args, "logger", None) is not None:
+        r.logger = args.logger
