@@ -100,6 +100,38 @@ class LeggedRobotCfgPPO(BaseConfig):
     seed = 1
     runner_class_name = "rsl_rl_ext.runners.teacher_runner:TeacherRunner"
 
+    class algorithm:
+        class_name = "rsl_rl_ext.algorithms.ppo_roa:PPOROA"
+        learning_rate = 2e-4
+        schedule = "adaptive"
+        desired_kl = 0.01
+        clip_param = 0.2
+        value_loss_coef = 1.0
+        use_clipped_value_loss = True
+        entropy_coef = 0.01
+        gamma = 0.99
+        lam = 0.95
+        max_grad_norm = 1.0
+        num_learning_epochs = 5
+        num_mini_batches = 4
+        # ROA: β ramps 0 → 0.1 from update 2000 over 3000 updates; adaptation every 20 iterations.
+        priv_reg_coef_schedule = [0.0, 0.1, 2000, 3000]
+        estimator_learning_rate = 1e-4
+        adaptation_learning_rate = 2e-4
+        dagger_update_freq = 20
+
+    class actor:
+        class_name = "rsl_rl_ext.modules.teacher:ParkourTeacher"
+        hidden_dims = [512, 256, 128]
+        activation = "elu"
+        distribution_cfg = {"class_name": "GaussianDistribution", "init_std": 1.0}
+
+    class critic:
+        class_name = "MLPModel"
+        hidden_dims = [512, 256, 128]
+        activation = "elu"
+        obs_normalization = False
+
     class runner:
         num_steps_per_env = 24
         max_iterations = 15000

@@ -1,0 +1,82 @@
+"""The parkour env: registry, VecEnv contract, safe resets, pushes, observation layout."""
+
+import pytest
+import torch
+
+import legged_gym.envs  # noqa: F401
+from legged_gym.envs.go2.obs_layout import ObsLayout
+from legged_gym.utils.task_registry import UnknownTaskError, task_registry
+
+
+def small_cfg(num_envs=3, **terrain):
+    env_cfg, _ = task_registry.get_cfgs("go2_parkour_teacher")
+    env_cfg.env.num_envs = num_envs
+    env_cfg.terrain.num_rows = terrain.get("num_rows", 2)
+    env_cfg.terrain.num_cols = terrain.get("num_cols", 5)
+    return env_cfg
+
+
+def make_env(cfg):
+    env, _ = task_registry.make_env("go2_parkour_teacher", cfg, device="cpu")
+    return env
+
+
+def test_unknown_task_names_the_registered_ones():
+    with pytest.raises(UnknownTaskError, match="go2_parkour_teacher"):
+        task_registry.get_cfgs("go2_parkor")
+    assert "go2_parkour_teacher" in task_registry.task_classes
+
+
+def test_configs_are_fresh_copies():
+    a, _ = task_registry.get_cfgs("go2_parkour_teacher")
+    a.env.num_envs = 1
+    b, _ = task_registry.get_cfgs("go2_parkour_teacher")
+    assert b.env.num_envs == 4096
+
+
+def test_step_contract_and_observation_layout():
+    env = make_env(small_cfg())
+    obs = env.get_observations()
+    layout = ObsLayout()
+    assert obs["policy"].shape == (3, layout.num_obs) == (3, 714)
+    o, rew, dones, extras = env.step(torch.zeros(3, 12))
+    assert rew.shape == (3,) and dones.shape == (3,) and extras["time_outs"].shape == (3,)
+    p = o["policy"]
+    assert torch.isfinite(p).all()
+    assert torch.equal(p[:, 7], env.commands)
+    assert ((env.commands >= 0.3) & (env.commands <= 0.8)).all()
+    torch.testing.assert_close(p[:, layout.priv_explicit], env.base_lin_vel * 2.0)
+    torch.testing.assert_close(p[:, layout.priv_latent], env.scene.randomizer.privileged_params())
+    hist = p[:, layout.history].view(3, 10, 50)
+    assert (hist[:, :, 5:7] == 0).all(), "the history carries no heading"
+    torch.testing.assert_close(p[:, 46:50], env.contact_filt.float() - 0.5)
+
+
+def _rollout(env, steps, poison_at=None):
+    for k in range(steps):
+        if k == poison_at:
+            env.sim.qvel[1, :] = float("nan")
+        env.step(torch.full((env.num_envs, 12), 0.1))
+    return env.get_observations()["policy"].clone()
+
+
+def test_a_nan_world_is_reset_and_the_others_are_bit_identical():
+    clean = _rollout(make_env(small_cfg()), 8)
+    env = make_env(small_cfg())
+    poisoned = _rollout(env, 8, poison_at=4)
+    assert int(env.bad_world_count) == 1
+    assert torch.isfinite(poisoned).all()
+    assert env.episode_length_buf[1] == 3  # reset after step 5, then 3 more steps
+    assert torch.equal(poisoned[0], clean[0]) and torch.equal(poisoned[2], clean[2])
+
+
+def test_pushes_come_every_push_interval():
+    cfg = small_cfg(num_envs=2)
+    cfg.domain_rand.push_interval_s = 0.1  # 5 control steps
+    env = make_env(cfg)
+    calls = []
+    real = env.scene.randomizer.push_velocity
+    env.scene.randomizer.push_velocity = lambda: calls.append(env.common_step_counter) or real()
+    for _ in range(12):
+        env.step(torch.zeros(2, 12))
+    assert calls == [5, 10]
