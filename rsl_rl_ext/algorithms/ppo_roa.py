@@ -1,0 +1,220 @@
+"""PPO with regularized online adaptation (ROA) and a velocity estimator — the Extreme-Parkour teacher update.
+
+``class_name: rsl_rl_ext.algorithms.ppo_roa:PPOROA``; the actor must be a ``ParkourTeacher``.
+
+Per minibatch (k = learning iteration):
+    L_PPO   = L_clip + c_v·L_V − c_H·H + β(k)·‖z_priv − sg(z_hist)‖₂   (PPO Adam: head, scan/priv encoders, critic)
+    L_est   = mean (v̂(proprio) − v_true)²                              (own Adam, estimator only)
+After a rollout that used z_hist (k % dagger_update_freq == 0), epochs × minibatches over the stored obs:
+    L_adapt = ‖sg(z_priv) − z_hist‖₂                                  (own Adam, history encoder only)
+‖·‖₂ is the per-sample L2 norm, averaged over the batch.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+from itertools import chain
+
+from rsl_rl.algorithms import PPO
+from rsl_rl.storage import RolloutStorage
+from rsl_rl.utils import resolve_optimizer
+
+from rsl_rl_ext.modules.teacher import ParkourTeacher
+
+
+def priv_reg_coef(counter: int, schedule: tuple[float, float, int, int]) -> float:
+    """ROA weight β(k) = β0 + (β1 − β0)·clip((k − k0)/Δk, 0, 1), schedule = (β0, β1, k0, Δk).
+
+    Same meaning as EP's ``priv_reg_coef_schedual``: the last entry is the ramp *length*, so
+    (0, 0.1, 2000, 3000) holds 0 until k = 2000 and reaches 0.1 at k = 5000.
+    """
+    start, end, start_step, ramp_steps = schedule
+    progress = min(max((counter - start_step) / ramp_steps, 0.0), 1.0)
+    return start + (end - start) * progress
+
+
+def latent_distance(target: torch.Tensor, prediction: torch.Tensor) -> torch.Tensor:
+    """mean_b ‖target_b − prediction_b‖₂ (the ROA and adaptation loss)."""
+    return (target - prediction).norm(p=2, dim=-1).mean()
+
+
+class PPOROA(PPO):
+    """rsl-rl PPO whose update adds the ROA term, the estimator regression and the adaptation update.
+
+    ``iteration`` is the learning iteration whose rollout is being collected / learned from; it drives
+    β(k) and the latent source (z_hist iff k % dagger_update_freq == 0). The runner seeds it
+    (``set_iteration``) and ``update()`` advances it, because rsl-rl's learning loop has no
+    per-iteration hook other than ``update()``. A history rollout is also learned with z_hist, so the
+    PPO ratio compares the policy that acted with its update.
+    """
+
+    actor: ParkourTeacher
+
+    def __init__(
+        self,
+        actor: ParkourTeacher,
+        critic: nn.Module,
+        storage: RolloutStorage,
+        learning_rate: float = 2e-4,
+        optimizer: str = "adam",
+        priv_reg_coef_schedule: tuple[float, float, int, int] | list = (0.0, 0.1, 2000, 3000),
+        estimator_learning_rate: float = 1e-4,
+        adaptation_learning_rate: float = 2e-4,
+        dagger_update_freq: int = 20,
+        **ppo_kwargs,
+    ) -> None:
+        super().__init__(actor, critic, storage, learning_rate=learning_rate, optimizer=optimizer, **ppo_kwargs)
+        if self.rnd or self.symmetry or self.is_multi_gpu or self.use_mixed_precision:
+            raise NotImplementedError("PPOROA supports single-device fp32 training without RND or symmetry.")
+        if actor.is_recurrent or critic.is_recurrent:
+            raise NotImplementedError("PPOROA supports feed-forward actor and critic only.")
+        if priv_reg_coef_schedule[3] <= 0:
+            raise ValueError("priv_reg_coef_schedule[3] is the ramp length and must be positive.")
+        # PPO's optimiser must not touch the regressed sub-networks, so rebuild it without them.
+        self.optimizer = resolve_optimizer(optimizer)(
+            chain(actor.rl_parameters(), self.critic.parameters()), lr=learning_rate
+        )  # type: ignore
+        self.estimator_optimizer = torch.optim.Adam(actor.estimator.parameters(), lr=estimator_learning_rate)
+        self.adaptation_optimizer = torch.optim.Adam(actor.history_encoder.parameters(), lr=adaptation_learning_rate)
+        self.priv_reg_coef_schedule = tuple(priv_reg_coef_schedule)
+        self.dagger_update_freq = dagger_update_freq
+        self.set_iteration(0)
+
+    # --- iteration bookkeeping --------------------------------------------------------------------
+    def set_iteration(self, iteration: int) -> None:
+        """Select the latent source for iteration k's rollout and update: history iff k % freq == 0."""
+        self.iteration = iteration
+        self._raw_actor.use_history_latent = iteration % self.dagger_update_freq == 0
+
+    def priv_reg_coef(self) -> float:
+        """β at the current iteration."""
+        return priv_reg_coef(self.iteration, self.priv_reg_coef_schedule)
+
+    # --- losses -----------------------------------------------------------------------------------
+    def priv_reg_loss(self, obs) -> torch.Tensor:
+        """‖z_priv − sg(z_hist)‖₂: pulls the privileged encoder towards what history can recover."""
+        return latent_distance(self._raw_actor.privileged_latent(obs), self._raw_actor.history_latent(obs).detach())
+
+    def _surrogate_loss(self, batch: RolloutStorage.Batch, log_prob: torch.Tensor) -> torch.Tensor:
+        """Clipped surrogate −min(r·A, clip(r, 1±ε)·A), r = π(a|o)/π_old(a|o)."""
+        ratio = torch.exp(log_prob - batch.old_actions_log_prob.squeeze(-1))
+        advantages = batch.advantages.squeeze(-1)
+        clipped = ratio.clamp(1.0 - self.clip_param, 1.0 + self.clip_param)
+        return torch.max(-advantages * ratio, -advantages * clipped).mean()
+
+    def _value_loss(self, batch: RolloutStorage.Batch, values: torch.Tensor) -> torch.Tensor:
+        """(V − R)², optionally with V clipped to V_old ± ε (pessimistic max of both)."""
+        if not self.use_clipped_value_loss:
+            return (values - batch.returns).pow(2).mean()
+        clipped = batch.values + (values - batch.values).clamp(-self.clip_param, self.clip_param)
+        return torch.max((values - batch.returns).pow(2), (clipped - batch.returns).pow(2)).mean()
+
+    def _adapt_learning_rate(self, old_params: tuple[torch.Tensor, ...]) -> None:
+        """Adaptive schedule: lr ÷1.5 if KL > 2·KL*, ×1.5 if 0 < KL < KL*/2, within [1e-5, 1e-2]."""
+        if self.schedule != "adaptive" or self.desired_kl is None:
+            return
+        with torch.no_grad():
+            kl = self.actor.get_kl_divergence(old_params, self.actor.output_distribution_params).mean().item()
+        if kl > 2.0 * self.desired_kl:
+            self.learning_rate = max(1e-5, self.learning_rate / 1.5)
+        elif 0.0 < kl < self.desired_kl / 2.0:
+            self.learning_rate = min(1e-2, self.learning_rate * 1.5)
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.learning_rate
+
+    # --- updates ----------------------------------------------------------------------------------
+    def update(self) -> dict[str, float]:
+        """PPO + ROA + estimator over the rollout; then the adaptation update after a history rollout."""
+        coef = self.priv_reg_coef()
+        totals = torch.zeros(5, device=self.device)
+        for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
+            totals += self._update_minibatch(batch, coef)
+        # One host sync for all logged means.
+        surrogate, value, entropy, priv_reg, estimator = (totals / self._num_minibatch_updates()).tolist()
+        loss_dict = {
+            "value": value,
+            "surrogate": surrogate,
+            "entropy": entropy,
+            "estimator": estimator,
+            "priv_reg": priv_reg,
+            "priv_reg_coef": coef,
+        }
+        if self._raw_actor.use_history_latent:
+            loss_dict["adaptation"] = self.update_adaptation()
+        self.critic.update_normalization(self.storage.observations.flatten(0, 1))  # type: ignore
+        self.storage.clear()
+        self.set_iteration(self.iteration + 1)
+        return loss_dict
+
+    def _update_minibatch(self, batch: RolloutStorage.Batch, coef: float) -> torch.Tensor:
+        """One PPO step (with the ROA term) and one estimator step; returns the detached loss terms."""
+        if self.normalize_advantage_per_mini_batch:
+            with torch.no_grad():
+                batch.advantages = (batch.advantages - batch.advantages.mean()) / (batch.advantages.std() + 1e-8)
+        obs = batch.observations
+        flat_obs = self._raw_actor.observation(obs)
+        self.actor(obs, stochastic_output=True)
+        log_prob = self.actor.get_output_log_prob(batch.actions)
+        values = self.critic(obs)
+        entropy = self.actor.output_entropy.mean()
+        self._adapt_learning_rate(batch.old_distribution_params)
+
+        surrogate = self._surrogate_loss(batch, log_prob)
+        value = self._value_loss(batch, values)
+        priv_reg = self.priv_reg_loss(flat_obs)
+        loss = surrogate + self.value_loss_coef * value - self.entropy_coef * entropy + coef * priv_reg
+        self.optimizer.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(self._raw_actor.rl_parameters(), self.max_grad_norm)
+        nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+        self.optimizer.step()
+
+        estimator = self._update_estimator(flat_obs)
+        return torch.stack([surrogate, value, entropy, priv_reg, estimator]).detach()
+
+    def _update_estimator(self, x: torch.Tensor) -> torch.Tensor:
+        """One step of MSE(v̂(proprio), true priv_explicit) on the estimator alone; x is the flat obs."""
+        actor = self._raw_actor
+        loss = F.mse_loss(actor.estimate_velocity(x), x[:, actor.layout.priv_explicit])
+        self.estimator_optimizer.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(actor.estimator.parameters(), self.max_grad_norm)
+        self.estimator_optimizer.step()
+        return loss.detach()
+
+    def update_adaptation(self) -> float:
+        """Regress z_hist onto sg(z_priv) over the stored rollout (epochs × minibatches); mean loss."""
+        actor = self._raw_actor
+        total = torch.zeros((), device=self.device)
+        for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
+            x = actor.observation(batch.observations)
+            with torch.no_grad():
+                target = actor.privileged_latent(x)
+            loss = latent_distance(target, actor.history_latent(x))
+            self.adaptation_optimizer.zero_grad()
+            loss.backward()
+            nn.utils.clip_grad_norm_(actor.history_encoder.parameters(), self.max_grad_norm)
+            self.adaptation_optimizer.step()
+            total += loss.detach()
+        return (total / self._num_minibatch_updates()).item()
+
+    def _num_minibatch_updates(self) -> int:
+        return self.num_learning_epochs * self.num_mini_batches
+
+    # --- checkpoint -------------------------------------------------------------------------------
+    def save(self) -> dict:
+        """PPO's dict plus the estimator and adaptation optimisers."""
+        saved = super().save()
+        saved["estimator_optimizer_state_dict"] = self.estimator_optimizer.state_dict()
+        saved["adaptation_optimizer_state_dict"] = self.adaptation_optimizer.state_dict()
+        return saved
+
+    def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
+        """PPO's load; the extra optimisers follow the ``optimizer`` switch of ``load_cfg``."""
+        load_iteration = super().load(loaded_dict, load_cfg, strict)
+        if load_cfg is None or load_cfg.get("optimizer"):
+            self.estimator_optimizer.load_state_dict(loaded_dict["estimator_optimizer_state_dict"])
+            self.adaptation_optimizer.load_state_dict(loaded_dict["adaptation_optimizer_state_dict"])
+        return load_iteration

@@ -1,0 +1,5 @@
+"""Runners of the teacher."""
+
+from .teacher_runner import TeacherRunner
+
+__all__ = ["TeacherRunner"]

@@ -1,0 +1,40 @@
+"""On-policy runner for the ROA teacher (``PPOROA`` + ``ParkourTeacher``).
+
+rsl-rl's ``OnPolicyRunner.learn`` runs rollout → ``alg.update()`` → log → save with no per-iteration
+hook, so the iteration schedule (history-latent rollout and adaptation update every
+``dagger_update_freq`` iterations) lives in ``PPOROA``: this runner seeds it with the iteration it
+starts (or resumes) from, and otherwise keeps rsl-rl's loop, logging and TensorBoard untouched.
+Checkpoints carry the extra optimisers (``PPOROA.save``) and are written atomically.
+"""
+
+from __future__ import annotations
+
+import os
+
+import torch
+
+from rsl_rl.runners import OnPolicyRunner
+
+from rsl_rl_ext.algorithms.ppo_roa import PPOROA
+
+
+class TeacherRunner(OnPolicyRunner):
+    """``OnPolicyRunner`` whose iteration k uses z_hist (and then adapts φ) iff k % dagger_update_freq == 0."""
+
+    alg: PPOROA
+
+    def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
+        """rsl-rl's loop, started at the resumed iteration; leaves the actor on the privileged latent."""
+        self.alg.set_iteration(self.current_learning_iteration)
+        super().learn(num_learning_iterations, init_at_random_ep_len)
+        self.alg.get_policy().use_history_latent = False
+
+    def save(self, path: str, infos: dict | None = None) -> None:
+        """Write ``path + ".tmp"`` then rename, so an interrupted save never leaves a torn checkpoint."""
+        checkpoint = self.alg.save()
+        checkpoint["iter"] = self.current_learning_iteration
+        checkpoint["infos"] = infos
+        tmp_path = path + ".tmp"
+        torch.save(checkpoint, tmp_path)
+        os.replace(tmp_path, path)
+        self.logger.save_model(path, self.current_learning_iteration)

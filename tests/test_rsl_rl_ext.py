@@ -1,0 +1,343 @@
+"""Tests of rsl_rl_ext: teacher model, PPOROA, TeacherRunner, export (CPU, real rsl-rl objects).
+
+The environment is a tiny random VecEnv with the 714-d teacher layout: a fixture for the learning
+code only, the real env is tested elsewhere.
+"""
+
+import json
+import os
+
+import numpy as np
+import onnx
+import onnxruntime as ort
+import pytest
+import torch
+from tensordict import TensorDict
+
+from legged_gym.envs.go2.obs_layout import ObsLayout
+from rsl_rl.env import VecEnv
+from rsl_rl_ext import PPOROA, ParkourTeacher, TeacherRunner, export_teacher, latent_distance, priv_reg_coef
+
+LAYOUT = ObsLayout()
+NUM_ACTIONS = 12
+
+
+def train_cfg(dagger_update_freq: int = 20, num_steps_per_env: int = 24) -> dict:
+    """The default teacher train config (EP values), with knobs to make the tests short."""
+    return {
+        "num_steps_per_env": num_steps_per_env,
+        "save_interval": 2,
+        "obs_groups": {"actor": ["policy"], "critic": ["policy"]},
+        "logger": "tensorboard",
+        "algorithm": {
+            "class_name": "rsl_rl_ext.algorithms.ppo_roa:PPOROA",
+            "learning_rate": 2e-4,
+            "schedule": "adaptive",
+            "desired_kl": 0.01,
+            "clip_param": 0.2,
+            "use_clipped_value_loss": True,
+            "value_loss_coef": 1.0,
+            "entropy_coef": 0.01,
+            "gamma": 0.99,
+            "lam": 0.95,
+            "max_grad_norm": 1.0,
+            "num_learning_epochs": 5,
+            "num_mini_batches": 4,
+            "priv_reg_coef_schedule": [0.0, 0.1, 2000, 3000],
+            "estimator_learning_rate": 1e-4,
+            "adaptation_learning_rate": 2e-4,
+            "dagger_update_freq": dagger_update_freq,
+        },
+        "actor": {
+            "class_name": "rsl_rl_ext.modules.teacher:ParkourTeacher",
+            "hidden_dims": [512, 256, 128],
+            "activation": "elu",
+            "distribution_cfg": {"class_name": "rsl_rl.modules:GaussianDistribution", "init_std": 1.0},
+            "use_history_latent": False,
+        },
+        "critic": {
+            "class_name": "rsl_rl.models:MLPModel",
+            "hidden_dims": [512, 256, 128],
+            "activation": "elu",
+            "obs_normalization": False,
+        },
+    }
+
+
+class RandomParkourEnv(VecEnv):
+    """Random observations of the teacher layout, fixed-length episodes, reward −mean(a²)."""
+
+    def __init__(self, num_envs: int = 8, episode_length: int = 10) -> None:
+        self.num_envs = num_envs
+        self.num_actions = NUM_ACTIONS
+        self.max_episode_length = episode_length
+        self.episode_length_buf = torch.zeros(num_envs, dtype=torch.long)
+        self.device = "cpu"
+        self.cfg = {}
+        self.probe = None  # optional callable run at every step (to observe the learner)
+        self.probed = []
+        self._gen = torch.Generator().manual_seed(0)
+        self._obs = self._sample()
+
+    def _sample(self) -> torch.Tensor:
+        return torch.randn(self.num_envs, LAYOUT.num_obs, generator=self._gen)
+
+    def get_observations(self) -> TensorDict:
+        return TensorDict({"policy": self._obs}, batch_size=[self.num_envs])
+
+    def step(self, actions: torch.Tensor):
+        if self.probe is not None:
+            self.probed.append(self.probe())
+        self.episode_length_buf += 1
+        dones = self.episode_length_buf >= self.max_episode_length
+        self.episode_length_buf[dones] = 0
+        self._obs = self._sample()
+        rewards = -actions.pow(2).mean(dim=-1)
+        extras = {"time_outs": dones.clone(), "log": {"/probe/reward": rewards.mean()}}
+        return self.get_observations(), rewards, dones.long(), extras
+
+
+def make_actor(num_envs: int = 6, **kwargs) -> ParkourTeacher:
+    obs = TensorDict({"policy": torch.randn(num_envs, LAYOUT.num_obs)}, batch_size=[num_envs])
+    return ParkourTeacher(obs, {"actor": ["policy"]}, "actor", NUM_ACTIONS, **kwargs)
+
+
+def make_alg(dagger_update_freq: int = 20, num_steps: int = 8) -> tuple[PPOROA, RandomParkourEnv]:
+    env = RandomParkourEnv()
+    cfg = train_cfg(dagger_update_freq, num_steps)
+    cfg["multi_gpu"] = None
+    return PPOROA.construct_algorithm(env.get_observations(), env, cfg, "cpu"), env
+
+
+def fill_storage(alg: PPOROA, env: RandomParkourEnv) -> None:
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for _ in range(alg.storage.num_transitions_per_env):
+            obs, rewards, dones, extras = env.step(alg.act(obs))
+            alg.process_env_step(obs, rewards, dones, extras)
+        alg.compute_returns(obs)
+
+
+# --- model -----------------------------------------------------------------------------------------
+def test_subnetwork_and_output_shapes():
+    actor = make_actor()
+    b = 5
+    scan = actor.scan_encoder(torch.randn(b, LAYOUT.n_scan) * 10)
+    assert scan.shape == (b, 32) and isinstance(actor.scan_encoder[-1], torch.nn.Tanh)
+    assert scan.abs().max() <= 1.0
+    assert actor.priv_encoder(torch.randn(b, LAYOUT.n_priv_latent)).shape == (b, 20)
+    assert isinstance(actor.priv_encoder[-1], torch.nn.ELU)
+    history = torch.randn(b, LAYOUT.history_len * LAYOUT.n_proprio)
+    frames = actor.history_encoder.embed(history.unflatten(-1, (10, 50)))
+    assert frames.shape == (b, 10, 30)
+    assert actor.history_encoder.temporal(frames.transpose(1, 2)).shape == (b, 10, 3)
+    assert actor.history_encoder(history).shape == (b, 20)
+    assert actor.estimator(torch.randn(b, LAYOUT.n_proprio)).shape == (b, 3)
+    assert actor.mlp[0].in_features == 50 + 32 + 3 + 20
+    assert [m.out_features for m in actor.mlp if isinstance(m, torch.nn.Linear)] == [512, 256, 128, 12]
+
+    obs = TensorDict({"policy": torch.randn(b, LAYOUT.num_obs)}, batch_size=[b])
+    assert actor(obs).shape == (b, NUM_ACTIONS)
+    assert actor(obs, stochastic_output=True).shape == (b, NUM_ACTIONS)
+    assert torch.allclose(actor.output_std, torch.ones(NUM_ACTIONS))  # init_std 1.0
+    for source in (False, True):
+        actor.use_history_latent = source
+        assert actor.get_latent(obs).shape == (b, 105)
+
+
+def test_wrong_observation_size_is_rejected():
+    obs = TensorDict({"policy": torch.randn(3, 700)}, batch_size=[3])
+    with pytest.raises(ValueError):
+        ParkourTeacher(obs, {"actor": ["policy"]}, "actor", NUM_ACTIONS)
+
+
+@pytest.mark.parametrize("history_source", [False, True])
+def test_action_ignores_true_velocity(history_source):
+    actor = make_actor(use_history_latent=history_source)
+    obs = torch.randn(7, LAYOUT.num_obs)
+    perturbed = obs.clone()
+    perturbed[:, LAYOUT.priv_explicit] += 5.0 * torch.randn(7, LAYOUT.n_priv_explicit)
+    assert torch.equal(actor(TensorDict({"policy": obs}, [7])), actor(TensorDict({"policy": perturbed}, [7])))
+
+
+def test_history_source_ignores_priv_latent():
+    actor = make_actor()
+    obs = torch.randn(7, LAYOUT.num_obs)
+    perturbed = obs.clone()
+    perturbed[:, LAYOUT.priv_latent] += 5.0 * torch.randn(7, LAYOUT.n_priv_latent)
+    td, td_perturbed = TensorDict({"policy": obs}, [7]), TensorDict({"policy": perturbed}, [7])
+    assert not torch.allclose(actor(td), actor(td_perturbed))  # the privileged source does read it
+    actor.use_history_latent = True
+    assert torch.equal(actor(td), actor(td_perturbed))
+
+
+def test_act_deploy_matches_history_source_forward():
+    actor = make_actor(use_history_latent=True)
+    obs = torch.randn(4, LAYOUT.num_obs)
+    expected = actor(TensorDict({"policy": obs}, [4]))
+    deployed = actor.act_deploy(obs[:, LAYOUT.proprio], obs[:, LAYOUT.history], obs[:, LAYOUT.scan])
+    assert torch.allclose(deployed, expected, atol=1e-6)
+
+
+def test_rl_parameters_exclude_regressed_networks():
+    actor = make_actor()
+    rl = {id(p) for p in actor.rl_parameters()}
+    assert not rl & {id(p) for p in actor.estimator.parameters()}
+    assert not rl & {id(p) for p in actor.history_encoder.parameters()}
+    assert {id(p) for p in actor.priv_encoder.parameters()} <= rl
+    assert {id(p) for p in actor.scan_encoder.parameters()} <= rl
+    assert id(actor.distribution.std_param) in rl
+
+
+# --- algorithm -------------------------------------------------------------------------------------
+def test_priv_reg_coef_schedule():
+    schedule = (0.0, 0.1, 2000, 3000)  # ramp 0 → 0.1 over counters 2000 … 5000
+    assert priv_reg_coef(0, schedule) == 0.0
+    assert priv_reg_coef(2000, schedule) == 0.0
+    assert priv_reg_coef(2500, schedule) == pytest.approx(0.1 * 500 / 3000)
+    assert priv_reg_coef(3000, schedule) == pytest.approx(0.1 / 3)
+    assert priv_reg_coef(5000, schedule) == pytest.approx(0.1)
+    assert priv_reg_coef(9000, schedule) == pytest.approx(0.1)
+
+
+def test_latent_distance_on_hand_built_batch():
+    target = torch.tensor([[3.0, 4.0], [1.0, 1.0]])
+    prediction = torch.tensor([[0.0, 0.0], [1.0, 2.0]])
+    assert latent_distance(target, prediction).item() == pytest.approx((5.0 + 1.0) / 2)
+
+
+def test_priv_reg_loss_is_the_formula_and_only_trains_the_priv_encoder():
+    alg, _ = make_alg()
+    actor = alg.actor
+    obs = torch.randn(9, LAYOUT.num_obs)
+    z_priv = actor.priv_encoder(obs[:, LAYOUT.priv_latent])
+    z_hist = actor.history_encoder(obs[:, LAYOUT.history])
+    expected = torch.sqrt(((z_priv - z_hist) ** 2).sum(dim=1)).mean()
+    loss = alg.priv_reg_loss(obs)
+    assert loss.item() == pytest.approx(expected.item(), rel=1e-6)
+    actor.zero_grad(set_to_none=True)
+    loss.backward()
+    assert all(p.grad is None for p in actor.history_encoder.parameters())
+    assert all(p.grad is not None for p in actor.priv_encoder.parameters())
+
+
+def test_adaptation_update_lowers_latent_gap():
+    alg, env = make_alg()
+    fill_storage(alg, env)
+    obs = alg.storage.observations["policy"].flatten(0, 1)
+    priv_before = [p.clone() for p in alg.actor.priv_encoder.parameters()]
+
+    def gap() -> float:
+        with torch.no_grad():
+            return latent_distance(alg.actor.privileged_latent(obs), alg.actor.history_latent(obs)).item()
+
+    before = gap()
+    losses = [alg.update_adaptation() for _ in range(5)]
+    assert gap() < before
+    assert losses[-1] < losses[0]
+    assert all(torch.equal(a, b) for a, b in zip(priv_before, alg.actor.priv_encoder.parameters()))
+
+
+def test_full_update_with_rsl_rl_storage():
+    alg, env = make_alg(dagger_update_freq=2)
+    estimator_before = [p.clone() for p in alg.actor.estimator.parameters()]
+    head_before = [p.clone() for p in alg.actor.mlp.parameters()]
+    expected = {"value", "surrogate", "entropy", "estimator", "priv_reg", "priv_reg_coef"}
+
+    assert alg.iteration == 0 and alg.actor.use_history_latent  # iteration 0 is a history iteration
+    fill_storage(alg, env)
+    losses = alg.update()
+    assert set(losses) == expected | {"adaptation"}
+    assert all(np.isfinite(v) for v in losses.values())
+    assert losses["priv_reg_coef"] == 0.0
+    assert alg.iteration == 1 and not alg.actor.use_history_latent
+
+    fill_storage(alg, env)
+    losses = alg.update()
+    assert set(losses) == expected
+    assert alg.iteration == 2 and alg.actor.use_history_latent
+    assert any(not torch.equal(a, b) for a, b in zip(estimator_before, alg.actor.estimator.parameters()))
+    assert any(not torch.equal(a, b) for a, b in zip(head_before, alg.actor.mlp.parameters()))
+
+
+def test_roa_coefficient_follows_iteration():
+    alg, _ = make_alg()
+    alg.set_iteration(3500)
+    assert alg.priv_reg_coef() == pytest.approx(0.05)
+
+
+# --- runner ----------------------------------------------------------------------------------------
+def test_runner_schedule_logging_save_and_resume(tmp_path):
+    env = RandomParkourEnv()
+    runner = TeacherRunner(env, train_cfg(dagger_update_freq=2, num_steps_per_env=4), str(tmp_path), "cpu")
+    env.probe = lambda: runner.alg.actor.use_history_latent
+    runner.learn(4)
+    # iterations 0 and 2 roll out with z_hist, 1 and 3 with z_priv (4 steps each)
+    assert env.probed == [True] * 4 + [False] * 4 + [True] * 4 + [False] * 4
+    assert not runner.alg.actor.use_history_latent
+    assert any(name.startswith("events.out.tfevents") for name in os.listdir(tmp_path))
+    assert not [n for n in os.listdir(tmp_path) if n.endswith(".tmp")]
+
+    checkpoint = torch.load(tmp_path / "model_3.pt", weights_only=False)
+    assert {
+        "actor_state_dict",
+        "critic_state_dict",
+        "optimizer_state_dict",
+        "estimator_optimizer_state_dict",
+        "adaptation_optimizer_state_dict",
+        "iter",
+        "infos",
+    } <= set(checkpoint)
+
+    resumed = TeacherRunner(RandomParkourEnv(), train_cfg(2, 4), None, "cpu")
+    resumed.load(str(tmp_path / "model_3.pt"))
+    assert resumed.current_learning_iteration == 3
+    for name in ("optimizer", "estimator_optimizer", "adaptation_optimizer"):
+        saved = getattr(runner.alg, name).state_dict()["state"]
+        loaded = getattr(resumed.alg, name).state_dict()["state"]
+        assert saved.keys() == loaded.keys() and len(saved) > 0
+        for key in saved:
+            assert all(torch.equal(saved[key][k], loaded[key][k]) for k in saved[key])
+    resumed.learn(1)  # resumes at iteration 3 (rsl-rl redoes the saved index): a z_priv iteration
+    assert resumed.alg.iteration == 4
+
+
+# --- export ----------------------------------------------------------------------------------------
+def test_export_matches_act_deploy(tmp_path):
+    actor = make_actor()
+    metadata = {"joint_order": ["FL_hip_joint"], "action_scale": 0.25, "clip_actions": 4.8}
+    paths = export_teacher(actor, tmp_path, metadata)
+    assert set(os.listdir(tmp_path)) == {"teacher.pt", "teacher.onnx", "teacher.json"}
+
+    gen = torch.Generator().manual_seed(1)
+    proprio, history, scandots = (torch.randn(1, n, generator=gen) for n in (50, 500, 132))
+    with torch.no_grad():
+        expected = actor.act_deploy(proprio, history, scandots)
+    assert expected.shape == (1, NUM_ACTIONS)
+
+    scripted = torch.jit.load(str(paths["jit"]))
+    assert torch.allclose(scripted(proprio, history, scandots), expected, atol=1e-5)
+
+    graph = onnx.load(str(paths["onnx"])).graph
+    assert [i.name for i in graph.input] == ["proprio", "history", "scandots"]
+    assert [o.name for o in graph.output] == ["actions"]
+    session = ort.InferenceSession(str(paths["onnx"]), providers=["CPUExecutionProvider"])
+    assert [i.name for i in session.get_inputs()] == ["proprio", "history", "scandots"]
+    feeds = {"proprio": proprio.numpy(), "history": history.numpy(), "scandots": scandots.numpy()}
+    (actions,) = session.run(None, feeds)
+    np.testing.assert_allclose(actions, expected.numpy(), atol=1e-5)
+
+    written = json.loads(paths["metadata"].read_text())
+    assert written["action_scale"] == 0.25 and written["joint_order"] == ["FL_hip_joint"]
+    assert written["inputs"] == {"proprio": [1, 50], "history": [1, 500], "scandots": [1, 132]}
+    assert written["outputs"] == {"actions": [1, 12]}
+
+
+def test_runner_jit_export_uses_deployable_policy(tmp_path):
+    env = RandomParkourEnv()
+    runner = TeacherRunner(env, train_cfg(num_steps_per_env=4), None, "cpu")
+    runner.export_policy_to_jit(str(tmp_path))
+    scripted = torch.jit.load(str(tmp_path / "policy.pt"))
+    inputs = [torch.randn(2, n) for n in (50, 500, 132)]
+    with torch.no_grad():
+        assert torch.allclose(scripted(*inputs), runner.alg.actor.act_deploy(*inputs), atol=1e-5)
