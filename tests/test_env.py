@@ -80,3 +80,17 @@ def test_pushes_come_every_push_interval():
     for _ in range(12):
         env.step(torch.zeros(2, 12))
     assert calls == [5, 10]
+
+
+def test_terminations_fall_flip_timeout_and_all_goals():
+    env = make_env(small_cfg(num_envs=4))
+    env.step(torch.zeros(4, 12))
+    q = env.sim.qpos
+    q[0, 3:7] = torch.tensor([0.6967, 0.7174, 0.0, 0.0])  # rolled by 1.6 rad
+    q[1, 2] = -0.5  # below the terrain (in a pit)
+    env.episode_length_buf[2] = env.max_episode_length
+    env.goal_idx[3] = env.cfg.env.num_goals
+    env.step(torch.zeros(4, 12))
+    assert env.fell_buf.tolist() == [True, True, False, False]
+    assert env.time_out_buf.tolist() == [False, False, True, True]  # both bootstrap as time-outs
+    assert (env.episode_length_buf == 0).all()
