@@ -11,8 +11,7 @@ instead of the defaults (per-world tile slots; PD inside MuJoCo as position actu
 
 import argparse
 import json
-import os
-import subprocess
+import sys
 import time
 
 import numpy as np
@@ -27,18 +26,8 @@ from legged_gym.sim.randomization import DomainRandCfg
 from legged_gym.sim.scene import JOINTS, Go2Scene
 from legged_gym.utils.cli import default_device
 
-RESULTS = os.path.join(os.path.dirname(__file__), "results")
-
-
-def commit() -> str:
-    try:
-        return subprocess.check_output(["git", "rev-parse", "--short", "HEAD"], text=True).strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
-def device_name(device: str) -> str:
-    return torch.cuda.get_device_name(torch.device(device)) if device.startswith("cuda") else "cpu"
+sys.path.insert(0, __file__.rsplit("/", 1)[0])
+from common import commit, device_name, write_result  # noqa: E402
 
 
 def shared_layout_sim(tiles, num_envs, device, sim_cfg):
@@ -145,11 +134,7 @@ def main():
             f"--{k} {v}" for k, v in vars(args).items() if v not in ("", None)),
     }
     print(json.dumps(result, indent=2))
-    os.makedirs(RESULTS, exist_ok=True)
-    dev = "cpu" if args.device == "cpu" else result["device"].replace(" ", "_")
-    name = f"sim_{dev}_{n}_{args.layout}_{args.control}{('_' + args.tag) if args.tag else ''}.json"
-    with open(os.path.join(RESULTS, name), "w") as f:
-        json.dump(result, f, indent=2)
+    write_result("sim", result, f"_{args.layout}_{args.control}{('_' + args.tag) if args.tag else ''}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,31 @@
+"""What every benchmark records: the card, the commit, where results go."""
+
+import json
+import os
+import subprocess
+
+import torch
+
+RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+
+
+def commit() -> str:
+    try:
+        return subprocess.check_output(["git", "rev-parse", "--short", "HEAD"], text=True,
+                                       cwd=os.path.dirname(RESULTS)).strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def device_name(device: str) -> str:
+    return torch.cuda.get_device_name(torch.device(device)) if device.startswith("cuda") else "cpu"
+
+
+def write_result(prefix: str, result: dict, suffix: str = "") -> str:
+    """benchmarks/results/<prefix>_<card>_<num_envs><suffix>.json"""
+    os.makedirs(RESULTS, exist_ok=True)
+    card = result["device"].replace(" ", "_")
+    path = os.path.join(RESULTS, f"{prefix}_{card}_{result['num_envs']}{suffix}.json")
+    with open(path, "w") as f:
+        json.dump(result, f, indent=2, default=str)
+    return path
