@@ -14,7 +14,8 @@ class CheckpointError(FileNotFoundError):
     pass
 
 
-def new_run_dir(experiment: str, run_name: str = "", root: str = LOG_ROOT) -> str:
+def new_run_dir(experiment: str, run_name: str = "", root: str | None = None) -> str:
+    root = LOG_ROOT if root is None else root
     stamp = datetime.now().strftime("%b%d_%H-%M-%S")
     return os.path.join(root, experiment, stamp + (f"_{run_name}" if run_name else ""))
 
@@ -32,8 +33,9 @@ def checkpoint_iterations(run_dir: str) -> list:
     return sorted(int(m.group(1)) for f in os.listdir(run_dir) if (m := _MODEL_RE.match(f)))
 
 
-def resolve_checkpoint(experiment: str, load_run=None, checkpoint=None, root: str = LOG_ROOT) -> str:
+def resolve_checkpoint(experiment: str, load_run=None, checkpoint=None, root: str | None = None) -> str:
     """Path of model_N.pt: run `load_run` (default latest, or a path), iteration `checkpoint` (default last)."""
+    root = LOG_ROOT if root is None else root
     if load_run is not None and os.path.isfile(str(load_run)):
         return str(load_run)
     exp_dir = os.path.join(root, experiment)

@@ -1,0 +1,50 @@
+"""train.py end to end on the CPU: logs, checkpoints, resume, clear errors."""
+
+import glob
+import os
+
+import pytest
+import torch
+
+from legged_gym.scripts import train as train_script
+from legged_gym.utils import checkpoints
+
+
+@pytest.fixture(scope="module")
+def log_root(tmp_path_factory):
+    root = str(tmp_path_factory.mktemp("logs"))
+    mp = pytest.MonkeyPatch()
+    mp.setattr(checkpoints, "LOG_ROOT", root)
+    yield root
+    mp.undo()
+
+
+ARGS = ["--task", "go2_parkour_teacher", "--num_envs", "8", "--device", "cpu", "--headless",
+        "--experiment_name", "t"]
+
+
+def test_train_then_resume_continues_count_and_optimizers(log_root):
+    first = train_script.train(train_script.cli.train_parser().parse_args(ARGS + ["--max_iterations", "2"]))
+    assert glob.glob(os.path.join(first, "events.out.tfevents.*"))
+    assert os.path.isfile(os.path.join(first, "config.json"))
+    assert checkpoints.checkpoint_iterations(first) == [0, 1]
+    saved = torch.load(os.path.join(first, "model_1.pt"), weights_only=False)
+    assert saved["iter"] == 1 and saved["optimizer_state_dict"]["state"]
+    assert "estimator_optimizer_state_dict" in saved and "adaptation_optimizer_state_dict" in saved
+
+    second = train_script.train(train_script.cli.train_parser().parse_args(
+        ARGS + ["--max_iterations", "2", "--resume"]))
+    assert checkpoints.checkpoint_iterations(second) == [3]  # iterations 2 and 3; the last is saved
+    resumed = torch.load(os.path.join(second, "model_3.pt"), weights_only=False)
+    step_before = saved["optimizer_state_dict"]["state"][0]["step"]
+    assert resumed["optimizer_state_dict"]["state"][0]["step"] > step_before
+    assert not glob.glob(os.path.join(second, "*.tmp"))
+
+
+def test_missing_checkpoint_and_bad_flags_are_clear_errors(log_root):
+    with pytest.raises(SystemExit, match="run 'nope' not found"):
+        train_script.main(ARGS + ["--resume", "--load_run", "nope"])
+    with pytest.raises(SystemExit, match="unknown task 'nope'"):
+        train_script.main(["--task", "nope", "--device", "cpu"])
+    with pytest.raises(SystemExit):
+        train_script.main(ARGS + ["--num_envs", "0"])
