@@ -5,7 +5,7 @@
 set -uo pipefail
 dev=${1:-cuda:0}
 out=${OUT:-}
-run() { echo "+ $*"; "$@" 2>&1 | grep -v '^Module' | tail -25; [ -n "$out" ] && cp benchmarks/results/*.json "$out"/ 2>/dev/null; }
+run() { echo "+ $*"; "$@" 2>&1 | grep -v '^Module' | tail -25; [ -n "$out" ] && cp benchmarks/results/*NVIDIA*.json "$out"/ 2>/dev/null; }
 run python benchmarks/bench_sim.py --device "$dev" --num_envs 4096
 run python benchmarks/bench_sim.py --device "$dev" --num_envs 4096 --control torch
 run python benchmarks/bench_sim.py --device "$dev" --num_envs 16384
