@@ -1,0 +1,222 @@
+"""Depth images of the ego and exo cameras of every world, rendered by MuJoCo Warp's ray tracer, processed
+as the baseline (Extreme Parkour) processes its RealSense images, and delivered at 10 Hz with 20 ms latency.
+
+Why one render context for both cameras: MuJoCo Warp renders all active cameras of all worlds in
+one kernel launch over (world, ray), so a second context would only double the launches and the BVH.
+
+Conventions (checked in tests/test_sensors.py):
+- MuJoCo Warp writes PLANAR depth (the hit distance projected on the optical axis, i.e. the camera-z
+  depth a RealSense reports), so a wall facing the camera reads one value across the image.
+- A ray that hits nothing (beyond the model's zfar, or sky) is written as 0.0; it is read as far
+  (D_max) here, as a RealSense's invalid pixels beyond range are clipped to far by the baseline.
+- Image row 0 is the top of the image, column 0 its left (MuJoCo camera x right, y up).
+
+Processing (`process_depth`): raw (60, 106) → misses to D_max → clip [D_min, D_max] = [0, 3] m → crop
+rows [:-2], columns [4:-4] (58 × 98) → bicubic resize to 58 × 87 (H × W) → clip again (bicubic
+overshoots) → D' = (D − D_min)/(D_max − D_min) − 0.5 ∈ [−0.5, 0.5].
+"""
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import mujoco_warp as mjw
+import torch
+import torch.nn.functional as F
+import warp as wp
+
+from legged_gym.sensors.dropout import RemoteDropout
+
+
+@dataclass
+class DepthCameraCfg:
+    width: int = 106
+    height: int = 60
+    hfov_deg: float = 87.0  # D435i depth; the model's fovy must match: 2·atan(tan(hfov/2)·H/W) = 56.4849°
+    d_min: float = 0.0  # m
+    d_max: float = 3.0  # m (the multi-view paper; Extreme Parkour used 2 m)
+    crop: tuple = (0, 2, 4, 4)  # rows off the top, bottom; columns off the left, right ([:-2, 4:-4])
+    resize: tuple = (58, 87)  # (H, W) after the crop
+    interpolation: str = "bicubic"  # torch F.interpolate mode: "bicubic" (baseline) or "bilinear"
+    enabled_geom_groups: tuple = (0, 1, 2)
+
+    @property
+    def fovy_deg(self) -> float:
+        return math.degrees(2.0 * math.atan(math.tan(math.radians(self.hfov_deg) / 2.0) * self.height / self.width))
+
+
+def metric_depth(raw: torch.Tensor, cfg: DepthCameraCfg) -> torch.Tensor:
+    """Raw planar depth (…, H, W), 0 = miss → metres clipped to [d_min, d_max], misses at d_max."""
+    far = torch.full_like(raw, cfg.d_max)
+    return torch.where(raw > 0.0, raw, far).clamp(cfg.d_min, cfg.d_max)
+
+
+def process_depth(raw: torch.Tensor, cfg: DepthCameraCfg) -> torch.Tensor:
+    """Raw planar depth (N, S, H, W) → network input (N, S, *cfg.resize) in [−0.5, 0.5]."""
+    top, bottom, left, right = cfg.crop
+    h, w = raw.shape[-2:]
+    d = metric_depth(raw, cfg)[..., top:h - bottom, left:w - right]
+    d = F.interpolate(d, size=tuple(cfg.resize), mode=cfg.interpolation, align_corners=False)
+    d = d.clamp(cfg.d_min, cfg.d_max)
+    return (d - cfg.d_min) / (cfg.d_max - cfg.d_min) - 0.5
+
+
+class DepthSensor:
+    """Renders the cameras `camera_ids` (e.g. [ego, exo]) of all worlds of `sim` into one buffer.
+
+    `raw` is a zero-copy torch view (N, S, H, W) of the render context's depth output (planar metres,
+    0 = miss), valid after `render_raw()` / `render()`.
+
+    With `refresh_kinematics` (default) each render first recomputes the bodies, geoms and cameras from
+    the current qpos and camera fields (`mjw.kinematics` + `mjw.camlight`): after `sim.step()` MuJoCo
+    Warp's poses are those of the last substep's start, and after a reset or a camera resample they
+    would be stale until the next step. This also refreshes `sim.xpos` etc. to the current qpos, which
+    the next `sim.step()` recomputes identically, so the physics is unaffected.
+    On CUDA the refresh + BVH refit + render are captured once as a graph.
+    """
+
+    def __init__(self, sim, mjm: mujoco.MjModel, camera_ids, cfg: DepthCameraCfg | None = None,
+                 refresh_kinematics: bool = True, use_cuda_graph: bool = True):
+        cfg = DepthCameraCfg() if cfg is None else cfg
+        self.sim, self.cfg = sim, cfg
+        self.camera_ids = [int(c) for c in camera_ids]
+        self.refresh_kinematics = refresh_kinematics
+        for cam in self.camera_ids:
+            fovy = float(mjm.cam_fovy[cam])
+            if abs(fovy - cfg.fovy_deg) > 1e-3:
+                name = mujoco.mj_id2name(mjm, mujoco.mjtObj.mjOBJ_CAMERA, cam)
+                raise ValueError(f"camera {name!r} has fovy {fovy}°, {cfg.hfov_deg}° hFOV at "
+                                 f"{cfg.width}×{cfg.height} needs {cfg.fovy_deg:.4f}°")
+        n, s = sim.num_worlds, len(self.camera_ids)
+        with wp.ScopedDevice(sim.wp_device):
+            self.rc = mjw.create_render_context(
+                mjm, n, cam_res=(cfg.width, cfg.height), render_rgb=False, render_depth=True,
+                use_textures=False, cam_active=self.camera_ids, enabled_geom_groups=list(cfg.enabled_geom_groups),
+            )
+        pixels = cfg.width * cfg.height
+        adr = [int(a) for a in self.rc.depth_adr.numpy()]
+        if adr != [i * pixels for i in range(s)]:
+            raise RuntimeError(f"unexpected depth layout {adr}")
+        self.raw = wp.to_torch(self.rc.depth_data).view(n, s, cfg.height, cfg.width)
+        self._graph = None
+        if sim.wp_device.is_cuda and use_cuda_graph:
+            self._launch()  # builds the render megakernel and loads every module before capture
+            wp.synchronize_device(sim.wp_device)
+            with wp.ScopedDevice(sim.wp_device), wp.ScopedCapture() as capture:
+                self._launch()
+            self._graph = capture.graph
+
+    def _launch(self):
+        m, d = self.sim.m, self.sim.d
+        if self.refresh_kinematics:
+            mjw.kinematics(m, d)
+            mjw.camlight(m, d)
+        mjw.refit_bvh(m, d, self.rc)
+        mjw.render(m, d, self.rc)
+
+    def render_raw(self) -> torch.Tensor:
+        """Render every world; returns `raw` (N, S, H, W), planar metres, 0 = miss (a view, not a copy)."""
+        with self.sim.on_torch_stream():
+            if self._graph is not None:
+                wp.capture_launch(self._graph)
+            else:
+                self._launch()
+        return self.raw
+
+    def render(self) -> torch.Tensor:
+        """Render and process: (N, S, *cfg.resize) float in [−0.5, 0.5] (a new tensor)."""
+        return process_depth(self.render_raw(), self.cfg)
+
+
+class DelayedFrameBuffer:
+    """Sample-and-hold with delivery delay, independent of rendering (testable with synthetic frames).
+
+    A frame is rendered at every control step k with k % update_interval == 0 and reaches the policy
+    `delay` control steps later; it is then held until the next one arrives. With update_interval 5 at
+    50 Hz control and delay 1: 10 Hz frames, 20 ms visual latency, the frame of step k is seen at steps
+    k+1 … k+5. `step` is the global control-step counter (all worlds render together, because one
+    render launch covers every world).
+
+    Episode start (masked `reset`): the world's buffer is emptied (`valid` False, frames read
+    `fill_value`) and filled with the first frame it gets, delivered at once (the baseline fills its
+    buffer with copies of the first frame), so a new episode never sees the previous episode's images.
+
+    `step()` returns the delivery buffer itself, updated in place (clone it to keep a copy).
+    """
+
+    def __init__(self, num_worlds: int, frame_shape, update_interval: int = 5, delay: int = 1, device="cpu",
+                 dtype=torch.float32, fill_value: float = 0.0):
+        if not 0 <= delay <= update_interval:
+            raise ValueError(f"delay must lie in [0, update_interval = {update_interval}], got {delay}")
+        self.update_interval, self.delay, self.fill_value = update_interval, delay, fill_value
+        shape = (num_worlds, *frame_shape)
+        self.delivered = torch.full(shape, fill_value, dtype=dtype, device=device)
+        self.pending = torch.full(shape, fill_value, dtype=dtype, device=device)
+        self.valid = torch.zeros(num_worlds, dtype=torch.bool, device=device)
+        self._release = None  # control step at which `pending` is delivered (host int: all worlds alike)
+        self._bcast = (num_worlds,) + (1,) * len(frame_shape)
+
+    def is_frame_step(self, step: int) -> bool:
+        return step % self.update_interval == 0
+
+    def _deliver_pending(self, step: int):
+        if self._release is not None and step >= self._release:
+            self.delivered.copy_(self.pending)
+            self._release = None
+
+    def step(self, step: int, frame: torch.Tensor | None = None) -> torch.Tensor:
+        """Advance to control step `step`; `frame` (N, …) is the frame rendered at this step (frame steps only)."""
+        if (frame is not None) != self.is_frame_step(step):
+            raise ValueError(f"a frame is rendered exactly at the steps k % {self.update_interval} == 0 (step {step})")
+        self._deliver_pending(step)
+        if frame is not None:
+            first = (~self.valid).view(self._bcast)
+            self.delivered.copy_(torch.where(first, frame, self.delivered))
+            self.valid.fill_(True)
+            self.pending.copy_(frame)
+            self._release = step + self.delay
+            self._deliver_pending(step)
+        return self.delivered
+
+    def reset(self, mask: torch.Tensor):
+        m = mask.view(self._bcast)
+        fill = torch.full_like(self.delivered, self.fill_value)
+        self.delivered.copy_(torch.where(m, fill, self.delivered))
+        self.valid.copy_(self.valid & ~mask)
+
+
+class DepthPipeline:
+    """One control step of the student's vision: perturb the cameras, render, drop out, delay.
+
+    Per frame step (k % update_interval == 0): exo pose resample ("frame" mode) → render both cameras
+    → dropout step (b_t) → zero the dropped exo stream → into the delay buffers. Every step returns the
+    delivered (images (N, S, 58, 87), b_t (N, 1)); the flag travels with its frame through the latency.
+    `reset(mask)` starts new episodes: camera perturbations, dropout and buffers of the masked worlds.
+    """
+
+    def __init__(self, sensor: DepthSensor, update_interval: int = 5, delay: int = 1, exo_pose=None,
+                 ego_pitch=None, dropout=None, exo_stream: int = 1):
+        self.sensor, self.exo_pose, self.ego_pitch, self.dropout = sensor, exo_pose, ego_pitch, dropout
+        self.exo_stream = exo_stream
+        n, s = sensor.sim.num_worlds, len(sensor.camera_ids)
+        dev = sensor.sim.device
+        self.images = DelayedFrameBuffer(n, (s, *sensor.cfg.resize), update_interval, delay, dev)
+        self.flags = DelayedFrameBuffer(n, (1,), update_interval, delay, dev)
+        self._all_available = torch.ones(n, dtype=torch.bool, device=dev)
+
+    def reset(self, mask: torch.Tensor):
+        for part in (self.exo_pose, self.ego_pitch, self.dropout):
+            if part is not None:
+                part.reset(mask)
+        self.images.reset(mask)
+        self.flags.reset(mask)
+
+    def step(self, step: int):
+        frame = flag = None
+        if self.images.is_frame_step(step):
+            if self.exo_pose is not None:
+                self.exo_pose.on_frame()
+            frame = self.sensor.render()
+            available = self.dropout.step() if self.dropout is not None else self._all_available
+            frame, flag = RemoteDropout.apply(frame, available, self.exo_stream)
+        return self.images.step(step, frame), self.flags.step(step, flag)
