@@ -1,0 +1,200 @@
+"""Per-episode evaluation records, accumulated on the device without a host sync per step.
+
+`EpisodeRecorder.step(...)` is called once per control step with the env's tensors. It keeps per-env
+running sums of the current episode and, when an env's episode ends (`done`), writes that episode
+into preallocated device buffers at a slot computed with a cumulative sum (no boolean indexing, so
+no host sync). `finish()` copies everything to the host once and returns an `EpisodeSet`.
+
+What belongs to which episode: every tensor fed at a step describes that step, before the env's
+reset. At a `done` step the reward, goal index, edge contacts and connection state therefore belong
+to the episode that ends there. The terrain type is latched at each episode's first step, so it does
+not matter whether the caller passes the old or the new tile's type at a `done` step.
+
+Episodes still running when `finish()` is called (unfinished at the evaluation horizon, 1500
+steps in the paper) are left out of everything: their reward, goals, edge contacts and their
+disconnection spells, including spells that completed before the horizon.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from terrain import NUM_GOALS, TerrainType
+
+NUM_FEET = 4
+# Terrain types are stored by value (TerrainType.PARKOUR = 15, ...), so tables are indexed by value.
+_TYPE_SLOTS = max(int(t) for t in TerrainType) + 1
+
+
+@dataclass
+class EpisodeSet:
+    """Finished episodes of one evaluation, as host numpy arrays.
+
+    Per finished episode (length E, in the order the episodes ended, ties by env index):
+      reward_sum           summed per-step reward as fed (the env's dt-scaled, clipped reward)
+      failed               ended by a failure termination (fall / flip)
+      goal_index           index of the current goal at the last step: goals reached, 0..num_goals
+      terrain_type         TerrainType value of the episode's tile
+      length_steps         control steps in the episode
+      time_since_change    seconds since the remote stream's last connection change (or since the
+                           episode's start if it never changed), read at the episode's last step:
+                           the reference code's ADT quantity
+    Per completed disconnection spell of a finished episode (length S):
+      spell_duration       seconds the remote stream stayed disconnected; a spell still open at the
+                           episode's end is cut there and counts up to that end
+      spell_terrain        TerrainType value of the episode the spell belongs to
+    Per env-step of the finished episodes:
+      edge_step_hist       (type slots, NUM_FEET + 1): edge_step_hist[t, k] = number of env-steps on
+                           terrain type value t with k feet in contact on an edge cell
+    num_unfinished         episodes still running at the end (left out of all the above)
+    """
+
+    reward_sum: np.ndarray
+    failed: np.ndarray
+    goal_index: np.ndarray
+    terrain_type: np.ndarray
+    length_steps: np.ndarray
+    time_since_change: np.ndarray
+    spell_duration: np.ndarray
+    spell_terrain: np.ndarray
+    edge_step_hist: np.ndarray
+    num_unfinished: int
+    dt: float
+    num_goals: int = NUM_GOALS
+
+    @property
+    def num_episodes(self) -> int:
+        return int(self.reward_sum.shape[0])
+
+    def subset(self, terrain_type: int) -> "EpisodeSet":
+        """The episodes, spells and env-steps of one terrain type (`num_unfinished` is not split: 0)."""
+        t = int(terrain_type)
+        ep, sp = self.terrain_type == t, self.spell_terrain == t
+        hist = np.zeros_like(self.edge_step_hist)
+        hist[t] = self.edge_step_hist[t]
+        return EpisodeSet(
+            reward_sum=self.reward_sum[ep], failed=self.failed[ep], goal_index=self.goal_index[ep],
+            terrain_type=self.terrain_type[ep], length_steps=self.length_steps[ep],
+            time_since_change=self.time_since_change[ep], spell_duration=self.spell_duration[sp],
+            spell_terrain=self.spell_terrain[sp], edge_step_hist=hist, num_unfinished=0,
+            dt=self.dt, num_goals=self.num_goals,
+        )
+
+
+class _Buffer:
+    """Preallocated device columns plus one spare slot that absorbs the writes of non-ending rows."""
+
+    def __init__(self, capacity: int, device, **dtypes):
+        self.capacity = capacity
+        self.columns = {k: torch.zeros(capacity + 1, dtype=d, device=device) for k, d in dtypes.items()}
+        self.count = torch.zeros((), dtype=torch.long, device=device)
+
+    def append(self, mask: torch.Tensor, **values: torch.Tensor):
+        """Append the rows where `mask` holds, in env order; rows past the capacity are dropped
+        (into the spare slot) and reported by `finish`."""
+        slot = self.count + torch.cumsum(mask.long(), 0) - 1
+        slot = torch.where(mask, slot.clamp(max=self.capacity), torch.full_like(slot, self.capacity))
+        for name, value in values.items():
+            self.columns[name].index_copy_(0, slot, value.to(self.columns[name].dtype))
+        self.count += mask.sum()
+
+    def finish(self, what: str) -> dict:
+        n = int(self.count)
+        if n > self.capacity:
+            raise OverflowError(f"{n} {what} ended but the recorder holds {self.capacity}: raise `capacity`")
+        return {k: v[:n].cpu().numpy() for k, v in self.columns.items()}
+
+
+class EpisodeRecorder:
+    """Accumulates an evaluation's finished episodes on the device; see the module docstring.
+
+    capacity: most finished episodes (and, separately, most disconnection spells) kept; the default,
+    64 per env, covers 1500 steps unless episodes end on average within 23 steps. An overflow is
+    detected in `finish()` (OverflowError), never silently truncated.
+    """
+
+    def __init__(self, num_envs: int, dt: float, device="cpu", capacity: int | None = None,
+                 num_goals: int = NUM_GOALS):
+        self.num_envs, self.dt, self.num_goals = num_envs, float(dt), num_goals
+        self.device = torch.device(device)
+        capacity = 64 * num_envs if capacity is None else capacity
+        n, dev = num_envs, self.device
+        zl = lambda: torch.zeros(n, dtype=torch.long, device=dev)  # noqa: E731
+        self._reward = torch.zeros(n, dtype=torch.float64, device=dev)
+        self._length, self._terrain, self._serial = zl(), zl(), zl()
+        self._spell_len, self._since_change = zl(), zl()
+        self._prev_connected = torch.ones(n, dtype=torch.bool, device=dev)
+        self._fresh = torch.ones(n, dtype=torch.bool, device=dev)  # next step starts an episode
+        self._edge_hist = torch.zeros(n, NUM_FEET + 1, dtype=torch.long, device=dev)
+        self._type_hist = torch.zeros(_TYPE_SLOTS, NUM_FEET + 1, dtype=torch.long, device=dev)
+        self._env_ids = torch.arange(n, device=dev)
+        self._episodes = _Buffer(capacity, dev, reward_sum=torch.float64, failed=torch.bool,
+                                 goal_index=torch.long, terrain_type=torch.long, length_steps=torch.long,
+                                 since_change=torch.long)
+        self._spells = _Buffer(capacity, dev, steps=torch.long, terrain=torch.long, env=torch.long,
+                               serial=torch.long)
+
+    @torch.no_grad()
+    def step(self, reward, done, failed, goal_index, feet_on_edge_contact, connected, terrain_type):
+        """Feed one control step; all arguments are (num_envs,) tensors on the recorder's device.
+
+        reward: float, the step's reward; done: bool, the episode ends at this step; failed: bool,
+        fall/flip termination (read only where done); goal_index: long, current goal index before
+        the reset; feet_on_edge_contact: int, feet in contact on an edge cell (clamped to 0..4);
+        connected: bool, remote stream available (all True without a remote camera);
+        terrain_type: int, TerrainType value of the env's tile.
+        """
+        done, connected, fresh = done.bool(), connected.bool(), self._fresh
+        self._terrain = torch.where(fresh, terrain_type.long(), self._terrain)
+        self._reward += reward.double()
+        self._length += 1
+        edge = feet_on_edge_contact.long().clamp(0, NUM_FEET)
+        self._edge_hist[self._env_ids, edge] += 1
+
+        # Time since the last connection change, counted in steps including this one.
+        changed = (connected != self._prev_connected) & ~fresh
+        self._since_change = torch.where(changed | fresh, torch.ones_like(self._since_change),
+                                         self._since_change + 1)
+        self._prev_connected = connected.clone()
+
+        # Disconnection spells: a spell ends when the stream is back, or is cut by the episode's end.
+        self._spell_len += (~connected).long()
+        spell_ends = (self._spell_len > 0) & (connected | done)
+        self._spells.append(spell_ends, steps=self._spell_len, terrain=self._terrain, env=self._env_ids,
+                            serial=self._serial)
+        self._spell_len = torch.where(spell_ends, torch.zeros_like(self._spell_len), self._spell_len)
+
+        self._episodes.append(done, reward_sum=self._reward, failed=failed.bool() & done,
+                              goal_index=goal_index.long().clamp(0, self.num_goals),
+                              terrain_type=self._terrain, length_steps=self._length,
+                              since_change=self._since_change)
+        self._type_hist.index_add_(0, self._terrain, self._edge_hist * done.long().unsqueeze(1))
+        self._close(done)
+
+    def _close(self, done):
+        """Clear the running sums of the envs whose episode ended; their next step starts a new one."""
+        keep = ~done
+        self._reward = self._reward * keep
+        self._length = self._length * keep
+        self._spell_len = self._spell_len * keep
+        self._edge_hist = self._edge_hist * keep.long().unsqueeze(1)
+        self._serial = self._serial + done.long()
+        self._fresh = done.clone()
+
+    def finish(self) -> EpisodeSet:
+        """Copy the finished episodes to the host (the one sync); unfinished episodes are left out."""
+        ep = self._episodes.finish("episodes")
+        sp = self._spells.finish("disconnection spells")
+        # A spell belongs to a finished episode iff that env's episode counter moved past it.
+        serial_now = self._serial.cpu().numpy()
+        kept = sp["serial"] < serial_now[sp["env"]]
+        return EpisodeSet(
+            reward_sum=ep["reward_sum"], failed=ep["failed"], goal_index=ep["goal_index"],
+            terrain_type=ep["terrain_type"], length_steps=ep["length_steps"],
+            time_since_change=ep["since_change"] * self.dt,
+            spell_duration=sp["steps"][kept] * self.dt, spell_terrain=sp["terrain"][kept],
+            edge_step_hist=self._type_hist.cpu().numpy(),
+            num_unfinished=int((self._length > 0).sum()), dt=self.dt, num_goals=self.num_goals,
+        )
+

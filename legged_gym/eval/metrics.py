@@ -1,0 +1,130 @@
+"""The paper's evaluation metrics, as pure functions of an `EpisodeSet`.
+
+Every metric returns (mean, std). Standard deviations are population ones (ddof = 0): over
+finished episodes for AER, TSR, MXD and the ADT reference quantity, over env-steps for MEV, over
+disconnection spells for ADT. With nothing to average (no finished episode, no spell) both are NaN,
+never 0, so an empty evaluation cannot pass for a perfect or a failed one.
+
+Only finished episodes enter (see `episodes.py`): an episode still running at the evaluation's
+horizon (1500 steps) is left out of every metric.
+"""
+
+import numpy as np
+
+from legged_gym.eval.episodes import EpisodeSet
+from terrain import TerrainType
+
+# The four evaluation terrains (the paper's hurdles, steps, gaps and parkours), in the paper's order.
+EVAL_TERRAINS = (TerrainType.HURDLE, TerrainType.STEP, TerrainType.GAP, TerrainType.PARKOUR)
+METRICS = ("AER", "TSR", "TSR_goal", "MXD", "MEV", "ADT", "ADT_reference")
+
+
+def _mean_std(x: np.ndarray) -> tuple[float, float]:
+    if x.size == 0:
+        return float("nan"), float("nan")
+    x = np.asarray(x, dtype=np.float64)
+    return float(x.mean()), float(x.std())
+
+
+def aer(ep: EpisodeSet) -> tuple[float, float]:
+    """Average episode reward: mean over finished episodes of the episode's summed reward.
+
+    The sum is of the per-step reward as recorded, i.e. the env's total reward, already scaled by
+    dt and clipped (only-positive) as in training. No finished episode → NaN.
+    """
+    return _mean_std(ep.reward_sum)
+
+
+def tsr(ep: EpisodeSet) -> tuple[float, float]:
+    """Traversal success rate, in %: share of finished episodes not ended by a failure termination.
+
+    Failure = fall / flip. An episode ended by the time-out (including a robot standing still until
+    it) or by reaching the last goal is a success; std is that of the 0/100 success indicator.
+    No finished episode → NaN.
+    """
+    return _mean_std(100.0 * ~ep.failed)
+
+
+def tsr_goal(ep: EpisodeSet) -> tuple[float, float]:
+    """Stricter success rate, in %: share of finished episodes that reached every waypoint
+    (goal index = num_goals, i.e. all 8 goals of the tile, the last one included) without failing.
+
+    A robot that times out before the last goal is a TSR success but not a TSR_goal one.
+    No finished episode → NaN.
+    """
+    return _mean_std(100.0 * ((ep.goal_index >= ep.num_goals) & ~ep.failed))
+
+
+def mxd(ep: EpisodeSet) -> tuple[float, float]:
+    """Mean x-displacement, normalised to [0, 1]: mean over finished episodes of
+    min(g, num_goals − 1) / (num_goals − 1), g = goals reached (the goal index at the last step).
+
+    With 8 goals per tile (goal 0 at the end of the start platform, 6 obstacle goals, a final
+    goal) this is the reference's `cur_goal_idx / 7`, clamped so that reaching all 8 goals also
+    gives 1: MXD = 1 once goals 0..6 are reached. A fall after 3 goals gives 3/7, whatever the
+    termination. No finished episode → NaN.
+    """
+    top = ep.num_goals - 1
+    return _mean_std(np.minimum(ep.goal_index, top) / top)
+
+
+def mev(ep: EpisodeSet) -> tuple[float, float]:
+    """Mean edge violation: mean over the env-steps of finished episodes of the number of feet in
+    contact on an edge cell (0..4 per step; a foot on an edge counts once per step it is there).
+
+    Computed exactly from the per-step histogram. No env-step → NaN.
+    """
+    counts = ep.edge_step_hist.sum(axis=0).astype(np.float64)
+    n = counts.sum()
+    if n == 0:
+        return float("nan"), float("nan")
+    k = np.arange(counts.size)
+    mean = float((k * counts).sum() / n)
+    return mean, float(np.sqrt((counts * (k - mean) ** 2).sum() / n))
+
+
+def adt(ep: EpisodeSet) -> tuple[float, float]:
+    """Average disconnection time, in s: mean length of the remote camera's disconnection spells.
+
+    A spell is a maximal run of disconnected steps within one episode, length = steps · dt. A spell
+    still open when its episode ends is cut there and counts up to that end; spells of unfinished
+    episodes are left out. Under full disconnect the one spell per episode is the whole episode.
+    No spell (no remote camera, or no dropout) → NaN.
+    """
+    return _mean_std(ep.spell_duration)
+
+
+def adt_reference(ep: EpisodeSet) -> tuple[float, float]:
+    """The reference code's "ADT" quantity, in s (labelled as such; not the paper's definition):
+    mean over finished episodes of the time since the remote stream's last connection change,
+    read at the episode's end. The last spell may be connected or disconnected; without any change
+    it is the episode's length (so without dropout this is the mean episode length).
+    No finished episode → NaN.
+    """
+    return _mean_std(ep.time_since_change)
+
+
+_FUNCTIONS = {"AER": aer, "TSR": tsr, "TSR_goal": tsr_goal, "MXD": mxd, "MEV": mev, "ADT": adt,
+              "ADT_reference": adt_reference}
+
+
+def _block(ep: EpisodeSet) -> dict:
+    block = {name: dict(zip(("mean", "std"), fn(ep))) for name, fn in _FUNCTIONS.items()}
+    block.update(num_episodes=ep.num_episodes, num_spells=int(ep.spell_duration.size),
+                 num_env_steps=int(ep.edge_step_hist.sum()))
+    return block
+
+
+def summarize(ep: EpisodeSet) -> dict:
+    """All metrics, overall and per evaluation terrain.
+
+    Returns {"overall": block, "per_terrain": {"hurdle": block, "step": ..., "gap": ..., "parkour": ...},
+    "num_unfinished": int, "dt": float}, block = {metric: {"mean", "std"} for metric in METRICS}
+    plus "num_episodes", "num_spells", "num_env_steps". Values are floats, NaN where undefined.
+    """
+    return {
+        "overall": _block(ep),
+        "per_terrain": {t.name.lower(): _block(ep.subset(t)) for t in EVAL_TERRAINS},
+        "num_unfinished": ep.num_unfinished,
+        "dt": ep.dt,
+    }

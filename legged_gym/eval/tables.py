@@ -1,0 +1,251 @@
+"""Result tables: the paper's "Comparison of vision configurations" and the R_s cross-evaluation grid.
+
+Inputs are `metrics.summarize(...)` dicts; the "overall" block is what the tables show (the JSON
+keeps the whole summary, per terrain included). Every file carries a header dict with at least
+the card, the checkpoints (with their training budgets) and the command that produced it.
+NaN (undefined metric) is written as null in JSON, empty in CSV and "—" in Markdown; a row or cell
+that was not evaluated is written the same way.
+"""
+
+import csv
+import json
+import math
+import os
+from dataclasses import dataclass
+
+REQUIRED_HEADER_KEYS = ("card", "checkpoints", "command")
+MISSING = "—"
+
+
+@dataclass(frozen=True)
+class ComparisonRow:
+    key: str  # results key
+    model: str  # the paper's "Model" label
+    rd_val: str  # the paper's "RD (val.)" mark: "" (no dropout), "✓" (random dropout), "✓*" (full)
+    policy: str  # which trained policy: baseline, remote_only, combined, combined_rd
+    dropout: str  # evaluation dropout mode of legged_gym.sensors.dropout: off, random, full
+
+
+_BASELINE = "Baseline (Onboard-only vision)"
+_REMOTE = "Remote-only vision"
+_COMBINED = "Combined vision"
+_COMBINED_RD = "Combined vision (RD during learning)"
+
+COMPARISON_ROWS = (
+    ComparisonRow("baseline", _BASELINE, "", "baseline", "off"),
+    ComparisonRow("remote_only", _REMOTE, "", "remote_only", "off"),
+    ComparisonRow("remote_only_rd", _REMOTE, "✓", "remote_only", "random"),
+    ComparisonRow("combined", _COMBINED, "", "combined", "off"),
+    ComparisonRow("combined_rd", _COMBINED, "✓", "combined", "random"),
+    ComparisonRow("combined_full", _COMBINED, "✓*", "combined", "full"),
+    ComparisonRow("combined_rdtrain", _COMBINED_RD, "", "combined_rd", "off"),
+    ComparisonRow("combined_rdtrain_rd", _COMBINED_RD, "✓", "combined_rd", "random"),
+    ComparisonRow("combined_rdtrain_full", _COMBINED_RD, "✓*", "combined_rd", "full"),
+)
+# (metric, the paper's column label); preceded by "Model" and "RD (val.)".
+COMPARISON_COLUMNS = (("AER", "AER (↑)"), ("TSR", "TSR (% ↑)"), ("MXD", "MXD (↑)"), ("MEV", "MEV (↓)"),
+                      ("ADT", "ADT (s)"))
+# Written to CSV (mean and std each): the paper's columns, then the extra TSR_goal and ADT_reference.
+_EXPORTED = tuple(m for m, _ in COMPARISON_COLUMNS) + ("TSR_goal", "ADT_reference")
+
+# The paper's Table "Comparison of vision configurations" (tables/Table_comparison.tex): (mean, std);
+# TSR has no std in the paper; ADT is N/A except under random dropout.
+PAPER_COMPARISON = {
+    "baseline": {"AER": (13.66, 6.24), "TSR": (61.02, None), "MXD": (0.73, 0.31), "MEV": (0.03, 0.16), "ADT": None},
+    "remote_only": {"AER": (17.30, 5.90), "TSR": (91.84, None), "MXD": (0.90, 0.23), "MEV": (0.02, 0.15),
+                    "ADT": None},
+    "remote_only_rd": {"AER": (10.18, 5.29), "TSR": (41.60, None), "MXD": (0.55, 0.28), "MEV": (0.08, 0.30),
+                       "ADT": (1.61, 1.12)},
+    "combined": {"AER": (18.97, 5.60), "TSR": (90.24, None), "MXD": (0.93, 0.19), "MEV": (0.01, 0.08), "ADT": None},
+    "combined_rd": {"AER": (8.06, 3.63), "TSR": (28.23, None), "MXD": (0.43, 0.25), "MEV": (0.05, 0.21),
+                    "ADT": (1.49, 0.89)},
+    "combined_full": {"AER": (3.52, 1.35), "TSR": (23.19, None), "MXD": (0.21, 0.12), "MEV": (0.09, 0.32),
+                      "ADT": None},
+    "combined_rdtrain": {"AER": (18.72, 6.06), "TSR": (87.64, None), "MXD": (0.93, 0.19), "MEV": (0.01, 0.11),
+                         "ADT": None},
+    "combined_rdtrain_rd": {"AER": (17.74, 6.24), "TSR": (78.77, None), "MXD": (0.89, 0.23),
+                            "MEV": (0.03, 0.21), "ADT": (1.58, 1.17)},
+    "combined_rdtrain_full": {"AER": (14.35, 6.58), "TSR": (63.86, None), "MXD": (0.74, 0.32),
+                              "MEV": (0.04, 0.22), "ADT": None},
+}
+
+R_S_VALUES = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)  # m; rows R_s^t (training), columns R_s^e (evaluation)
+GRID_METRICS = ("TSR", "MXD")
+
+
+# ---- formatting ------------------------------------------------------------------------------
+def _finite(x) -> bool:
+    return x is not None and not (isinstance(x, float) and math.isnan(x))
+
+
+def _cell(metric: str, mean, std) -> str:
+    """Markdown cell in the paper's style: "m ± s", TSR as "m %" (the paper gives TSR no std)."""
+    if not _finite(mean):
+        return MISSING
+    if metric == "TSR":
+        return f"{mean:.2f} %"
+    return f"{mean:.2f} ± {std:.2f}" if _finite(std) else f"{mean:.2f}"
+
+
+def _ours(row: ComparisonRow, summary: dict | None) -> dict | None:
+    """metric → (mean, std) of a row from a summary's overall block, None if the row was not
+    evaluated. ADT is None (N/A) except under random dropout, as in the paper: under full
+    disconnect its one spell per episode is the episode (the JSON keeps the measured value)."""
+    if summary is None:
+        return None
+    out = {m: (summary["overall"][m]["mean"], summary["overall"][m]["std"]) for m in _EXPORTED}
+    if row.dropout != "random":
+        out["ADT"] = None
+    return out
+
+
+def _md_row(row: ComparisonRow, values: dict | None) -> str:
+    cells = [row.model, row.rd_val]
+    for metric, _ in COMPARISON_COLUMNS:
+        if values is None:
+            cells.append(MISSING)
+        elif values[metric] is None:
+            cells.append("N/A")
+        else:
+            cells.append(_cell(metric, *values[metric]))
+    return "| " + " | ".join(cells) + " |"
+
+
+def _md_table(rows_values) -> list[str]:
+    labels = ["Model", "RD (val.)"] + [label for _, label in COMPARISON_COLUMNS]
+    lines = ["| " + " | ".join(labels) + " |", "|" + "---|" * len(labels)]
+    return lines + [_md_row(row, values) for row, values in rows_values]
+
+
+def _md_header(title: str, header: dict) -> list[str]:
+    lines = [f"# {title}", ""]
+    for k, v in header.items():
+        lines.append(f"- {k}: {v if isinstance(v, str) else json.dumps(v)}")
+    return lines + [""]
+
+
+def _check_header(header: dict):
+    missing = [k for k in REQUIRED_HEADER_KEYS if k not in header]
+    if missing:
+        raise ValueError(f"result header lacks {missing} (needs {REQUIRED_HEADER_KEYS})")
+
+
+def _json_safe(x):
+    """NaN → None, tuples → lists, recursively (strict JSON)."""
+    if isinstance(x, dict):
+        return {str(k): _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and math.isnan(x):
+        return None
+    if hasattr(x, "tolist"):  # numpy scalars and arrays
+        return _json_safe(x.tolist())
+    return x
+
+
+def _write_json(path: str, obj):
+    with open(path, "w") as f:
+        json.dump(_json_safe(obj), f, indent=2, allow_nan=False, ensure_ascii=False)
+        f.write("\n")
+
+
+def _write_csv(path: str, header: dict, columns: list[str], rows: list[list]):
+    with open(path, "w", newline="") as f:
+        for k, v in header.items():
+            f.write(f"# {k}: {v if isinstance(v, str) else json.dumps(v)}\n")
+        w = csv.writer(f)
+        w.writerow(columns)
+        for r in rows:
+            w.writerow(["" if not _finite(v) else v for v in r])
+
+
+# ---- comparison table ------------------------------------------------------------------------
+def comparison_markdown(results: dict, header: dict) -> str:
+    """Our table (rows and columns of the paper's), then the paper's own numbers for reference."""
+    ours = [(row, _ours(row, results.get(row.key))) for row in COMPARISON_ROWS]
+    paper = [(row, PAPER_COMPARISON[row.key]) for row in COMPARISON_ROWS]
+    lines = _md_header("Comparison of vision configurations", header) + _md_table(ours)
+    lines += ["", "Paper (Table \"Comparison of vision configurations\"):", ""] + _md_table(paper)
+    lines += ["", "RD (val.): remote-camera dropout during evaluation; ✓* full disconnect. "
+              "Mean ± std over episodes (AER, MXD), env-steps (MEV), disconnection spells (ADT)."]
+    return "\n".join(lines) + "\n"
+
+
+def write_comparison(results: dict, out_dir: str, header: dict, stem: str = "comparison") -> dict:
+    """Write `<stem>.md`, `.csv`, `.json` into out_dir; results maps row key → summarize() dict
+    (rows not evaluated may be absent). Returns {"md", "csv", "json"} → path."""
+    _check_header(header)
+    os.makedirs(out_dir, exist_ok=True)
+    paths = {ext: os.path.join(out_dir, f"{stem}.{ext}") for ext in ("md", "csv", "json")}
+    with open(paths["md"], "w") as f:
+        f.write(comparison_markdown(results, header))
+
+    columns = ["key", "model", "rd_val"] + [f"{m}_{s}" for m in _EXPORTED for s in ("mean", "std")]
+    csv_rows = []
+    for row in COMPARISON_ROWS:
+        values = _ours(row, results.get(row.key)) or {}
+        csv_rows.append([row.key, row.model, row.rd_val]
+                        + [x for m in _EXPORTED for x in (values.get(m) or (None, None))])
+    _write_csv(paths["csv"], header, columns, csv_rows)
+
+    _write_json(paths["json"], {
+        "header": header,
+        "columns": ["Model", "RD (val.)"] + [label for _, label in COMPARISON_COLUMNS],
+        "rows": [{"key": r.key, "model": r.model, "rd_val": r.rd_val, "policy": r.policy, "dropout": r.dropout,
+                  "summary": results.get(r.key), "paper": PAPER_COMPARISON[r.key]} for r in COMPARISON_ROWS],
+    })
+    return paths
+
+
+# ---- R_s cross-evaluation grid ---------------------------------------------------------------
+def _rs_key(x: float) -> float:
+    return round(float(x), 3)
+
+
+def rs_grid(results: dict) -> dict:
+    """results maps (R_s^t, R_s^e) → summarize() dict; returns {metric: {"mean": 6×6, "std": 6×6}}
+    as nested lists (rows R_s^t, columns R_s^e, in R_S_VALUES order), NaN where not evaluated."""
+    by_key = {(_rs_key(t), _rs_key(e)): s for (t, e), s in results.items()}
+    nan = {"mean": float("nan"), "std": float("nan")}
+
+    def stat(metric, stat_name, t, e):
+        summary = by_key.get((_rs_key(t), _rs_key(e)))
+        return (summary["overall"][metric] if summary else nan)[stat_name]
+
+    return {metric: {s: [[stat(metric, s, t, e) for e in R_S_VALUES] for t in R_S_VALUES] for s in ("mean", "std")}
+            for metric in GRID_METRICS}
+
+
+def rs_grid_markdown(results: dict, header: dict) -> str:
+    grid = rs_grid(results)
+    lines = _md_header("Remote-camera displacement cross-evaluation (R_s)", header)
+    for metric in GRID_METRICS:
+        unit = " (%)" if metric == "TSR" else ""
+        lines += [f"## {metric}{unit}, mean ± std: rows R_s^t (training), columns R_s^e (evaluation), radii in m", "",
+                  "| R_s^t \\ R_s^e | " + " | ".join(f"{e:.1f}" for e in R_S_VALUES) + " |",
+                  "|" + "---|" * (len(R_S_VALUES) + 1)]
+        for i, t in enumerate(R_S_VALUES):
+            cells = []
+            for j in range(len(R_S_VALUES)):
+                m, s = grid[metric]["mean"][i][j], grid[metric]["std"][i][j]
+                cells.append(f"{m:.2f} ± {s:.2f}" if _finite(m) else MISSING)
+            lines.append(f"| {t:.1f} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_rs_grid(results: dict, out_dir: str, header: dict, stem: str = "rs_grid") -> dict:
+    """Write `<stem>.md` (the 6×6 TSR and MXD tables), `<stem>.csv` (one line per cell) and
+    `<stem>.json` (the matrices); returns {"md", "csv", "json"} → path."""
+    _check_header(header)
+    os.makedirs(out_dir, exist_ok=True)
+    paths = {ext: os.path.join(out_dir, f"{stem}.{ext}") for ext in ("md", "csv", "json")}
+    grid = rs_grid(results)
+    with open(paths["md"], "w") as f:
+        f.write(rs_grid_markdown(results, header))
+    columns = ["rs_train", "rs_eval"] + [f"{m}_{s}" for m in GRID_METRICS for s in ("mean", "std")]
+    rows = [[t, e] + [grid[m][s][i][j] for m in GRID_METRICS for s in ("mean", "std")]
+            for i, t in enumerate(R_S_VALUES) for j, e in enumerate(R_S_VALUES)]
+    _write_csv(paths["csv"], header, columns, rows)
+    _write_json(paths["json"], {"header": header, "rs_train": R_S_VALUES, "rs_eval": R_S_VALUES, **grid})
+    return paths

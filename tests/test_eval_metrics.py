@@ -1,0 +1,275 @@
+"""Evaluation metrics, recorder and writers on scripted episodes with known answers (fast, CPU)."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from legged_gym.eval import metrics
+from legged_gym.eval.episodes import EpisodeRecorder
+from legged_gym.eval.tables import (
+    COMPARISON_COLUMNS, COMPARISON_ROWS, PAPER_COMPARISON, R_S_VALUES, comparison_markdown, write_comparison,
+    write_rs_grid,
+)
+from terrain import TerrainType
+
+DT = 0.02
+HEADER = {"card": "CPU (test)", "checkpoints": {"baseline": "model_10000.pt, 10k iterations"},
+          "command": "pytest"}
+
+
+def script(T, N, **overrides):
+    """Per-step (T, N) arrays of the recorder's inputs: defaults are a connected robot on a hurdle
+    tile, reward 0, no goal, no edge contact, never done."""
+    s = dict(reward=np.zeros((T, N)), done=np.zeros((T, N), bool), failed=np.zeros((T, N), bool),
+             goal_index=np.zeros((T, N), int), feet_on_edge_contact=np.zeros((T, N), int),
+             connected=np.ones((T, N), bool), terrain_type=np.full((T, N), int(TerrainType.HURDLE)))
+    s.update(overrides)
+    return s
+
+
+def record(s, capacity=None):
+    T, N = s["done"].shape
+    rec = EpisodeRecorder(N, DT, capacity=capacity)
+    for t in range(T):
+        rec.step(**{k: torch.as_tensor(v[t]) for k, v in s.items()})
+    return rec.finish()
+
+
+def test_fall_after_three_waypoints():
+    T = 10
+    s = script(T, 1)
+    s["goal_index"][:, 0] = [0, 1, 1, 2, 2, 3, 3, 3, 3, 3]
+    s["done"][9, 0] = s["failed"][9, 0] = True
+    s["reward"][:, 0] = 0.5
+    ep = record(s)
+    assert ep.num_episodes == 1 and ep.length_steps[0] == T
+    assert metrics.mxd(ep) == (pytest.approx(3 / 7), 0.0)
+    assert metrics.tsr(ep)[0] == 0.0 and metrics.tsr_goal(ep)[0] == 0.0
+    assert metrics.aer(ep)[0] == pytest.approx(5.0)
+
+
+def test_standing_still_to_time_out_is_a_tsr_success_not_a_goal_success():
+    s = script(20, 1)
+    s["done"][19, 0] = True  # time-out: done without failure, no goal reached
+    ep = record(s)
+    assert metrics.tsr(ep)[0] == 100.0
+    assert metrics.tsr_goal(ep)[0] == 0.0
+    assert metrics.mxd(ep)[0] == 0.0
+
+
+def test_reaching_every_goal_and_clamped_mxd():
+    s = script(6, 3)
+    s["goal_index"][5] = [8, 7, 8]  # all 8 goals; goals 0..6 only; all 8 but fell in the same step
+    s["done"][5] = True
+    s["failed"][5, 2] = True
+    ep = record(s)
+    np.testing.assert_array_equal(ep.goal_index, [8, 7, 8])
+    assert metrics.mxd(ep)[0] == 1.0  # 7 and 8 both clamp to 7/7
+    assert metrics.tsr_goal(ep)[0] == pytest.approx(100 / 3)  # only env 0: env 1 missed goal 7, env 2 fell
+    assert metrics.tsr(ep)[0] == pytest.approx(200 / 3)
+
+
+def test_edge_contact_counts_once_per_step():
+    # A foot held on an edge for 3 of 10 steps, then two feet for one step: (3 + 2) / 10 env-steps.
+    s = script(10, 1)
+    s["feet_on_edge_contact"][:, 0] = [0, 1, 1, 1, 0, 0, 2, 0, 0, 0]
+    s["done"][9, 0] = True
+    ep = record(s)
+    mean, std = metrics.mev(ep)
+    assert mean == pytest.approx(0.5)
+    assert std == pytest.approx(np.std([0, 1, 1, 1, 0, 0, 2, 0, 0, 0]))
+    assert ep.edge_step_hist.sum() == 10
+
+
+def test_disconnection_spells_and_reference_quantity():
+    # env 0: episode 1 = T F F F T T F F (done: the last spell is cut by the reset), episode 2 = T T F (unfinished)
+    # env 1: no dropout, one episode of 5 steps.
+    c = np.ones((11, 2), bool)
+    c[:, 0] = [1, 0, 0, 0, 1, 1, 0, 0, 1, 1, 0]
+    done = np.zeros((11, 2), bool)
+    done[7, 0] = done[4, 1] = True
+    ep = record(script(11, 2, connected=c, done=done))
+    assert ep.num_episodes == 2 and ep.num_unfinished == 2
+    np.testing.assert_allclose(np.sort(ep.spell_duration), [2 * DT, 3 * DT])  # the 1-step spell of the
+    assert metrics.adt(ep) == (pytest.approx(2.5 * DT), pytest.approx(0.5 * DT))  # unfinished episode is out
+    # Reference: time since the last change at the episode's end: 2 steps (env 0), 5 steps = whole episode (env 1).
+    order = np.argsort(ep.length_steps)
+    np.testing.assert_allclose(ep.time_since_change[order], [5 * DT, 2 * DT])
+    assert metrics.adt_reference(ep)[0] == pytest.approx(3.5 * DT)
+
+
+def test_full_disconnect_spell_is_the_episode():
+    s = script(12, 1, connected=np.zeros((12, 1), bool))
+    s["done"][[3, 11], 0] = True
+    ep = record(s)
+    np.testing.assert_allclose(ep.spell_duration, [4 * DT, 8 * DT])
+
+
+def test_unfinished_episodes_are_left_out():
+    s = script(8, 2)
+    s["reward"][:] = 1.0
+    s["feet_on_edge_contact"][:, 1] = 4  # only in the unfinished episode
+    s["connected"][2:, 1] = False
+    s["done"][3, 0] = True
+    ep = record(s)
+    assert ep.num_episodes == 1 and ep.num_unfinished == 2  # env 0's second episode and env 1's
+    assert metrics.aer(ep)[0] == 4.0
+    assert metrics.mev(ep)[0] == 0.0 and ep.edge_step_hist.sum() == 4
+    assert math.isnan(metrics.adt(ep)[0])
+
+
+def test_no_finished_episode_gives_nan():
+    ep = record(script(5, 3))
+    for fn in (metrics.aer, metrics.tsr, metrics.tsr_goal, metrics.mxd, metrics.mev, metrics.adt,
+               metrics.adt_reference):
+        assert all(math.isnan(v) for v in fn(ep)), fn.__name__
+    out = metrics.summarize(ep)
+    assert out["num_unfinished"] == 3 and out["overall"]["num_episodes"] == 0
+
+
+def test_terrain_latched_at_episode_start_and_summarize_per_terrain():
+    terrain = np.full((6, 2), int(TerrainType.GAP))
+    terrain[:, 1] = int(TerrainType.PARKOUR)
+    terrain[2:, 0] = int(TerrainType.STEP)  # env 0's next tile from step 2 on (a reset at step 1)
+    s = script(6, 2, terrain_type=terrain)
+    s["done"][1, 0] = s["done"][5, 0] = s["done"][5, 1] = True
+    s["failed"][1, 0] = True
+    s["feet_on_edge_contact"][0, 0] = 2
+    out = metrics.summarize(record(s))
+    pt = out["per_terrain"]
+    assert list(pt) == ["hurdle", "step", "gap", "parkour"]
+    assert [pt[k]["num_episodes"] for k in pt] == [0, 1, 1, 1]
+    assert pt["gap"]["TSR"]["mean"] == 0.0 and pt["step"]["TSR"]["mean"] == 100.0
+    assert pt["gap"]["MEV"]["mean"] == 1.0 and pt["step"]["MEV"]["mean"] == 0.0
+    assert math.isnan(pt["hurdle"]["AER"]["mean"])
+    assert out["overall"]["num_env_steps"] == 12
+    assert set(out["overall"]) >= set(metrics.METRICS)
+
+
+def test_capacity_overflow_is_reported():
+    s = script(4, 2, done=np.ones((4, 2), bool))
+    with pytest.raises(OverflowError):
+        record(s, capacity=5)
+    assert record(s, capacity=8).num_episodes == 8
+
+
+def _summary(seed: int):
+    rng = np.random.default_rng(seed)
+    T, N = 30, 4
+    s = script(T, N, reward=rng.random((T, N)), done=rng.random((T, N)) < 0.1,
+               failed=rng.random((T, N)) < 0.5, goal_index=rng.integers(0, 9, (T, N)),
+               connected=rng.random((T, N)) < 0.7)
+    s["done"][-1] = True
+    return metrics.summarize(record(s))
+
+
+def _grid_results():
+    cells = [(t, e) for t in R_S_VALUES for e in R_S_VALUES]
+    return {cell: _summary(i) for i, cell in enumerate(cells)}
+
+
+def test_comparison_table_matches_paper_layout(tmp_path):
+    assert [(r.model, r.rd_val) for r in COMPARISON_ROWS] == [
+        ("Baseline (Onboard-only vision)", ""),
+        ("Remote-only vision", ""), ("Remote-only vision", "✓"),
+        ("Combined vision", ""), ("Combined vision", "✓"), ("Combined vision", "✓*"),
+        ("Combined vision (RD during learning)", ""), ("Combined vision (RD during learning)", "✓"),
+        ("Combined vision (RD during learning)", "✓*"),
+    ]
+    labels = [label for _, label in COMPARISON_COLUMNS]
+    assert labels == ["AER (↑)", "TSR (% ↑)", "MXD (↑)", "MEV (↓)", "ADT (s)"]
+    assert set(PAPER_COMPARISON) == {r.key for r in COMPARISON_ROWS}
+    assert PAPER_COMPARISON["combined_rdtrain_rd"]["TSR"][0] == 78.77
+
+    results = {r.key: _summary(i) for i, r in enumerate(COMPARISON_ROWS) if r.key != "combined_full"}
+    paths = write_comparison(results, str(tmp_path), HEADER)
+
+    md = open(paths["md"]).read().splitlines()
+    table = [line for line in md if line.startswith("| ")]
+    assert table[0] == "| Model | RD (val.) | AER (↑) | TSR (% ↑) | MXD (↑) | MEV (↓) | ADT (s) |"
+    assert len(table) == 2 * (1 + 9)  # ours, then the paper's
+    ours, paper = table[1:10], table[11:]
+    assert [line.split(" | ")[0][2:] for line in ours] == [r.model for r in COMPARISON_ROWS]
+    assert ours[5].count("—") == 5  # not evaluated
+    assert ours[0].endswith("| N/A |") and not ours[2].endswith("| N/A |")  # ADT only under random dropout
+    assert paper[0] == ("| Baseline (Onboard-only vision) |  | 13.66 ± 6.24 | 61.02 % | 0.73 ± 0.31 | 0.03 ± 0.16 "
+                        "| N/A |")
+    assert any(line == "- card: CPU (test)" for line in md)
+
+    with open(paths["csv"]) as f:
+        lines = [line for line in f if not line.startswith("#")]
+    rows = list(csv.reader(lines))
+    assert rows[0][:5] == ["key", "model", "rd_val", "AER_mean", "AER_std"]
+    assert [r[0] for r in rows[1:]] == [r.key for r in COMPARISON_ROWS]
+
+    data = json.load(open(paths["json"]))
+    assert data["header"] == HEADER
+    assert [r["key"] for r in data["rows"]] == [r.key for r in COMPARISON_ROWS]
+    assert data["rows"][5]["summary"] is None
+
+    with pytest.raises(ValueError):
+        write_comparison(results, str(tmp_path), {"card": "x"})
+    assert "Paper" in comparison_markdown({}, HEADER)
+
+
+def test_rs_grid_shape(tmp_path):
+    results = _grid_results()
+    del results[(0.5, 0.5)]
+    paths = write_rs_grid(results, str(tmp_path), HEADER)
+    data = json.load(open(paths["json"]))
+    for metric in ("TSR", "MXD"):
+        for stat in ("mean", "std"):
+            grid = np.array(data[metric][stat], dtype=float)  # None → nan
+            assert grid.shape == (6, 6)
+            assert np.isnan(grid[5, 5]) and np.isfinite(grid[:5]).all()
+    assert data["rs_train"] == list(R_S_VALUES)
+    with open(paths["csv"]) as f:
+        assert len([line for line in f if not line.startswith("#")]) == 1 + 36
+    md = open(paths["md"]).read().splitlines()
+    assert sum(line.startswith("## ") for line in md) == 2
+    body = [line for line in md if line[:3] == "| 0"]  # one line per R_s^t, in each of the two tables
+    assert [line[2:5] for line in body] == [f"{t:.1f}" for t in R_S_VALUES] * 2
+    assert all(line.count(" | ") == 6 for line in body) and body[-1].endswith("| — |")
+
+
+def test_plots_write_png(tmp_path):
+    from torch.utils.tensorboard import SummaryWriter
+
+    from legged_gym.eval import plots
+
+    results = _grid_results()
+    for path in plots.plot_rs(results, str(tmp_path / "rs")).values():
+        assert path.endswith(".png") and (tmp_path / "rs" / path.split("/")[-1]).stat().st_size > 1000
+
+    runs = {}
+    for name in ("a", "b"):
+        run_dir = tmp_path / "runs" / name
+        with SummaryWriter(str(run_dir)) as w:
+            for it in range(150):
+                w.add_scalar("Train/mean_reward", it * 0.1, it)
+                w.add_scalar("Episode/terrain_level", it % 10, it)
+        runs[name] = str(run_dir)
+    png, out_csv = tmp_path / "curve.png", tmp_path / "curve.csv"
+    plots.plot_training_curves(runs, str(png), str(out_csv))
+    assert png.stat().st_size > 1000
+    rows = list(csv.reader(open(out_csv)))
+    assert rows[0] == ["run", "step", "value", "moving_average_100"] and len(rows) == 1 + 2 * 150
+    assert float(rows[150][3]) == pytest.approx(np.mean(np.arange(50, 150) * 0.1), rel=1e-5)  # run a, step 149
+
+    written = plots.export_scalars(runs["a"], str(tmp_path / "export"))
+    assert set(written) == {"Train/mean_reward", "Episode/terrain_level"}  # tags not logged are skipped
+    for csv_path, png_path in written.values():
+        assert (tmp_path / "export" / png_path.split("/")[-1]).stat().st_size > 1000
+        assert len(open(csv_path).read().splitlines()) == 151
+    with pytest.raises(KeyError):
+        plots.plot_training_curves(runs, str(png), str(out_csv), tag="Loss/adaptation")
+
+
+def test_moving_average_partial_window():
+    from legged_gym.eval.plots import moving_average
+
+    np.testing.assert_allclose(moving_average([1.0, 3.0, 5.0, 7.0], window=2), [1.0, 2.0, 4.0, 6.0])
