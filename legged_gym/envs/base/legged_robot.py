@@ -64,6 +64,7 @@ class LeggedRobot(VecEnv):
         self.scandots = ScandotSensor(ScandotCfg(), self.scene.heights, self.scene.origin_xy,
                                       self.scene.horizontal_scale)
         self._init_buffers()
+        self._init_sensors()
         self.reset()
 
     # ---- setup -------------------------------------------------------------------------------
@@ -113,6 +114,9 @@ class LeggedRobot(VecEnv):
         self.push_interval = int(math.ceil(self.cfg.domain_rand.push_interval_s / self.dt))
         self.command_interval = int(math.ceil(self.cfg.commands.resampling_time / self.dt))
         self.goal_delay_steps = int(round(self.cfg.env.reach_goal_delay / self.dt))
+
+    def _init_sensors(self):
+        """Hook for sensors beyond the scandots (the student's cameras), built before the first reset."""
 
     # ---- VecEnv ------------------------------------------------------------------------------
     def get_observations(self) -> TensorDict:

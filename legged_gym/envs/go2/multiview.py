@@ -1,0 +1,65 @@
+"""The phase-2 env: the parkour env plus the two depth streams the student sees.
+
+On top of the teacher's observation ("policy", used for the teacher's labels), every step
+returns the delivered ego and exo depth images, the remote-availability flag b_t and whether a
+new frame arrived this step. Frames are rendered every `update_interval` control steps (10 Hz)
+and delivered `latency_steps` later (20 ms); the exo camera's pose is perturbed per frame and
+its stream dropped out by the RD process (legged_gym/sensors).
+"""
+
+import torch
+from tensordict import TensorDict
+
+from legged_gym.envs.base.legged_robot import LeggedRobot
+from legged_gym.sensors.depth import DepthCameraCfg, DepthPipeline, DepthSensor
+from legged_gym.sensors.dropout import RemoteDropout, RemoteDropoutCfg
+from legged_gym.sensors.remote_camera import EgoCameraCfg, EgoCameraPitch, ExoCameraCfg, ExoCameraPose
+
+
+class MultiViewParkour(LeggedRobot):
+    def _init_sensors(self):
+        cfg, c, scene = self.cfg, self.cfg.depth, self.scene
+        exo = ExoCameraPose(self.sim, scene.exo_camera, ExoCameraCfg(
+            offset=tuple(c.exo_offset), angle_range_deg=(c.exo_angle_noise_deg,) * 3,
+            sphere_radius=c.sphere_radius, sphere_law=c.sphere_law, resample=c.exo_resample), self.gen)
+        ego = EgoCameraPitch(self.sim, scene.ego_camera, EgoCameraCfg(
+            pitch_range_deg=(-c.ego_pitch_noise_deg, c.ego_pitch_noise_deg)), self.gen)
+        self.dropout = RemoteDropout(self.num_envs, RemoteDropoutCfg(law=c.dropout_law, mode=c.dropout_mode),
+                                     self.gen, self.device)
+        sensor = DepthSensor(self.sim, scene.mjm, [scene.ego_camera, scene.exo_camera], DepthCameraCfg(),
+                             use_cuda_graph=cfg.sim.use_cuda_graph)
+        self.depth = DepthPipeline(sensor, c.update_interval, c.latency_steps, exo_pose=exo, ego_pitch=ego,
+                                   dropout=self.dropout)
+
+    def _reset(self, mask: torch.Tensor, initial: bool = False):
+        super()._reset(mask, initial)
+        self.depth.reset(mask)
+
+    def _compute_observations(self):
+        super()._compute_observations()
+        self.images, self.remote_flag = self.depth.step(self.common_step_counter)
+
+    def depth_fresh(self) -> bool:
+        """A new frame reaches the policy at this step (the same for every world)."""
+        c = self.cfg.depth
+        return (self.common_step_counter - c.latency_steps) % c.update_interval == 0
+
+    def get_observations(self) -> TensorDict:
+        n = self.num_envs
+        fresh = torch.full((n, 1), float(self.depth_fresh()), device=self.device)
+        return TensorDict(
+            {
+                "policy": self.obs_buf,
+                "depth_ego": self.images[:, 0:1],
+                "depth_exo": self.images[:, 1:2],
+                "remote_flag": self.remote_flag,
+                "depth_fresh": fresh,
+            },
+            batch_size=[n],
+            device=self.device,
+        )
+
+    def step(self, actions: torch.Tensor):
+        obs, rew, dones, extras = super().step(actions)
+        extras["episode"] = {**extras["episode"], **self.dropout.log_dict()}
+        return obs, rew, dones, extras
