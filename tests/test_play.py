@@ -1,0 +1,142 @@
+"""play.py end to end on the CPU: a 2-iteration checkpoint trained into a tmp log root, played headless.
+
+Checks the video (frames, not blank), the mirror of world 0 (its tile), the export (TorchScript and ONNX
+Runtime equal the checkpoint's act_deploy on a real observation) and the checkpoint errors.
+"""
+
+import functools
+import json
+
+import cv2
+import numpy as np
+import onnx
+import onnxruntime as ort
+import pytest
+import torch
+
+from legged_gym.scripts import play, train
+from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.policy_io import load_teacher_policy
+from legged_gym.utils.video import WorldMirror, compose
+
+PLAY_STEPS = 30
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """A run folder with model_0.pt and model_1.pt, trained in-process under a tmp log root."""
+    root = tmp_path_factory.mktemp("logs")
+    args = cli.train_parser().parse_args(
+        ["--num_envs", "4", "--max_iterations", "2", "--device", "cpu", "--headless", "--seed", "3"]
+    )
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(checkpoints, "new_run_dir", functools.partial(checkpoints.new_run_dir, root=str(root)))
+        return train.train(args)
+
+
+def play_argv(run_dir, *extra):
+    return ["--load_run", run_dir, "--device", "cpu", "--headless", *extra]
+
+
+@pytest.fixture(scope="module")
+def played(run_dir):
+    return play.main(play_argv(run_dir, "--steps", str(PLAY_STEPS), "--terrain", "gap", "--difficulty", "0.5"))
+
+
+@pytest.fixture(scope="module")
+def env_and_actor(run_dir):
+    """The play env with the checkpoint's actor, stepped a little so the history holds real frames."""
+    args = play.play_parser().parse_args(play_argv(run_dir, "--terrain", "hurdle"))
+    env, _, actor, _ = play.make_env_and_policy(args)
+    with torch.no_grad():
+        for _ in range(12):
+            env.step(play.deploy_action(actor, env))
+    return env, actor
+
+
+def test_play_writes_a_video_of_world_0(played, run_dir):
+    assert played.checkpoint == f"{run_dir}/model_1.pt"
+    assert played.video == f"{run_dir}/videos/play_model_1.mp4"
+    cap = cv2.VideoCapture(played.video)
+    assert cap.get(cv2.CAP_PROP_FRAME_COUNT) == PLAY_STEPS // play.FRAME_EVERY
+    assert cap.get(cv2.CAP_PROP_FPS) == pytest.approx(25.0)
+    ok, frame = cap.read()
+    cap.release()
+    assert ok and frame.shape == (480, 640, 3)
+    assert frame.std() > 5.0  # robot and terrain, not a blank or uniform image
+    assert played.episodes and all(ep.steps > 0 for ep in played.episodes)
+
+
+def test_mirror_shows_the_tile_and_pose_of_world_0(env_and_actor):
+    env, _ = env_and_actor
+    mirror = WorldMirror(env.scene, world=0)
+    mirror.sync()
+    slots, sim = env.scene.layout.slots, env.sim
+    np.testing.assert_allclose(mirror.data.geom_xpos[slots], sim.geom_xpos[0, slots].numpy(), atol=1e-5)
+    np.testing.assert_allclose(mirror.data.geom_xmat[slots], sim.geom_xmat[0, slots].flatten(1).numpy(), atol=1e-5)
+    np.testing.assert_allclose(mirror.model.geom_size[slots], sim.geom_size[0, slots].numpy())
+    np.testing.assert_allclose(mirror.data.qpos, sim.qpos[0].numpy(), atol=1e-6)
+    assert not np.array_equal(env.scene.mjm.geom_size[slots], mirror.model.geom_size[slots])  # sim model untouched
+
+
+def test_compose_puts_panels_beside_the_view():
+    rgb = np.zeros((48, 64, 3), np.uint8)
+    depth = np.linspace(0.0, 1.0, 24 * 32).reshape(24, 32)  # float in [0, 1], half the height
+    exo = np.full((48, 20, 3), 200, np.uint8)
+    out = compose(rgb, [depth, exo])
+    assert out.shape == (48, 64 + 64 + 20, 3) and out.dtype == np.uint8
+    assert out[:, 64:128].max() == 255 and (out[:, 128:] == 200).all()
+
+
+def test_export_matches_the_checkpoint_actor(played, env_and_actor):
+    env, actor = env_and_actor
+    lay = env.layout
+    obs = env.obs_buf
+    inputs = (obs[:, lay.proprio], obs[:, lay.history], obs[:, lay.scan])
+    with torch.no_grad():
+        expected = actor.act_deploy(*inputs).numpy()
+        jit = torch.jit.load(str(played.exported["jit"]))(*inputs).numpy()
+    graph_inputs = [i.name for i in onnx.load(str(played.exported["onnx"])).graph.input]
+    assert graph_inputs == ["proprio", "history", "scandots"]
+    session = ort.InferenceSession(str(played.exported["onnx"]), providers=["CPUExecutionProvider"])
+    onnx_out = session.run(None, dict(zip(graph_inputs, (x.numpy() for x in inputs))))[0]
+    np.testing.assert_allclose(jit, expected, atol=1e-5)
+    np.testing.assert_allclose(onnx_out, expected, atol=1e-5)
+
+    meta = json.loads(played.exported["metadata"].read_text())
+    assert meta["joint_order"][:3] == ["FL_hip_joint", "FL_thigh_joint", "FL_calf_joint"]
+    assert meta["observation"]["slices"]["history"] == [lay.history.start, lay.history.stop]
+    assert meta["control_dt"] == pytest.approx(0.02) and meta["task"] == "go2_parkour_teacher"
+
+
+def test_missing_checkpoint_names_the_path(run_dir):
+    with pytest.raises(SystemExit) as err:
+        play.main(play_argv(run_dir, "--checkpoint", "99"))
+    assert "model_99.pt" in str(err.value) and run_dir in str(err.value)
+
+
+def test_checkpoint_errors_of_the_loader(run_dir, env_and_actor, tmp_path):
+    env, _ = env_and_actor
+    _, train_cfg = play.play_cfgs(play.play_parser().parse_args(play_argv(run_dir)))
+    missing = str(tmp_path / "model_5.pt")
+    with pytest.raises(checkpoints.CheckpointError, match="model_5.pt does not exist"):
+        load_teacher_policy(missing, env, train_cfg)
+
+    saved = torch.load(f"{run_dir}/model_1.pt", weights_only=False)
+    weight = saved["actor_state_dict"]["scan_encoder.0.weight"]
+    saved["actor_state_dict"]["scan_encoder.0.weight"] = weight[:, :100]  # a checkpoint of 100 scandots
+    other = tmp_path / "model_1.pt"
+    torch.save(saved, other)
+    (tmp_path / "config.json").write_text(json.dumps({"task": "go2_other_task"}))
+    with pytest.raises(checkpoints.CheckpointError, match="(?s)go2_other_task.*size mismatch"):
+        load_teacher_policy(str(other), env, train_cfg)
+
+
+def test_episode_summary_reports_a_fall(env_and_actor):
+    env, _ = env_and_actor
+    tracker = play.EpisodeTracker(env)
+    env.sim.qpos[0, 3:7] = torch.tensor([0.0, 1.0, 0.0, 0.0])  # base upside down: terminates as a fall
+    tracker.step(torch.zeros(env.num_envs, env.num_actions))
+    (fell,) = tracker.episodes
+    assert fell.outcome == "fell" and fell.env == 0 and fell.goals == 0
+    assert [ep.outcome for ep in tracker.finish()] == ["fell", "running"]
