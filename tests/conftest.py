@@ -6,7 +6,7 @@ import pytest
 import warp as wp
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-wp.config.quiet = True
+wp.config.log_level = wp.LOG_WARNING  # no per-module load lines
 wp.set_device("cpu")
 
 

@@ -15,6 +15,8 @@ import warp as wp
 
 from legged_gym.sim.contacts import body_contact_forces
 
+wp.config.log_level = wp.LOG_WARNING  # one line per kernel module load drowns the training output
+
 # Overflows after which a world's physics can no longer be trusted: its contacts or constraint
 # rows were cut. Solver iteration limits are not among them (the step is still valid).
 FATAL_OVERFLOWS = int(

@@ -39,6 +39,9 @@ def resolve_checkpoint(experiment: str, load_run=None, checkpoint=None, root: st
     if load_run is not None and os.path.isfile(str(load_run)):
         return str(load_run)
     exp_dir = os.path.join(root, experiment)
+    if load_run not in (None, -1, "-1") and not os.path.isdir(str(load_run)) \
+            and not os.path.isdir(os.path.join(exp_dir, str(load_run))):
+        raise CheckpointError(f"run '{load_run}' not found (neither a path nor a run in {exp_dir})")
     if load_run in (None, -1, "-1"):
         run_dir = os.path.join(exp_dir, _runs(exp_dir)[-1])
     elif os.path.isdir(str(load_run)):
