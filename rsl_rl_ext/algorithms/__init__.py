@@ -1,5 +1,6 @@
-"""Learning algorithms of the teacher."""
+"""Learning algorithms: the teacher's PPO + ROA, the student's DAgger distillation."""
 
+from .dagger import DAgger, dagger_loss, storage_bytes_per_env
 from .ppo_roa import PPOROA, latent_distance, priv_reg_coef
 
-__all__ = ["PPOROA", "latent_distance", "priv_reg_coef"]
+__all__ = ["DAgger", "PPOROA", "dagger_loss", "latent_distance", "priv_reg_coef", "storage_bytes_per_env"]

@@ -1,5 +1,6 @@
-"""Runners of the teacher."""
+"""Runners: the teacher's on-policy runner, the student's distillation runner."""
 
+from .student_runner import StudentRunner
 from .teacher_runner import TeacherRunner
 
-__all__ = ["TeacherRunner"]
+__all__ = ["StudentRunner", "TeacherRunner"]

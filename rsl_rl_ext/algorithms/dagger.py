@@ -1,0 +1,149 @@
+"""DAgger distillation of the ROA teacher into the multi-view depth student (phase 2).
+
+``class_name: rsl_rl_ext.algorithms.dagger:DAgger``; the student must be a ``MultiViewStudent``, the
+teacher a ``ParkourTeacher`` with ``use_history_latent=True``.
+
+Rollout (rsl-rl's ``Distillation.act``): the env is driven by the student's action a_S (DAgger); the
+label a_T is the teacher's deployable path: a_T = head([p | E_scan(scandots) | v̂(p) | φ(history)]).
+Update, per rollout of T control steps, replayed in order through the recurrent student:
+
+    L_t = mean_b ‖a_S − a_T‖₂ + mean_b ‖Δψ̂_S − Δψ_T‖₂        (L2 norms, not squared: the paper's)
+
+with Δψ_T the true (Δψ, Δψ_next) of the policy observation (entries 5:7). Truncated BPTT: every
+``gradient_length`` control steps (default 24 → 5 windows of a 120-step rollout) one Adam step on the
+window's mean loss (1/K)·Σ_{t in window} L_t, gradients clipped to ``max_grad_norm``, then the recurrent
+state is detached. The frozen estimator is left out of the optimiser.
+
+Storage: rsl-rl's ``RolloutStorage`` keeps each group in the dtype of the template observation it is
+built from, so ``construct_algorithm`` builds it from a template whose image groups are float16 (runner
+key ``float16_obs_groups``, default depth_ego and depth_exo): 20,184 B of images per env-step instead
+of 40,368 (float16 resolves normalised depth in [−0.5, 0.5] to ≤ 2.4e-4, i.e. ≤ 0.7 mm over 3 m).
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn as nn
+from tensordict import TensorDict
+
+from rsl_rl.algorithms import Distillation
+from rsl_rl.env import VecEnv
+from rsl_rl.storage import RolloutStorage
+from rsl_rl.utils import resolve_optimizer
+
+from rsl_rl_ext.modules.student import IMAGE_GROUPS, MultiViewStudent
+from rsl_rl_ext.modules.teacher import ParkourTeacher
+
+DEFAULT_FLOAT16_OBS_GROUPS = tuple(IMAGE_GROUPS.values())
+
+
+def dagger_loss(
+    student_actions: torch.Tensor, teacher_actions: torch.Tensor, student_yaw: torch.Tensor, teacher_yaw: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """(L_a, L_ψ) = (mean_b ‖a_S − a_T‖₂, mean_b ‖Δψ_S − Δψ_T‖₂); the loss is L_a + L_ψ."""
+    return (student_actions - teacher_actions).norm(dim=-1).mean(), (student_yaw - teacher_yaw).norm(dim=-1).mean()
+
+
+def storage_bytes_per_env(storage: RolloutStorage) -> int:
+    """Bytes the rollout storage holds per env (all steps, all groups, in their dtypes)."""
+    tensors = [*storage.observations.values(), storage.actions, storage.privileged_actions]
+    tensors += [storage.rewards, storage.dones]
+    return sum(t.numel() * t.element_size() for t in tensors) // storage.num_envs
+
+
+class DAgger(Distillation):
+    """rsl-rl ``Distillation`` with the paper's loss, the yaw target and truncated BPTT (module docstring)."""
+
+    student: MultiViewStudent
+    teacher: ParkourTeacher
+
+    def __init__(
+        self,
+        student: MultiViewStudent,
+        teacher: ParkourTeacher,
+        storage: RolloutStorage,
+        num_learning_epochs: int = 1,
+        gradient_length: int = 24,
+        learning_rate: float = 1e-3,
+        max_grad_norm: float = 1.0,
+        optimizer: str = "adam",
+        use_mixed_precision: bool = False,
+        **kwargs,
+    ) -> None:
+        if not isinstance(student, MultiViewStudent):
+            raise TypeError(f"DAgger needs a MultiViewStudent, got {type(student).__name__}")
+        if not getattr(teacher, "use_history_latent", False):
+            raise ValueError("DAgger labels with the teacher's deployable path: set teacher use_history_latent=True")
+        if storage.num_transitions_per_env % gradient_length != 0:
+            raise ValueError(
+                f"gradient_length ({gradient_length}) must divide num_steps_per_env ({storage.num_transitions_per_env})"
+            )
+        if use_mixed_precision:
+            raise NotImplementedError("DAgger trains in float32")
+        super().__init__(
+            student,
+            teacher,
+            storage,
+            num_learning_epochs=num_learning_epochs,
+            gradient_length=gradient_length,
+            learning_rate=learning_rate,
+            max_grad_norm=max_grad_norm,
+            optimizer=optimizer,
+            **kwargs,
+        )
+        # Distillation's optimiser holds every student parameter; leave the frozen estimator out.
+        self.optimizer = resolve_optimizer(optimizer)(student.trainable_parameters(), lr=learning_rate)  # type: ignore
+
+    @staticmethod
+    def construct_algorithm(obs: TensorDict, env: VecEnv, cfg: dict, device: str) -> DAgger:
+        """rsl-rl's construction from a template whose ``float16_obs_groups`` are float16 (storage dtypes)."""
+        half = cfg.get("float16_obs_groups", DEFAULT_FLOAT16_OBS_GROUPS)
+        template = TensorDict(
+            {k: v.half() if k in half else v for k, v in obs.items()}, batch_size=obs.batch_size, device=obs.device
+        )
+        return Distillation.construct_algorithm(template, env, cfg, device)  # type: ignore
+
+    def update(self) -> dict[str, float]:
+        """Replay the rollout in order from its start state; one optimiser step per ``gradient_length`` steps."""
+        self.num_updates += 1
+        yaw_slice = slice(*self._raw_student.layout.yaw_slice)
+        totals = torch.zeros(2, device=self.device)
+        for _ in range(self.num_learning_epochs):
+            self.student.reset(hidden_state=self.last_hidden_states[0])
+            window = []
+            for batch in self.storage.generator():
+                actions = self.student(batch.observations)
+                terms = dagger_loss(
+                    actions,
+                    batch.privileged_actions,
+                    self._raw_student.predicted_yaw,
+                    batch.observations["policy"][:, yaw_slice],
+                )
+                window.append(terms[0] + terms[1])
+                totals += torch.stack(terms).detach()
+                if len(window) == self.gradient_length:
+                    self._gradient_step(torch.stack(window).mean())
+                    window = []
+                self.student.reset(batch.dones.view(-1))
+        self.last_hidden_states = (self.student.get_hidden_state(), None)
+        self.storage.clear()
+        action, yaw = (totals / (self.num_learning_epochs * self.storage.num_transitions_per_env)).tolist()
+        return {"action": action, "yaw": yaw}
+
+    def _gradient_step(self, loss: torch.Tensor) -> None:
+        """Adam step on the window loss with clipped gradients, then cut the graph through the state."""
+        self.optimizer.zero_grad()
+        loss.backward()
+        if self.is_multi_gpu:
+            self.reduce_parameters()
+        if self.max_grad_norm:
+            nn.utils.clip_grad_norm_(self._raw_student.trainable_parameters(), self.max_grad_norm)
+        self.optimizer.step()
+        self.student.detach_hidden_state()
+
+    def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
+        """rsl-rl's load; a PPO checkpoint also seeds the student's head, estimator and history encoder."""
+        load_iteration = super().load(loaded_dict, load_cfg, strict)
+        if "actor_state_dict" in loaded_dict:
+            self._raw_student.load_teacher_parts(loaded_dict["actor_state_dict"])
+        return load_iteration

@@ -1,0 +1,408 @@
+"""Multi-view depth student as an rsl-rl model (``class_name: rsl_rl_ext.modules.student:MultiViewStudent``).
+
+Phase 2 of Extreme Parkour with the multi-view encoder of Rahem & Suleiman. Per depth frame (10 Hz):
+
+    f_c   = B_c(image_c)                      c ∈ cameras, one CNN per camera, no shared parameters
+    u     = W₂ · ELU(W₁ · [f_ego | f_exo | p₀ | b_t] + c₁) + c₂        (→128 →32; b_t only if RD-aware)
+    h'    = GRU(u, h)                         hidden 512
+    y     = tanh(W_o · h' + c_o)              34 values
+    z, Δψ̂ = y[:32], 1.5 · y[32:34]            depth latent (replaces the scandot latent), (Δψ, Δψ_next)
+
+with p₀ the proprioception with its Δψ entries zeroed (EP). Every control step (50 Hz) the actor —
+the teacher's head, estimator and history encoder, copied — acts on the latest frame's (z, Δψ̂):
+
+    p' = p with p[5:7] ← Δψ̂,    a = head([ p' | z | v̂(p') | φ(history) ])
+
+v̂ (the teacher's velocity estimator) is frozen; φ (its ROA history encoder) and the head are fine-tuned.
+The student reads only the proprio and history blocks of the 714-d policy observation: never the
+scandots, priv_explicit, priv_latent or the true Δψ.
+
+Observation groups (fixed names): ``policy`` (N, 714), ``depth_ego`` / ``depth_exo`` (N, 1, 58, 87),
+``remote_flag`` (N, 1) b_t, ``depth_fresh`` (N, 1) = 1 on the steps a new frame arrived.
+
+Recurrent state, per world: (h (1, N, 512), [z | Δψ̂] (N, 34)). On a step with depth_fresh = 0 the
+encoder does not run: h and (z, Δψ̂) are held. Freshness is the same for every world (frames come every
+5th control step for all), so it is read once per step as a Python bool — one host sync per step. The
+very first step after a full ``reset()`` encodes whatever image it gets, fresh or not, since there is no
+frame to hold yet. ``reset(dones)`` zeroes h of the done worlds only (EP never reset it); their held
+(z, Δψ̂) stays until the next frame (≤ 4 steps, as EP), from which their GRU restarts at zero.
+
+Parameter counts (cameras="both", use_remote_flag=True):
+    compact backbone  48,160 per camera (baseline DepthOnlyFCBackbone58x87: 8,010,784)
+    fusion MLP 18,976 (115 → 128 → 32), GRU 838,656, output head 17,442
+    actor: head 220,044, history encoder 4,980 (fine-tuned), estimator 14,979 (frozen)
+    total 1,211,397 (1,196,418 trainable) with the compact backbones; 17,136,645 with the baseline.
+
+The DAgger student acts deterministically (EP): the model has no output distribution.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import torch
+import torch.nn as nn
+from tensordict import TensorDict
+
+from legged_gym.envs.go2.obs_layout import ObsLayout
+from rsl_rl.models import MLPModel
+from rsl_rl.modules import MLP
+from rsl_rl.utils import resolve_nn_activation
+
+from rsl_rl_ext.modules.teacher import StateHistoryEncoder
+
+POLICY_GROUP = "policy"
+IMAGE_GROUPS = {"ego": "depth_ego", "exo": "depth_exo"}
+FLAG_GROUP = "remote_flag"
+FRESH_GROUP = "depth_fresh"
+CAMERAS = {"both": ("ego", "exo"), "ego": ("ego",), "exo": ("exo",)}
+YAW_SCALE = 1.5  # Δψ̂ = 1.5 · tanh(·), as EP
+
+
+def baseline_backbone(image_shape: tuple[int, int, int], latent_dim: int, activation: str) -> nn.Sequential:
+    """EP's ``DepthOnlyFCBackbone58x87``: for (1, 58, 87) images
+
+    Conv(1→32, k5) 32×54×83 → MaxPool 2 → 32×27×41 → ELU → Conv(32→64, k3) 64×25×39 → ELU
+    → flatten 62,400 → Linear 128 → ELU → Linear latent_dim → ELU       (8.0 M parameters)
+    """
+    convs = nn.Sequential(
+        nn.Conv2d(image_shape[0], 32, kernel_size=5),
+        nn.MaxPool2d(2),
+        resolve_nn_activation(activation),
+        nn.Conv2d(32, 64, kernel_size=3),
+        resolve_nn_activation(activation),
+        nn.Flatten(),
+    )
+    return nn.Sequential(*convs, *MLP(_flat_dim(convs, image_shape), latent_dim, [128], activation, activation))
+
+
+def compact_backbone(image_shape: tuple[int, int, int], latent_dim: int, activation: str) -> nn.Sequential:
+    """Strided CNN with the baseline's output: for (1, 58, 87) images
+
+    Conv(1→16, k5, s2, p2) 16×29×44 → Conv(16→32, k3, s2, p1) 32×15×22 → Conv(32→32, k3, s2, p1) 32×8×11
+    → Conv(32→32, k3, s2, p1) 32×4×6 → flatten 768 → Linear latent_dim → ELU, ELU after every conv
+    (48,160 parameters; keeps the whole checkpoint with Adam state under 16 MB).
+    """
+    layers = []
+    channels = [image_shape[0], 16, 32, 32, 32]
+    for i, (c_in, c_out) in enumerate(zip(channels[:-1], channels[1:])):
+        kernel = 5 if i == 0 else 3
+        layers += [nn.Conv2d(c_in, c_out, kernel, stride=2, padding=kernel // 2), resolve_nn_activation(activation)]
+    convs = nn.Sequential(*layers, nn.Flatten())
+    head = nn.Sequential(nn.Linear(_flat_dim(convs, image_shape), latent_dim), resolve_nn_activation(activation))
+    return nn.Sequential(*convs, *head)
+
+
+BACKBONES = {"compact": compact_backbone, "baseline": baseline_backbone}
+
+
+def _flat_dim(convs: nn.Module, image_shape: tuple[int, int, int]) -> int:
+    with torch.no_grad():
+        return convs(torch.zeros(1, *image_shape)).shape[-1]
+
+
+class MultiViewDepthEncoder(nn.Module):
+    """One step of the recurrent multi-view encoder (formulas in the module docstring).
+
+    ``forward(ego, exo, proprio, remote_flag, hidden) → (z, Δψ̂, h')`` is also the exported 10 Hz
+    encoder; an image of a camera this encoder does not use, and b_t when ``use_remote_flag`` is off,
+    are not read.
+    """
+
+    def __init__(
+        self,
+        cameras: tuple[str, ...],
+        use_remote_flag: bool,
+        backbone: str,
+        image_shape: tuple[int, int, int],
+        layout: ObsLayout,
+        latent_dim: int,
+        activation: str,
+        fusion_dim: int = 128,
+        gru_dim: int = 512,
+    ) -> None:
+        super().__init__()
+        self.backbones = nn.ModuleDict({c: BACKBONES[backbone](image_shape, latent_dim, activation) for c in cameras})
+        self.use_remote_flag = use_remote_flag
+        self.yaw_start, self.yaw_stop = layout.yaw_slice
+        self.latent_dim = latent_dim
+        self.yaw_scale = YAW_SCALE
+        fusion_in = latent_dim * len(cameras) + layout.n_proprio + int(use_remote_flag)
+        self.fusion = MLP(fusion_in, latent_dim, [fusion_dim], activation)
+        self.gru = nn.GRU(latent_dim, gru_dim)
+        self.output = nn.Sequential(nn.Linear(gru_dim, latent_dim + 2), nn.Tanh())
+
+    def forward(
+        self,
+        ego: torch.Tensor,
+        exo: torch.Tensor,
+        proprio: torch.Tensor,
+        remote_flag: torch.Tensor,
+        hidden: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Images (B, 1, H, W), proprio (B, 50), b_t (B, 1), h (1, B, 512) → z (B, 32), Δψ̂ (B, 2), h'."""
+        images = {"ego": ego, "exo": exo}
+        features = [backbone(images[camera]) for camera, backbone in self.backbones.items()]
+        a, b = self.yaw_start, self.yaw_stop
+        features.append(torch.cat([proprio[:, :a], torch.zeros_like(proprio[:, a:b]), proprio[:, b:]], dim=-1))
+        if self.use_remote_flag:
+            features.append(remote_flag)
+        out, hidden = self.gru(self.fusion(torch.cat(features, dim=-1)).unsqueeze(0), hidden)
+        y = self.output(out.squeeze(0))
+        return y[:, : self.latent_dim], self.yaw_scale * y[:, self.latent_dim :], hidden
+
+
+class ActorInput(nn.Module):
+    """Head input x = [ p' | z | v̂(p') | φ(history) ], p' = p with p[5:7] ← Δψ̂ (the teacher's order)."""
+
+    def __init__(self, estimator: nn.Module, history_encoder: StateHistoryEncoder, layout: ObsLayout) -> None:
+        super().__init__()
+        self.estimator = estimator
+        self.history_encoder = history_encoder
+        self.yaw_start, self.yaw_stop = layout.yaw_slice
+
+    def forward(
+        self, proprio: torch.Tensor, history: torch.Tensor, depth_latent: torch.Tensor, yaw: torch.Tensor
+    ) -> torch.Tensor:
+        proprio = torch.cat([proprio[:, : self.yaw_start], yaw, proprio[:, self.yaw_stop :]], dim=-1)
+        return torch.cat([proprio, depth_latent, self.estimator(proprio), self.history_encoder(history)], dim=-1)
+
+
+class MultiViewStudent(MLPModel):
+    """rsl-rl recurrent model: multi-view depth encoder + the teacher's actor (see the module docstring).
+
+    ``cameras``: "both" (combined), "ego" (onboard-only baseline) or "exo" (remote-only);
+    ``use_remote_flag``: feed b_t to the encoder (the RD-aware model; needs the exo camera);
+    ``backbone``: "compact" (default) or "baseline" (EP's 8 M-parameter CNN per camera).
+    ``hidden_dims``, ``activation``, ``estimator_hidden_dims``, ``scan_latent_dim`` and
+    ``history_latent_dim`` must be the teacher's, whose weights ``load_teacher_parts`` copies in.
+    """
+
+    is_recurrent: bool = True
+
+    def __init__(
+        self,
+        obs: TensorDict,
+        obs_groups: dict[str, list[str]],
+        obs_set: str,
+        output_dim: int,
+        cameras: str = "both",
+        use_remote_flag: bool = False,
+        backbone: str = "compact",
+        hidden_dims: tuple[int, ...] | list[int] = (512, 256, 128),
+        activation: str = "elu",
+        estimator_hidden_dims: tuple[int, ...] | list[int] = (128, 64),
+        scan_latent_dim: int = 32,
+        history_latent_dim: int = 20,
+    ) -> None:
+        if cameras not in CAMERAS:
+            raise ValueError(f"cameras must be one of {list(CAMERAS)}, got {cameras!r}")
+        if backbone not in BACKBONES:
+            raise ValueError(f"backbone must be one of {list(BACKBONES)}, got {backbone!r}")
+        if use_remote_flag and "exo" not in CAMERAS[cameras]:
+            raise ValueError("use_remote_flag needs the remote (exo) camera; cameras='ego' has none")
+        self.layout = ObsLayout()
+        self.cameras = CAMERAS[cameras]
+        self.use_remote_flag = use_remote_flag
+        lay = self.layout
+        # Read by MLPModel.__init__ through _get_obs_dim() / _get_latent_dim() (as rsl-rl's CNNModel does).
+        self._head_input_dim = lay.n_proprio + scan_latent_dim + lay.n_priv_explicit + history_latent_dim
+        super().__init__(obs, obs_groups, obs_set, output_dim, hidden_dims, activation)
+        image_shape = tuple(obs[IMAGE_GROUPS[self.cameras[0]]].shape[1:])
+        self.depth_encoder = MultiViewDepthEncoder(
+            self.cameras, use_remote_flag, backbone, image_shape, lay, scan_latent_dim, activation
+        )
+        estimator = MLP(lay.n_proprio, lay.n_priv_explicit, estimator_hidden_dims, activation)
+        estimator.requires_grad_(False)  # frozen copy of the teacher's
+        history_encoder = StateHistoryEncoder(lay.n_proprio, lay.history_len, history_latent_dim, activation)
+        self.actor_input = ActorInput(estimator, history_encoder, lay)
+        self.image_shape = image_shape
+        self.hidden_state: tuple[torch.Tensor, torch.Tensor] | None = None
+        self.predicted_yaw: torch.Tensor | None = None  # Δψ̂ of the last forward, for the DAgger loss
+
+    # --- teacher weights ---------------------------------------------------------------------------
+    def load_teacher_parts(self, teacher_actor_state_dict: dict[str, torch.Tensor]) -> None:
+        """Copy the teacher's head (``mlp``), ``estimator`` and ``history_encoder`` from its state dict.
+
+        Raises ValueError when the teacher's parts are missing or shaped differently from the student's.
+        """
+        parts = {
+            "mlp": self.mlp,
+            "estimator": self.actor_input.estimator,
+            "history_encoder": self.actor_input.history_encoder,
+        }
+        for prefix, module in parts.items():
+            state = {k[len(prefix) + 1 :]: v for k, v in teacher_actor_state_dict.items() if k.startswith(prefix + ".")}
+            try:
+                module.load_state_dict(state)
+            except RuntimeError as err:
+                raise ValueError(
+                    f"the teacher's '{prefix}' does not fit the student's (hidden_dims, estimator_hidden_dims and "
+                    f"latent sizes must be the teacher's): {err}"
+                ) from err
+
+    def trainable_parameters(self) -> list[nn.Parameter]:
+        """All parameters but the frozen estimator's."""
+        return [p for p in self.parameters() if p.requires_grad]
+
+    # --- one control step --------------------------------------------------------------------------
+    def get_latent(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state=None) -> torch.Tensor:
+        """Head input of this control step; runs the encoder only if a new depth frame arrived."""
+        if masks is not None:
+            raise NotImplementedError("MultiViewStudent steps one control step at a time (no padded trajectories)")
+        policy = obs[POLICY_GROUP]
+        proprio = policy[:, self.layout.proprio]
+        if self.hidden_state is None or bool(obs[FRESH_GROUP][0, 0] > 0):  # the one host sync per step
+            self._encode_frame(obs, proprio)
+        frame = self.hidden_state[1]
+        depth_latent, self.predicted_yaw = frame[:, :-2], frame[:, -2:]
+        return self.actor_input(proprio, policy[:, self.layout.history], depth_latent, self.predicted_yaw)
+
+    def _encode_frame(self, obs: TensorDict, proprio: torch.Tensor) -> None:
+        """Step the GRU on the current images; stored images may be float16 (the encoder computes in float32)."""
+        images = {c: obs[IMAGE_GROUPS[c]].float() for c in self.cameras}
+        ego, exo = images.get("ego", images.get("exo")), images.get("exo", images.get("ego"))  # unused slot: any
+        flag = obs[FLAG_GROUP].float() if self.use_remote_flag else proprio[:, :1]  # not read without the flag
+        if self.hidden_state is None:
+            hidden = proprio.new_zeros(1, proprio.shape[0], self.depth_encoder.gru.hidden_size)
+        else:
+            hidden = self.hidden_state[0]
+        depth_latent, yaw, hidden = self.depth_encoder(ego, exo, proprio, flag, hidden)
+        self.hidden_state = (hidden, torch.cat([depth_latent, yaw], dim=-1))
+
+    # --- recurrent-state hooks (rsl-rl's RNNModel interface) ----------------------------------------
+    def reset(self, dones: torch.Tensor | None = None, hidden_state=None) -> None:
+        """``reset()``: drop the state (or set ``hidden_state``); ``reset(dones)``: h ← 0 for done worlds only.
+
+        Out of place, so a state saved by the algorithm (and the autograd graph) is never modified.
+        """
+        if dones is None:
+            self.hidden_state = hidden_state
+        elif self.hidden_state is not None:
+            hidden, frame = self.hidden_state
+            keep = (dones.view(1, -1, 1) == 0).to(hidden.dtype)
+            self.hidden_state = (hidden * keep, frame)
+
+    def get_hidden_state(self) -> tuple[torch.Tensor, torch.Tensor] | None:
+        """(h (1, N, 512), held [z | Δψ̂] (N, 34)), or None before the first step."""
+        return self.hidden_state
+
+    def detach_hidden_state(self, dones: torch.Tensor | None = None) -> None:
+        """Cut the graph through the state (truncated BPTT): for all worlds, or only the done ones."""
+        if self.hidden_state is None:
+            return
+        hidden, frame = self.hidden_state
+        if dones is None:
+            self.hidden_state = (hidden.detach(), frame.detach())
+        else:
+            done = dones.view(-1) != 0
+            self.hidden_state = (
+                torch.where(done.view(1, -1, 1), hidden.detach(), hidden),
+                torch.where(done.view(-1, 1), frame.detach(), frame),
+            )
+
+    @property
+    def output_std(self) -> torch.Tensor:
+        """Zeros: the student acts with its mean action (read by rsl-rl's logger)."""
+        return self.mlp[-1].bias.new_zeros(self.mlp[-1].out_features)
+
+    # --- rsl-rl model hooks ------------------------------------------------------------------------
+    def _get_obs_dim(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str) -> tuple[list[str], int]:
+        """Check the groups this student reads are in its observation set; the 'obs dim' is the policy's."""
+        groups = obs_groups[obs_set]
+        needed = [POLICY_GROUP, FRESH_GROUP, *(IMAGE_GROUPS[c] for c in self.cameras)]
+        needed += [FLAG_GROUP] if self.use_remote_flag else []
+        missing = [g for g in needed if g not in groups]
+        if missing:
+            raise ValueError(f"MultiViewStudent's observation set '{obs_set}' lacks the groups {missing}")
+        obs_dim = obs[POLICY_GROUP].shape[-1]
+        if obs_dim != self.layout.num_obs:
+            raise ValueError(f"MultiViewStudent expects a {self.layout.num_obs}-d policy observation, got {obs_dim}")
+        return groups, obs_dim
+
+    def _get_latent_dim(self) -> int:
+        return self._head_input_dim
+
+    def as_jit(self) -> nn.Module:
+        """The one-step deployable policy (new frame + action), for ``export_policy_to_jit``."""
+        return DeployStudent(self)
+
+    def as_onnx(self, verbose: bool = False) -> nn.Module:
+        """Same module for ``export_policy_to_onnx`` (``verbose`` is the rsl-rl hook's argument)."""
+        return DeployStudent(self)
+
+    def deploy_shapes(self) -> dict[str, tuple[int, ...]]:
+        """Batch-1 shapes of every deployable input and intermediate, by name."""
+        lay, gru = self.layout, self.depth_encoder.gru
+        return {
+            "proprio": (1, lay.n_proprio),
+            "history": (1, lay.history_len * lay.n_proprio),
+            "ego": (1, *self.image_shape),
+            "exo": (1, *self.image_shape),
+            "remote_flag": (1, 1),
+            "hidden": (gru.num_layers, 1, gru.hidden_size),
+            "depth_latent": (1, self.depth_encoder.latent_dim),
+            "yaw": (1, 2),
+        }
+
+
+class _Deployable(nn.Module):
+    """CPU, eval-mode export wrapper: names its inputs/outputs and makes zero dummy inputs."""
+
+    input_names: list[str]
+    output_names: list[str]
+
+    def __init__(self, student: MultiViewStudent) -> None:
+        super().__init__()
+        self.input_shapes = [student.deploy_shapes()[n] for n in self.input_names]
+
+    def get_dummy_inputs(self) -> tuple[torch.Tensor, ...]:
+        return tuple(torch.zeros(shape) for shape in self.input_shapes)
+
+
+class DeployStudentEncoder(_Deployable):
+    """10 Hz: (ego, exo, proprio, b_t, h) → (z, Δψ̂, h'). Run it on every new frame."""
+
+    input_names = ["ego", "exo", "proprio", "remote_flag", "hidden"]
+    output_names = ["depth_latent", "yaw", "hidden_out"]
+
+    def __init__(self, student: MultiViewStudent) -> None:
+        super().__init__(student)
+        self.encoder = copy.deepcopy(student.depth_encoder).cpu()
+        self.eval()
+
+    def forward(self, ego, exo, proprio, remote_flag, hidden) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        return self.encoder(ego, exo, proprio, remote_flag, hidden)
+
+
+class DeployStudentActor(_Deployable):
+    """50 Hz: (proprio, history, z, Δψ̂) → action, with the latest frame's z and Δψ̂."""
+
+    input_names = ["proprio", "history", "depth_latent", "yaw"]
+    output_names = ["actions"]
+
+    def __init__(self, student: MultiViewStudent) -> None:
+        super().__init__(student)
+        self.actor_input = copy.deepcopy(student.actor_input).cpu()
+        self.mlp = copy.deepcopy(student.mlp).cpu()
+        self.eval()
+
+    def forward(self, proprio, history, depth_latent, yaw) -> torch.Tensor:
+        return self.mlp(self.actor_input(proprio, history, depth_latent, yaw))
+
+
+class DeployStudent(_Deployable):
+    """One step with a new frame: (proprio, history, ego, exo, b_t, h) → (action, h')."""
+
+    input_names = ["proprio", "history", "ego", "exo", "remote_flag", "hidden"]
+    output_names = ["actions", "hidden_out"]
+
+    def __init__(self, student: MultiViewStudent) -> None:
+        super().__init__(student)
+        self.encoder = DeployStudentEncoder(student)
+        self.actor = DeployStudentActor(student)
+        self.eval()
+
+    def forward(self, proprio, history, ego, exo, remote_flag, hidden) -> tuple[torch.Tensor, torch.Tensor]:
+        depth_latent, yaw, hidden = self.encoder(ego, exo, proprio, remote_flag, hidden)
+        return self.actor(proprio, history, depth_latent, yaw), hidden

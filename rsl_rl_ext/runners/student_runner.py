@@ -1,0 +1,52 @@
+"""Distillation runner for the multi-view student (``DAgger`` + ``MultiViewStudent`` + ``ParkourTeacher``).
+
+``load(path)`` takes either checkpoint:
+  * a PPO teacher checkpoint (``actor_state_dict``): loads the teacher and seeds the student's head,
+    estimator and history encoder from it; the iteration count stays 0;
+  * a student checkpoint (``student_state_dict``): resumes student, teacher, optimiser and iteration.
+A checkpoint that does not fit the models built for this env (another task, obs size or architecture)
+raises ValueError saying so. Checkpoints are written atomically (``TeacherRunner.save``).
+"""
+
+from __future__ import annotations
+
+from rsl_rl.env import VecEnv
+from rsl_rl.runners import DistillationRunner
+
+from rsl_rl_ext.algorithms.dagger import DAgger, storage_bytes_per_env
+from rsl_rl_ext.runners.teacher_runner import TeacherRunner
+
+
+class StudentRunner(DistillationRunner):
+    """rsl-rl's ``DistillationRunner`` with clear checkpoint errors and atomic saves."""
+
+    alg: DAgger
+
+    save = TeacherRunner.save  # write path + ".tmp", then rename
+
+    def __init__(self, env: VecEnv, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
+        super().__init__(env, train_cfg, log_dir, device)
+        per_env = storage_bytes_per_env(self.alg.storage)
+        print(
+            f"[student] rollout storage {per_env / 2**20:.2f} MiB per env, "
+            f"{per_env * env.num_envs / 2**30:.2f} GiB for {env.num_envs} envs"
+        )
+
+    def load(
+        self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None
+    ) -> dict:
+        """rsl-rl's load (onto this runner's device by default); ValueError if the checkpoint does not fit."""
+        try:
+            return super().load(path, load_cfg, strict, map_location or self.device)
+        except RuntimeError as err:  # load_state_dict: missing/unexpected keys or size mismatches
+            teacher = self.alg.teacher
+            raise ValueError(
+                f"checkpoint {path} does not fit the models built for this env (teacher {type(teacher).__name__} "
+                f"on {teacher.obs_dim} observations, {self.env.num_actions} actions; student "
+                f"{type(self.alg.student).__name__}): {err}"
+            ) from err
+        except KeyError as err:
+            raise ValueError(
+                f"checkpoint {path} is neither a PPO teacher checkpoint (actor_state_dict) nor a student "
+                f"checkpoint (student_state_dict): missing {err}"
+            ) from err

@@ -1,0 +1,501 @@
+"""Tests of the multi-view student, DAgger and StudentRunner, and the student export (CPU, real rsl-rl objects).
+
+The environment is a tiny random VecEnv producing the student env's observation groups: a fixture for
+the learning code only, the real env is tested elsewhere.
+"""
+
+import json
+import os
+
+import numpy as np
+import onnxruntime as ort
+import pytest
+import torch
+from tensordict import TensorDict
+
+from legged_gym.envs.go2.obs_layout import ObsLayout
+from rsl_rl.env import VecEnv
+from rsl_rl_ext import (
+    DAgger,
+    MultiViewStudent,
+    ParkourTeacher,
+    StudentRunner,
+    dagger_loss,
+    export_student,
+    storage_bytes_per_env,
+)
+
+LAYOUT = ObsLayout()
+NUM_ACTIONS = 12
+IMAGE = (1, 58, 87)
+STUDENT_GROUPS = ["policy", "depth_ego", "depth_exo", "remote_flag", "depth_fresh"]
+OBS_GROUPS = {"student": STUDENT_GROUPS, "teacher": ["policy"]}
+FRAME_PERIOD = 5  # a new depth frame every 5th control step
+
+
+def train_cfg(num_steps_per_env: int = 120, gradient_length: int = 24, **student) -> dict:
+    """The StudentRunner train config (defaults of the real runs), with knobs to make the tests short."""
+    return {
+        "num_steps_per_env": num_steps_per_env,
+        "save_interval": 1,
+        "obs_groups": OBS_GROUPS,
+        "logger": "tensorboard",
+        "float16_obs_groups": ["depth_ego", "depth_exo"],
+        "algorithm": {
+            "class_name": "rsl_rl_ext.algorithms.dagger:DAgger",
+            "num_learning_epochs": 1,
+            "gradient_length": gradient_length,
+            "learning_rate": 1e-3,
+            "max_grad_norm": 1.0,
+            "optimizer": "adam",
+        },
+        "student": {
+            "class_name": "rsl_rl_ext.modules.student:MultiViewStudent",
+            "cameras": "both",
+            "use_remote_flag": True,
+            "backbone": "compact",
+            "hidden_dims": [512, 256, 128],
+            "activation": "elu",
+            **student,
+        },
+        "teacher": {
+            "class_name": "rsl_rl_ext.modules.teacher:ParkourTeacher",
+            "hidden_dims": [512, 256, 128],
+            "activation": "elu",
+            "distribution_cfg": {"class_name": "rsl_rl.modules:GaussianDistribution", "init_std": 1.0},
+            "use_history_latent": True,
+        },
+    }
+
+
+def random_obs(num_envs: int, gen: torch.Generator, fresh: bool = True) -> TensorDict:
+    return TensorDict(
+        {
+            "policy": torch.randn(num_envs, LAYOUT.num_obs, generator=gen),
+            "depth_ego": torch.rand(num_envs, *IMAGE, generator=gen) - 0.5,
+            "depth_exo": torch.rand(num_envs, *IMAGE, generator=gen) - 0.5,
+            "remote_flag": (torch.rand(num_envs, 1, generator=gen) > 0.3).float(),
+            "depth_fresh": torch.full((num_envs, 1), float(fresh)),
+        },
+        batch_size=[num_envs],
+    )
+
+
+class RandomStudentEnv(VecEnv):
+    """Student env groups with learnable privileged entries; a frame every 5th step; fixed-length episodes.
+
+    Each frame draws per-world offsets o = (o_ego, o_exo) ~ U(−0.3, 0.3): the images are o + U(−0.1, 0.1)
+    (held between frames), the scandots all 2·o_ego and Δψ = 2·o, so the student can learn both from
+    the images. The rest of the policy observation is fresh noise every step.
+    """
+
+    def __init__(self, num_envs: int = 4, episode_length: int = 7) -> None:
+        self.num_envs = num_envs
+        self.num_actions = NUM_ACTIONS
+        self.max_episode_length = episode_length
+        self.episode_length_buf = torch.arange(num_envs) % episode_length  # staggered episodes
+        self.device = "cpu"
+        self.cfg = {}
+        self.counter = 0
+        self._gen = torch.Generator().manual_seed(0)
+        self._obs = self._observe(fresh=True)
+
+    def _observe(self, fresh: bool) -> TensorDict:
+        obs = random_obs(self.num_envs, self._gen, fresh)
+        if fresh:
+            self._offsets = 0.6 * torch.rand(self.num_envs, 2, generator=self._gen) - 0.3
+            noise = 0.2 * torch.rand(2, self.num_envs, *IMAGE, generator=self._gen) - 0.1
+            self._images = [self._offsets[:, i].view(-1, 1, 1, 1) + noise[i] for i in range(2)]
+        obs["depth_ego"], obs["depth_exo"] = self._images
+        obs["policy"][:, LAYOUT.scan] = 2.0 * self._offsets[:, :1]
+        obs["policy"][:, slice(*LAYOUT.yaw_slice)] = 2.0 * self._offsets
+        return obs
+
+    def get_observations(self) -> TensorDict:
+        return self._obs
+
+    def step(self, actions: torch.Tensor):
+        self.counter += 1
+        self.episode_length_buf += 1
+        dones = self.episode_length_buf >= self.max_episode_length
+        self.episode_length_buf[dones] = 0
+        self._obs = self._observe(fresh=self.counter % FRAME_PERIOD == 0)
+        rewards = -actions.pow(2).mean(dim=-1)
+        return self._obs, rewards, dones.long(), {"time_outs": dones.clone()}
+
+
+def make_teacher(gen_seed: int = 0, **kwargs) -> ParkourTeacher:
+    torch.manual_seed(gen_seed)
+    obs = random_obs(2, torch.Generator().manual_seed(0))
+    kwargs.setdefault("use_history_latent", True)
+    return ParkourTeacher(obs, {"teacher": ["policy"]}, "teacher", NUM_ACTIONS, **kwargs)
+
+
+def make_student(teacher: ParkourTeacher | None = None, **kwargs) -> MultiViewStudent:
+    obs = random_obs(2, torch.Generator().manual_seed(0))
+    kwargs.setdefault("use_remote_flag", kwargs.get("cameras", "both") != "ego")
+    student = MultiViewStudent(obs, OBS_GROUPS, "student", NUM_ACTIONS, **kwargs)
+    student.load_teacher_parts((teacher or make_teacher()).state_dict())
+    return student
+
+
+def ppo_checkpoint(path, actor_state_dict: dict) -> str:
+    """A checkpoint as TeacherRunner writes it (only the keys the student side reads matter)."""
+    torch.save({"actor_state_dict": actor_state_dict, "iter": 7, "infos": None}, path)
+    return str(path)
+
+
+def step(student: MultiViewStudent, obs: TensorDict) -> torch.Tensor:
+    with torch.no_grad():
+        return student(obs)
+
+
+# --- model -----------------------------------------------------------------------------------------
+def test_camera_backbones_share_no_parameters():
+    for backbone in ("compact", "baseline"):
+        student = make_student(backbone=backbone)
+        ego, exo = student.depth_encoder.backbones["ego"], student.depth_encoder.backbones["exo"]
+        ego_storage = {p.untyped_storage().data_ptr() for p in ego.parameters()}
+        assert not ego_storage & {p.untyped_storage().data_ptr() for p in exo.parameters()}
+        with torch.no_grad():
+            assert ego(torch.zeros(3, *IMAGE)).shape == (3, 32)
+    assert sum(p.numel() for p in ego.parameters()) == 8_010_784  # DepthOnlyFCBackbone58x87
+    assert ego[6].in_features == 62_400  # [64, 25, 39] flattened
+    compact = make_student().depth_encoder.backbones["ego"]
+    assert sum(p.numel() for p in compact.parameters()) == 48_160
+
+
+def test_actor_equals_teacher_at_initialisation():
+    teacher = make_teacher()
+    student = make_student(teacher)
+    gen = torch.Generator().manual_seed(3)
+    proprio, history = torch.randn(5, 50, generator=gen), torch.randn(5, 500, generator=gen)
+    depth_latent, yaw = torch.randn(5, 32, generator=gen), torch.randn(5, 2, generator=gen)
+    with torch.no_grad():
+        p = proprio.clone()
+        p[:, 5:7] = yaw
+        head_input = torch.cat([p, depth_latent, teacher.estimator(p), teacher.history_encoder(history)], dim=-1)
+        expected = teacher.distribution.deterministic_output(teacher.mlp(head_input))
+        actual = student.mlp(student.actor_input(proprio, history, depth_latent, yaw))
+    assert torch.equal(actual, expected)
+    assert not any(p.requires_grad for p in student.actor_input.estimator.parameters())
+    assert all(p.requires_grad for p in student.actor_input.history_encoder.parameters())
+
+
+def test_hidden_state_is_zeroed_only_for_done_worlds():
+    student = make_student()
+    gen = torch.Generator().manual_seed(1)
+    step(student, random_obs(4, gen))
+    step(student, random_obs(4, gen))
+    hidden, frame = student.get_hidden_state()
+    assert hidden.shape == (1, 4, 512) and frame.shape == (4, 34)
+    assert (hidden.abs().sum(-1) > 0).all()
+    student.reset(torch.tensor([0, 1, 0, 1]))
+    new_hidden, new_frame = student.get_hidden_state()
+    assert torch.equal(new_hidden[:, [0, 2]], hidden[:, [0, 2]])
+    assert (new_hidden[:, [1, 3]] == 0).all()
+    assert torch.equal(new_frame, frame)  # held until the next frame
+    assert (hidden.abs().sum(-1) > 0).all()  # the saved state itself is not modified
+
+
+def test_latent_and_yaw_are_held_between_frames():
+    student = make_student()
+    gen = torch.Generator().manual_seed(2)
+    fresh = random_obs(3, gen)
+    step(student, fresh)
+    hidden, frame = student.get_hidden_state()
+    yaw = student.predicted_yaw.clone()
+    held = random_obs(3, gen, fresh=False)  # new images, no new frame
+    held["policy"] = fresh["policy"]
+    action = step(student, held)
+    assert torch.equal(student.get_hidden_state()[0], hidden) and torch.equal(student.get_hidden_state()[1], frame)
+    assert torch.equal(student.predicted_yaw, yaw)
+    replay = make_student()
+    replay.load_state_dict(student.state_dict())
+    assert torch.equal(step(replay, fresh), action)  # the held step acted on the fresh step's latent
+    held["depth_fresh"][:] = 1.0
+    step(student, held)
+    assert not torch.equal(student.get_hidden_state()[0], hidden)
+
+
+@pytest.mark.parametrize("fresh", [True, False])
+def test_action_ignores_privileged_observations(fresh):
+    student = make_student()
+    gen = torch.Generator().manual_seed(4)
+    first, obs = random_obs(3, gen), random_obs(3, gen, fresh=fresh)
+    perturbed = obs.clone()
+    for block in (LAYOUT.scan, slice(*LAYOUT.yaw_slice), LAYOUT.priv_explicit, LAYOUT.priv_latent):
+        n = block.stop - block.start
+        perturbed["policy"][:, block] += 5.0 * torch.randn(3, n, generator=gen)
+    actions = []
+    for x in (obs, perturbed):
+        student.reset()
+        step(student, first)
+        actions.append(step(student, x))
+    assert torch.equal(actions[0], actions[1])
+
+
+def test_dagger_loss_is_the_paper_formula():
+    a_s = torch.tensor([[3.0, 4.0, 0.0], [1.0, 1.0, 1.0]])
+    a_t = torch.tensor([[0.0, 0.0, 0.0], [1.0, 1.0, 3.0]])
+    yaw_s = torch.tensor([[0.5, 0.0], [0.0, 0.0]])
+    yaw_t = torch.tensor([[0.5, 1.0], [0.6, 0.8]])
+    action, yaw = dagger_loss(a_s, a_t, yaw_s, yaw_t)
+    assert action.item() == pytest.approx((5.0 + 2.0) / 2)  # L2 norms, not squared
+    assert yaw.item() == pytest.approx((1.0 + 1.0) / 2)
+
+
+# --- algorithm -------------------------------------------------------------------------------------
+def make_alg(num_envs: int = 4, num_steps: int = 10, gradient_length: int = 5, **alg_cfg):
+    env = RandomStudentEnv(num_envs)
+    cfg = train_cfg(num_steps, gradient_length)
+    cfg["algorithm"].update(alg_cfg)
+    cfg["multi_gpu"] = None
+    torch.manual_seed(0)
+    alg = DAgger.construct_algorithm(env.get_observations(), env, cfg, "cpu")
+    alg.load({"actor_state_dict": make_teacher().state_dict()}, None, True)
+    return alg, env
+
+
+def collect(alg: DAgger, env: RandomStudentEnv) -> None:
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for _ in range(alg.storage.num_transitions_per_env):
+            obs, rewards, dones, extras = env.step(alg.act(obs))
+            alg.process_env_step(obs, rewards, dones, extras)
+
+
+def test_storage_keeps_images_in_float16():
+    alg, _ = make_alg(num_steps=10)
+    obs = alg.storage.observations
+    assert obs["depth_ego"].dtype == obs["depth_exo"].dtype == torch.float16
+    assert obs["policy"].dtype == torch.float32
+    # per env-step: policy 714·4 + images 2·5046·2 + flag, fresh 2·4 + actions, labels 2·12·4 + reward 4 + done 1
+    assert storage_bytes_per_env(alg.storage) == 10 * (2856 + 20184 + 8 + 96 + 4 + 1)
+
+
+def test_update_loss_is_the_formula_over_the_replayed_rollout():
+    alg, env = make_alg(learning_rate=0.0)  # no step: the replay sees the rollout's weights
+    start = alg.student.get_hidden_state()
+    collect(alg, env)
+    storage = alg.storage
+    expected = torch.zeros(2)
+    with torch.no_grad():
+        alg.student.reset(hidden_state=start)
+        for t in range(storage.num_transitions_per_env):
+            obs = storage.observations[t]
+            actions = alg.student(obs)
+            yaw = alg.student.predicted_yaw
+            terms = dagger_loss(actions, storage.privileged_actions[t], yaw, obs["policy"][:, 5:7])
+            expected += torch.stack(terms)
+            alg.student.reset(storage.dones[t].view(-1))
+    expected /= storage.num_transitions_per_env
+    losses = alg.update()
+    assert set(losses) == {"action", "yaw"}
+    assert losses["action"] == pytest.approx(expected[0].item(), rel=1e-5)
+    assert losses["yaw"] == pytest.approx(expected[1].item(), rel=1e-5)
+
+
+def test_env_is_driven_by_the_student_and_labelled_by_the_deployable_teacher():
+    alg, env = make_alg()
+    obs = env.get_observations()
+    with torch.inference_mode():
+        actions = alg.act(obs)
+        x = obs["policy"]
+        expected = alg.teacher.act_deploy(x[:, LAYOUT.proprio], x[:, LAYOUT.history], x[:, LAYOUT.scan])
+        alg.student.reset()
+        assert torch.equal(actions, alg.student(obs))  # DAgger: the student's (mean) action is applied
+    assert torch.allclose(alg.transition.privileged_actions, expected, atol=1e-6)
+    assert not torch.allclose(actions, expected, atol=1e-3)
+
+
+def test_dagger_config_errors():
+    env = RandomStudentEnv()
+    for change, message in (({"teacher": {"use_history_latent": False}}, "use_history_latent"),
+                            ({"algorithm": {"gradient_length": 7}}, "gradient_length")):
+        cfg = train_cfg(10, 5)
+        for section, values in change.items():
+            cfg[section].update(values)
+        cfg["multi_gpu"] = None
+        with pytest.raises(ValueError, match=message):
+            DAgger.construct_algorithm(env.get_observations(), env, cfg, "cpu")
+
+
+def test_iterations_lower_the_loss_on_a_fixed_teacher():
+    alg, env = make_alg(num_envs=8, num_steps=10, gradient_length=5)
+    teacher_before = {k: v.clone() for k, v in alg.teacher.state_dict().items()}
+    estimator_before = [p.clone() for p in alg.student.actor_input.estimator.parameters()]
+    losses = []
+    for _ in range(12):
+        collect(alg, env)
+        loss = alg.update()
+        losses.append(loss["action"] + loss["yaw"])
+    assert np.mean(losses[-3:]) < 0.8 * np.mean(losses[:3])
+    assert all(torch.equal(v, alg.teacher.state_dict()[k]) for k, v in teacher_before.items())
+    assert all(torch.equal(a, b) for a, b in zip(estimator_before, alg.student.actor_input.estimator.parameters()))
+
+
+# --- runner ----------------------------------------------------------------------------------------
+def test_runner_logs_saves_atomically_and_resumes(tmp_path):
+    teacher_path = ppo_checkpoint(tmp_path / "teacher.pt", make_teacher().state_dict())
+    run = tmp_path / "run"
+    runner = StudentRunner(RandomStudentEnv(), train_cfg(10, 5), str(run), "cpu")
+    assert runner.load(teacher_path) is None
+    assert runner.current_learning_iteration == 0
+    runner.learn(2)
+    files = os.listdir(run)
+    assert {"model_0.pt", "model_1.pt"} <= set(files) and not [f for f in files if f.endswith(".tmp")]
+    assert any(f.startswith("events.out.tfevents") for f in files)
+
+    checkpoint = torch.load(run / "model_1.pt", weights_only=False)
+    assert {"student_state_dict", "teacher_state_dict", "optimizer_state_dict", "iter"} <= set(checkpoint)
+    resumed = StudentRunner(RandomStudentEnv(), train_cfg(10, 5), None, "cpu")
+    resumed.load(str(run / "model_1.pt"))
+    assert resumed.current_learning_iteration == 1
+    saved, loaded = runner.alg.optimizer.state_dict()["state"], resumed.alg.optimizer.state_dict()["state"]
+    assert saved.keys() == loaded.keys() and len(saved) > 0
+    assert all(torch.equal(saved[i][k], loaded[i][k]) for i in saved for k in saved[i])
+    student_state = runner.alg.student.state_dict()
+    assert all(torch.equal(v, resumed.alg.student.state_dict()[k]) for k, v in student_state.items())
+    resumed.learn(1)
+
+
+def test_default_checkpoint_is_under_16_mb(tmp_path):
+    runner = StudentRunner(RandomStudentEnv(), train_cfg(10, 5), str(tmp_path), "cpu")
+    runner.load(ppo_checkpoint(tmp_path / "teacher.pt", make_teacher().state_dict()))
+    runner.learn(1)  # Adam state exists after the first step
+    assert len(runner.alg.optimizer.state_dict()["state"]) == len(runner.alg.student.trainable_parameters())
+    assert os.path.getsize(tmp_path / "model_0.pt") < 16e6
+
+
+def test_incompatible_teacher_checkpoint_is_a_clear_error(tmp_path):
+    runner = StudentRunner(RandomStudentEnv(), train_cfg(10, 5), None, "cpu")
+    other_head = make_teacher(hidden_dims=[256, 128]).state_dict()
+    with pytest.raises(ValueError, match="does not fit"):
+        runner.load(ppo_checkpoint(tmp_path / "other_head.pt", other_head))
+    other_task = make_teacher().state_dict()
+    other_task["mlp.0.weight"] = torch.zeros(512, 114)  # EP's 753-d layout: 53 + 32 + 9 + 20 head inputs
+    with pytest.raises(ValueError, match="does not fit"):
+        runner.load(ppo_checkpoint(tmp_path / "other_task.pt", other_task))
+    torch.save({"model": {}}, tmp_path / "junk.pt")
+    with pytest.raises(ValueError, match="neither a PPO teacher checkpoint"):
+        runner.load(str(tmp_path / "junk.pt"))
+    with pytest.raises(ValueError, match="Teacher model parameters not loaded"):
+        runner.learn(1)
+
+
+# --- variants --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("cameras, ignored", [("ego", "depth_exo"), ("exo", "depth_ego")])
+def test_single_camera_variants_ignore_the_other_camera(cameras, ignored):
+    student = make_student(cameras=cameras)
+    assert list(student.depth_encoder.backbones) == [cameras]
+    gen = torch.Generator().manual_seed(5)
+    obs = random_obs(3, gen)
+    perturbed = obs.clone()
+    perturbed[ignored] = torch.rand(3, *IMAGE, generator=gen) - 0.5
+    used = "depth_ego" if cameras == "ego" else "depth_exo"
+    changed = obs.clone()
+    changed[used] = torch.rand(3, *IMAGE, generator=gen) - 0.5
+    actions = []
+    for x in (obs, perturbed, changed):
+        student.reset()
+        actions.append(step(student, x))
+    assert torch.equal(actions[0], actions[1])
+    assert not torch.allclose(actions[0], actions[2])
+
+
+def test_remote_flag_is_read_only_by_the_aware_model():
+    gen = torch.Generator().manual_seed(6)
+    obs = random_obs(3, gen)
+    flipped = obs.clone()
+    flipped["remote_flag"] = 1.0 - obs["remote_flag"]
+    for aware in (True, False):
+        student = make_student(use_remote_flag=aware)
+        assert student.depth_encoder.fusion[0].in_features == 32 + 32 + 50 + int(aware)
+        actions = []
+        for x in (obs, flipped):
+            student.reset()
+            actions.append(step(student, x))
+        assert torch.equal(actions[0], actions[1]) != aware
+    with pytest.raises(ValueError, match="exo"):
+        make_student(cameras="ego", use_remote_flag=True)
+
+
+def test_missing_observation_group_is_a_clear_error():
+    obs = random_obs(2, torch.Generator().manual_seed(0))
+    with pytest.raises(ValueError, match="depth_exo"):
+        MultiViewStudent(obs, {"student": ["policy", "depth_ego", "depth_fresh"]}, "student", NUM_ACTIONS)
+
+
+# --- export ----------------------------------------------------------------------------------------
+def test_export_matches_the_checkpoint(tmp_path):
+    runner = StudentRunner(RandomStudentEnv(), train_cfg(10, 5), str(tmp_path / "run"), "cpu")
+    runner.load(ppo_checkpoint(tmp_path / "teacher.pt", make_teacher().state_dict()))
+    runner.learn(1)
+    loaded = StudentRunner(RandomStudentEnv(), train_cfg(10, 5), None, "cpu")
+    loaded.load(str(tmp_path / "run" / "model_0.pt"))
+    student = loaded.alg.get_policy().eval()
+    metadata = {"action_scale": 0.25, "joint_order": ["FL_hip_joint"]}
+    paths = export_student(student, tmp_path / "export", metadata)
+    assert set(os.listdir(tmp_path / "export")) == {
+        f"student{s}.{e}" for s in ("", "_encoder", "_actor") for e in ("pt", "onnx")
+    } | {"student.json"}
+
+    # reference: the training-path student on one world, over three steps with a new frame each
+    gen = torch.Generator().manual_seed(7)
+    frames = [random_obs(1, gen) for _ in range(3)]
+    student.reset()
+    expected = []
+    for obs in frames:
+        action = step(student, obs)
+        hidden, frame = student.get_hidden_state()
+        expected.append((action, hidden.clone(), frame[:, :32].clone(), frame[:, 32:].clone()))
+
+    policy, encoder, actor = (torch.jit.load(str(paths[k])) for k in ("policy", "encoder", "actor"))
+    sessions = {
+        k: ort.InferenceSession(str(paths[f"{k}_onnx"]), providers=["CPUExecutionProvider"])
+        for k in ("policy", "encoder", "actor")
+    }
+    h_jit = h_onnx = h_split = h_prev = torch.zeros(1, 1, 512)
+    for obs, (action, hidden, depth_latent, yaw) in zip(frames, expected):
+        x = obs["policy"]
+        proprio, history = x[:, :50], x[:, LAYOUT.history]
+        ego, exo, flag = obs["depth_ego"], obs["depth_exo"], obs["remote_flag"]
+        with torch.no_grad():
+            a_jit, h_jit = policy(proprio, history, ego, exo, flag, h_jit)
+            z, y, h_split = encoder(ego, exo, proprio, flag, h_split)
+            a_split = actor(proprio, history, z, y)
+        for got, want in ((a_jit, action), (h_jit, hidden), (z, depth_latent), (y, yaw), (a_split, action)):
+            assert torch.allclose(got, want, atol=1e-5)
+        feeds = {"proprio": proprio, "history": history, "ego": ego, "exo": exo, "remote_flag": flag, "hidden": h_onnx}
+        a_onnx, h_out = sessions["policy"].run(None, {k: v.numpy() for k, v in feeds.items()})
+        np.testing.assert_allclose(a_onnx, action.numpy(), atol=1e-5)
+        np.testing.assert_allclose(h_out, hidden.numpy(), atol=1e-5)
+        h_onnx = torch.from_numpy(h_out)
+        enc_feeds = {"ego": ego, "exo": exo, "proprio": proprio, "remote_flag": flag, "hidden": h_prev}
+        z_onnx, y_onnx, _ = sessions["encoder"].run(None, {k: v.numpy() for k, v in enc_feeds.items()})
+        np.testing.assert_allclose(z_onnx, depth_latent.numpy(), atol=1e-5)
+        np.testing.assert_allclose(y_onnx, yaw.numpy(), atol=1e-5)
+        h_prev = hidden
+        actor_feeds = {"proprio": proprio, "history": history, "depth_latent": depth_latent, "yaw": yaw}
+        (a_actor,) = sessions["actor"].run(None, {k: v.numpy() for k, v in actor_feeds.items()})
+        np.testing.assert_allclose(a_actor, action.numpy(), atol=1e-5)
+
+    # a 50 Hz step between frames: the exported actor on the held (z, Δψ̂) is the student's action
+    between = random_obs(1, gen, fresh=False)
+    x = between["policy"]
+    held_action = step(student, between)
+    with torch.no_grad():
+        assert torch.allclose(actor(x[:, :50], x[:, LAYOUT.history], z, y), held_action, atol=1e-5)
+
+    written = json.loads(paths["metadata"].read_text())
+    assert written["action_scale"] == 0.25
+    assert written["student"] == {"cameras": ["ego", "exo"], "use_remote_flag": True}
+    policy_io = written["modules"]["policy"]
+    assert policy_io["inputs"] == {
+        "proprio": [1, 50], "history": [1, 500], "ego": [1, 1, 58, 87], "exo": [1, 1, 58, 87],
+        "remote_flag": [1, 1], "hidden": [1, 1, 512],
+    }
+    assert policy_io["outputs"] == {"actions": [1, 12], "hidden_out": [1, 1, 512]}
+    encoder_outputs = {"depth_latent": [1, 32], "yaw": [1, 2], "hidden_out": [1, 1, 512]}
+    assert written["modules"]["encoder"]["outputs"] == encoder_outputs
