@@ -1,10 +1,12 @@
-"""Teacher training throughput: env-steps/s of PPO collection + learning with the training config.
+"""Training throughput: env-steps/s of collection + learning with a task's training config.
 
-Builds the registered teacher task and its TeacherRunner exactly as train.py does (TensorBoard
-logging on, 24 steps/env, 5 epochs × 4 minibatches), runs `--warmup` iterations (kernel
-compilation, graph capture), then times `--iterations` more.
+Builds the registered task and its runner exactly as train.py does (TensorBoard logging on;
+teacher: PPO 24 steps/env, 5 epochs × 4 minibatches; student: DAgger 120 steps/env with both
+cameras at 10 Hz), runs `--warmup` iterations (kernel compilation, graph capture), then times
+`--iterations` more. For a student it also times one depth render of all worlds.
 
     python benchmarks/bench_train.py --device cuda:0 --num_envs 4096 --iterations 20
+    python benchmarks/bench_train.py --task go2_multiview --teacher logs/go2_parkour_teacher/RUN --num_envs 4096
 """
 
 import argparse
@@ -17,6 +19,8 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401
+from legged_gym.scripts.train import TEACHER_EXPERIMENT
+from legged_gym.utils.checkpoints import resolve_checkpoint
 from legged_gym.utils.cli import default_device
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, runner_cfg
@@ -32,6 +36,7 @@ def main():
     p.add_argument("--num_envs", type=int, default=4096)
     p.add_argument("--iterations", type=int, default=20)
     p.add_argument("--warmup", type=int, default=3)
+    p.add_argument("--teacher", help="student tasks: teacher run folder or model_N.pt")
     args = p.parse_args()
     if args.device == "cpu":
         wp.set_device("cpu")
@@ -43,6 +48,8 @@ def main():
     sync = torch.cuda.synchronize if args.device.startswith("cuda") else (lambda: None)
     with tempfile.TemporaryDirectory() as log_dir:
         runner = make_runner(env, train_cfg, log_dir, args.device)
+        if args.teacher:
+            runner.load(resolve_checkpoint(TEACHER_EXPERIMENT, args.teacher))
         runner.learn(args.warmup, init_at_random_ep_len=True)
         sync()
         t0 = time.time()
@@ -50,8 +57,10 @@ def main():
         sync()
         elapsed = time.time() - t0
     steps = args.iterations * train_cfg.runner.num_steps_per_env * args.num_envs
+    student = hasattr(env, "depth")
     result = {
-        "benchmark": "train_teacher_ppo",
+        "benchmark": "train_student_dagger" if student else "train_teacher_ppo",
+        "task": args.task,
         "device": device_name(args.device),
         "num_envs": args.num_envs,
         "env_steps_per_s": steps / elapsed,
@@ -60,13 +69,27 @@ def main():
         "warmup_iterations": args.warmup,
         "setup_s": setup_s,
         "bad_worlds_reset": int(env.bad_world_count),
+        "render_ms_per_frame": render_ms(env, sync) if student else None,
+        "gpu_peak_memory_gb": torch.cuda.max_memory_allocated() / 1e9 if args.device.startswith("cuda") else None,
         "train_cfg": runner_cfg(train_cfg),
         "commit": commit(),
-        "command": f"python benchmarks/bench_train.py --device {args.device} --num_envs {args.num_envs} "
-                   f"--iterations {args.iterations} --warmup {args.warmup}",
+        "command": "python benchmarks/bench_train.py " + " ".join(
+            f"--{k} {v}" for k, v in vars(args).items() if v is not None),
     }
     print(json.dumps({k: v for k, v in result.items() if k != "train_cfg"}, indent=2))
-    write_result("train", result)
+    write_result("student" if student else "train", result)
+
+
+def render_ms(env, sync, repeats: int = 20) -> float:
+    """Milliseconds for one render + processing of both cameras in every world."""
+    sensor = env.depth.sensor
+    sensor.render()
+    sync()
+    t0 = time.time()
+    for _ in range(repeats):
+        sensor.render()
+    sync()
+    return 1000 * (time.time() - t0) / repeats
 
 
 if __name__ == "__main__":

@@ -12,6 +12,8 @@ from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, save_configs
 
+TEACHER_EXPERIMENT = "go2_parkour_teacher"
+
 
 def train(args):
     env_cfg, train_cfg = task_registry.get_cfgs(args.task)
@@ -20,17 +22,34 @@ def train(args):
         wp.set_device("cpu")
     r = train_cfg.runner
     resume_path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint) if r.resume else None
+    teacher_path = _teacher_checkpoint(args, r) if resume_path is None else None
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     log_dir = checkpoints.new_run_dir(r.experiment_name, r.run_name)
     runner = make_runner(env, train_cfg, log_dir, args.device)
+    if teacher_path is not None:
+        print(f"[train] distilling from the teacher {teacher_path}")
+        runner.load(teacher_path)
     if resume_path is not None:
         print(f"[train] resuming from {resume_path}")
         runner.load(resume_path)
         runner.current_learning_iteration += 1  # the loaded iteration is done; continue after it
-    save_configs(log_dir, env_cfg, train_cfg, {"task": args.task, "resumed_from": resume_path, "argv": sys.argv})
+    save_configs(log_dir, env_cfg, train_cfg, {"task": args.task, "resumed_from": resume_path,
+                                               "teacher": teacher_path, "argv": sys.argv})
     print(f"[train] task {args.task}, {env.num_envs} envs on {args.device}, logging to {log_dir}")
     runner.learn(num_learning_iterations=r.max_iterations, init_at_random_ep_len=True)
     return log_dir
+
+
+def _teacher_checkpoint(args, runner_cfg):
+    """Students distil from a teacher: --teacher RUN (under logs/go2_parkour_teacher/) or a model_N.pt."""
+    if not hasattr(runner_cfg, "teacher_checkpoint"):
+        if args.teacher is not None:
+            raise ValueError(f"--teacher is for student tasks; '{args.task}' trains from scratch")
+        return None
+    teacher = args.teacher if args.teacher is not None else runner_cfg.teacher_checkpoint
+    if teacher is None:
+        raise ValueError(f"task '{args.task}' distils a teacher: pass --teacher <run folder or model_N.pt>")
+    return checkpoints.resolve_checkpoint(TEACHER_EXPERIMENT, teacher)
 
 
 def main(argv=None):

@@ -11,6 +11,7 @@ Each takes R_s (`depth.sphere_radius`) and the sphere law from its config.
 """
 
 from legged_gym.envs.go2.go2_parkour_config import Go2ParkourCfg, Go2ParkourCfgPPO
+from legged_gym.utils.config import BaseConfig
 
 
 class Go2MultiviewCfg(Go2ParkourCfg):
@@ -38,8 +39,32 @@ class Go2MultiviewCfg(Go2ParkourCfg):
         use_remote_flag = True
 
 
-class Go2MultiviewCfgDAgger(Go2ParkourCfgPPO):
+class Go2MultiviewCfgDAgger(BaseConfig):
+    seed = 1
     runner_class_name = "rsl_rl_ext.runners.student_runner:StudentRunner"
+
+    class algorithm:
+        class_name = "rsl_rl_ext.algorithms.dagger:DAgger"
+        num_learning_epochs = 1
+        gradient_length = 24  # truncated BPTT window, control steps (divides num_steps_per_env)
+        learning_rate = 1e-3
+        max_grad_norm = 1.0
+        optimizer = "adam"
+
+    class student:
+        class_name = "rsl_rl_ext.modules.student:MultiViewStudent"
+        cameras = "both"
+        use_remote_flag = True
+        backbone = "compact"  # "baseline": the reference 62400→128 CNN (≈206 MB checkpoint)
+        hidden_dims = [512, 256, 128]
+        activation = "elu"
+
+    class teacher:
+        class_name = "rsl_rl_ext.modules.teacher:ParkourTeacher"
+        hidden_dims = [512, 256, 128]
+        activation = "elu"
+        distribution_cfg = {"class_name": "rsl_rl.modules:GaussianDistribution", "init_std": 1.0}
+        use_history_latent = True  # the teacher labels from its deployable path
 
     class runner(Go2ParkourCfgPPO.runner):
         experiment_name = "go2_multiview"
@@ -49,4 +74,16 @@ class Go2MultiviewCfgDAgger(Go2ParkourCfgPPO):
             "student": ["policy", "depth_ego", "depth_exo", "remote_flag", "depth_fresh"],
             "teacher": ["policy"],
         }
-        teacher = None  # teacher run folder or checkpoint (--teacher)
+        teacher_checkpoint = None  # teacher run folder or model_N.pt (--teacher)
+        float16_obs_groups = ["depth_ego", "depth_exo"]
+
+
+def variant(cameras: str, dropout: bool, base_env=Go2MultiviewCfg, base_train=Go2MultiviewCfgDAgger):
+    """Env and train configs of one vision configuration (the flag b_t goes with dropout)."""
+    env_cfg, train_cfg = base_env(), base_train()
+    env_cfg.depth.cameras = cameras
+    env_cfg.depth.dropout_mode = "random" if dropout else "off"
+    env_cfg.depth.use_remote_flag = dropout
+    train_cfg.student.cameras = cameras
+    train_cfg.student.use_remote_flag = dropout
+    return env_cfg, train_cfg
