@@ -1,13 +1,26 @@
 #!/usr/bin/env bash
-# The GPU benchmark suite in one command: physics-only (both layouts, both control laws, two
-# sizes) and teacher training. JSON goes to benchmarks/results/ (and to $OUT when set).
-#   bash benchmarks/run_gpu_suite.sh [device]
+# The GPU benchmark suite in one command: physics-only (both control laws, two sizes, and the
+# shared-terrain layout), teacher training, and student training with both cameras.
+# JSON goes to benchmarks/results/ (and to $OUT when set).
+#   bash benchmarks/run_gpu_suite.sh [physics|teacher|student|all] [teacher run or model_N.pt]
 set -uo pipefail
-dev=${1:-cuda:0}
-out=${OUT:-}
-run() { echo "+ $*"; "$@" 2>&1 | grep -v '^Module' | tail -25; [ -n "$out" ] && cp benchmarks/results/*NVIDIA*.json "$out"/ 2>/dev/null; }
-run python benchmarks/bench_sim.py --device "$dev" --num_envs 4096
-run python benchmarks/bench_sim.py --device "$dev" --num_envs 4096 --control torch
-run python benchmarks/bench_sim.py --device "$dev" --num_envs 16384
-run python benchmarks/bench_sim.py --device "$dev" --num_envs 4096 --layout shared --steps 50 --warmup 5
-run python benchmarks/bench_train.py --device "$dev" --num_envs 4096 --iterations 20 --warmup 3
+part=${1:-all}
+teacher=${2:-}
+dev=cuda:0
+keep() { [ -n "${OUT:-}" ] && cp benchmarks/results/*NVIDIA*.json "$OUT"/ 2>/dev/null; true; }
+run() { echo "+ $*"; timeout "$@" 2>&1 | grep -v '^Module' | grep -E '"(device|num_envs|env_steps_per_s|seconds_per_iteration|render_ms_per_frame|gpu_peak_memory_gb|layout|control)"|Error|error' ; keep; }
+if [ "$part" = physics ] || [ "$part" = all ]; then
+  run 300 python benchmarks/bench_sim.py --device $dev --num_envs 4096
+  run 120 python benchmarks/bench_sim.py --device $dev --num_envs 4096 --control torch
+  run 120 python benchmarks/bench_sim.py --device $dev --num_envs 16384
+fi
+if [ "$part" = teacher ] || [ "$part" = all ]; then
+  run 200 python benchmarks/bench_train.py --device $dev --num_envs 4096 --iterations 20 --warmup 3
+fi
+if [ "$part" = physics ] || [ "$part" = all ]; then
+  run 120 python benchmarks/bench_sim.py --device $dev --num_envs 4096 --layout shared --steps 50 --warmup 5
+fi
+if { [ "$part" = student ] || [ "$part" = all ]; } && [ -n "$teacher" ]; then
+  run 200 python benchmarks/bench_student.py --device $dev --num_envs 1024 --iterations 3 --warmup 1 --teacher "$teacher"
+  run 250 python benchmarks/bench_student.py --device $dev --num_envs 4096 --iterations 3 --warmup 1 --teacher "$teacher"
+fi
