@@ -48,3 +48,17 @@ def test_missing_checkpoint_and_bad_flags_are_clear_errors(log_root):
         train_script.main(["--task", "nope", "--device", "cpu"])
     with pytest.raises(SystemExit):
         train_script.main(ARGS + ["--num_envs", "0"])
+
+
+def test_student_distils_from_a_teacher_run_and_resumes(log_root):
+    teacher = train_script.train(train_script.cli.train_parser().parse_args(
+        ["--task", "go2_parkour_teacher", "--num_envs", "4", "--device", "cpu", "--max_iterations", "1"]))
+    student_args = ["--task", "go2_multiview", "--num_envs", "4", "--device", "cpu", "--max_iterations", "1",
+                    "--experiment_name", "s"]
+    run = train_script.train(train_script.cli.train_parser().parse_args(student_args + ["--teacher", teacher]))
+    saved = torch.load(os.path.join(run, "model_0.pt"), weights_only=False)
+    assert {"student_state_dict", "teacher_state_dict", "optimizer_state_dict"} <= set(saved)
+    resumed = train_script.train(train_script.cli.train_parser().parse_args(student_args + ["--resume"]))
+    assert checkpoints.checkpoint_iterations(resumed) == [1]
+    with pytest.raises(SystemExit, match="pass --teacher"):
+        train_script.main(student_args)
