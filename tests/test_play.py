@@ -2,6 +2,7 @@
 
 Checks the video (frames, not blank), the mirror of world 0 (its tile), the export (TorchScript and ONNX
 Runtime equal the checkpoint's act_deploy on a real observation) and the checkpoint errors.
+The student side of play.py is tested in tests/test_play_student.py.
 """
 
 import functools
@@ -16,7 +17,7 @@ import torch
 
 from legged_gym.scripts import play, train
 from legged_gym.utils import checkpoints, cli
-from legged_gym.utils.policy_io import load_teacher_policy
+from legged_gym.utils.policy_io import load_policy
 from legged_gym.utils.video import WorldMirror, compose
 
 PLAY_STEPS = 30
@@ -44,14 +45,14 @@ def played(run_dir):
 
 
 @pytest.fixture(scope="module")
-def env_and_actor(run_dir):
-    """The play env with the checkpoint's actor, stepped a little so the history holds real frames."""
+def env_and_policy(run_dir):
+    """The play env with the checkpoint's deployed policy, stepped a little so the history holds real frames."""
     args = play.play_parser().parse_args(play_argv(run_dir, "--terrain", "hurdle"))
-    env, _, actor, _ = play.make_env_and_policy(args)
-    with torch.no_grad():
-        for _ in range(12):
-            env.step(play.deploy_action(actor, env))
-    return env, actor
+    env, _, policy, _ = play.make_env_and_policy(args)
+    assert policy.kind == "teacher"
+    for _ in range(12):
+        env.step(policy.act(env.get_observations()))
+    return env, policy
 
 
 def test_play_writes_a_video_of_world_0(played, run_dir):
@@ -67,8 +68,8 @@ def test_play_writes_a_video_of_world_0(played, run_dir):
     assert played.episodes and all(ep.steps > 0 for ep in played.episodes)
 
 
-def test_mirror_shows_the_tile_and_pose_of_world_0(env_and_actor):
-    env, _ = env_and_actor
+def test_mirror_shows_the_tile_and_pose_of_world_0(env_and_policy):
+    env, _ = env_and_policy
     mirror = WorldMirror(env.scene, world=0)
     mirror.sync()
     slots, sim = env.scene.layout.slots, env.sim
@@ -88,14 +89,15 @@ def test_compose_puts_panels_beside_the_view():
     assert out[:, 64:128].max() == 255 and (out[:, 128:] == 200).all()
 
 
-def test_export_matches_the_checkpoint_actor(played, env_and_actor):
-    env, actor = env_and_actor
+def test_export_matches_the_checkpoint_actor(played, env_and_policy):
+    env, policy = env_and_policy
     lay = env.layout
     obs = env.obs_buf
     inputs = (obs[:, lay.proprio], obs[:, lay.history], obs[:, lay.scan])
     with torch.no_grad():
-        expected = actor.act_deploy(*inputs).numpy()
+        expected = policy.model.act_deploy(*inputs).numpy()
         jit = torch.jit.load(str(played.exported["jit"]))(*inputs).numpy()
+    np.testing.assert_allclose(policy.act(env.get_observations()).numpy(), expected, atol=1e-6)
     graph_inputs = [i.name for i in onnx.load(str(played.exported["onnx"])).graph.input]
     assert graph_inputs == ["proprio", "history", "scandots"]
     session = ort.InferenceSession(str(played.exported["onnx"]), providers=["CPUExecutionProvider"])
@@ -115,12 +117,12 @@ def test_missing_checkpoint_names_the_path(run_dir):
     assert "model_99.pt" in str(err.value) and run_dir in str(err.value)
 
 
-def test_checkpoint_errors_of_the_loader(run_dir, env_and_actor, tmp_path):
-    env, _ = env_and_actor
+def test_checkpoint_errors_of_the_loader(run_dir, env_and_policy, tmp_path):
+    env, _ = env_and_policy
     _, train_cfg = play.play_cfgs(play.play_parser().parse_args(play_argv(run_dir)))
     missing = str(tmp_path / "model_5.pt")
     with pytest.raises(checkpoints.CheckpointError, match="model_5.pt does not exist"):
-        load_teacher_policy(missing, env, train_cfg)
+        load_policy(missing, env, train_cfg)
 
     saved = torch.load(f"{run_dir}/model_1.pt", weights_only=False)
     weight = saved["actor_state_dict"]["scan_encoder.0.weight"]
@@ -129,11 +131,11 @@ def test_checkpoint_errors_of_the_loader(run_dir, env_and_actor, tmp_path):
     torch.save(saved, other)
     (tmp_path / "config.json").write_text(json.dumps({"task": "go2_other_task"}))
     with pytest.raises(checkpoints.CheckpointError, match="(?s)go2_other_task.*size mismatch"):
-        load_teacher_policy(str(other), env, train_cfg)
+        load_policy(str(other), env, train_cfg)
 
 
-def test_episode_summary_reports_a_fall(env_and_actor):
-    env, _ = env_and_actor
+def test_episode_summary_reports_a_fall(env_and_policy):
+    env, _ = env_and_policy
     tracker = play.EpisodeTracker(env)
     env.sim.qpos[0, 3:7] = torch.tensor([0.0, 1.0, 0.0, 0.0])  # base upside down: terminates as a fall
     tracker.step(torch.zeros(env.num_envs, env.num_actions))

@@ -1,10 +1,17 @@
-"""Play a trained teacher: `python legged_gym/scripts/play.py --task go2_parkour_teacher --terrain gap --headless`.
+"""Play a trained policy: `python legged_gym/scripts/play.py --task go2_parkour_teacher --terrain gap --headless`.
 
 Loads logs/<experiment>/<run>/model_N.pt (latest run and iteration unless --load_run/--checkpoint),
-drives the env with the deployable policy `act_deploy` (history encoder + velocity estimator, no
-privileged input), records world 0 to <run>/videos/play_model_N.mp4, prints every episode's goals,
-distance and outcome, and exports the deployable policy to <run>/exported/. Without --headless,
-MuJoCo's interactive viewer shows world 0 as well.
+drives the env with the deployable policy (`policy_io.load_policy`: the teacher's `act_deploy`, or the
+depth student with its recurrent state; no privileged input), records world 0 to
+<run>/videos/play_model_N.mp4, prints every episode's goals, distance and outcome, and exports the
+deployable policy to <run>/exported/. Without --headless, MuJoCo's interactive viewer shows world 0 too.
+
+Student tasks (go2_multiview*) show the ego and exo depth images the policy receives beside the robot
+view, labelled with the remote link's state, and take the rollout's vision settings:
+    --rd off|on|full   remote dropout (RD) process off, random (as in RD training) or never connected
+    --drop_at S        world 0's remote camera is cut from S seconds into each of its episodes
+    --rs R             exo camera position noise: uniform in a sphere of radius R_s = R m
+`--strip PATH` also writes --strip_frames evenly spaced frames of the video side by side as one PNG.
 """
 
 import os
@@ -15,8 +22,10 @@ if not HAS_DISPLAY:  # offscreen rendering through EGL; MUJOCO_GL is read when m
 
 import argparse
 import contextlib
+import math
 import sys
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 
 import mujoco
 import torch
@@ -26,19 +35,27 @@ import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.sim.scene import JOINTS
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.config import class_to_dict
-from legged_gym.utils.policy_io import load_teacher_policy
+from legged_gym.utils.policy_io import load_policy
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.video import WorldMirror, WorldRecorder
-from rsl_rl_ext import export_teacher
+from legged_gym.utils.video import WorldMirror, WorldRecorder, panel_column, strip_indices, write_strip
 from terrain import TerrainType
 
 FRAME_EVERY = 2  # control steps per video frame: 50 Hz control → 25 fps, real time
+RD_MODES = {"off": "off", "on": "random", "full": "full"}  # --rd → env depth.dropout_mode
+STUDENT_FLAGS = ("rd", "drop_at", "rs")
 
 
 def _difficulty(text: str) -> float:
     value = float(text)
     if not 0.0 <= value <= 1.0:
         raise argparse.ArgumentTypeError(f"difficulty must be in [0, 1], got {text}")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    value = float(text)
+    if not value >= 0.0:
+        raise argparse.ArgumentTypeError(f"must be a number ≥ 0, got {text}")
     return value
 
 
@@ -51,6 +68,16 @@ def play_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=cli._positive_int, default=500, help="control steps to run (50 Hz)")
     p.add_argument("--video", help="MP4 path (default: <run>/videos/play_<checkpoint>.mp4)")
     p.add_argument("--no_export", action="store_true", help="skip the TorchScript/ONNX export")
+    p.add_argument("--strip", help="also write evenly spaced video frames side by side to this PNG")
+    p.add_argument("--strip_frames", type=cli._positive_int, default=6, help="frames in the --strip PNG")
+    student = p.add_argument_group("student tasks")
+    student.add_argument("--rd", choices=sorted(RD_MODES),
+                         help="remote dropout: off, on (random, as RD training) or full (never connected); "
+                              "default: the task's training setting")
+    student.add_argument("--drop_at", type=_non_negative, metavar="SECONDS",
+                         help="cut world 0's remote camera from this time into each of its episodes on")
+    student.add_argument("--rs", type=_non_negative, metavar="R",
+                         help="exo camera sphere radius R_s in m (default: the task's)")
     return p
 
 
@@ -65,24 +92,67 @@ def play_cfgs(args):
     dr = env_cfg.domain_rand
     dr.randomize_friction = dr.randomize_base_mass = dr.randomize_base_com = dr.randomize_motor = False
     dr.push_robots = False
+    _apply_vision_flags(args, env_cfg)
     return env_cfg, train_cfg
 
 
+def _apply_vision_flags(args, env_cfg):
+    """--rd and --rs onto a student task's depth config (--drop_at acts on the built env)."""
+    given = [f"--{f}" for f in STUDENT_FLAGS if getattr(args, f, None) is not None]
+    if not hasattr(env_cfg, "depth"):
+        if given:
+            raise ValueError(f"{', '.join(given)}: for student tasks only; '{args.task}' has no cameras")
+        return
+    if args.rd is not None:
+        env_cfg.depth.dropout_mode = RD_MODES[args.rd]
+    if args.rs is not None:
+        env_cfg.depth.sphere_radius = args.rs
+
+
 def make_env_and_policy(args):
-    """(env, env_cfg, actor, checkpoint path); the checkpoint is found before the env is built."""
+    """(env, env_cfg, DeployedPolicy, checkpoint path); the checkpoint is found before the env is built.
+
+    With --drop_at the remote link of world 0 is forced (ForcedDisconnect) and the env reset once more,
+    so the hold applies from the rollout's very first depth frame.
+    """
     env_cfg, train_cfg = play_cfgs(args)
     r = train_cfg.runner
     path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint)
     if args.device == "cpu":
         wp.set_device("cpu")
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
-    return env, env_cfg, load_teacher_policy(path, env, train_cfg), path
+    policy = load_policy(path, env, train_cfg)
+    if getattr(args, "drop_at", None) is not None:
+        env.depth.dropout = ForcedDisconnect(env, args.drop_at)
+        env.reset()
+    return env, env_cfg, policy, path
 
 
-def deploy_action(actor, env) -> torch.Tensor:
-    """The policy's action from the deployable parts of the observation only."""
-    obs, lay = env.obs_buf, env.layout
-    return actor.act_deploy(obs[:, lay.proprio], obs[:, lay.history], obs[:, lay.scan])
+class ForcedDisconnect:
+    """The env's RemoteDropout as the depth pipeline sees it, with world 0 cut from `after_s` into each episode.
+
+    Why through the dropout and not by editing images: the pipeline zeroes the exo stream and sets b_t
+    from the process's state at each depth frame, so forcing that state gives the policy exactly what a
+    real link loss gives (exo zeros, b_t = 0, through the same 20 ms latency). The hold is re-applied
+    after every decision of the process, which decides each frame from the last one and would reconnect
+    the world ("off" mode at the next frame, "random" after its minimum spell).
+    """
+
+    def __init__(self, env, after_s: float, world: int = 0):
+        self.dropout, self.env, self.after_s = env.dropout, env, after_s
+        self.worlds = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
+        self.worlds[world] = True
+
+    def step(self) -> torch.Tensor:
+        """The process's decision for the new frame, with the held worlds written back as disconnected."""
+        connected = self.dropout.step()
+        episode_s = self.env.episode_length_buf * self.env.dt
+        held = self.worlds & (episode_s >= self.after_s - 1e-6)  # 1e-6: 10 × 0.02 s is 0.2 s
+        self.dropout.connected = connected & ~held
+        return self.dropout.connected
+
+    def reset(self, mask: torch.Tensor):
+        self.dropout.reset(mask)
 
 
 @dataclass
@@ -107,10 +177,11 @@ class EpisodeTracker:
         return env.episode_length_buf.clone(), env.goal_idx.clone(), distance
 
     def step(self, actions: torch.Tensor):
+        """env.step(actions), recording the episodes it ends; returns (observations, dones)."""
         env = self.env
         length, goals, distance = self._state()
         bad_before = int(env.bad_world_count)
-        _, _, dones, _ = env.step(actions)
+        obs, _, dones, _ = env.step(actions)
         diverged = int(env.bad_world_count) > bad_before  # a total: marks every non-fall reset of this step
         for i in dones.nonzero().flatten().tolist():
             if env.fell_buf[i]:
@@ -122,6 +193,7 @@ class EpisodeTracker:
             else:  # the last goal was reached in this step
                 outcome, reached = "all goals", env.cfg.env.num_goals
             self.episodes.append(Episode(i, int(length[i]) + 1, reached, float(distance[i]), outcome))
+        return obs, dones
 
     def finish(self) -> list:
         """The finished episodes plus each env's episode still running."""
@@ -157,6 +229,72 @@ def export_metadata(env, env_cfg, task: str, checkpoint_path: str) -> dict:
     }
 
 
+def depth_metadata(env, env_cfg, policy) -> dict:
+    """A student's camera settings for deployment: images, processing, timing, poses and the b_t input."""
+    c, cam, dt = env_cfg.depth, env.depth.sensor.cfg, env.dt
+    mjm, ego = env.scene.mjm, env.scene.ego_camera
+    top, bottom, left, right = cam.crop
+    return {
+        "cameras": list(policy.cameras),
+        "resolution": {"width": cam.width, "height": cam.height},
+        "hfov_deg": cam.hfov_deg,
+        "vfov_deg": cam.fovy_deg,
+        "depth": "planar (camera-z) metres; invalid / beyond range read as the far clip",
+        "clip_m": [cam.d_min, cam.d_max],
+        "crop": {"top": top, "bottom": bottom, "left": left, "right": right},
+        "resize": list(cam.resize),
+        "interpolation": cam.interpolation,
+        "normalisation": "(clip(d, d_min, d_max) - d_min) / (d_max - d_min) - 0.5, clipped again after resizing",
+        "update_rate_hz": 1.0 / (c.update_interval * dt),
+        "update_interval_steps": c.update_interval,
+        "latency_s": c.latency_steps * dt,
+        "latency_steps": c.latency_steps,
+        "remote_flag_input": bool(policy.model.use_remote_flag),
+        "dropped_exo": "exo image zeros and b_t = 0",
+        "ego_mount": {"pos_base": mjm.cam_pos[ego].tolist(), "quat_base_wxyz": mjm.cam_quat[ego].tolist(),
+                      "frame": "MuJoCo camera axes (x right, y up, looking along -z), nominal pitch"},
+        "exo_offset_world_m": list(c.exo_offset),
+        "exo_sphere_radius_m": c.sphere_radius,
+        "exo_angle_noise_deg": c.exo_angle_noise_deg,
+        "dropout_mode": c.dropout_mode,
+    }
+
+
+WHITE, GRAY, GREEN, RED = (255, 255, 255), (150, 150, 150), (80, 230, 80), (255, 70, 70)
+
+
+def depth_panel(env, cameras, height: int):
+    """World 0's depth images as its policy receives them (`env.images`), ego over exo, labelled.
+
+    Normalised depth d ∈ [−0.5, 0.5] is shown as d + 0.5 (black 0 m, white the far clip). A dropped exo
+    stream (b_t = 0) is shown black, "exo: DROPPED"; a camera the policy does not read is a black slot.
+    """
+    images = env.images[0].float().cpu().numpy() + 0.5
+    ego = (images[0], "ego", WHITE) if "ego" in cameras else (None, "ego: not used", GRAY)
+    if "exo" not in cameras:
+        exo = (None, "exo: not used", GRAY)
+    elif bool(env.remote_flag[0, 0] > 0):
+        exo = (images[1], "exo: connected", GREEN)
+    else:
+        exo = (None, "exo: DROPPED", RED)
+    return panel_column([ego, exo], height)
+
+
+@dataclass
+class WorldZeroStep:
+    """What world 0's policy received after one control step (student tasks)."""
+
+    t: float  # s into world 0's episode (0 right after a reset)
+    remote_flag: float  # b_t delivered with the latest depth frame
+    exo_zero: bool  # the delivered exo image is all zeros (dropped)
+    done: bool  # the episode ended at this step (t, b_t and the images are the new episode's)
+
+
+def world_zero_step(env, dones) -> WorldZeroStep:
+    return WorldZeroStep(float(env.episode_length_buf[0]) * env.dt, float(env.remote_flag[0, 0]),
+                         not bool(env.images[0, 1].any()), bool(dones[0]))
+
+
 def open_viewer(mirror: WorldMirror):
     """MuJoCo's passive viewer on the mirror, its camera following the base."""
     import mujoco.viewer  # only with a display
@@ -171,44 +309,69 @@ def open_viewer(mirror: WorldMirror):
 class PlayResult:
     checkpoint: str
     video: str
-    exported: dict  # export_teacher's paths, empty with --no_export
+    exported: dict  # the export's paths, empty with --no_export
     episodes: list
+    strip: str | None = None  # the --strip PNG
+    trace: list = field(default_factory=list)  # WorldZeroStep per control step (student tasks)
+    seconds: float = 0.0  # wall time of the rollout loop
 
 
 def play(args) -> PlayResult:
     if not args.headless and not HAS_DISPLAY:
         raise SystemExit("error: no display for the interactive viewer; pass --headless to only write the video")
-    env, env_cfg, actor, path = make_env_and_policy(args)
+    env, env_cfg, policy, path = make_env_and_policy(args)
+    student = policy.kind == "student"
     run_dir, name = os.path.dirname(path), os.path.splitext(os.path.basename(path))[0]
     video = args.video or os.path.join(run_dir, "videos", f"play_{name}.mp4")
-    print(f"[play] {path} on {env.num_envs} env(s), terrain {args.terrain or 'mix'}, "
+    print(f"[play] {policy.kind} {path} on {env.num_envs} env(s), terrain {args.terrain or 'mix'}, "
           f"difficulty {'random' if args.difficulty is None else args.difficulty}")
+    if student:
+        d = env_cfg.depth
+        cut = "" if args.drop_at is None else f", world 0's remote camera cut at {args.drop_at:g} s"
+        print(f"[play] cameras {'+'.join(policy.cameras)}, remote dropout {d.dropout_mode}, R_s {d.sphere_radius:g} m{cut}")
 
     mirror = WorldMirror(env.scene, world=0)
     recorder = WorldRecorder(mirror, video, fps=1.0 / (env.dt * FRAME_EVERY))
     tracker = EpisodeTracker(env)
+    strip_at = set(strip_indices(math.ceil(args.steps / FRAME_EVERY), args.strip_frames)) if args.strip else set()
+    strip_frames, trace = [], []
     viewer = None
+    start = time.perf_counter()
     try:
         viewer = None if args.headless else open_viewer(mirror)
         lock = contextlib.nullcontext if viewer is None else viewer.lock  # the viewer draws from its own thread
-        with torch.no_grad():
-            for step in range(args.steps):
-                tracker.step(deploy_action(actor, env))
-                frame = step % FRAME_EVERY == 0
-                if frame or viewer is not None:
-                    with lock():
-                        mirror.sync()
-                if frame:
-                    recorder.capture()
-                if viewer is not None:
-                    viewer.sync()
-                    if not viewer.is_running():
-                        break
+        obs = env.get_observations()
+        for step in range(args.steps):
+            obs, dones = tracker.step(policy.act(obs))
+            policy.reset(dones.bool())
+            if student:
+                trace.append(world_zero_step(env, dones))
+            frame = step % FRAME_EVERY == 0
+            if frame or viewer is not None:
+                with lock():
+                    mirror.sync()
+            if frame:
+                panels = [depth_panel(env, policy.cameras, recorder.height)] if student else []
+                rgb = recorder.capture(panels)
+                if step // FRAME_EVERY in strip_at:
+                    strip_frames.append(rgb)
+            if viewer is not None:
+                viewer.sync()
+                if not viewer.is_running():
+                    break
     finally:
         recorder.close()
         if viewer is not None:
             viewer.close()
+    seconds = time.perf_counter() - start
+    print(f"[play] {step + 1} steps in {seconds:.1f} s ({(step + 1) / seconds:.1f} steps/s)")
     print(f"[play] video: {video} ({recorder.writer.frames} frames)")
+    if args.strip:
+        write_strip(strip_frames, args.strip)
+        print(f"[play] strip: {args.strip} ({len(strip_frames)} frames)")
+    if trace:
+        dropped = sum(s.remote_flag == 0 for s in trace)
+        print(f"[play] world 0: remote camera dropped at {dropped} of {len(trace)} steps")
 
     episodes = tracker.finish()
     print("[play] episodes:")
@@ -219,9 +382,11 @@ def play(args) -> PlayResult:
     exported = {}
     if not args.no_export:
         metadata = export_metadata(env, env_cfg, args.task, path)
-        exported = export_teacher(actor, os.path.join(run_dir, "exported"), metadata)
+        if student:
+            metadata["depth"] = depth_metadata(env, env_cfg, policy)
+        exported = policy.export(os.path.join(run_dir, "exported"), metadata)
         print(f"[play] exported: {', '.join(str(p) for p in exported.values())}")
-    return PlayResult(path, video, exported, episodes)
+    return PlayResult(path, video, exported, episodes, args.strip, trace, seconds)
 
 
 def main(argv=None):

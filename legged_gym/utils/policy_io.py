@@ -1,14 +1,118 @@
-"""Load a trained teacher actor from model_N.pt for play and evaluation, with errors that say what is wrong."""
+"""Load a trained policy from model_N.pt as it would run on the robot, for play and evaluation.
+
+One entry point, `load_policy(checkpoint_path, env, train_cfg) -> DeployedPolicy`, for both phases:
+  * teacher (PPO checkpoint, `actor_state_dict`): `act_deploy(proprio, history, scandots)`, i.e. the
+    history encoder and velocity estimator instead of any privileged input;
+  * student (DAgger checkpoint, `student_state_dict`): the multi-view student's deterministic forward on
+    its observation groups, its recurrent state kept inside the DeployedPolicy.
+The kind is the task's (a train config with a `student` section plays a student); a checkpoint of the
+other kind, or one whose weights do not fit the models this env builds, is a CheckpointError that names
+the task the checkpoint was trained for (from the run's config.json).
+
+Why the models are built here and not through the task's runner: a runner also allocates its rollout
+storage (the student's is 2.65 MiB per env), which evaluation over thousands of envs cannot afford.
+"""
+
+from __future__ import annotations
 
 import json
 import os
 import pickle
+from pathlib import Path
+
+import torch
+from rsl_rl.utils import resolve_class, resolve_obs_groups
+from tensordict import TensorDict
 
 from legged_gym.utils.checkpoints import CheckpointError
-from legged_gym.utils.training import make_runner
+from legged_gym.utils.training import runner_cfg
+from rsl_rl_ext import export_student, export_teacher
+
+# kind → (train-config section and observation set of the played model, its checkpoint key)
+KINDS = {"teacher": ("actor", "actor_state_dict"), "student": ("student", "student_state_dict")}
 
 
-def _trained_task(checkpoint_path: str) -> str:
+class DeployedPolicy:
+    """A trained policy fed only what a robot has; `act` and `reset` run under `torch.inference_mode()`.
+
+    `kind` is "teacher" or "student", `model` the network (ParkourTeacher or MultiViewStudent, eval mode),
+    `cameras` the depth cameras it reads (empty for the teacher).
+    """
+
+    kind: str
+    cameras: tuple[str, ...] = ()
+
+    def __init__(self, model: torch.nn.Module):
+        self.model = model.eval()
+
+    def act(self, obs: TensorDict) -> torch.Tensor:
+        """Actions (N, 12) for the env's observation; a normal tensor, so the env may modify it in place."""
+        with torch.inference_mode():
+            actions = self._act(obs)
+        return actions.clone()  # outside inference mode: not an inference tensor
+
+    def _act(self, obs: TensorDict) -> torch.Tensor:
+        raise NotImplementedError
+
+    def reset(self, dones: torch.Tensor) -> None:
+        """Start new episodes for the envs with `dones` (N,) True: their recurrent state is zeroed."""
+
+    def export(self, out_dir: str | Path, metadata: dict) -> dict[str, Path]:
+        """TorchScript + ONNX of the deployable network and `metadata` as JSON; returns the written paths."""
+        raise NotImplementedError
+
+
+class TeacherPolicy(DeployedPolicy):
+    kind = "teacher"
+
+    def _act(self, obs: TensorDict) -> torch.Tensor:
+        x, lay = obs["policy"], self.model.layout
+        return self.model.act_deploy(x[:, lay.proprio], x[:, lay.history], x[:, lay.scan])
+
+    def export(self, out_dir, metadata):
+        return export_teacher(self.model, out_dir, metadata)
+
+
+class StudentPolicy(DeployedPolicy):
+    """The student with its GRU state; the policy group reaches it with everything but proprio and history zeroed.
+
+    The env's policy group also carries the teacher's inputs (scandots, privileged terms, the true Δψ);
+    the student is built not to read them, and zeroing them here makes that a property of the rollout.
+    """
+
+    kind = "student"
+
+    def __init__(self, model: torch.nn.Module):
+        super().__init__(model)
+        self.cameras = tuple(model.cameras)
+        lay = model.layout
+        keep = torch.zeros(lay.num_obs, device=next(model.parameters()).device)
+        keep[lay.proprio] = 1.0
+        keep[slice(*lay.yaw_slice)] = 0.0  # Δψ: the student predicts it from depth
+        keep[lay.history] = 1.0
+        self._keep = keep
+        self._groups = list(model.obs_groups)
+        model.reset()  # no state until the first frame
+
+    def _act(self, obs: TensorDict) -> torch.Tensor:
+        deployable = {g: obs[g] for g in self._groups}
+        deployable["policy"] = obs["policy"] * self._keep
+        return self.model(TensorDict(deployable, batch_size=obs.batch_size, device=obs.device))
+
+    def reset(self, dones: torch.Tensor) -> None:
+        with torch.inference_mode():
+            self.model.reset(dones)
+
+    def export(self, out_dir, metadata):
+        return export_student(self.model, out_dir, metadata)
+
+
+def policy_kind(train_cfg) -> str:
+    """"student" for a train config with a student section (DAgger), else "teacher"."""
+    return "student" if hasattr(train_cfg, "student") else "teacher"
+
+
+def trained_task(checkpoint_path: str) -> str:
     """Task named in the run's config.json (written by train.py), or 'unknown' without one."""
     config = os.path.join(os.path.dirname(checkpoint_path), "config.json")
     try:
@@ -18,28 +122,64 @@ def _trained_task(checkpoint_path: str) -> str:
         return "unknown"
 
 
-def load_teacher_policy(checkpoint_path: str, env, train_cfg):
-    """The checkpoint's actor, built for `env` by the task's runner, in eval mode on the env's device.
-
-    Raises CheckpointError when the file is missing or unreadable, or when its weights do not fit
-    the actor this env and train config build (e.g. a checkpoint of another task or observation size).
-    """
-    if not os.path.isfile(checkpoint_path):
-        raise CheckpointError(f"checkpoint {checkpoint_path} does not exist")
-    device = str(env.device)
-    runner = make_runner(env, train_cfg, log_dir=None, device=device)
+def _read_checkpoint(path: str, device) -> dict:
+    if not os.path.isfile(path):
+        raise CheckpointError(f"checkpoint {path} does not exist")
     try:
-        runner.load(checkpoint_path, load_cfg={"actor": True}, map_location=device)
-    except RuntimeError as err:
-        if "state_dict" not in str(err):  # torch.load's own failures: not a checkpoint at all
-            raise CheckpointError(f"cannot read checkpoint {checkpoint_path}: {err}") from err
+        saved = torch.load(path, weights_only=False, map_location=device)
+    except (RuntimeError, EOFError, ValueError, pickle.UnpicklingError) as err:
+        raise CheckpointError(f"cannot read checkpoint {path}: {type(err).__name__}: {err}") from err
+    if not isinstance(saved, dict) or not any(key in saved for _, key in KINDS.values()):
+        raise CheckpointError(f"{path} is neither a teacher (actor_state_dict) nor a student "
+                              f"(student_state_dict) checkpoint")
+    return saved
+
+
+def _checkpoint_kind(saved: dict) -> str:
+    return "student" if "student_state_dict" in saved else "teacher"
+
+
+def _describe(kind: str, train_cfg) -> str:
+    if kind == "teacher":
+        return f"a teacher ({train_cfg.actor.class_name.rsplit(':', 1)[-1]})"
+    s = train_cfg.student
+    return f"a student ({s.class_name.rsplit(':', 1)[-1]}, cameras {s.cameras}, b_t input {s.use_remote_flag})"
+
+
+def build_model(env, train_cfg, kind: str) -> torch.nn.Module:
+    """The untrained played model of `kind` for `env`, as the task's algorithm constructs it."""
+    section, _ = KINDS[kind]
+    cfg = runner_cfg(train_cfg)
+    model_class, model_cfg = resolve_class(cfg[section])
+    obs = env.get_observations()
+    groups = resolve_obs_groups(obs, cfg["obs_groups"], [section])
+    return model_class(obs, groups, section, env.num_actions, **model_cfg).to(env.device)
+
+
+def load_policy(checkpoint_path: str, env, train_cfg) -> DeployedPolicy:
+    """The checkpoint's policy for `env` (kind from `train_cfg`), in eval mode on the env's device.
+
+    Raises CheckpointError when the file is missing or unreadable, when it holds the other kind of
+    policy (e.g. a teacher checkpoint for a student task), or when its weights do not fit the model
+    this env and train config build (another task's cameras, observation size, ...).
+    """
+    kind = policy_kind(train_cfg)
+    saved = _read_checkpoint(checkpoint_path, env.device)
+    found = _checkpoint_kind(saved)
+    if found != kind:
+        hint = ("train a student from it with `train.py --task <student task> --teacher <its run>`" if found == "teacher"
+                else "play it with its own student task")
         raise CheckpointError(
-            f"checkpoint {checkpoint_path} (trained for task '{_trained_task(checkpoint_path)}') does not fit "
-            f"this actor ({train_cfg.actor.class_name}, {env.obs_buf.shape[1]} observations, "
-            f"{env.num_actions} actions): {err}"
+            f"checkpoint {checkpoint_path} is a {found} checkpoint (trained for task "
+            f"'{trained_task(checkpoint_path)}'), but this task plays {_describe(kind, train_cfg)}; {hint}"
+        )
+    model = build_model(env, train_cfg, kind)
+    try:
+        model.load_state_dict(saved[KINDS[kind][1]])
+    except RuntimeError as err:
+        raise CheckpointError(
+            f"checkpoint {checkpoint_path} (trained for task '{trained_task(checkpoint_path)}') does not fit "
+            f"{_describe(kind, train_cfg)} on {env.obs_buf.shape[1]} observations and {env.num_actions} "
+            f"actions: {err}"
         ) from err
-    except (KeyError, EOFError, ValueError, pickle.UnpicklingError) as err:
-        raise CheckpointError(f"cannot read checkpoint {checkpoint_path}: {type(err).__name__}: {err}") from err
-    actor = runner.alg.get_policy()
-    actor.eval()
-    return actor
+    return StudentPolicy(model) if kind == "student" else TeacherPolicy(model)

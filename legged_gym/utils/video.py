@@ -1,8 +1,11 @@
-"""Look at one world of the batched MuJoCo Warp sim: a C MuJoCo mirror of it, offscreen frames, MP4.
+"""Look at one world of the batched MuJoCo Warp sim: a C MuJoCo mirror of it, offscreen frames, MP4, frame strips.
 
 MuJoCo Warp has no renderer, so world w is copied into a C `MjModel`/`MjData` that
 `mujoco.Renderer` and `mujoco.viewer` can draw. Headless rendering needs MUJOCO_GL=egl (or
 osmesa) set before mujoco is first imported; play.py sets egl by default.
+
+Extra panels beside the robot view show what a student policy receives (its depth images, labelled),
+as the paper's qualitative figures; `write_strip` puts evenly spaced frames of a rollout into one PNG.
 """
 
 import copy
@@ -52,6 +55,34 @@ def _panel_rgb(panel, height: int) -> np.ndarray:
     return cv2.resize(img, (width, height), interpolation=cv2.INTER_NEAREST)
 
 
+def labelled(img: np.ndarray, text: str, color=(255, 255, 255)) -> np.ndarray:
+    """A copy of uint8 RGB `img` with `text` on a black box in its top-left corner (readable on any depth)."""
+    out = np.ascontiguousarray(img).copy()
+    scale = max(0.4, out.shape[0] / 400)
+    thickness = max(1, round(1.5 * scale))
+    (w, h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, thickness)
+    pad = max(2, round(4 * scale))
+    cv2.rectangle(out, (0, 0), (w + 2 * pad, h + base + 2 * pad), (0, 0, 0), thickness=-1)
+    cv2.putText(out, text, (pad, pad + h), cv2.FONT_HERSHEY_SIMPLEX, scale, tuple(int(c) for c in color),
+                thickness, cv2.LINE_AA)
+    return out
+
+
+def panel_column(slots, height: int) -> np.ndarray:
+    """Slots (image, label, colour) stacked top to bottom into one labelled panel of `height` rows.
+
+    Each slot gets height // len(slots) rows (the last rows are black padding); `image` is an RGB or gray
+    image (uint8, or floats in [0, 1]) or None for a black slot, e.g. a dropped stream or a camera the
+    policy does not use. Labels are drawn after scaling, so they stay readable on 58 × 87 images.
+    """
+    rows = height // len(slots)
+    cells = [None if img is None else _panel_rgb(img, rows) for img, _, _ in slots]
+    width = next((c.shape[1] for c in cells if c is not None), rows)
+    cells = [np.zeros((rows, width, 3), np.uint8) if c is None else c for c in cells]
+    column = np.concatenate([labelled(c, text, color) for c, (_, text, color) in zip(cells, slots)], axis=0)
+    return np.pad(column, ((0, height - column.shape[0]), (0, 0), (0, 0)))
+
+
 def compose(rgb: np.ndarray, panels=()) -> np.ndarray:
     """The robot view with each panel (e.g. an ego or exo depth image) scaled to its height, to its right."""
     return np.concatenate([rgb, *(_panel_rgb(p, rgb.shape[0]) for p in panels)], axis=1)
@@ -84,7 +115,7 @@ class WorldRecorder:
     """Offscreen frames of a WorldMirror from a camera tracking the base, written to an MP4."""
 
     def __init__(self, mirror: WorldMirror, path: str, fps: float, width: int = 640, height: int = 480):
-        self.mirror = mirror
+        self.mirror, self.height = mirror, height
         try:
             self.renderer = mujoco.Renderer(mirror.model, height, width)
         except Exception as err:
@@ -98,12 +129,30 @@ class WorldRecorder:
         self.camera.distance, self.camera.azimuth, self.camera.elevation = 3.0, 60.0, -20.0  # behind, to the right
         self.writer = Mp4Writer(path, fps)
 
-    def capture(self, panels=()):
-        """Render the mirror's current state (call `mirror.sync()` first) and append it, with panels."""
+    def capture(self, panels=()) -> np.ndarray:
+        """Render the mirror's current state (call `mirror.sync()` first), append it with panels; returns the frame."""
         self.renderer.update_scene(self.mirror.data, camera=self.camera)
-        self.writer.write(compose(self.renderer.render(), panels))
+        frame = compose(self.renderer.render(), panels)
+        self.writer.write(frame)
+        return frame
 
     def close(self):
         """Finish the file; the GL context is freed now, not in a destructor at interpreter exit."""
         self.writer.close()
         self.renderer.close()
+
+
+def strip_indices(num_frames: int, count: int) -> list:
+    """`count` evenly spaced frame indices from the first frame to the last (fewer if there are fewer frames)."""
+    if num_frames <= 0:
+        return []
+    return sorted({int(i) for i in np.linspace(0, num_frames - 1, min(count, num_frames)).round()})
+
+
+def write_strip(frames, path: str):
+    """Frames (equal-sized uint8 RGB) side by side, left to right, as one PNG."""
+    if not frames:
+        raise ValueError(f"no frames for the strip {path}")
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    if not cv2.imwrite(path, cv2.cvtColor(np.concatenate(frames, axis=1), cv2.COLOR_RGB2BGR)):
+        raise RuntimeError(f"OpenCV cannot write {path}")

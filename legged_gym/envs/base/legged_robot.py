@@ -211,6 +211,7 @@ class LeggedRobot(VecEnv):
         self.time_out_buf = timed_out | finished | bad
         self.reset_buf = self.fell_buf | self.time_out_buf
         self.bad_world_count += bad.sum()
+        self.last_episode["Sim/diverged_worlds_reset"] = self.bad_world_count  # read at the log interval only
 
     def _reward_state(self) -> RewardState:
         ix, iy = self.scene.cell_index(self.foot_pos[..., :2])
