@@ -17,37 +17,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import torch
-import torch.nn as nn
-
+from rsl_rl_ext.export import export_module
 from rsl_rl_ext.modules.student import DeployStudent, DeployStudentActor, DeployStudentEncoder, MultiViewStudent
-
-
-def export_module(module: nn.Module, out_dir: Path, stem: str) -> dict:
-    """Script and ONNX-export a module with ``input_names``, ``output_names`` and ``get_dummy_inputs()``.
-
-    Returns its metadata entry: file names and the batch-1 shapes of its inputs and outputs.
-    """
-    dummy = module.get_dummy_inputs()
-    torch.jit.script(module).save(str(out_dir / f"{stem}.pt"))
-    torch.onnx.export(
-        module,
-        dummy,
-        str(out_dir / f"{stem}.onnx"),
-        input_names=module.input_names,
-        output_names=module.output_names,
-        opset_version=18,
-        external_data=False,  # one self-contained .onnx file
-    )
-    with torch.no_grad():
-        outputs = module(*dummy)
-    outputs = outputs if isinstance(outputs, tuple) else (outputs,)
-    return {
-        "jit": f"{stem}.pt",
-        "onnx": f"{stem}.onnx",
-        "inputs": {n: list(x.shape) for n, x in zip(module.input_names, dummy)},
-        "outputs": {n: list(y.shape) for n, y in zip(module.output_names, outputs)},
-    }
 
 
 def export_student(
