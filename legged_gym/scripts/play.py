@@ -328,7 +328,8 @@ def play(args) -> PlayResult:
     if student:
         d = env_cfg.depth
         cut = "" if args.drop_at is None else f", world 0's remote camera cut at {args.drop_at:g} s"
-        print(f"[play] cameras {'+'.join(policy.cameras)}, remote dropout {d.dropout_mode}, R_s {d.sphere_radius:g} m{cut}")
+        print(f"[play] cameras {'+'.join(policy.cameras)}, remote dropout {d.dropout_mode}, "
+              f"R_s {d.sphere_radius:g} m{cut}")
 
     mirror = WorldMirror(env.scene, world=0)
     recorder = WorldRecorder(mirror, video, fps=1.0 / (env.dt * FRAME_EVERY))

@@ -55,7 +55,7 @@ class DeployedPolicy:
         raise NotImplementedError
 
     def reset(self, dones: torch.Tensor) -> None:
-        """Start new episodes for the envs with `dones` (N,) True: their recurrent state is zeroed."""
+        """Start new episodes for the envs with `dones` (N,) True or 1: their recurrent state is zeroed."""
 
     def export(self, out_dir: str | Path, metadata: dict) -> dict[str, Path]:
         """TorchScript + ONNX of the deployable network and `metadata` as JSON; returns the written paths."""
@@ -108,7 +108,7 @@ class StudentPolicy(DeployedPolicy):
 
 
 def policy_kind(train_cfg) -> str:
-    """"student" for a train config with a student section (DAgger), else "teacher"."""
+    """The kind of policy a task plays: "student" if its train config has a student section (DAgger), else "teacher"."""
     return "student" if hasattr(train_cfg, "student") else "teacher"
 
 
@@ -167,8 +167,8 @@ def load_policy(checkpoint_path: str, env, train_cfg) -> DeployedPolicy:
     saved = _read_checkpoint(checkpoint_path, env.device)
     found = _checkpoint_kind(saved)
     if found != kind:
-        hint = ("train a student from it with `train.py --task <student task> --teacher <its run>`" if found == "teacher"
-                else "play it with its own student task")
+        hint = ("train a student from it: train.py --task <student task> --teacher <its run>" if found == "teacher"
+                else "play it with the student task it was trained for")
         raise CheckpointError(
             f"checkpoint {checkpoint_path} is a {found} checkpoint (trained for task "
             f"'{trained_task(checkpoint_path)}'), but this task plays {_describe(kind, train_cfg)}; {hint}"

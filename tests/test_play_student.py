@@ -1,0 +1,182 @@
+"""play.py on the phase-2 depth student, end to end on the CPU.
+
+Module fixtures train a 2-iteration teacher and a 1-iteration student (10-step rollouts, to stay fast)
+under a tmp log root, then play the student headless. Checks the video's depth panels and the frame
+strip, the forced remote-camera cut (--drop_at) and full dropout (--rd full) as world 0's policy sees
+them, that the exported student (TorchScript, ONNX Runtime) acts as the checkpoint does, and the errors
+for checkpoints that do not fit the task.
+"""
+
+import functools
+import json
+
+import cv2
+import numpy as np
+import onnxruntime as ort
+import pytest
+import torch
+
+from legged_gym.scripts import play, train
+from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.task_registry import task_registry
+
+STUDENT = "go2_multiview"
+STEPS = 30  # 0.6 s of control
+DROP_AT = 0.2  # s
+VIEW_W, VIEW_H = 640, 480  # the robot view; the depth panel column is 360 wide (87 × 240/58)
+PANEL_W = 360
+
+
+def _small_student_cfgs(get_cfgs, name):
+    """The task's configs with 10-step rollouts (two 5-step BPTT windows) for a fast student iteration."""
+    env_cfg, train_cfg = get_cfgs(name)
+    if hasattr(train_cfg, "student"):
+        train_cfg.runner.num_steps_per_env, train_cfg.algorithm.gradient_length = 10, 5
+    return env_cfg, train_cfg
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """(teacher run folder, student run folder), trained in-process under a tmp log root."""
+    root = tmp_path_factory.mktemp("logs")
+    common = ["--num_envs", "2", "--device", "cpu", "--headless", "--seed", "3"]
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(checkpoints, "new_run_dir", functools.partial(checkpoints.new_run_dir, root=str(root)))
+        teacher = train.train(cli.train_parser().parse_args([*common, "--max_iterations", "2"]))
+        mp.setattr(task_registry, "get_cfgs", functools.partial(_small_student_cfgs, task_registry.get_cfgs))
+        student = train.train(cli.train_parser().parse_args(
+            [*common, "--task", STUDENT, "--max_iterations", "1", "--teacher", teacher]))
+    return teacher, student
+
+
+def play_argv(run, *extra, task=STUDENT):
+    return ["--task", task, "--load_run", run, "--device", "cpu", "--headless", "--terrain", "gap",
+            "--difficulty", "0.5", *extra]
+
+
+@pytest.fixture(scope="module")
+def played(runs, tmp_path_factory):
+    """The student played with RD off and world 0's remote camera cut at DROP_AT, with export and strip."""
+    strip = str(tmp_path_factory.mktemp("strip") / "strip.png")
+    argv = play_argv(runs[1], "--steps", str(STEPS), "--rd", "off", "--drop_at", str(DROP_AT),
+                     "--strip", strip, "--strip_frames", "3")
+    return play.main(argv)
+
+
+def first_episode(trace):
+    """World 0's steps up to (not including) its first reset."""
+    ends = [i for i, s in enumerate(trace) if s.done]
+    return trace[: ends[0]] if ends else trace
+
+
+def test_video_and_strip_show_the_depth_panels(played):
+    cap = cv2.VideoCapture(played.video)
+    assert cap.get(cv2.CAP_PROP_FRAME_COUNT) == STEPS // play.FRAME_EVERY
+    ok, first = cap.read()
+    cap.release()
+    assert ok and first.shape == (VIEW_H, VIEW_W + PANEL_W, 3)  # wider than the robot view: the panels
+    assert first[: VIEW_H // 2, VIEW_W:].std() > 5.0 and first[VIEW_H // 2 + 40 :, VIEW_W:].std() > 5.0  # ego, exo
+
+    strip = cv2.imread(played.strip)
+    assert strip.shape == (VIEW_H, 3 * (VIEW_W + PANEL_W), 3)
+    last = strip[:, 2 * (VIEW_W + PANEL_W) :]  # the last frame (step 28, 0.56 s: after the cut)
+    assert (last[VIEW_H // 2 + 40 :, VIEW_W:] == 0).all()  # exo panel black below its "DROPPED" label
+    assert last[VIEW_H // 2 : VIEW_H // 2 + 30, VIEW_W:, 2].max() > 200  # the label, in red (BGR)
+    assert last[: VIEW_H // 2, VIEW_W:].std() > 5.0  # the ego image still there
+
+
+def test_drop_at_cuts_world_0s_remote_camera_from_then_on(played):
+    steps = first_episode(played.trace)
+    assert len(steps) > 15, "world 0 fell before the cut could be checked"
+    flags = np.array([s.remote_flag for s in steps])
+    times = np.array([s.t for s in steps])
+    cut = int(np.argmax(flags == 0))  # first step whose policy input has b_t = 0
+    assert flags[cut] == 0 and (flags[:cut] == 1).all() and (flags[cut:] == 0).all()
+    # The first frame rendered at or after DROP_AT (10 Hz) arrives 20 ms later.
+    assert DROP_AT <= times[cut] <= DROP_AT + 0.1 + 0.02 + 1e-6
+    assert [s.exo_zero for s in steps] == [f == 0 for f in flags]  # the exo image zeros exactly then
+
+
+def test_rd_full_keeps_the_remote_flag_zero(runs):
+    result = play.main(play_argv(runs[1], "--steps", "12", "--rd", "full", "--no_export"))
+    assert result.trace and all(s.remote_flag == 0 and s.exo_zero for s in result.trace)
+
+
+@pytest.fixture(scope="module")
+def env_and_policy(runs):
+    """The play env and deployed student, stepped to a step where a new depth frame arrives."""
+    env, env_cfg, policy, _ = play.make_env_and_policy(play.play_parser().parse_args(play_argv(runs[1])))
+    assert policy.kind == "student" and policy.cameras == ("ego", "exo")
+    obs = env.get_observations()
+    for _ in range(8):
+        obs, _, dones, _ = env.step(policy.act(obs))
+        policy.reset(dones.bool())
+    while obs["depth_fresh"][0, 0] == 0:
+        obs, _, dones, _ = env.step(policy.act(obs))
+        policy.reset(dones.bool())
+    return env, policy, obs
+
+
+def test_export_acts_as_the_checkpoint(played, env_and_policy):
+    env, policy, obs = env_and_policy
+    hidden = policy.model.get_hidden_state()[0].clone()
+    assert hidden.abs().sum() > 0  # a real recurrent state, not the zero start
+    state = policy.model.get_hidden_state()
+    expected = policy.act(obs).numpy()
+    expected_hidden = policy.model.get_hidden_state()[0].numpy()
+
+    lay = env.layout
+    inputs = (obs["policy"][:, lay.proprio], obs["policy"][:, lay.history], obs["depth_ego"], obs["depth_exo"],
+              obs["remote_flag"], hidden)
+    with torch.no_grad():
+        jit_actions, jit_hidden = torch.jit.load(str(played.exported["policy"]))(*inputs)
+    session = ort.InferenceSession(str(played.exported["policy_onnx"]), providers=["CPUExecutionProvider"])
+    names = [i.name for i in session.get_inputs()]
+    assert names == ["proprio", "history", "ego", "exo", "remote_flag", "hidden"]
+    onnx_actions, onnx_hidden = session.run(None, dict(zip(names, (x.numpy() for x in inputs))))
+    for actions, h in ((jit_actions.numpy(), jit_hidden.numpy()), (onnx_actions, onnx_hidden)):
+        np.testing.assert_allclose(actions, expected, atol=1e-5)
+        np.testing.assert_allclose(h, expected_hidden, atol=1e-5)
+
+    # Only what a robot has: the teacher's inputs in the policy group do not change the action.
+    policy.model.reset(hidden_state=state)
+    spoiled = obs.clone()
+    spoiled["policy"][:, lay.scan.start : lay.history.start] += 1.0
+    spoiled["policy"][:, slice(*lay.yaw_slice)] += 1.0
+    np.testing.assert_allclose(policy.act(spoiled).numpy(), expected, atol=1e-6)
+
+
+def test_export_metadata_has_the_camera_settings(played):
+    meta = json.loads(played.exported["metadata"].read_text())
+    assert meta["task"] == STUDENT and meta["joint_order"][0] == "FL_hip_joint" and meta["control_dt"] == 0.02
+    depth = meta["depth"]
+    assert depth["resolution"] == {"width": 106, "height": 60} and depth["resize"] == [58, 87]
+    assert depth["hfov_deg"] == 87.0 and depth["clip_m"] == [0.0, 3.0]
+    assert depth["crop"] == {"top": 0, "bottom": 2, "left": 4, "right": 4}
+    assert depth["update_rate_hz"] == pytest.approx(10.0) and depth["latency_s"] == pytest.approx(0.02)
+    assert depth["remote_flag_input"] is True and meta["student"]["use_remote_flag"] is True
+    assert set(meta["modules"]) == {"policy", "encoder", "actor"}
+
+
+def test_a_teacher_checkpoint_for_a_student_task_is_a_clear_error(runs):
+    teacher, student = runs
+    with pytest.raises(SystemExit) as err:
+        play.main(play_argv(teacher, "--steps", "1"))
+    assert "teacher checkpoint" in str(err.value) and "go2_parkour_teacher" in str(err.value)
+    assert "plays a student" in str(err.value)
+    with pytest.raises(SystemExit) as err:
+        play.main(play_argv(student, "--steps", "1", task="go2_parkour_teacher"))
+    assert "student checkpoint" in str(err.value) and f"'{STUDENT}'" in str(err.value)
+
+
+def test_a_checkpoint_of_another_student_variant_names_its_task(runs):
+    with pytest.raises(SystemExit) as err:
+        play.main(play_argv(runs[1], "--steps", "1", task="go2_multiview_ego"))
+    message = str(err.value)
+    assert f"trained for task '{STUDENT}'" in message and "cameras ego" in message
+
+
+def test_student_flags_on_the_teacher_task_are_an_error(runs):
+    with pytest.raises(SystemExit) as err:
+        play.main(play_argv(runs[0], "--rd", "on", task="go2_parkour_teacher"))
+    assert "--rd" in str(err.value) and "student tasks only" in str(err.value)
