@@ -1,0 +1,177 @@
+"""Evaluation protocols and modes, as edits of a task's env config.
+
+A protocol fixes everything that must be the same for every model of a comparison: the terrain
+(the 5 × 5 evaluation grid, curriculum off so env i sits on tile i mod 25 for the whole run), the
+domain randomisation, the camera perturbation laws, the number of parallel runs, the horizon and
+the seed. It is applied over the run's own config, so a checkpoint is evaluated with its training
+settings wherever the protocol says nothing (observation layout, action delay, backbone, ...).
+
+- "paper" (default): the paper's Results section: 256 runs over 25 procedural tiles of hurdles,
+  steps, gaps and parkours (0.25 each, difficulty U(0, 1) per tile), 1500 control steps, "trained
+  and tested under the same domain-randomized conditions": pushes U(0, 0.5) m/s every 8 s, friction,
+  added mass, CoM offset and motor strength on with the training ranges, ego pitch U(−5, 5)°, exo
+  roll/pitch/yaw U(−5, 5)°, the paper's dropout and sphere laws.
+- "reference": the released code's scripts/evaluate.py (extreme_parkour_facts.md §9–10): the same
+  grid with the camera-mode tile settings that apply to it (10 cm raster, goals and obstacle bands
+  within y ±0.1 m), pushes every 6 s, mass and CoM randomisation off, friction and motor strength on,
+  ego pitch U(0, 1)°, and the reference's dropout toggle law and sphere law. The reference's terrain
+  roughness has no counterpart here (the tiles are exact boxes).
+
+An evaluation mode then picks the remote-camera condition of one table cell: RD mode ("off",
+"rd" = random dropout, "full" = never connected; remote-camera students only) and R_s^e, the radius
+of the exo camera's displacement sphere, with position and angles resampled at every depth frame.
+
+Two settings cannot be written into the env config (it has no field for them); they are applied
+without editing the env code: the reference's terrain preset is registered in the env's preset
+table (`TERRAIN_PRESETS["eval_reference"]`), and the reference's one-sided ego pitch range, which the
+config can only express as ±x, is set on the built env by `apply_to_env`.
+"""
+
+from dataclasses import dataclass, replace
+
+from legged_gym.envs.base.legged_robot import TERRAIN_PRESETS
+from terrain import eval_terrain_cfg
+
+REFERENCE_TERRAIN_PRESET = "eval_reference"
+
+
+def eval_reference_terrain_cfg(**overrides):
+    """The 5 × 5 evaluation grid with the reference's camera-mode tile settings (10 cm raster,
+    y_range ±0.1 m); rows, proportions and random difficulty stay the evaluation's."""
+    return eval_terrain_cfg(**{"horizontal_scale": 0.1, "y_range": (-0.1, 0.1), **overrides})
+
+
+TERRAIN_PRESETS.setdefault(REFERENCE_TERRAIN_PRESET, eval_reference_terrain_cfg)
+
+# RD mode of the CLI and tables → `depth.dropout_mode` of the student env.
+RD_MODES = {"off": "off", "rd": "random", "full": "full"}
+DOMAIN_RAND_KEYS = ("push_robots", "push_interval_s", "max_push_vel_xy", "randomize_friction", "friction_range",
+                    "randomize_base_mass", "added_mass_range", "randomize_base_com", "com_displacement_range",
+                    "randomize_motor", "motor_strength_range")
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """What one protocol fixes for every model it evaluates (defaults: the paper's)."""
+
+    name: str
+    num_envs: int = 256
+    steps: int = 1500  # control steps (50 Hz): 30 s, 1.5 episodes of 20 s
+    seed: int = 1
+    terrain_preset: str = "eval"
+    # Domain randomisation (the training ranges of the paper; only the switches and pushes differ).
+    push_robots: bool = True
+    push_interval_s: float = 8.0
+    max_push_vel_xy: float = 0.5
+    randomize_friction: bool = True
+    friction_range: tuple = (0.6, 2.0)
+    randomize_base_mass: bool = True
+    added_mass_range: tuple = (0.0, 3.0)
+    randomize_base_com: bool = True
+    com_displacement_range: tuple = (-0.2, 0.2)
+    randomize_motor: bool = True
+    motor_strength_range: tuple = (0.8, 1.2)
+    # Cameras (students only).
+    ego_pitch_range_deg: tuple = (-5.0, 5.0)
+    exo_angle_noise_deg: float = 5.0
+    dropout_law: str = "paper"
+    sphere_law: str = "paper"
+
+    def domain_rand(self) -> dict:
+        """The `domain_rand` config values this protocol sets."""
+        return {k: getattr(self, k) for k in DOMAIN_RAND_KEYS}
+
+
+PROTOCOLS = {
+    "paper": Protocol("paper"),
+    "reference": Protocol(
+        "reference", terrain_preset=REFERENCE_TERRAIN_PRESET, push_interval_s=6.0,
+        randomize_base_mass=False, randomize_base_com=False, ego_pitch_range_deg=(0.0, 1.0),
+        dropout_law="reference", sphere_law="reference",
+    ),
+}
+# --quick: the same code path with CPU-sized numbers.
+QUICK = {"num_envs": 8, "steps": 60}
+
+
+def get_protocol(name: str) -> Protocol:
+    if name not in PROTOCOLS:
+        raise ValueError(f"unknown protocol '{name}'; choose from {sorted(PROTOCOLS)}")
+    return PROTOCOLS[name]
+
+
+def has_remote_camera(env_cfg) -> bool:
+    """A student env whose policy sees the exo camera (combined or remote-only vision)."""
+    depth = getattr(env_cfg, "depth", None)
+    return depth is not None and depth.cameras in ("both", "exo")
+
+
+def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, seed: int | None = None):
+    """Set the protocol's terrain, randomisation, camera laws, env count and seed on env_cfg (in place)."""
+    env_cfg.env.num_envs = protocol.num_envs if num_envs is None else num_envs
+    env_cfg.seed = protocol.seed if seed is None else seed
+    t = env_cfg.terrain
+    t.preset, t.curriculum = protocol.terrain_preset, False
+    t.num_rows = t.num_cols = None  # the preset's 5 × 5
+    t.only_type = t.difficulty = None  # the evaluation's type mix at random difficulty
+    for key, value in protocol.domain_rand().items():
+        setattr(env_cfg.domain_rand, key, value)
+    depth = getattr(env_cfg, "depth", None)
+    if depth is not None:
+        # The config holds a symmetric ±range; a one-sided range is narrowed by apply_to_env.
+        depth.ego_pitch_noise_deg = max(abs(a) for a in protocol.ego_pitch_range_deg)
+        depth.exo_angle_noise_deg = protocol.exo_angle_noise_deg
+        depth.dropout_law, depth.sphere_law = protocol.dropout_law, protocol.sphere_law
+    return env_cfg
+
+
+def apply_eval_mode(env_cfg, rd_mode: str = "off", rs: float | None = None):
+    """Set the remote-camera condition on env_cfg (in place): RD mode and R_s^e (None: the run's own).
+
+    Raises ValueError for a condition the model cannot have: RD or R_s^e without a remote camera
+    (the teacher, the onboard-only baseline).
+    """
+    if rd_mode not in RD_MODES:
+        raise ValueError(f"unknown RD mode '{rd_mode}'; choose from {list(RD_MODES)}")
+    if not has_remote_camera(env_cfg):
+        if rd_mode != "off" or rs is not None:
+            raise ValueError(f"RD mode '{rd_mode}' and R_s^e need a remote camera; this model has none")
+        return env_cfg
+    depth = env_cfg.depth
+    depth.dropout_mode = RD_MODES[rd_mode]
+    if rs is not None:
+        if rs < 0:
+            raise ValueError(f"R_s^e must be >= 0 m, got {rs}")
+        depth.sphere_radius = float(rs)
+    depth.exo_resample = "frame"  # position and angles drawn anew at every depth frame
+    return env_cfg
+
+
+def apply_to_env(env, protocol: Protocol) -> bool:
+    """Apply what the config cannot express to a built env; returns True if it reset the env.
+
+    Only the ego camera's pitch range: the env builds U(−x, x) from `ego_pitch_noise_deg`, the
+    reference draws U(0, 1)°. The range is replaced on the env's pitch sampler (which every later
+    episode start reads) and all envs are reset, so the first frame already uses it.
+    """
+    ego = getattr(getattr(env, "depth", None), "ego_pitch", None)
+    wanted = tuple(float(a) for a in protocol.ego_pitch_range_deg)
+    if ego is None or tuple(ego.cfg.pitch_range_deg) == wanted:
+        return False
+    ego.cfg = replace(ego.cfg, pitch_range_deg=wanted)
+    env.reset()  # resamples every world's pitch (and restarts every episode)
+    return True
+
+
+def eval_settings(env_cfg) -> dict:
+    """The settings an evaluation ran with, as recorded in its results."""
+    t, dr = env_cfg.terrain, env_cfg.domain_rand
+    out = {"terrain_preset": t.preset, "curriculum": t.curriculum, "num_envs": env_cfg.env.num_envs,
+           "seed": env_cfg.seed, "episode_length_s": env_cfg.env.episode_length_s,
+           "domain_rand": {k: getattr(dr, k) for k in DOMAIN_RAND_KEYS}}
+    depth = getattr(env_cfg, "depth", None)
+    if depth is not None:
+        out["depth"] = {k: getattr(depth, k) for k in (
+            "cameras", "dropout_mode", "dropout_law", "sphere_radius", "sphere_law", "exo_resample",
+            "ego_pitch_noise_deg", "exo_angle_noise_deg", "use_remote_flag")}
+    return out

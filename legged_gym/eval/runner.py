@@ -1,0 +1,263 @@
+"""Evaluate one checkpoint under one protocol and mode: build the env, load the deployable policy,
+roll out, record every finished episode, summarise.
+
+The env resets finished envs inside `step()`, so after a step the buffers of a done env already
+describe its next episode. `StepProbe` reads what the recorder needs as it was at the step, before
+that reset, from what the env keeps across it (nothing is added to the env):
+- reward `rew_buf`, done `reset_buf`, failure `fell_buf`: computed before the reset, left as they are;
+- goal index: `last_episode["goals_reached"]` = min(g, G−1)/(G−1) is latched before the reset, and
+  g = G (every goal, the last one included) is recognised as the only termination left: done, not a
+  fall, not the time-out, no diverged world at this step, and g = G−1 before the step (so a last goal
+  reached at the very step of a time-out or of some world's divergence counts as G−1: only TSR_goal
+  can tell, MXD clamps at G−1 anyway);
+- feet in contact on an edge cell: the step's increment of the env's own `feet_edge` reward sum
+  (Σ_feet C_i · M(p_i), weight · dt per foot), which for a done env is the finished episode's total
+  kept in `last_episode` minus the sum before the step; so it is exactly the env's edge test at the
+  step's state, never the state after the reset;
+- b_t: the remote stream's state during the step, read before it (the frame decision of a step comes
+  after its reset, so a done env's value read afterwards would belong to the next episode);
+- terrain type of the env's tile (fixed: curriculum is off).
+All of it is tensor work on the env's device: no per-env Python loop and no host sync per step (the
+student policy's own one-per-step read of its frame flag aside).
+"""
+
+import contextlib
+import io
+import json
+import os
+import time
+
+import torch
+import warp as wp
+
+import legged_gym.envs  # noqa: F401  (registers the tasks)
+from legged_gym.eval.episodes import EpisodeRecorder, EpisodeSet
+from legged_gym.eval.metrics import summarize
+from legged_gym.eval.protocols import (apply_eval_mode, apply_protocol, apply_to_env, eval_settings, get_protocol,
+                                      has_remote_camera)
+from legged_gym.utils.checkpoints import CheckpointError, resolve_checkpoint
+from legged_gym.utils.config import update_from_dict
+from legged_gym.utils.task_registry import task_registry
+
+
+# ---- checkpoints and their runs ------------------------------------------------------------------
+def resolve_model(spec: str) -> str:
+    """model_N.pt of a checkpoint file, or the last one of a run folder; CheckpointError otherwise."""
+    if os.path.isfile(spec):
+        return spec
+    if os.path.isdir(spec):
+        return resolve_checkpoint("", spec)
+    raise CheckpointError(f"checkpoint {spec} does not exist (pass a run folder or a model_N.pt)")
+
+
+def run_config(checkpoint: str) -> dict:
+    """The run's config.json (written by train.py next to its checkpoints): task, env and train configs.
+    `checkpoint` is a model_N.pt or the run folder itself."""
+    run_dir = checkpoint if os.path.isdir(checkpoint) else os.path.dirname(os.path.abspath(checkpoint))
+    path = os.path.join(run_dir, "config.json")
+    try:
+        with open(path) as f:
+            config = json.load(f)
+    except OSError as err:
+        raise CheckpointError(f"checkpoint {checkpoint}: no readable config.json beside it ({err.strerror}), "
+                              "so its task is unknown") from err
+    except ValueError as err:
+        raise CheckpointError(f"checkpoint {checkpoint}: its config.json is not valid JSON ({err})") from err
+    if "task" not in config:
+        raise CheckpointError(f"checkpoint {checkpoint}: its config.json names no task")
+    return config
+
+
+def training_budget(checkpoint: str, config: dict) -> dict:
+    """Iterations × steps per env × envs of the training that produced the checkpoint.
+
+    `iter` is the checkpoint's last completed iteration (0-based); env steps assume the run's
+    config.json env count and rollout length held for all of them (a resumed run keeps its last).
+    """
+    try:
+        it = int(torch.load(checkpoint, map_location="cpu", weights_only=False, mmap=True)["iter"])
+    except Exception as err:  # noqa: BLE001  (any unreadable file is the same error for the user)
+        raise CheckpointError(f"cannot read checkpoint {checkpoint}: {type(err).__name__}: {err}") from err
+    steps = config.get("train_cfg", {}).get("runner", {}).get("num_steps_per_env")
+    envs = config.get("env_cfg", {}).get("env", {}).get("num_envs")
+    budget = {"iteration": it, "iterations": it + 1, "num_steps_per_env": steps, "num_envs": envs}
+    budget["env_steps"] = (it + 1) * steps * envs if steps and envs else None
+    return budget
+
+
+def check_task(checkpoint: str, task: str, expected) -> None:
+    """CheckpointError unless `task` (the run's) is one of `expected` (what the caller evaluates it as)."""
+    if expected and task not in expected:
+        raise CheckpointError(f"checkpoint {checkpoint} was trained for task '{task}', "
+                              f"but this evaluation needs one of: {', '.join(expected)}")
+
+
+def describe_checkpoint(spec: str, expected_tasks=None) -> dict:
+    """{"path", "task", "training_budget"} of a run folder or model_N.pt, checked against the tasks the
+    caller accepts: everything a result header records, and every checkpoint error, before any rollout."""
+    path = resolve_model(spec)
+    config = run_config(path)
+    check_task(path, config["task"], expected_tasks)
+    return {"path": os.path.abspath(path), "task": config["task"], "training_budget": training_budget(path, config)}
+
+
+def eval_cfgs(config: dict, protocol, rd_mode: str, rs, num_envs, seed):
+    """(env_cfg, train_cfg): the task's registered configs, overwritten by the run's saved ones (so
+    the models and observations are those of training), then the protocol and the evaluation mode."""
+    env_cfg, train_cfg = task_registry.get_cfgs(config["task"])
+    update_from_dict(env_cfg, config.get("env_cfg", {}))
+    update_from_dict(train_cfg, config.get("train_cfg", {}))
+    apply_protocol(env_cfg, protocol, num_envs=num_envs, seed=seed)
+    apply_eval_mode(env_cfg, rd_mode, rs)
+    return env_cfg, train_cfg
+
+
+def device_card(device) -> str:
+    dev = torch.device(device)
+    return torch.cuda.get_device_name(dev) if dev.type == "cuda" else "cpu"
+
+
+# ---- one step's recorder inputs ------------------------------------------------------------------
+class StepProbe:
+    """Reads around each env.step what `EpisodeRecorder.step` takes (see the module docstring)."""
+
+    def __init__(self, env):
+        self.env = env
+        if env.reward_scales.get("feet_edge", 0.0) == 0.0:
+            raise ValueError("the edge metric reads the env's feet_edge reward term, which this task weights 0")
+        self.edge_quantum = env.reward_scales["feet_edge"] * env.dt  # one foot on an edge for one step
+        self.num_goals = env.cfg.env.num_goals
+        self.remote = has_remote_camera(env.cfg)
+        self.always_connected = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
+        self.terrain_type = env.scene.tile_types[env.tile_ids].clone()  # curriculum off: tiles never change
+
+    def connected(self) -> torch.Tensor:
+        """b_t now: the remote stream's state (all True without a remote camera)."""
+        return self.env.dropout.connected.clone() if self.remote else self.always_connected
+
+    def before(self):
+        e = self.env
+        self._goal, self._length = e.goal_idx.clone(), e.episode_length_buf.clone()
+        self._edge_sum = e.episode_sums["feet_edge"].clone()
+        self._bad = e.bad_world_count.clone()
+        self._connected = self.connected()
+
+    def after(self, dones: torch.Tensor) -> dict:
+        e, g_max = self.env, self.num_goals
+        done = dones.bool()
+        fell = e.fell_buf & done
+        timed_out = self._length + 1 > e.max_episode_length
+        diverged = e.bad_world_count != self._bad  # some world diverged this step (can't tell which)
+        latched = torch.round(e.last_episode["goals_reached"] * (g_max - 1)).long()
+        all_goals = done & ~fell & ~timed_out & ~diverged & (self._goal >= g_max - 1)
+        goal = torch.where(done, torch.where(all_goals, torch.full_like(latched, g_max), latched), e.goal_idx)
+
+        edge_total = torch.where(done, e.last_episode["rew_feet_edge"] * e.cfg.env.episode_length_s,
+                                 e.episode_sums["feet_edge"])
+        edges = torch.round((edge_total - self._edge_sum) / self.edge_quantum).long()
+        return dict(reward=e.rew_buf, done=done, failed=fell, goal_index=goal, feet_on_edge_contact=edges,
+                    connected=self._connected, terrain_type=self.terrain_type)
+
+
+def _progress(steps: int, label: str, enabled: bool):
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=steps, desc=label, unit="step", disable=not enabled, leave=False, mininterval=1.0)
+
+
+@torch.no_grad()
+def rollout(env, policy, steps: int, label: str = "", progress: bool = True) -> EpisodeSet:
+    """`steps` control steps of the policy from the env's current state; the finished episodes."""
+    probe = StepProbe(env)
+    recorder = EpisodeRecorder(env.num_envs, env.dt, device=env.device, num_goals=env.cfg.env.num_goals)
+    bar = _progress(steps, label, progress)
+    obs = env.get_observations()
+    for _ in range(steps):
+        probe.before()
+        obs, _, dones, _ = env.step(policy.act(obs))
+        recorder.step(**probe.after(dones))
+        policy.reset(dones)
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
+    return recorder.finish()
+
+
+# ---- one checkpoint ------------------------------------------------------------------------------
+def build(checkpoint: str, protocol, rd_mode: str = "off", rs: float | None = None, num_envs: int | None = None,
+          seed: int | None = None, device: str = "cpu", quiet: bool = True):
+    """(env, policy, env_cfg, run config) of a resolved checkpoint under a protocol and mode.
+
+    quiet hides what building the env and the models prints (model summaries). Raises CheckpointError
+    when the weights do not fit the models the run's task builds, ValueError for an impossible mode.
+    """
+    from legged_gym.utils.policy_io import load_policy  # the deployable-policy loader (teacher or student)
+
+    config = run_config(checkpoint)
+    env_cfg, train_cfg = eval_cfgs(config, protocol, rd_mode, rs, num_envs, seed)
+    if torch.device(device).type == "cpu":
+        wp.set_device("cpu")
+    torch.manual_seed(env_cfg.seed)
+    with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
+        env, _ = task_registry.make_env(config["task"], env_cfg, device=device)
+        apply_to_env(env, protocol)
+        policy = load_policy(checkpoint, env, train_cfg)
+    return env, policy, env_cfg, config
+
+
+def check_loads(spec: str, expected_tasks=None, device: str = "cpu") -> dict:
+    """describe_checkpoint, and the policy loaded into a one-env build of its task: every checkpoint
+    error of a long evaluation, found before its first rollout."""
+    info = describe_checkpoint(spec, expected_tasks)
+    build(info["path"], get_protocol("paper"), num_envs=1, device=device)
+    return info
+
+
+def evaluate_checkpoint(task: str | None, checkpoint: str, protocol: str = "paper", rd_mode: str = "off",
+                        rs: float | None = None, num_envs: int | None = None, steps: int | None = None,
+                        device: str = "cpu", seed: int | None = None, expected_tasks=None, label: str = "",
+                        progress: bool = True, quiet: bool = True) -> dict:
+    """metrics.summarize() of one evaluation, plus "meta": what was evaluated and how.
+
+    task: the task to evaluate the checkpoint as (None: the run's, from its config.json; given, it must
+    be the run's). protocol: "paper" | "reference"; rd_mode: "off" | "rd" | "full"; rs: R_s^e in m
+    (None: the run's training radius); num_envs / steps / seed: None for the protocol's 256 / 1500 /
+    fixed seed. expected_tasks: the tasks the caller accepts (e.g. a table row's); progress: a progress
+    bar over the steps; quiet: see `build`. Raises CheckpointError for a missing, unreadable or
+    incompatible checkpoint, ValueError for a mode the model cannot have.
+    """
+    proto = get_protocol(protocol)
+    info = describe_checkpoint(checkpoint, expected_tasks if task is None else (task,))
+    check_task(info["path"], info["task"], expected_tasks)
+    env, policy, env_cfg, config = build(info["path"], proto, rd_mode, rs, num_envs, seed, device, quiet)
+    steps = proto.steps if steps is None else steps
+    start = time.perf_counter()
+    episodes = rollout(env, policy, steps, label or config["task"], progress)
+    wall = time.perf_counter() - start
+
+    summary = summarize(episodes)
+    summary["meta"] = {
+        "task": config["task"], "checkpoint": info["path"], "policy_kind": getattr(policy, "kind", None),
+        "training_budget": info["training_budget"], "protocol": proto.name, "rd_mode": rd_mode,
+        "rs_eval": env_cfg.depth.sphere_radius if has_remote_camera(env_cfg) else None,
+        "rs_train": config.get("env_cfg", {}).get("depth", {}).get("sphere_radius"),
+        "ego_pitch_range_deg": list(proto.ego_pitch_range_deg) if hasattr(env_cfg, "depth") else None,
+        "steps": steps, "device": str(device), "card": device_card(device), "wall_s": wall,
+        "env_steps_per_s": steps * env.num_envs / wall if wall > 0 else None,
+        "settings": eval_settings(env_cfg),
+    }
+    return summary
+
+
+def one_line(summary: dict, label: str) -> str:
+    """The progress line printed per evaluation."""
+    o, m = summary["overall"], summary["meta"]
+    fmt = lambda x: "nan" if x != x else f"{x:.2f}"  # noqa: E731
+    return (f"[evaluate] {label}: {m['task']} {os.path.basename(m['checkpoint'])}, {m['protocol']}, RD {m['rd_mode']}"
+            + (f", R_s^e {m['rs_eval']:.1f}" if m["rs_eval"] is not None else "")
+            + f" → AER {fmt(o['AER']['mean'])}, TSR {fmt(o['TSR']['mean'])} %, MXD {fmt(o['MXD']['mean'])}, "
+              f"MEV {fmt(o['MEV']['mean'])}, ADT {fmt(o['ADT']['mean'])} s over {o['num_episodes']} episodes "
+              f"({summary['num_unfinished']} unfinished) in {m['wall_s']:.1f} s")

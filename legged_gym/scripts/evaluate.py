@@ -1,0 +1,211 @@
+"""Evaluate trained policies as in the paper's Results section.
+
+    # the comparison table (9 rows): one checkpoint (run folder or model_N.pt) per trained model
+    python legged_gym/scripts/evaluate.py --table --baseline RUN --remote_only RUN --combined RUN \\
+        --combined_rd RUN [--remote_only_rd RUN]
+    # the R_s cross-evaluation: each model at R_s^e = 0.0 … 0.5 m without RD
+    python legged_gym/scripts/evaluate.py --rs_grid --rs_models 0.0=RUN 0.1=RUN 0.2=RUN 0.3=RUN 0.4=RUN 0.5=RUN
+    # the training-reward figure (moving average over 100 iterations)
+    python legged_gym/scripts/evaluate.py --curves RUN [RUN ...]   (or LABEL=RUN)
+
+Each evaluation builds the checkpoint's own task (read from the run's config.json) under the protocol
+(`--protocol paper`: 256 envs, 1500 steps, training randomisation; `reference`: the released code's
+evaluate.py settings; see legged_gym/eval/protocols.py), drives it with the deployable policy and
+writes Markdown, CSV and JSON (with the card, the checkpoints' training budgets and this command) to
+--out (default results/, results/quick/ with --quick). `--quick` keeps the code path with 8 envs and
+60 steps for CPU smoke runs. The row models: --baseline (onboard-only), --remote_only (its RD row uses
+--remote_only_rd if given, e.g. a remote-only policy trained with RD), --combined (trained without
+RD; evaluated without RD, with RD and fully disconnected), --combined_rd (trained with RD; same three).
+"""
+
+import argparse
+import os
+import shlex
+import sys
+
+import warp as wp
+
+from legged_gym import LEGGED_GYM_ROOT_DIR
+from legged_gym.eval.plots import plot_rs, plot_training_curves
+from legged_gym.eval.protocols import QUICK, get_protocol
+from legged_gym.eval.runner import check_loads, device_card, evaluate_checkpoint, one_line, run_config
+from legged_gym.eval.tables import COMPARISON_ROWS, R_S_VALUES, write_comparison, write_rs_grid
+from legged_gym.utils import checkpoints, cli
+
+SCRIPT = "legged_gym/scripts/evaluate.py"
+# Row model flag → (help, tasks whose checkpoints fit it).
+ROW_MODELS = {
+    "baseline": ("onboard-only baseline", ("go2_multiview_ego",)),
+    "remote_only": ("remote-only vision", ("go2_multiview_exo", "go2_multiview_exo_rd")),
+    "remote_only_rd": ("remote-only vision for its RD row (default: --remote_only)",
+                       ("go2_multiview_exo", "go2_multiview_exo_rd")),
+    "combined": ("combined vision trained without RD", ("go2_multiview_nord",)),
+    "combined_rd": ("combined vision trained with RD", ("go2_multiview",)),
+}
+RS_TASKS = ("go2_multiview", "go2_multiview_nord")  # the R_s models are combined-vision policies
+ROW_RD = {"off": "off", "random": "rd", "full": "full"}  # tables.ComparisonRow.dropout → RD mode
+
+
+def evaluate_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    p.add_argument("--device", type=cli._device, default=cli.default_device(), help="cpu or cuda[:N]")
+    p.add_argument("--seed", type=int, help="env seed (default: the protocol's fixed seed)")
+    p.add_argument("--num_envs", type=cli._positive_int, help="parallel runs (default: 256, 8 with --quick)")
+    p.add_argument("--steps", type=cli._positive_int, help="control steps (default: 1500, 60 with --quick)")
+    p.add_argument("--headless", action="store_true", help="accepted; evaluation never opens a viewer")
+    p.add_argument("--protocol", choices=("paper", "reference"), default="paper")
+    p.add_argument("--quick", action="store_true", help="CPU smoke run: 8 envs, 60 steps, results/quick/")
+    p.add_argument("--out", help="output folder (default: results/)")
+    p.add_argument("--table", action="store_true", help="the comparison of vision configurations (9 rows)")
+    for flag, (text, tasks) in ROW_MODELS.items():
+        p.add_argument(f"--{flag}", metavar="RUN_OR_PT", help=f"{text}: task {' or '.join(tasks)}")
+    p.add_argument("--rs_grid", action="store_true", help="the R_s^t × R_s^e cross-evaluation")
+    p.add_argument("--rs_models", nargs="+", metavar="RS=RUN_OR_PT", help="R_s^t (m) = its checkpoint")
+    p.add_argument("--curves", nargs="+", metavar="[LABEL=]RUN", help="training-reward curves of these runs")
+    return p
+
+
+def parse_rs_models(items) -> dict:
+    """{R_s^t: checkpoint} from "0.1=RUN" items; R_s^t must be one of the grid's radii."""
+    models = {}
+    for item in items:
+        radius, sep, spec = item.partition("=")
+        try:
+            rs = round(float(radius), 3)
+        except ValueError:
+            rs = None
+        if not sep or rs is None or not spec:
+            raise ValueError(f"--rs_models takes RS=RUN_OR_PT items, got '{item}'")
+        if rs not in [round(v, 3) for v in R_S_VALUES]:
+            raise ValueError(f"--rs_models: R_s^t {rs} is not one of the grid's {list(R_S_VALUES)}")
+        if rs in models:
+            raise ValueError(f"--rs_models: R_s^t {rs} given twice")
+        models[rs] = spec
+    return models
+
+
+def _validate(args):
+    models = {f: getattr(args, f) for f in ROW_MODELS if getattr(args, f) is not None}
+    if models and not args.table:
+        raise ValueError(f"--{', --'.join(models)} belong to --table")
+    if not (args.table or args.rs_grid or args.curves):
+        raise ValueError("nothing to do: pass --table, --rs_grid and/or --curves")
+    if args.table and not models:
+        raise ValueError(f"--table needs at least one of --{', --'.join(ROW_MODELS)}")
+    if args.rs_grid != bool(args.rs_models):
+        raise ValueError("--rs_grid and --rs_models go together")
+    return models
+
+
+class Evaluation:
+    """The settings shared by every evaluation of one invocation, and the result header they give."""
+
+    def __init__(self, args, argv):
+        proto = get_protocol(args.protocol)
+        quick = QUICK if args.quick else {}
+        self.protocol, self.device = args.protocol, args.device
+        self.num_envs = args.num_envs or quick.get("num_envs", proto.num_envs)
+        self.steps = args.steps or quick.get("steps", proto.steps)
+        self.seed = proto.seed if args.seed is None else args.seed
+        self.progress = sys.stderr.isatty()
+        default_out = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "quick" if args.quick else "")
+        self.out = os.path.normpath(args.out or default_out)
+        self.header = {"card": device_card(args.device), "command": shlex.join(["python", SCRIPT, *argv]),
+                       "protocol": args.protocol, "num_envs": self.num_envs, "steps": self.steps,
+                       "seed": self.seed, "device": args.device, "quick": args.quick}
+
+    def run(self, spec: str, tasks, label: str, rd_mode: str = "off", rs=None) -> dict:
+        summary = evaluate_checkpoint(None, spec, self.protocol, rd_mode, rs, self.num_envs, self.steps,
+                                      self.device, self.seed, expected_tasks=tasks, label=label,
+                                      progress=self.progress)
+        print(one_line(summary, label), flush=True)
+        return summary
+
+    def check(self, flag: str, spec: str, tasks) -> dict:
+        """runner.check_loads on this device, its errors prefixed by the flag that named the checkpoint."""
+        try:
+            return check_loads(spec, tasks, self.device)
+        except checkpoints.CheckpointError as err:
+            raise checkpoints.CheckpointError(f"{flag}: {err}") from err
+
+
+def run_table(ev: Evaluation, models: dict) -> dict:
+    """The comparison table's rows whose model was given; the writer's paths."""
+    if "remote_only" in models:
+        models.setdefault("remote_only_rd", models["remote_only"])
+    described = {flag: ev.check(f"--{flag}", spec, ROW_MODELS[flag][1]) for flag, spec in models.items()}
+    results = {}
+    for row in COMPARISON_ROWS:
+        flag = "remote_only_rd" if row.key == "remote_only_rd" else row.policy
+        if flag in described:
+            results[row.key] = ev.run(described[flag]["path"], ROW_MODELS[flag][1], row.key, ROW_RD[row.dropout])
+    paths = write_comparison(results, ev.out, {**ev.header, "checkpoints": described})
+    print(f"[evaluate] table: {', '.join(paths.values())}")
+    return paths
+
+
+def run_rs_grid(ev: Evaluation, items) -> dict:
+    """Each R_s^t model at every R_s^e without RD; the grid files and the two figures."""
+    models = parse_rs_models(items)
+    described = {rs_t: ev.check(f"--rs_models {rs_t}", spec, RS_TASKS) for rs_t, spec in models.items()}
+    for rs_t, info in described.items():
+        trained = run_config(info["path"]).get("env_cfg", {}).get("depth", {}).get("sphere_radius")
+        if trained is not None and round(trained, 3) != rs_t:
+            print(f"[evaluate] warning: {info['path']} was trained with R_s = {trained} m, listed as R_s^t = {rs_t}")
+    results = {(rs_t, rs_e): ev.run(info["path"], RS_TASKS, f"R_s^t {rs_t:.1f}", "off", rs_e)
+               for rs_t, info in described.items() for rs_e in R_S_VALUES}
+    header = {**ev.header, "checkpoints": {f"R_s^t={rs_t:.1f}": info for rs_t, info in described.items()}}
+    paths = {**write_rs_grid(results, ev.out, header), **{f"png_{k}": v for k, v in plot_rs(results, ev.out).items()}}
+    print(f"[evaluate] R_s grid: {', '.join(paths.values())}")
+    return paths
+
+
+def run_curves(ev: Evaluation, items) -> dict:
+    """The training-reward figure and its CSV from the runs' TensorBoard events."""
+    runs = {}
+    for item in items:
+        label, sep, spec = item.partition("=")
+        if not sep or os.path.exists(item):
+            label, spec = "", item
+        run_dir = os.path.dirname(spec) if os.path.isfile(spec) else spec
+        if not os.path.isdir(run_dir):
+            raise checkpoints.CheckpointError(f"--curves: run folder {run_dir} does not exist")
+        if not label:
+            try:
+                label = run_config(run_dir)["task"]
+            except checkpoints.CheckpointError:
+                label = os.path.basename(os.path.normpath(run_dir))
+            if label in runs:
+                label = f"{label} ({os.path.basename(os.path.normpath(run_dir))})"
+        runs[label] = run_dir
+    png, csv = (os.path.join(ev.out, f"training_reward.{ext}") for ext in ("png", "csv"))
+    try:
+        plot_training_curves(runs, png, csv)
+    except KeyError as err:
+        raise ValueError(f"--curves: {err.args[0]}") from err
+    print(f"[evaluate] curves: {png}, {csv}")
+    return {"png": png, "csv": csv}
+
+
+def main(argv=None) -> dict:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = evaluate_parser().parse_args(argv)
+    wp.config.log_level = wp.LOG_WARNING  # no Warp banner or per-module load lines
+    try:
+        models = _validate(args)
+        ev = Evaluation(args, argv)
+        written = {}
+        if args.table:
+            written["table"] = run_table(ev, models)
+        if args.rs_grid:
+            written["rs_grid"] = run_rs_grid(ev, args.rs_models)
+        if args.curves:
+            written["curves"] = run_curves(ev, args.curves)
+        return written
+    except (checkpoints.CheckpointError, KeyError, ValueError) as err:
+        sys.exit(f"error: {err}")
+
+
+if __name__ == "__main__":
+    main()

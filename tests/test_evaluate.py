@@ -1,0 +1,284 @@
+"""evaluate.py and legged_gym/eval/{protocols,runner}.py on the CPU.
+
+Module fixtures make tiny checkpoints in a tmp log root: a teacher trained for one iteration by
+train.py, and one student per task saved by its StudentRunner right after the distillation's start
+(teacher loaded, student seeded from it) with the config.json train.py writes. The CLI runs use
+--quick (8 envs, 60 steps): the same code path as the GPU runs with smaller numbers.
+"""
+
+import csv
+import functools
+import json
+import os
+import shutil
+
+import pytest
+import torch
+
+from legged_gym.envs.base.legged_robot import make_terrain_cfg
+from legged_gym.eval.episodes import EpisodeRecorder
+from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, apply_protocol, apply_to_env
+from legged_gym.eval.runner import StepProbe, eval_cfgs
+from legged_gym.eval.tables import COMPARISON_ROWS, R_S_VALUES
+from legged_gym.scripts import evaluate, train
+from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.task_registry import task_registry
+from legged_gym.utils.training import make_runner, save_configs
+
+STUDENT_TASKS = ("go2_multiview_ego", "go2_multiview_exo", "go2_multiview_exo_rd", "go2_multiview_nord",
+                 "go2_multiview")
+UPSIDE_DOWN = torch.tensor([0.0, 1.0, 0.0, 0.0])  # base quaternion that terminates as a fall
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """{task: run folder} of tiny checkpoints under a tmp log root."""
+    root = tmp_path_factory.mktemp("logs")
+    args = cli.train_parser().parse_args(
+        ["--num_envs", "2", "--max_iterations", "1", "--device", "cpu", "--headless", "--seed", "3"])
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(checkpoints, "new_run_dir", functools.partial(checkpoints.new_run_dir, root=str(root)))
+        out = {"go2_parkour_teacher": train.train(args)}
+    teacher = checkpoints.resolve_checkpoint("", out["go2_parkour_teacher"])
+    for task in STUDENT_TASKS:
+        out[task] = _student_run(str(root / "go2_multiview" / task), task, teacher)
+    return out
+
+
+def _student_run(run_dir: str, task: str, teacher: str) -> str:
+    env_cfg, train_cfg = task_registry.get_cfgs(task)
+    env_cfg.env.num_envs = 2
+    env, _ = task_registry.make_env(task, env_cfg, device="cpu")
+    runner = make_runner(env, train_cfg, log_dir=None, device="cpu")
+    runner.load(teacher)
+    save_configs(run_dir, env_cfg, train_cfg, {"task": task, "resumed_from": None, "teacher": teacher,
+                                               "argv": ["tests/test_evaluate.py"]})
+    runner.save(os.path.join(run_dir, "model_0.pt"))
+    return run_dir
+
+
+def _csv_rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(line for line in f if not line.startswith("#")))
+
+
+# ---- protocols ------------------------------------------------------------------------------------
+def test_paper_protocol_is_the_training_randomisation():
+    env_cfg, _ = task_registry.get_cfgs("go2_multiview")
+    env_cfg.domain_rand.randomize_base_mass = False  # a run's own setting does not survive the protocol
+    apply_protocol(env_cfg, PROTOCOLS["paper"])
+    dr, t = env_cfg.domain_rand, env_cfg.terrain
+    assert (dr.randomize_friction, dr.randomize_base_mass, dr.randomize_base_com, dr.randomize_motor,
+            dr.push_robots) == (True,) * 5
+    assert dr.push_interval_s == 8.0 and dr.max_push_vel_xy == 0.5
+    assert (dr.friction_range, dr.added_mass_range, dr.com_displacement_range, dr.motor_strength_range) == (
+        (0.6, 2.0), (0.0, 3.0), (-0.2, 0.2), (0.8, 1.2))
+    assert env_cfg.env.num_envs == 256 and PROTOCOLS["paper"].steps == 1500
+    assert (t.preset, t.curriculum) == ("eval", False)
+    assert (env_cfg.depth.ego_pitch_noise_deg, env_cfg.depth.dropout_law, env_cfg.depth.sphere_law) == (
+        5.0, "paper", "paper")
+    terrain = make_terrain_cfg(t, env_cfg.seed)
+    assert (terrain.num_rows, terrain.num_cols, terrain.curriculum) == (5, 5, False)
+    assert terrain.proportions == {"parkour": 0.25, "hurdle": 0.25, "step": 0.25, "gap": 0.25}
+
+
+def test_reference_protocol_settings_and_ego_pitch():
+    proto = PROTOCOLS["reference"]
+    env_cfg, _ = task_registry.get_cfgs("go2_multiview_ego")
+    apply_protocol(env_cfg, proto, num_envs=30, seed=5)
+    dr = env_cfg.domain_rand
+    assert dr.push_interval_s == 6.0 and dr.push_robots
+    assert not dr.randomize_base_mass and not dr.randomize_base_com
+    assert dr.randomize_friction and dr.randomize_motor
+    terrain = make_terrain_cfg(env_cfg.terrain, env_cfg.seed)
+    assert terrain.horizontal_scale == 0.1 and terrain.y_range == (-0.1, 0.1)
+    assert (terrain.num_rows, terrain.num_cols) == (5, 5)
+
+    env, _ = task_registry.make_env("go2_multiview_ego", env_cfg, device="cpu")
+    assert apply_to_env(env, proto)
+    pitch_deg = torch.rad2deg(env.depth.ego_pitch.pitch)
+    assert pitch_deg.min() >= 0.0 and pitch_deg.max() <= 1.0 and pitch_deg.std() > 0
+    torch.testing.assert_close(env.tile_ids, torch.arange(30) % 25)  # env i on tile i mod 25
+    env.sim.qpos[:, 3:7] = UPSIDE_DOWN  # every env falls and resets: new pitches, same range
+    env.step(torch.zeros(30, 12))
+    assert torch.rad2deg(env.depth.ego_pitch.pitch).max() <= 1.0
+    assert torch.rad2deg(env.depth.ego_pitch.pitch).min() >= 0.0
+
+
+def test_eval_modes():
+    env_cfg, _ = task_registry.get_cfgs("go2_multiview")
+    assert apply_eval_mode(env_cfg, "rd", 0.3).depth.dropout_mode == "random"
+    assert (env_cfg.depth.sphere_radius, env_cfg.depth.exo_resample) == (0.3, "frame")
+    assert apply_eval_mode(env_cfg, "full").depth.dropout_mode == "full"
+    assert apply_eval_mode(env_cfg, "off").depth.sphere_radius == 0.3  # None keeps the radius
+    for task in ("go2_parkour_teacher", "go2_multiview_ego"):
+        cfg, _ = task_registry.get_cfgs(task)
+        apply_eval_mode(cfg, "off")
+        with pytest.raises(ValueError, match="remote camera"):
+            apply_eval_mode(cfg, "rd")
+    with pytest.raises(ValueError, match="unknown RD mode"):
+        apply_eval_mode(env_cfg, "random")
+
+
+# ---- what the recorder is fed ---------------------------------------------------------------------
+def _env(task: str, rd_mode: str = "off", num_envs: int = 4):
+    env_cfg, _ = eval_cfgs({"task": task}, PROTOCOLS["paper"], rd_mode, None, num_envs, 0)
+    env, _ = task_registry.make_env(task, env_cfg, device="cpu")
+    return env
+
+
+def test_probe_reads_goals_and_edges_before_the_reset():
+    env = _env("go2_parkour_teacher")
+    env.scene.edge_mask[:] = True  # every cell an edge: feet on edges = feet in contact, 0..4
+    probe, zero, g = StepProbe(env), torch.zeros(4, 12), env.cfg.env.num_goals
+    seen_edges = torch.zeros((), dtype=torch.long)
+    for _ in range(15):
+        probe.before()
+        _, _, dones, _ = env.step(zero)
+        fed = probe.after(dones)
+        torch.testing.assert_close(fed["feet_on_edge_contact"], env.contact_filt.sum(dim=1))
+        seen_edges += fed["feet_on_edge_contact"].sum()
+    assert seen_edges > 0
+
+    # env 0 reaches its last goal at this step, env 1 falls past goal 3, env 2 times out at goal 2.
+    env.goal_idx[:3] = torch.tensor([g - 1, 3, 2])
+    env.reach_timer[0] = env.goal_delay_steps
+    env.sim.qpos[0, 0:2] = env.env_goals[0, g - 1, :2]
+    env.sim.qpos[1, 3:7] = UPSIDE_DOWN
+    env.episode_length_buf[2] = env.max_episode_length
+    probe.before()
+    _, _, dones, _ = env.step(zero)
+    fed = probe.after(dones)
+    assert fed["done"].tolist() == [True, True, True, False]
+    assert fed["goal_index"][:3].tolist() == [g, 3, 2]
+    assert fed["failed"].tolist() == [False, True, False, False]
+    assert env.goal_idx[:3].tolist() == [0, 0, 0]  # the env itself has moved on
+    torch.testing.assert_close(fed["feet_on_edge_contact"], env.contact_filt.sum(dim=1))
+
+
+def test_full_disconnect_keeps_bt_zero_for_whole_episodes():
+    env = _env("go2_multiview", "full", num_envs=3)
+    probe = StepProbe(env)
+    recorder = EpisodeRecorder(env.num_envs, env.dt)
+    for step in range(30):
+        if step in (8, 20):
+            env.sim.qpos[0, 3:7] = UPSIDE_DOWN  # env 0 ends two episodes
+        probe.before()
+        assert not probe.connected().any()
+        _, _, dones, _ = env.step(torch.zeros(3, 12))
+        recorder.step(**probe.after(dones))
+        assert not env.remote_flag.any() and not env.dropout.connected.any()
+    episodes = recorder.finish()
+    assert episodes.num_episodes == 2
+    # one spell per finished episode, as long as the episode
+    torch.testing.assert_close(torch.as_tensor(episodes.spell_duration),
+                               torch.as_tensor(episodes.length_steps * env.dt))
+
+
+# ---- the CLI -------------------------------------------------------------------------------------
+def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
+    out = tmp_path / "results"
+    argv = ["--quick", "--table", "--device", "cpu", "--headless", "--out", str(out),
+            "--baseline", runs["go2_multiview_ego"], "--remote_only", runs["go2_multiview_exo"],
+            "--remote_only_rd", runs["go2_multiview_exo_rd"], "--combined", runs["go2_multiview_nord"],
+            "--combined_rd", runs["go2_multiview"]]
+    written = evaluate.main(argv)["table"]
+    assert sorted(os.listdir(out)) == ["comparison.csv", "comparison.json", "comparison.md"]
+    assert written["csv"] == str(out / "comparison.csv")
+    assert capsys.readouterr().out.count("[evaluate] ") == 9 + 1  # a line per row, then the files
+
+    rows = _csv_rows(out / "comparison.csv")
+    assert [r["key"] for r in rows] == [r.key for r in COMPARISON_ROWS]
+    assert list(rows[0])[:5] == ["key", "model", "rd_val", "AER_mean", "AER_std"]
+    assert {"TSR_mean", "MXD_mean", "MEV_mean", "ADT_mean", "TSR_goal_mean"} <= set(rows[0])
+
+    table = json.loads((out / "comparison.json").read_text())
+    header = table["header"]
+    assert header["card"] == "cpu" and header["command"].startswith("python legged_gym/scripts/evaluate.py --quick")
+    budget = header["checkpoints"]["combined_rd"]["training_budget"]
+    assert budget == {"iteration": 0, "iterations": 1, "num_steps_per_env": 120, "num_envs": 2, "env_steps": 240}
+    assert header["checkpoints"]["baseline"]["task"] == "go2_multiview_ego"
+    by_key = {r["key"]: r["summary"] for r in table["rows"]}
+    assert all(s is not None for s in by_key.values())
+    assert [by_key[k]["meta"]["rd_mode"] for k in ("combined", "combined_rd", "combined_full")] == ["off", "rd", "full"]
+    assert by_key["remote_only_rd"]["meta"]["task"] == "go2_multiview_exo_rd"
+    assert by_key["baseline"]["meta"]["steps"] == 60 and by_key["baseline"]["meta"]["settings"]["num_envs"] == 8
+    md = (out / "comparison.md").read_text()
+    assert md.count("| Combined vision (RD during learning) |") == 2 * 3  # ours and the paper's
+
+
+def test_quick_rs_grid_writes_tables_and_plots(runs, tmp_path, capsys):
+    out = tmp_path / "grid"
+    run = runs["go2_multiview"]
+    evaluate.main(["--quick", "--rs_grid", "--rs_models", f"0.0={run}", f"0.3={run}", "--device", "cpu",
+                   "--out", str(out)])
+    assert {"rs_grid.md", "rs_grid.csv", "rs_grid.json", "rs_tsr.png", "rs_mxd.png"} <= set(os.listdir(out))
+    assert all((out / f).stat().st_size > 1000 for f in ("rs_tsr.png", "rs_mxd.png"))
+    lines = [line for line in capsys.readouterr().out.splitlines() if "R_s^e" in line]
+    assert len(lines) == 2 * len(R_S_VALUES)
+    assert all("RD off" in line for line in lines)
+    cells = _csv_rows(out / "rs_grid.csv")
+    assert len(cells) == 36 and list(cells[0])[:2] == ["rs_train", "rs_eval"]
+    grid = json.loads((out / "rs_grid.json").read_text())
+    assert len(grid["TSR"]["mean"]) == 6 and all(len(r) == 6 for r in grid["MXD"]["std"])
+    assert set(grid["header"]["checkpoints"]) == {"R_s^t=0.0", "R_s^t=0.3"}
+    assert "## TSR (%)" in (out / "rs_grid.md").read_text()
+
+
+def test_curves_plot_and_csv(runs, tmp_path):
+    from torch.utils.tensorboard import SummaryWriter
+
+    run_a, run_b = tmp_path / "a", tmp_path / "b"
+    for i, run in enumerate((run_a, run_b)):
+        writer = SummaryWriter(str(run))
+        for it in range(150):
+            writer.add_scalar("Train/mean_reward", float(it + i), it)
+        writer.close()
+    shutil.copy(os.path.join(runs["go2_multiview"], "config.json"), run_a / "config.json")
+    out = tmp_path / "curves"
+    evaluate.main(["--curves", str(run_a), f"other={run_b}", "--out", str(out)])
+    rows = _csv_rows(out / "training_reward.csv")
+    assert {r["run"] for r in rows} == {"go2_multiview", "other"}
+    last = [r for r in rows if r["run"] == "other"][-1]
+    assert float(last["moving_average_100"]) == pytest.approx(sum(range(50, 150)) / 100 + 1)
+    assert (out / "training_reward.png").stat().st_size > 1000
+    with pytest.raises(SystemExit, match="Train/mean_reward"):
+        evaluate.main(["--curves", runs["go2_multiview"], str(tmp_path / "a"), "--out", str(out)])
+
+
+def test_incompatible_or_missing_checkpoints_are_clear_errors(runs, tmp_path):
+    base = ["--quick", "--table", "--device", "cpu", "--out", str(tmp_path)]
+    teacher = runs["go2_parkour_teacher"]
+    with pytest.raises(SystemExit) as err:
+        evaluate.main(base + ["--combined", teacher])
+    assert "go2_parkour_teacher" in str(err.value) and "go2_multiview_nord" in str(err.value)
+    assert teacher in str(err.value)
+
+    with pytest.raises(SystemExit, match="model_7.pt does not exist"):
+        evaluate.main(base + ["--baseline", str(tmp_path / "model_7.pt")])
+
+    orphan = tmp_path / "orphan"
+    orphan.mkdir()
+    shutil.copy(os.path.join(runs["go2_multiview"], "model_0.pt"), orphan / "model_0.pt")
+    with pytest.raises(SystemExit, match="(?s)orphan.*config.json"):
+        evaluate.main(base + ["--combined_rd", str(orphan)])
+
+    # Weights of the onboard-only student under a combined-vision run's config: they do not fit.
+    mislabeled = tmp_path / "mislabeled"
+    mislabeled.mkdir()
+    shutil.copy(os.path.join(runs["go2_multiview_ego"], "model_0.pt"), mislabeled / "model_0.pt")
+    shutil.copy(os.path.join(runs["go2_multiview_nord"], "config.json"), mislabeled / "config.json")
+    with pytest.raises(SystemExit, match="mislabeled"):
+        evaluate.main(base + ["--combined", str(mislabeled)])
+    assert not os.path.exists(tmp_path / "comparison.md")
+
+
+def test_bad_flags_are_clear_errors(runs):
+    with pytest.raises(SystemExit, match="nothing to do"):
+        evaluate.main(["--quick"])
+    with pytest.raises(SystemExit, match="belong to --table"):
+        evaluate.main(["--baseline", runs["go2_multiview_ego"]])
+    with pytest.raises(SystemExit, match="not one of the grid"):
+        evaluate.main(["--rs_grid", "--rs_models", f"0.25={runs['go2_multiview']}"])
+    with pytest.raises(SystemExit, match="RS=RUN_OR_PT"):
+        evaluate.main(["--rs_grid", "--rs_models", runs["go2_multiview"]])
