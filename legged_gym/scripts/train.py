@@ -5,27 +5,35 @@ Logs, TensorBoard events, config.json and model_N.pt go to logs/<experiment>/<da
 
 import sys
 
+import numpy as np
+import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
-from legged_gym.utils import checkpoints, cli
+from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, save_configs
 
 TEACHER_EXPERIMENT = "go2_parkour_teacher"
 
 
-def train(args):
+def setup(args):
+    """Configs, env and runner of a run (checkpoints loaded); returns (runner, log_dir, max_iterations)."""
     env_cfg, train_cfg = task_registry.get_cfgs(args.task)
     cli.apply_overrides(args, env_cfg, train_cfg)
-    if args.device == "cpu":
+    world, rank, local_rank = distributed.ranks()
+    device = distributed.rank_device(args.device, local_rank)
+    env_cfg.seed = train_cfg.seed = train_cfg.seed + rank  # each rank collects different data
+    torch.manual_seed(train_cfg.seed)  # rank 0's initial weights are broadcast to the others
+    np.random.seed(train_cfg.seed)
+    if device == "cpu":
         wp.set_device("cpu")
     r = train_cfg.runner
     resume_path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint) if r.resume else None
     teacher_path = _teacher_checkpoint(args, r) if resume_path is None else None
-    env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
-    log_dir = checkpoints.new_run_dir(r.experiment_name, r.run_name)
-    runner = make_runner(env, train_cfg, log_dir, args.device)
+    env, _ = task_registry.make_env(args.task, env_cfg, device=device)
+    log_dir = checkpoints.new_run_dir(r.experiment_name, r.run_name) if rank == 0 else None
+    runner = make_runner(env, train_cfg, log_dir, device)
     if teacher_path is not None:
         print(f"[train] distilling from the teacher {teacher_path}")
         runner.load(teacher_path)
@@ -33,10 +41,16 @@ def train(args):
         print(f"[train] resuming from {resume_path}")
         runner.load(resume_path)
         runner.current_learning_iteration += 1  # the loaded iteration is done; continue after it
-    save_configs(log_dir, env_cfg, train_cfg, {"task": args.task, "resumed_from": resume_path,
-                                               "teacher": teacher_path, "argv": sys.argv})
-    print(f"[train] task {args.task}, {env.num_envs} envs on {args.device}, logging to {log_dir}")
-    runner.learn(num_learning_iterations=r.max_iterations, init_at_random_ep_len=True)
+    if rank == 0:
+        save_configs(log_dir, env_cfg, train_cfg, {"task": args.task, "resumed_from": resume_path,
+                                                   "teacher": teacher_path, "world_size": world, "argv": sys.argv})
+    print(f"[train] rank {rank}/{world}: task {args.task}, {env.num_envs} envs on {device}, logging to {log_dir}")
+    return runner, log_dir, r.max_iterations
+
+
+def train(args):
+    runner, log_dir, iterations = setup(args)
+    runner.learn(num_learning_iterations=iterations, init_at_random_ep_len=True)
     return log_dir
 
 

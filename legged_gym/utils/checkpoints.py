@@ -6,7 +6,7 @@ from datetime import datetime
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
 
-LOG_ROOT = os.path.join(LEGGED_GYM_ROOT_DIR, "logs")
+LOG_ROOT = os.environ.get("LEGGED_GYM_LOG_ROOT", os.path.join(LEGGED_GYM_ROOT_DIR, "logs"))
 _MODEL_RE = re.compile(r"^model_(\d+)\.pt$")
 
 

@@ -20,6 +20,7 @@ from itertools import chain
 from rsl_rl.algorithms import PPO
 from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import resolve_optimizer
+from rsl_rl.utils.utils import reduce_gradients_in_buckets
 
 from rsl_rl_ext.modules.teacher import ParkourTeacher
 
@@ -66,8 +67,8 @@ class PPOROA(PPO):
         **ppo_kwargs,
     ) -> None:
         super().__init__(actor, critic, storage, learning_rate=learning_rate, optimizer=optimizer, **ppo_kwargs)
-        if self.rnd or self.symmetry or self.is_multi_gpu or self.use_mixed_precision:
-            raise NotImplementedError("PPOROA supports single-device fp32 training without RND or symmetry.")
+        if self.rnd or self.symmetry or self.use_mixed_precision:
+            raise NotImplementedError("PPOROA supports fp32 training without RND or symmetry.")
         if actor.is_recurrent or critic.is_recurrent:
             raise NotImplementedError("PPOROA supports feed-forward actor and critic only.")
         if priv_reg_coef_schedule[3] <= 0:
@@ -116,7 +117,11 @@ class PPOROA(PPO):
         if self.schedule != "adaptive" or self.desired_kl is None:
             return
         with torch.no_grad():
-            kl = self.actor.get_kl_divergence(old_params, self.actor.output_distribution_params).mean().item()
+            kl = self.actor.get_kl_divergence(old_params, self.actor.output_distribution_params).mean()
+            if self.is_multi_gpu:  # every rank takes the same step size from the mean KL
+                torch.distributed.all_reduce(kl, op=torch.distributed.ReduceOp.SUM)
+                kl /= self.gpu_world_size
+            kl = kl.item()
         if kl > 2.0 * self.desired_kl:
             self.learning_rate = max(1e-5, self.learning_rate / 1.5)
         elif 0.0 < kl < self.desired_kl / 2.0:
@@ -167,6 +172,8 @@ class PPOROA(PPO):
         loss = surrogate + self.value_loss_coef * value - self.entropy_coef * entropy + coef * priv_reg
         self.optimizer.zero_grad()
         loss.backward()
+        if self.is_multi_gpu:
+            self.reduce_parameters()
         nn.utils.clip_grad_norm_(self._raw_actor.rl_parameters(), self.max_grad_norm)
         nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
         self.optimizer.step()
@@ -180,6 +187,7 @@ class PPOROA(PPO):
         loss = F.mse_loss(actor.estimate_velocity(x), x[:, actor.layout.priv_explicit])
         self.estimator_optimizer.zero_grad()
         loss.backward()
+        self._average_gradients(actor.estimator)
         nn.utils.clip_grad_norm_(actor.estimator.parameters(), self.max_grad_norm)
         self.estimator_optimizer.step()
         return loss.detach()
@@ -195,10 +203,16 @@ class PPOROA(PPO):
             loss = latent_distance(target, actor.history_latent(x))
             self.adaptation_optimizer.zero_grad()
             loss.backward()
+            self._average_gradients(actor.history_encoder)
             nn.utils.clip_grad_norm_(actor.history_encoder.parameters(), self.max_grad_norm)
             self.adaptation_optimizer.step()
             total += loss.detach()
         return (total / self._num_minibatch_updates()).item()
+
+    def _average_gradients(self, module: nn.Module) -> None:
+        """Multi-GPU: average a regressed sub-network's gradients over the ranks (rsl-rl's buckets)."""
+        if self.is_multi_gpu:
+            reduce_gradients_in_buckets(module.parameters(), self.gpu_world_size, self.grad_reduce_bucket_mb)
 
     def _num_minibatch_updates(self) -> int:
         return self.num_learning_epochs * self.num_mini_batches

@@ -16,9 +16,10 @@ import torch
 from rsl_rl.runners import OnPolicyRunner
 
 from rsl_rl_ext.algorithms.ppo_roa import PPOROA
+from rsl_rl_ext.runners.distributed import CpuCapableDistributed
 
 
-class TeacherRunner(OnPolicyRunner):
+class TeacherRunner(CpuCapableDistributed, OnPolicyRunner):
     """``OnPolicyRunner`` whose iteration k uses z_hist (and then adapts φ) iff k % dagger_update_freq == 0."""
 
     alg: PPOROA
