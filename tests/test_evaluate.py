@@ -17,7 +17,7 @@ import torch
 
 from legged_gym.envs.base.legged_robot import make_terrain_cfg
 from legged_gym.eval.episodes import EpisodeRecorder
-from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, apply_protocol, apply_to_env
+from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, apply_protocol
 from legged_gym.eval.runner import StepProbe, eval_cfgs
 from legged_gym.eval.tables import COMPARISON_ROWS, R_S_VALUES
 from legged_gym.scripts import evaluate, train
@@ -75,8 +75,8 @@ def test_paper_protocol_is_the_training_randomisation():
         (0.6, 2.0), (0.0, 3.0), (-0.2, 0.2), (0.8, 1.2))
     assert env_cfg.env.num_envs == 256 and PROTOCOLS["paper"].steps == 1500
     assert (t.preset, t.curriculum) == ("eval", False)
-    assert (env_cfg.depth.ego_pitch_noise_deg, env_cfg.depth.dropout_law, env_cfg.depth.sphere_law) == (
-        5.0, "paper", "paper")
+    assert (env_cfg.depth.ego_pitch_range_deg, env_cfg.depth.dropout_law, env_cfg.depth.sphere_law) == (
+        (-5.0, 5.0), "paper", "paper")
     terrain = make_terrain_cfg(t, env_cfg.seed)
     assert (terrain.num_rows, terrain.num_cols, terrain.curriculum) == (5, 5, False)
     assert terrain.proportions == {"parkour": 0.25, "hurdle": 0.25, "step": 0.25, "gap": 0.25}
@@ -95,7 +95,6 @@ def test_reference_protocol_settings_and_ego_pitch():
     assert (terrain.num_rows, terrain.num_cols) == (5, 5)
 
     env, _ = task_registry.make_env("go2_multiview_ego", env_cfg, device="cpu")
-    assert apply_to_env(env, proto)
     pitch_deg = torch.rad2deg(env.depth.ego_pitch.pitch)
     assert pitch_deg.min() >= 0.0 and pitch_deg.max() <= 1.0 and pitch_deg.std() > 0
     torch.testing.assert_close(env.tile_ids, torch.arange(30) % 25)  # env i on tile i mod 25

@@ -20,28 +20,9 @@ settings wherever the protocol says nothing (observation layout, action delay, b
 An evaluation mode then picks the remote-camera condition of one table cell: RD mode ("off",
 "rd" = random dropout, "full" = never connected; remote-camera students only) and R_s^e, the radius
 of the exo camera's displacement sphere, with position and angles resampled at every depth frame.
-
-Two settings cannot be written into the env config (it has no field for them); they are applied
-without editing the env code: the reference's terrain preset is registered in the env's preset
-table (`TERRAIN_PRESETS["eval_reference"]`), and the reference's one-sided ego pitch range, which the
-config can only express as ±x, is set on the built env by `apply_to_env`.
 """
 
-from dataclasses import dataclass, replace
-
-from legged_gym.envs.base.legged_robot import TERRAIN_PRESETS
-from terrain import eval_terrain_cfg
-
-REFERENCE_TERRAIN_PRESET = "eval_reference"
-
-
-def eval_reference_terrain_cfg(**overrides):
-    """The 5 × 5 evaluation grid with the reference's camera-mode tile settings (10 cm raster,
-    y_range ±0.1 m); rows, proportions and random difficulty stay the evaluation's."""
-    return eval_terrain_cfg(**{"horizontal_scale": 0.1, "y_range": (-0.1, 0.1), **overrides})
-
-
-TERRAIN_PRESETS.setdefault(REFERENCE_TERRAIN_PRESET, eval_reference_terrain_cfg)
+from dataclasses import dataclass
 
 # RD mode of the CLI and tables → `depth.dropout_mode` of the student env.
 RD_MODES = {"off": "off", "rd": "random", "full": "full"}
@@ -59,6 +40,8 @@ class Protocol:
     steps: int = 1500  # control steps (50 Hz): 30 s, 1.5 episodes of 20 s
     seed: int = 1
     terrain_preset: str = "eval"
+    horizontal_scale: float | None = None  # None: the preset's (5 cm)
+    y_range: tuple | None = None  # None: the preset's
     # Domain randomisation (the training ranges of the paper; only the switches and pushes differ).
     push_robots: bool = True
     push_interval_s: float = 8.0
@@ -74,6 +57,7 @@ class Protocol:
     # Cameras (students only).
     ego_pitch_range_deg: tuple = (-5.0, 5.0)
     exo_angle_noise_deg: float = 5.0
+    exo_angle_law: str = "paper"
     dropout_law: str = "paper"
     sphere_law: str = "paper"
 
@@ -85,9 +69,9 @@ class Protocol:
 PROTOCOLS = {
     "paper": Protocol("paper"),
     "reference": Protocol(
-        "reference", terrain_preset=REFERENCE_TERRAIN_PRESET, push_interval_s=6.0,
+        "reference", horizontal_scale=0.1, y_range=(-0.1, 0.1), push_interval_s=6.0,
         randomize_base_mass=False, randomize_base_com=False, ego_pitch_range_deg=(0.0, 1.0),
-        dropout_law="reference", sphere_law="reference",
+        exo_angle_law="reference", dropout_law="reference", sphere_law="reference",
     ),
 }
 # --quick: the same code path with CPU-sized numbers.
@@ -112,15 +96,15 @@ def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, see
     env_cfg.seed = protocol.seed if seed is None else seed
     t = env_cfg.terrain
     t.preset, t.curriculum = protocol.terrain_preset, False
+    t.horizontal_scale, t.y_range = protocol.horizontal_scale, protocol.y_range
     t.num_rows = t.num_cols = None  # the preset's 5 × 5
     t.only_type = t.difficulty = None  # the evaluation's type mix at random difficulty
     for key, value in protocol.domain_rand().items():
         setattr(env_cfg.domain_rand, key, value)
     depth = getattr(env_cfg, "depth", None)
     if depth is not None:
-        # The config holds a symmetric ±range; a one-sided range is narrowed by apply_to_env.
-        depth.ego_pitch_noise_deg = max(abs(a) for a in protocol.ego_pitch_range_deg)
-        depth.exo_angle_noise_deg = protocol.exo_angle_noise_deg
+        depth.ego_pitch_range_deg = protocol.ego_pitch_range_deg
+        depth.exo_angle_noise_deg, depth.exo_angle_law = protocol.exo_angle_noise_deg, protocol.exo_angle_law
         depth.dropout_law, depth.sphere_law = protocol.dropout_law, protocol.sphere_law
     return env_cfg
 
@@ -147,31 +131,16 @@ def apply_eval_mode(env_cfg, rd_mode: str = "off", rs: float | None = None):
     return env_cfg
 
 
-def apply_to_env(env, protocol: Protocol) -> bool:
-    """Apply what the config cannot express to a built env; returns True if it reset the env.
-
-    Only the ego camera's pitch range: the env builds U(−x, x) from `ego_pitch_noise_deg`, the
-    reference draws U(0, 1)°. The range is replaced on the env's pitch sampler (which every later
-    episode start reads) and all envs are reset, so the first frame already uses it.
-    """
-    ego = getattr(getattr(env, "depth", None), "ego_pitch", None)
-    wanted = tuple(float(a) for a in protocol.ego_pitch_range_deg)
-    if ego is None or tuple(ego.cfg.pitch_range_deg) == wanted:
-        return False
-    ego.cfg = replace(ego.cfg, pitch_range_deg=wanted)
-    env.reset()  # resamples every world's pitch (and restarts every episode)
-    return True
-
-
 def eval_settings(env_cfg) -> dict:
     """The settings an evaluation ran with, as recorded in its results."""
     t, dr = env_cfg.terrain, env_cfg.domain_rand
-    out = {"terrain_preset": t.preset, "curriculum": t.curriculum, "num_envs": env_cfg.env.num_envs,
+    out = {"terrain_preset": t.preset, "horizontal_scale": t.horizontal_scale, "y_range": t.y_range,
+           "curriculum": t.curriculum, "num_envs": env_cfg.env.num_envs,
            "seed": env_cfg.seed, "episode_length_s": env_cfg.env.episode_length_s,
            "domain_rand": {k: getattr(dr, k) for k in DOMAIN_RAND_KEYS}}
     depth = getattr(env_cfg, "depth", None)
     if depth is not None:
         out["depth"] = {k: getattr(depth, k) for k in (
             "cameras", "dropout_mode", "dropout_law", "sphere_radius", "sphere_law", "exo_resample",
-            "ego_pitch_noise_deg", "exo_angle_noise_deg", "use_remote_flag")}
+            "ego_pitch_range_deg", "exo_angle_noise_deg", "exo_angle_law", "use_remote_flag")}
     return out

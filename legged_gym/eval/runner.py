@@ -1,24 +1,13 @@
 """Evaluate one checkpoint under one protocol and mode: build the env, load the deployable policy,
 roll out, record every finished episode, summarise.
 
-The env resets finished envs inside `step()`, so after a step the buffers of a done env already
-describe its next episode. `StepProbe` reads what the recorder needs as it was at the step, before
-that reset, from what the env keeps across it (nothing is added to the env):
-- reward `rew_buf`, done `reset_buf`, failure `fell_buf`: computed before the reset, left as they are;
-- goal index: `last_episode["goals_reached"]` = min(g, G−1)/(G−1) is latched before the reset, and
-  g = G (every goal, the last one included) is recognised as the only termination left: done, not a
-  fall, not the time-out, no diverged world at this step, and g = G−1 before the step (so a last goal
-  reached at the very step of a time-out or of some world's divergence counts as G−1: only TSR_goal
-  can tell, MXD clamps at G−1 anyway);
-- feet in contact on an edge cell: the step's increment of the env's own `feet_edge` reward sum
-  (Σ_feet C_i · M(p_i), weight · dt per foot), which for a done env is the finished episode's total
-  kept in `last_episode` minus the sum before the step; so it is exactly the env's edge test at the
-  step's state, never the state after the reset;
-- b_t: the remote stream's state during the step, read before it (the frame decision of a step comes
-  after its reset, so a done env's value read afterwards would belong to the next episode);
-- terrain type of the env's tile (fixed: curriculum is off).
-All of it is tensor work on the env's device: no per-env Python loop and no host sync per step (the
-student policy's own one-per-step read of its frame flag aside).
+The env resets finished envs inside `step()`; what the recorder needs about the step itself it
+keeps across that reset: reward `rew_buf`, done `reset_buf`, failure `fell_buf`, the goal index the
+step reached `goal_idx_at_step` and the feet in contact on an edge cell `feet_on_edge_count`. b_t is
+read before the step (its frame decision comes after the reset, so a done env's value read
+afterwards would belong to the next episode); the terrain type is the env's fixed tile (curriculum
+off). All of it is tensor work on the env's device: no per-env Python loop and no host sync per step
+(the student policy's one-per-step read of its frame flag aside).
 """
 
 import contextlib
@@ -33,7 +22,7 @@ import warp as wp
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.eval.episodes import EpisodeRecorder, EpisodeSet
 from legged_gym.eval.metrics import summarize
-from legged_gym.eval.protocols import (apply_eval_mode, apply_protocol, apply_to_env, eval_settings, get_protocol,
+from legged_gym.eval.protocols import (apply_eval_mode, apply_protocol, eval_settings, get_protocol,
                                       has_remote_camera)
 from legged_gym.utils.checkpoints import CheckpointError, resolve_checkpoint
 from legged_gym.utils.config import update_from_dict
@@ -123,10 +112,6 @@ class StepProbe:
 
     def __init__(self, env):
         self.env = env
-        if env.reward_scales.get("feet_edge", 0.0) == 0.0:
-            raise ValueError("the edge metric reads the env's feet_edge reward term, which this task weights 0")
-        self.edge_quantum = env.reward_scales["feet_edge"] * env.dt  # one foot on an edge for one step
-        self.num_goals = env.cfg.env.num_goals
         self.remote = has_remote_camera(env.cfg)
         self.always_connected = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
         self.terrain_type = env.scene.tile_types[env.tile_ids].clone()  # curriculum off: tiles never change
@@ -136,27 +121,14 @@ class StepProbe:
         return self.env.dropout.connected.clone() if self.remote else self.always_connected
 
     def before(self):
-        e = self.env
-        self._goal, self._length = e.goal_idx.clone(), e.episode_length_buf.clone()
-        self._edge_sum = e.episode_sums["feet_edge"].clone()
-        self._bad = e.bad_world_count.clone()
         self._connected = self.connected()
 
     def after(self, dones: torch.Tensor) -> dict:
-        e, g_max = self.env, self.num_goals
+        e = self.env
         done = dones.bool()
-        fell = e.fell_buf & done
-        timed_out = self._length + 1 > e.max_episode_length
-        diverged = e.bad_world_count != self._bad  # some world diverged this step (can't tell which)
-        latched = torch.round(e.last_episode["goals_reached"] * (g_max - 1)).long()
-        all_goals = done & ~fell & ~timed_out & ~diverged & (self._goal >= g_max - 1)
-        goal = torch.where(done, torch.where(all_goals, torch.full_like(latched, g_max), latched), e.goal_idx)
-
-        edge_total = torch.where(done, e.last_episode["rew_feet_edge"] * e.cfg.env.episode_length_s,
-                                 e.episode_sums["feet_edge"])
-        edges = torch.round((edge_total - self._edge_sum) / self.edge_quantum).long()
-        return dict(reward=e.rew_buf, done=done, failed=fell, goal_index=goal, feet_on_edge_contact=edges,
-                    connected=self._connected, terrain_type=self.terrain_type)
+        return dict(reward=e.rew_buf, done=done, failed=e.fell_buf & done, goal_index=e.goal_idx_at_step,
+                    feet_on_edge_contact=e.feet_on_edge_count, connected=self._connected,
+                    terrain_type=self.terrain_type)
 
 
 def _progress(steps: int, label: str, enabled: bool):
@@ -203,7 +175,6 @@ def build(checkpoint: str, protocol, rd_mode: str = "off", rs: float | None = No
     torch.manual_seed(env_cfg.seed)
     with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
         env, _ = task_registry.make_env(config["task"], env_cfg, device=device)
-        apply_to_env(env, protocol)
         policy = load_policy(checkpoint, env, train_cfg)
     return env, policy, env_cfg, config
 

@@ -32,7 +32,7 @@ def make_terrain_cfg(cfg_terrain, seed: int):
     if cfg_terrain.preset not in TERRAIN_PRESETS:
         raise ValueError(f"unknown terrain preset '{cfg_terrain.preset}'; choose from {sorted(TERRAIN_PRESETS)}")
     overrides = {"seed": seed}
-    for key in ("num_rows", "num_cols"):
+    for key in ("num_rows", "num_cols", "horizontal_scale", "y_range"):
         if getattr(cfg_terrain, key) is not None:
             overrides[key] = getattr(cfg_terrain, key)
     if cfg_terrain.only_type is not None:
@@ -150,6 +150,7 @@ class LeggedRobot(VecEnv):
         bad = self.sim.unhealthy_worlds()
         self._check_termination(bad)
         self._compute_reward(bad)
+        self.goal_idx_at_step = self.goal_idx.clone()  # what this step reached, kept across the reset
         self.last_actions = self.actions.clone()
         self.last_dof_vel = self.dof_vel.clone()
         self.last_torques = self.torques.clone()
@@ -207,6 +208,7 @@ class LeggedRobot(VecEnv):
         timed_out = self.episode_length_buf > self.max_episode_length
         finished = self.goal_idx >= self.cfg.env.num_goals
         self.fell_buf = fell & ~bad
+        self.diverged_buf = bad
         # A diverged world is reset without blame; like a time-out it is not a policy failure.
         self.time_out_buf = timed_out | finished | bad
         self.reset_buf = self.fell_buf | self.time_out_buf
@@ -228,8 +230,9 @@ class LeggedRobot(VecEnv):
         )
 
     def _compute_reward(self, bad: torch.Tensor):
-        reward, terms = total_reward(self._reward_state(), self.reward_scales,
-                                     self.cfg.rewards.only_positive_rewards)
+        state = self._reward_state()
+        self.feet_on_edge_count = (state.foot_contact & state.foot_on_edge).sum(dim=1)  # for the MEV metric
+        reward, terms = total_reward(state, self.reward_scales, self.cfg.rewards.only_positive_rewards)
         self.rew_buf = torch.where(bad, torch.zeros_like(reward), reward)
         for name, value in terms.items():
             self.episode_sums[name] += torch.where(bad, torch.zeros_like(value), value)

@@ -22,6 +22,8 @@ class LeggedRobotCfg(BaseConfig):
         preset = "teacher"  # teacher | camera | eval  (terrain/config.py)
         num_rows = None  # None: the preset's value
         num_cols = None
+        horizontal_scale = None  # height-grid cell (m)
+        y_range = None  # lateral band of the obstacles' goals (m)
         max_init_terrain_level = 5
         curriculum = True
         # Curriculum (baseline): up when walked > 0.8·v_cmd·T, down when < 0.4·v_cmd·T.

@@ -30,10 +30,11 @@ class Go2MultiviewCfg(Go2ParkourCfg):
         latency_steps = 1  # 20 ms: a frame reaches the policy one control step after rendering
         exo_offset = (0.27, 0.0, 1.03)  # m from the base, world frame (the reference's drone pose)
         exo_angle_noise_deg = 5.0  # roll, pitch, yaw ~ U(−5°, 5°)
+        exo_angle_law = "paper"  # paper: world-axis rpy; reference: the reference's euler ZYX
         sphere_radius = 0.0  # R_s (m)
         sphere_law = "paper"  # paper: R·cbrt(U)·X/|X| ; reference: cbrt(U(0, R))·X/|X|
         exo_resample = "frame"  # frame | episode
-        ego_pitch_noise_deg = 5.0
+        ego_pitch_range_deg = (-5.0, 5.0)  # U(lo, hi) per episode, positive looks down
         dropout_mode = "random"  # random | off | full
         dropout_law = "paper"  # paper | reference
         use_remote_flag = True

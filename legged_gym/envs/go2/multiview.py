@@ -20,10 +20,10 @@ class MultiViewParkour(LeggedRobot):
     def _init_sensors(self):
         cfg, c, scene = self.cfg, self.cfg.depth, self.scene
         exo = ExoCameraPose(self.sim, scene.exo_camera, ExoCameraCfg(
-            offset=tuple(c.exo_offset), angle_range_deg=(c.exo_angle_noise_deg,) * 3,
+            offset=tuple(c.exo_offset), angle_range_deg=(c.exo_angle_noise_deg,) * 3, angle_law=c.exo_angle_law,
             sphere_radius=c.sphere_radius, sphere_law=c.sphere_law, resample=c.exo_resample), self.gen)
-        ego = EgoCameraPitch(self.sim, scene.ego_camera, EgoCameraCfg(
-            pitch_range_deg=(-c.ego_pitch_noise_deg, c.ego_pitch_noise_deg)), self.gen)
+        ego = EgoCameraPitch(self.sim, scene.ego_camera, EgoCameraCfg(pitch_range_deg=tuple(c.ego_pitch_range_deg)),
+                             self.gen)
         self.dropout = RemoteDropout(self.num_envs, RemoteDropoutCfg(law=c.dropout_law, mode=c.dropout_mode),
                                      self.gen, self.device)
         sensor = DepthSensor(self.sim, scene.mjm, [scene.ego_camera, scene.exo_camera], DepthCameraCfg(),
