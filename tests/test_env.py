@@ -94,3 +94,18 @@ def test_terminations_fall_flip_timeout_and_all_goals():
     assert env.fell_buf.tolist() == [True, True, False, False]
     assert env.time_out_buf.tolist() == [False, False, True, True]  # both bootstrap as time-outs
     assert (env.episode_length_buf == 0).all()
+
+
+def test_action_delay_switches_after_the_configured_env_steps():
+    cfg = small_cfg(num_envs=2)
+    cfg.control.delay_switch_env_steps = 3
+    env = make_env(cfg)
+    first = torch.full((2, 12), 0.4)
+    env.step(first)
+    applied_now = env.sim.ctrl.clone()
+    torch.testing.assert_close(applied_now, env.default_dof_pos + 0.25 * first)  # no delay yet
+    env.step(torch.zeros(2, 12))
+    env.step(torch.zeros(2, 12))
+    assert env.action_delay() == 1
+    env.step(first)  # delayed: the previous (zero) action is applied
+    torch.testing.assert_close(env.sim.ctrl, env.default_dof_pos.expand(2, -1))

@@ -215,7 +215,7 @@ def export_metadata(env, env_cfg, task: str, checkpoint_path: str) -> dict:
         "kd": c.damping,
         "action_scale": c.action_scale,
         "action_clip": c.clip_actions,
-        "action_delay_steps": c.action_delay,
+        "action_delay_steps": env.action_delay(),
         "control_dt": env.dt,
         "observation": {
             "num_obs": lay.num_obs,

@@ -41,6 +41,8 @@ def setup(args):
         print(f"[train] resuming from {resume_path}")
         runner.load(resume_path)
         runner.current_learning_iteration += 1  # the loaded iteration is done; continue after it
+        # Step-count schedules (the action-delay switch) continue where the run stopped.
+        env.common_step_counter = runner.current_learning_iteration * r.num_steps_per_env
     if rank == 0:
         save_configs(log_dir, env_cfg, train_cfg, {"task": args.task, "resumed_from": resume_path,
                                                    "teacher": teacher_path, "world_size": world, "argv": sys.argv})

@@ -182,4 +182,7 @@ def load_policy(checkpoint_path: str, env, train_cfg) -> DeployedPolicy:
             f"{_describe(kind, train_cfg)} on {env.obs_buf.shape[1]} observations and {env.num_actions} "
             f"actions: {err}"
         ) from err
+    # The env continues the training's step count, so schedules that depend on it (the teacher's
+    # action-delay switch) are the ones the checkpoint was trained under.
+    env.common_step_counter = (int(saved.get("iter", 0)) + 1) * train_cfg.runner.num_steps_per_env
     return StudentPolicy(model) if kind == "student" else TeacherPolicy(model)

@@ -133,12 +133,19 @@ class LeggedRobot(VecEnv):
         clip = self.cfg.control.clip_actions
         self.actions = torch.clamp(actions, -clip, clip)
         self.action_history = torch.cat([self.action_history[:, 1:], self.actions.unsqueeze(1)], dim=1)
-        applied = self.action_history[:, -1 - self.cfg.control.action_delay]
+        applied = self.action_history[:, -1 - self.action_delay()]
         self.sim.ctrl.copy_(self.default_dof_pos + self.cfg.control.action_scale * applied)
         self.sim.step()
         self._post_physics_step()
         extras = {"time_outs": self.time_out_buf, "episode": self.last_episode}
         return self.get_observations(), self.rew_buf, self.reset_buf.long(), extras
+
+    def action_delay(self) -> int:
+        """Control steps between a policy action and its use: the configured delay, or 1 once the
+        run has made `delay_switch_env_steps` steps per env (the baseline's teacher schedule)."""
+        c = self.cfg.control
+        switch = c.delay_switch_env_steps
+        return 1 if switch is not None and self.common_step_counter >= switch else c.action_delay
 
     # ---- step internals ----------------------------------------------------------------------
     def _post_physics_step(self):

@@ -52,7 +52,9 @@ class LeggedRobotCfg(BaseConfig):
         clip_actions = 4.8  # = 1.2 rad / action_scale, as the baseline
         decimation = 4
         action_delay = 0  # control steps (0 or 1)
-        delay_switch_iteration = None  # teacher: set to 8000 to switch 0 → 1 like the baseline
+        # The baseline's teacher switches the delay 0 → 1 after 8000 iterations of 24 steps;
+        # None keeps action_delay for the whole run.
+        delay_switch_env_steps = 24 * 8000
 
     class domain_rand:
         randomize_friction = True

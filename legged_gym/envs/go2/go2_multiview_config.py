@@ -23,6 +23,7 @@ class Go2MultiviewCfg(Go2ParkourCfg):
 
     class control(Go2ParkourCfg.control):
         action_delay = 1  # the baseline distils with --delay (one control step)
+        delay_switch_env_steps = None
 
     class depth:
         cameras = "both"  # both | ego | exo
