@@ -135,7 +135,8 @@ def test_probe_reads_goals_and_edges_before_the_reset():
         probe.before()
         _, _, dones, _ = env.step(zero)
         fed = probe.after(dones)
-        torch.testing.assert_close(fed["feet_on_edge_contact"], env.contact_filt.sum(dim=1))
+        live = ~fed["done"]  # a reset world's contacts are cleared after its step was counted
+        torch.testing.assert_close(fed["feet_on_edge_contact"][live], env.contact_filt.sum(dim=1)[live])
         seen_edges += fed["feet_on_edge_contact"].sum()
     assert seen_edges > 0
 
@@ -152,7 +153,8 @@ def test_probe_reads_goals_and_edges_before_the_reset():
     assert fed["goal_index"][:3].tolist() == [g, 3, 2]
     assert fed["failed"].tolist() == [False, True, False, False]
     assert env.goal_idx[:3].tolist() == [0, 0, 0]  # the env itself has moved on
-    torch.testing.assert_close(fed["feet_on_edge_contact"], env.contact_filt.sum(dim=1))
+    assert (env.contact_filt[:3] == 0).all()  # reset worlds start without stale contacts
+    torch.testing.assert_close(fed["feet_on_edge_contact"][3:], env.contact_filt.sum(dim=1)[3:])
 
 
 def test_full_disconnect_keeps_bt_zero_for_whole_episodes():

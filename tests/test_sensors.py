@@ -436,3 +436,19 @@ def test_pipeline_delivers_rendered_frames_with_latency_and_dropout(scene, senso
     for images, b in delivered:  # "full" dropout: the exo stream reaches the network as zeros, b_t = 0
         assert (images[:, 1] == 0).all() and (b == 0).all()
     assert delivered[0][0].shape == (NUM_WORLDS, 2, 58, 87)
+
+
+def test_a_world_reset_between_render_and_delivery_never_sees_the_old_frame():
+    buf = DelayedFrameBuffer(2, (1,), update_interval=5, delay=1)
+    frames = {k: torch.full((2, 1), 100.0 + k) for k in range(0, 20, 5)}
+    seen, fresh = [], []
+    for k in range(12):
+        if k == 6:  # world 1 resets at a delivery step: frame 105 (its old episode) is in flight
+            buf.reset(torch.tensor([False, True]))
+        out = buf.step(k, frames.get(k))
+        seen.append(out[:, 0].tolist())
+        fresh.append(buf.fresh.tolist())
+    assert seen[6] == [105.0, 0.0] and fresh[6] == [True, False]
+    assert seen[10] == [105.0, 110.0] and fresh[10] == [False, True]  # its new episode's first frame, at once
+    assert seen[11] == [110.0, 110.0] and fresh[11] == [True, False]  # the same frame is fresh only once
+    assert fresh[0] == [True, True] and not any(any(f) for f in fresh[1:6])  # first frame: at once, once

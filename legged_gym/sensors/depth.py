@@ -138,9 +138,13 @@ class DelayedFrameBuffer:
     render launch covers every world).
 
     Episode start (masked `reset`): the world's buffer is emptied (`valid` False, frames read
-    `fill_value`) and filled with the first frame it gets, delivered at once (the baseline fills its
-    buffer with copies of the first frame), so a new episode never sees the previous episode's images.
+    `fill_value`) and filled with the first frame rendered in its new episode, delivered at once (the
+    baseline fills its buffer with copies of the first frame). A frame rendered before the reset and
+    still in flight is never delivered to that world, so a new episode never sees the previous
+    episode's images.
 
+    `fresh` (N,) bool marks the worlds that received a new frame at the last `step()` (the student's
+    encoder steps exactly then); each delivered frame counts as fresh once per world.
     `step()` returns the delivery buffer itself, updated in place (clone it to keep a copy).
     """
 
@@ -153,7 +157,11 @@ class DelayedFrameBuffer:
         self.delivered = torch.full(shape, fill_value, dtype=dtype, device=device)
         self.pending = torch.full(shape, fill_value, dtype=dtype, device=device)
         self.valid = torch.zeros(num_worlds, dtype=torch.bool, device=device)
-        self._release = None  # control step at which `pending` is delivered (host int: all worlds alike)
+        self.pending_valid = torch.zeros(num_worlds, dtype=torch.bool, device=device)  # in flight, this episode
+        self.delivered_id = torch.full((num_worlds,), -1, dtype=torch.long, device=device)  # -1: filler
+        self.fresh = torch.zeros(num_worlds, dtype=torch.bool, device=device)
+        self._frames_rendered = 0  # id of the next frame (host int: all worlds render together)
+        self._release = None  # control step at which `pending` is delivered
         self._bcast = (num_worlds,) + (1,) * len(frame_shape)
 
     def is_frame_step(self, step: int) -> bool:
@@ -161,28 +169,37 @@ class DelayedFrameBuffer:
 
     def _deliver_pending(self, step: int):
         if self._release is not None and step >= self._release:
-            self.delivered.copy_(self.pending)
+            take = self.pending_valid
+            self.delivered.copy_(torch.where(take.view(self._bcast), self.pending, self.delivered))
+            self.delivered_id.copy_(torch.where(take, self._frames_rendered - 1, self.delivered_id))
             self._release = None
 
     def step(self, step: int, frame: torch.Tensor | None = None) -> torch.Tensor:
         """Advance to control step `step`; `frame` (N, …) is the frame rendered at this step (frame steps only)."""
         if (frame is not None) != self.is_frame_step(step):
             raise ValueError(f"a frame is rendered exactly at the steps k % {self.update_interval} == 0 (step {step})")
+        before = self.delivered_id.clone()
         self._deliver_pending(step)
         if frame is not None:
-            first = (~self.valid).view(self._bcast)
-            self.delivered.copy_(torch.where(first, frame, self.delivered))
+            frame_id = self._frames_rendered
+            self._frames_rendered += 1
+            first = ~self.valid
+            self.delivered.copy_(torch.where(first.view(self._bcast), frame, self.delivered))
+            self.delivered_id.copy_(torch.where(first, frame_id, self.delivered_id))
             self.valid.fill_(True)
             self.pending.copy_(frame)
+            self.pending_valid.fill_(True)
             self._release = step + self.delay
             self._deliver_pending(step)
+        self.fresh = self.delivered_id != before
         return self.delivered
 
     def reset(self, mask: torch.Tensor):
         m = mask.view(self._bcast)
-        fill = torch.full_like(self.delivered, self.fill_value)
-        self.delivered.copy_(torch.where(m, fill, self.delivered))
+        self.delivered.copy_(torch.where(m, torch.full_like(self.delivered, self.fill_value), self.delivered))
         self.valid.copy_(self.valid & ~mask)
+        self.pending_valid.copy_(self.pending_valid & ~mask)
+        self.delivered_id.copy_(torch.where(mask, torch.full_like(self.delivered_id, -1), self.delivered_id))
 
 
 class DepthPipeline:

@@ -57,6 +57,7 @@ class Go2Scene:
         self.spawn = torch.as_tensor(terrain.spawn.reshape(rows * cols, 3), device=dev, dtype=torch.float32)
         self.tile_types = torch.as_tensor(terrain.tile_types.reshape(-1), device=dev)
         self.origin_xy = tuple(float(v) for v in terrain.origin_xy)
+        self._origin = torch.tensor(self.origin_xy, device=dev)
         self.horizontal_scale = float(terrain.horizontal_scale)
 
     def tile_index(self, level: torch.Tensor, column: torch.Tensor) -> torch.Tensor:
@@ -65,7 +66,7 @@ class Go2Scene:
     def cell_index(self, xy: torch.Tensor):
         """Grid cell (ix, iy) containing tile-local points xy (..., 2), clamped to the grid."""
         nx, ny = self.heights.shape[1:]
-        idx = torch.floor((xy - torch.tensor(self.origin_xy, device=xy.device)) / self.horizontal_scale).long()
+        idx = torch.floor((xy - self._origin) / self.horizontal_scale).long()
         return idx[..., 0].clamp(0, nx - 1), idx[..., 1].clamp(0, ny - 1)
 
     def default_qpos(self, base_pos: torch.Tensor, joint_pos: torch.Tensor) -> torch.Tensor:

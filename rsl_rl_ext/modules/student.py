@@ -18,14 +18,15 @@ The student reads only the proprio and history blocks of the 714-d policy observ
 scandots, priv_explicit, priv_latent or the true Δψ.
 
 Observation groups (fixed names): ``policy`` (N, 714), ``depth_ego`` / ``depth_exo`` (N, 1, 58, 87),
-``remote_flag`` (N, 1) b_t, ``depth_fresh`` (N, 1) = 1 on the steps a new frame arrived.
+``remote_flag`` (N, 1) b_t, ``depth_fresh`` (N, 1) = 1 where a new frame arrived at this step.
 
-Recurrent state, per world: (h (1, N, 512), [z | Δψ̂] (N, 34)). On a step with depth_fresh = 0 the
-encoder does not run: h and (z, Δψ̂) are held. Freshness is the same for every world (frames come every
-5th control step for all), so it is read once per step as a Python bool — one host sync per step. The
-very first step after a full ``reset()`` encodes whatever image it gets, fresh or not, since there is no
-frame to hold yet. ``reset(dones)`` zeroes h of the done worlds only (EP never reset it); their held
-(z, Δψ̂) stays until the next frame (≤ 4 steps, as EP), from which their GRU restarts at zero.
+Recurrent state, per world: (h (1, N, 512), [z | Δψ̂] (N, 34)). A world whose depth_fresh is 0 keeps
+its h and (z, Δψ̂). Frames come every 5th control step for all worlds together, so the encoder runs
+for the whole batch only on steps where some world is fresh (one host read per step decides) and
+its result is kept for the fresh worlds alone (a world reset between frames is not fresh until its
+new episode's first frame). The very first step after a full ``reset()`` encodes whatever image it
+gets, since there is no frame to hold yet. ``reset(dones)`` zeroes h of the done worlds only (EP
+never reset it); their held (z, Δψ̂) stays until their next frame, from which their GRU restarts at zero.
 
 Parameter counts (cameras="both", use_remote_flag=True):
     compact backbone  48,160 per camera (baseline DepthOnlyFCBackbone58x87: 8,010,784)
@@ -252,14 +253,19 @@ class MultiViewStudent(MLPModel):
             raise NotImplementedError("MultiViewStudent steps one control step at a time (no padded trajectories)")
         policy = obs[POLICY_GROUP]
         proprio = policy[:, self.layout.proprio]
-        if self.hidden_state is None or bool(obs[FRESH_GROUP][0, 0] > 0):  # the one host sync per step
+        fresh = obs[FRESH_GROUP][:, 0] > 0
+        if self.hidden_state is None:
             self._encode_frame(obs, proprio)
+        elif bool(fresh.any()):  # the one host sync per step
+            self._encode_frame(obs, proprio, fresh)
         frame = self.hidden_state[1]
         depth_latent, self.predicted_yaw = frame[:, :-2], frame[:, -2:]
         return self.actor_input(proprio, policy[:, self.layout.history], depth_latent, self.predicted_yaw)
 
-    def _encode_frame(self, obs: TensorDict, proprio: torch.Tensor) -> None:
-        """Step the GRU on the current images; stored images may be float16 (the encoder computes in float32)."""
+    def _encode_frame(self, obs: TensorDict, proprio: torch.Tensor, fresh: torch.Tensor | None = None) -> None:
+        """Step the GRU on the current images, keeping the result where `fresh` (all worlds if None).
+
+        Stored images may be float16 (the encoder computes in float32)."""
         images = {c: obs[IMAGE_GROUPS[c]].float() for c in self.cameras}
         ego, exo = images.get("ego", images.get("exo")), images.get("exo", images.get("ego"))  # unused slot: any
         flag = obs[FLAG_GROUP].float() if self.use_remote_flag else proprio[:, :1]  # not read without the flag
@@ -267,8 +273,12 @@ class MultiViewStudent(MLPModel):
             hidden = proprio.new_zeros(1, proprio.shape[0], self.depth_encoder.gru.hidden_size)
         else:
             hidden = self.hidden_state[0]
-        depth_latent, yaw, hidden = self.depth_encoder(ego, exo, proprio, flag, hidden)
-        self.hidden_state = (hidden, torch.cat([depth_latent, yaw], dim=-1))
+        depth_latent, yaw, new_hidden = self.depth_encoder(ego, exo, proprio, flag, hidden)
+        frame = torch.cat([depth_latent, yaw], dim=-1)
+        if fresh is not None:
+            new_hidden = torch.where(fresh.view(1, -1, 1), new_hidden, hidden)
+            frame = torch.where(fresh.view(-1, 1), frame, self.hidden_state[1])
+        self.hidden_state = (new_hidden, frame)
 
     # --- recurrent-state hooks (rsl-rl's RNNModel interface) ----------------------------------------
     def reset(self, dones: torch.Tensor | None = None, hidden_state=None) -> None:

@@ -114,6 +114,7 @@ class LeggedRobot(VecEnv):
         self.push_interval = int(math.ceil(self.cfg.domain_rand.push_interval_s / self.dt))
         self.command_interval = int(math.ceil(self.cfg.commands.resampling_time / self.dt))
         self.goal_delay_steps = int(round(self.cfg.env.reach_goal_delay / self.dt))
+        self._spawn_offset = torch.tensor([0.0, 0.0, self.cfg.init_state.base_height], device=dev)
 
     def _init_sensors(self):
         """Hook for sensors beyond the scandots (the student's cameras), built before the first reset."""
@@ -162,6 +163,8 @@ class LeggedRobot(VecEnv):
         self.last_dof_vel = self.dof_vel.clone()
         self.last_torques = self.torques.clone()
         self._reset(self.reset_buf)
+        # A reset world's contacts are those of its last step until the next physics step: drop them.
+        self.contact_filt = self.contact_filt & ~self.reset_buf.unsqueeze(1)
         if self.cfg.domain_rand.push_robots and self.common_step_counter % self.push_interval == 0:
             self.sim.qvel[:, 0:2] += self.scene.randomizer.push_velocity()
         resample = (self.episode_length_buf % self.command_interval) == 0
@@ -265,7 +268,7 @@ class LeggedRobot(VecEnv):
         self.scene.layout.place(tile_ids, mask)
         self.scene.randomizer.resample(mask)
 
-        spawn = self.scene.spawn[tile_ids] + torch.tensor([0.0, 0.0, self.cfg.init_state.base_height], device=dev)
+        spawn = self.scene.spawn[tile_ids] + self._spawn_offset
         noise = self.cfg.init_state.joint_noise
         joints = self.default_dof_pos + noise * (2 * torch.rand(n, 12, generator=self.gen, device=dev) - 1)
         joints = torch.maximum(torch.minimum(joints, self.scene.joint_range[:, 1]), self.scene.joint_range[:, 0])

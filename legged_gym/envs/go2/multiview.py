@@ -39,21 +39,16 @@ class MultiViewParkour(LeggedRobot):
         super()._compute_observations()
         self.images, self.remote_flag = self.depth.step(self.common_step_counter)
 
-    def depth_fresh(self) -> bool:
-        """A new frame reaches the policy at this step (the same for every world)."""
-        c = self.cfg.depth
-        return (self.common_step_counter - c.latency_steps) % c.update_interval == 0
-
     def get_observations(self) -> TensorDict:
         n = self.num_envs
-        fresh = torch.full((n, 1), float(self.depth_fresh()), device=self.device)
+        # Copies: the delivery buffers are updated in place by the next step.
         return TensorDict(
             {
                 "policy": self.obs_buf,
-                "depth_ego": self.images[:, 0:1],
-                "depth_exo": self.images[:, 1:2],
-                "remote_flag": self.remote_flag,
-                "depth_fresh": fresh,
+                "depth_ego": self.images[:, 0:1].clone(),
+                "depth_exo": self.images[:, 1:2].clone(),
+                "remote_flag": self.remote_flag.clone(),
+                "depth_fresh": self.depth.images.fresh.float().unsqueeze(1),
             },
             batch_size=[n],
             device=self.device,
