@@ -17,6 +17,12 @@ settings wherever the protocol says nothing (observation layout, action delay, b
   ego pitch U(0, 1)°, and the reference's dropout toggle law and sphere law. The reference's terrain
   roughness has no counterpart here (the tiles are exact boxes).
 
+Counting: as the reference's evaluate.py, every episode that finishes within the horizon counts and
+the ones still running at its end are left out. With 20 s episodes and 1500 steps (30 s) the
+second episodes that finish in time are mostly early falls, which lowers TSR and MXD against a
+first-episode-only count; the numbers are comparable with the reference's, not with a
+first-episode protocol.
+
 An evaluation mode then picks the remote-camera condition of one table cell: RD mode ("off",
 "rd" = random dropout, "full" = never connected; remote-camera students only) and R_s^e, the radius
 of the exo camera's displacement sphere, with position and angles resampled at every depth frame.
