@@ -76,6 +76,7 @@ class WarpSim:
             self.m.opt.warn_overflow = 0  # counted on the device instead of printed
             self.d = mjw.make_data(mjm, nworld=num_worlds, nconmax=cfg.nconmax, njmax=cfg.njmax)
             self._body_force_wp = wp.zeros((num_worlds, mjm.nbody), dtype=wp.vec3)
+            wp.synchronize_device(self.wp_device)  # uploads done before torch touches the views
         self._make_views()
         self._graph = None
         self._torch_stream = None
