@@ -28,13 +28,13 @@ An evaluation mode then picks the remote-camera condition of one table cell: RD 
 of the exo camera's displacement sphere, with position and angles resampled at every depth frame.
 """
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, field
+
+from legged_gym.sim.randomization import DomainRandCfg
 
 # RD mode of the CLI and tables → `depth.dropout_mode` of the student env.
 RD_MODES = {"off": "off", "rd": "random", "full": "full"}
-DOMAIN_RAND_KEYS = ("push_robots", "push_interval_s", "max_push_vel_xy", "randomize_friction", "friction_range",
-                    "randomize_base_mass", "added_mass_range", "randomize_base_com", "com_displacement_range",
-                    "randomize_motor", "motor_strength_range")
+DOMAIN_RAND_KEYS = tuple(DomainRandCfg.__dataclass_fields__)
 
 
 @dataclass(frozen=True)
@@ -48,18 +48,8 @@ class Protocol:
     terrain_preset: str = "eval"
     horizontal_scale: float | None = None  # None: the preset's (5 cm)
     y_range: tuple | None = None  # None: the preset's
-    # Domain randomisation (the training ranges of the paper; only the switches and pushes differ).
-    push_robots: bool = True
-    push_interval_s: float = 8.0
-    max_push_vel_xy: float = 0.5
-    randomize_friction: bool = True
-    friction_range: tuple = (0.6, 2.0)
-    randomize_base_mass: bool = True
-    added_mass_range: tuple = (0.0, 3.0)
-    randomize_base_com: bool = True
-    com_displacement_range: tuple = (-0.2, 0.2)
-    randomize_motor: bool = True
-    motor_strength_range: tuple = (0.8, 1.2)
+    # Domain randomisation: the training's (the paper's) unless a protocol says otherwise.
+    randomization: DomainRandCfg = field(default_factory=DomainRandCfg)
     # Cameras (students only).
     ego_pitch_range_deg: tuple = (-5.0, 5.0)
     exo_angle_noise_deg: float = 5.0
@@ -69,14 +59,15 @@ class Protocol:
 
     def domain_rand(self) -> dict:
         """The `domain_rand` config values this protocol sets."""
-        return {k: getattr(self, k) for k in DOMAIN_RAND_KEYS}
+        return asdict(self.randomization)
 
 
 PROTOCOLS = {
     "paper": Protocol("paper"),
     "reference": Protocol(
-        "reference", horizontal_scale=0.1, y_range=(-0.1, 0.1), push_interval_s=6.0,
-        randomize_base_mass=False, randomize_base_com=False, ego_pitch_range_deg=(0.0, 1.0),
+        "reference", horizontal_scale=0.1, y_range=(-0.1, 0.1),
+        randomization=DomainRandCfg(push_interval_s=6.0, randomize_base_mass=False, randomize_base_com=False),
+        ego_pitch_range_deg=(0.0, 1.0),
         exo_angle_law="reference", dropout_law="reference", sphere_law="reference",
     ),
 }
