@@ -137,8 +137,3 @@ class RemoteDropout:
             "remote_mean_dropout_s": self.mean_completed_spell_s(False),
             "remote_completed_dropouts": self.spell_hist[0].sum(),
         }
-
-    def reset_counters(self):
-        self.frames.zero_()
-        self.disconnected_frames.zero_()
-        self.spell_hist.zero_()
