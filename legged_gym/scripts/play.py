@@ -179,19 +179,18 @@ class EpisodeTracker:
     def step(self, actions: torch.Tensor):
         """env.step(actions), recording the episodes it ends; returns (observations, dones)."""
         env = self.env
-        length, goals, distance = self._state()
-        bad_before = int(env.bad_world_count)
+        length, _, distance = self._state()
         obs, _, dones, _ = env.step(actions)
-        diverged = int(env.bad_world_count) > bad_before  # a total: marks every non-fall reset of this step
         for i in dones.nonzero().flatten().tolist():
+            reached = int(env.goal_idx_at_step[i])  # kept by the env across its reset
             if env.fell_buf[i]:
-                outcome, reached = "fell", int(goals[i])
-            elif diverged:
-                outcome, reached = "diverged", int(goals[i])
-            elif length[i] + 1 > env.max_episode_length:
-                outcome, reached = "time-out", int(goals[i])
-            else:  # the last goal was reached in this step
-                outcome, reached = "all goals", env.cfg.env.num_goals
+                outcome = "fell"
+            elif env.diverged_buf[i]:
+                outcome = "diverged"
+            elif reached >= env.cfg.env.num_goals:
+                outcome = "all goals"
+            else:
+                outcome = "time-out"
             self.episodes.append(Episode(i, int(length[i]) + 1, reached, float(distance[i]), outcome))
         return obs, dones
 
