@@ -125,6 +125,7 @@ class LeggedRobot(VecEnv):
 
     def reset(self):
         self._reset(torch.ones(self.num_envs, dtype=torch.bool, device=self.device), initial=True)
+        self.commands = self._sample_commands()
         self._refresh_state()
         self._update_contacts()
         self._compute_observations()
@@ -167,7 +168,7 @@ class LeggedRobot(VecEnv):
         self.contact_filt = self.contact_filt & ~self.reset_buf.unsqueeze(1)
         if self.cfg.domain_rand.push_robots and self.common_step_counter % self.push_interval == 0:
             self.sim.qvel[:, 0:2] += self.scene.randomizer.push_velocity()
-        resample = (self.episode_length_buf % self.command_interval) == 0
+        resample = (self.episode_length_buf % self.command_interval) == 0  # also every env just reset
         self.commands = torch.where(resample, self._sample_commands(), self.commands)
         self._refresh_state()
         self._compute_observations()
@@ -287,7 +288,6 @@ class LeggedRobot(VecEnv):
         self.obs_history = zero(self.obs_history)
         for name in self.episode_sums:
             self.episode_sums[name] = zero(self.episode_sums[name])
-        self.commands = torch.where(mask, self._sample_commands(), self.commands)
 
     def _record_episode(self, done: torch.Tensor):
         """Keep each env's last finished episode's statistics (logged without a host sync)."""
