@@ -51,6 +51,7 @@ def main():
         if args.teacher:
             runner.load(resolve_checkpoint(TEACHER_EXPERIMENT, args.teacher))
         runner.learn(args.warmup, init_at_random_ep_len=True)
+        learn_s = time_updates(runner.alg, sync)
         sync()
         t0 = time.time()
         runner.learn(args.iterations)
@@ -65,12 +66,16 @@ def main():
         "num_envs": args.num_envs,
         "env_steps_per_s": steps / elapsed,
         "seconds_per_iteration": elapsed / args.iterations,
+        "collection_env_steps_per_s": steps / (elapsed - learn_s[0]),
+        "learn_seconds_per_iteration": learn_s[0] / args.iterations,
         "timed_iterations": args.iterations,
         "warmup_iterations": args.warmup,
         "setup_s": setup_s,
         "bad_worlds_reset": int(env.bad_world_count),
         "render_ms_per_frame": render_ms(env, sync) if student else None,
         "gpu_peak_memory_gb": torch.cuda.max_memory_allocated() / 1e9 if args.device.startswith("cuda") else None,
+        "gpu_peak_memory_mb_per_env": (torch.cuda.max_memory_allocated() / 1e6 / args.num_envs
+                                       if args.device.startswith("cuda") else None),
         "train_cfg": runner_cfg(train_cfg),
         "commit": commit(),
         "command": "python benchmarks/bench_train.py " + " ".join(
@@ -78,6 +83,24 @@ def main():
     }
     print(json.dumps({k: v for k, v in result.items() if k != "train_cfg"}, indent=2))
     write_result("student" if student else "train", result)
+
+
+def time_updates(alg, sync) -> list:
+    """Wraps the algorithm's update so that the seconds spent learning accumulate in the returned cell;
+    collection time is the rest of each iteration."""
+    spent = [0.0]
+    update = alg.update
+
+    def timed_update(*args, **kwargs):
+        sync()
+        t0 = time.time()
+        out = update(*args, **kwargs)
+        sync()
+        spent[0] += time.time() - t0
+        return out
+
+    alg.update = timed_update
+    return spent
 
 
 def render_ms(env, sync, repeats: int = 20) -> float:

@@ -11,13 +11,15 @@ keep() { [ -n "${OUT:-}" ] && cp benchmarks/results/*NVIDIA*.json "$OUT"/ 2>/dev
 run() { echo "+ $*"; timeout "$@" 2>&1 | grep -v '^Module' | grep -E '"(device|num_envs|env_steps_per_s|seconds_per_iteration|render_ms_per_frame|gpu_peak_memory_gb|layout|control)"|Error|error' ; keep; }
 if [ "$part" = physics ] || [ "$part" = all ]; then
   run 300 python benchmarks/bench_sim.py --device $dev --num_envs 4096
-  run 120 python benchmarks/bench_sim.py --device $dev --num_envs 4096 --control torch
+  run 120 python benchmarks/bench_sim.py --device $dev --num_envs 1024
+  run 120 python benchmarks/bench_sim.py --device $dev --num_envs 8192
   run 120 python benchmarks/bench_sim.py --device $dev --num_envs 16384
 fi
 if [ "$part" = teacher ] || [ "$part" = all ]; then
   run 200 python benchmarks/bench_train.py --device $dev --num_envs 4096 --iterations 20 --warmup 3
 fi
 if [ "$part" = physics ] || [ "$part" = all ]; then
+  run 150 python benchmarks/bench_sim.py --device $dev --num_envs 4096 --control torch
   run 120 python benchmarks/bench_sim.py --device $dev --num_envs 4096 --layout shared --steps 50 --warmup 5
 fi
 if { [ "$part" = student ] || [ "$part" = all ]; } && [ -n "$teacher" ]; then
