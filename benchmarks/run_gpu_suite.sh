@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # The GPU benchmark suite in one command: physics-only (both control laws, two sizes, and the
 # shared-terrain layout), teacher training, and student training with both cameras.
-# JSON goes to benchmarks/results/ (and to $OUT when set).
+# JSON and a Markdown summary go to benchmarks/results/ (and to $OUT when set).
 #   bash benchmarks/run_gpu_suite.sh [physics|teacher|student|all] [teacher run or model_N.pt]
 set -uo pipefail
 part=${1:-all}
 teacher=${2:-}
 dev=cuda:0
-keep() { [ -n "${OUT:-}" ] && cp benchmarks/results/*NVIDIA*.json "$OUT"/ 2>/dev/null; true; }
+keep() { [ -n "${OUT:-}" ] && cp benchmarks/results/*NVIDIA* "$OUT"/ 2>/dev/null; true; }
 run() { echo "+ $*"; timeout "$@" 2>&1 | grep -v '^Module' | grep -E '"(device|num_envs|env_steps_per_s|seconds_per_iteration|render_ms_per_frame|gpu_peak_memory_gb|layout|control)"|Error|error' ; keep; }
 if [ "$part" = physics ] || [ "$part" = all ]; then
   run 300 python benchmarks/bench_sim.py --device $dev --num_envs 4096
@@ -26,3 +26,5 @@ if { [ "$part" = student ] || [ "$part" = all ]; } && [ -n "$teacher" ]; then
   run 200 python benchmarks/bench_student.py --device $dev --num_envs 1024 --iterations 3 --warmup 1 --teacher "$teacher"
   run 250 python benchmarks/bench_student.py --device $dev --num_envs 4096 --iterations 3 --warmup 1 --teacher "$teacher"
 fi
+card=$(python -c 'import torch; print(torch.cuda.get_device_name(0))')
+python benchmarks/summarize.py --device "$card" >/dev/null && keep
