@@ -8,7 +8,12 @@ part=${1:-all}
 teacher=${2:-}
 dev=cuda:0
 keep() { [ -n "${OUT:-}" ] && cp benchmarks/results/*NVIDIA* "$OUT"/ 2>/dev/null; true; }
-run() { echo "+ $*"; timeout "$@" 2>&1 | grep -v '^Module' | grep -E '"(device|num_envs|env_steps_per_s|seconds_per_iteration|render_ms_per_frame|gpu_peak_memory_gb|layout|control)"|Error|error' ; keep; }
+run() {
+  echo "+ $*"; timeout "$@" >/tmp/bench_step.log 2>&1; local rc=$?
+  grep -E '"(device|num_envs|env_steps_per_s|collection_env_steps_per_s|render_ms_per_frame|gpu_peak_memory_gb|layout|control)"' /tmp/bench_step.log
+  [ $rc -eq 0 ] || { echo "exit $rc:"; grep -v '^Module' /tmp/bench_step.log | tail -25; }
+  keep
+}
 if [ "$part" = physics ] || [ "$part" = all ]; then
   run 300 python benchmarks/bench_sim.py --device $dev --num_envs 4096
   run 120 python benchmarks/bench_sim.py --device $dev --num_envs 1024
