@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The GPU benchmark suite in one command: physics-only (both control laws, two sizes, and the
+# The GPU benchmark suite in one command: physics-only (both control laws, four sizes, and the
 # shared-terrain layout), teacher training, and student training with both cameras.
 # JSON and a Markdown summary go to benchmarks/results/ (and to $OUT when set).
 #   bash benchmarks/run_gpu_suite.sh [physics|teacher|student|all] [teacher run or model_N.pt]
@@ -14,22 +14,18 @@ run() {
   [ $rc -eq 0 ] || { echo "exit $rc:"; grep -v '^Module' /tmp/bench_step.log | tail -25; }
   keep
 }
-if [ "$part" = physics ] || [ "$part" = all ]; then
-  run 300 python benchmarks/bench_sim.py --device $dev --num_envs 4096
-  run 120 python benchmarks/bench_sim.py --device $dev --num_envs 1024
-  run 120 python benchmarks/bench_sim.py --device $dev --num_envs 8192
-  run 120 python benchmarks/bench_sim.py --device $dev --num_envs 16384
+# Most important first (a lease can end mid-suite): the 4096-env ceiling, then training, then the rest.
+has() { [ "$part" = "$1" ] || [ "$part" = all ]; }
+has physics && run 300 python benchmarks/bench_sim.py --device $dev --num_envs 4096
+has teacher && run 200 python benchmarks/bench_train.py --device $dev --num_envs 4096 --iterations 20 --warmup 3
+if has student && [ -n "$teacher" ]; then
+  run 250 python benchmarks/bench_student.py --device $dev --num_envs 4096 --iterations 3 --warmup 1 --teacher "$teacher"
+  run 200 python benchmarks/bench_student.py --device $dev --num_envs 1024 --iterations 3 --warmup 1 --teacher "$teacher"
 fi
-if [ "$part" = teacher ] || [ "$part" = all ]; then
-  run 200 python benchmarks/bench_train.py --device $dev --num_envs 4096 --iterations 20 --warmup 3
-fi
-if [ "$part" = physics ] || [ "$part" = all ]; then
+if has physics; then
+  for n in 1024 8192 16384; do run 120 python benchmarks/bench_sim.py --device $dev --num_envs $n; done
   run 150 python benchmarks/bench_sim.py --device $dev --num_envs 4096 --control torch
   run 120 python benchmarks/bench_sim.py --device $dev --num_envs 4096 --layout shared --steps 50 --warmup 5
-fi
-if { [ "$part" = student ] || [ "$part" = all ]; } && [ -n "$teacher" ]; then
-  run 200 python benchmarks/bench_student.py --device $dev --num_envs 1024 --iterations 3 --warmup 1 --teacher "$teacher"
-  run 250 python benchmarks/bench_student.py --device $dev --num_envs 4096 --iterations 3 --warmup 1 --teacher "$teacher"
 fi
 card=$(python -c 'import torch; print(torch.cuda.get_device_name(0))')
 python benchmarks/summarize.py --device "$card" >/dev/null && keep
