@@ -260,6 +260,28 @@ def test_full_update_with_rsl_rl_storage():
     assert any(not torch.equal(a, b) for a, b in zip(head_before, alg.actor.mlp.parameters()))
 
 
+@pytest.mark.parametrize("kl_ratio, factor", [(3.0, 1 / 1.5), (0.25, 1.5), (1.0, 1.0), (0.0, 1.0)])
+def test_adaptive_learning_rate_rule_on_device(kl_ratio, factor):
+    """rsl-rl's rule (÷1.5 above 2·KL*, ×1.5 in (0, KL*/2)) applied to the tensor the optimiser reads."""
+    alg, env = make_alg()
+    alg.learning_rate = 1e-3
+    alg.actor(env.get_observations(), stochastic_output=True)
+    alg.actor.get_kl_divergence = lambda old, new: torch.full((4,), kl_ratio * alg.desired_kl)
+    alg._adapt_learning_rate(alg.actor.output_distribution_params)
+    assert alg.learning_rate == pytest.approx(1e-3 * factor, rel=1e-6)
+    assert all(group["lr"] is alg._lr for group in alg.optimizer.param_groups)
+
+
+def test_learning_rate_stays_shared_after_load():
+    alg, _ = make_alg()
+    alg.learning_rate = 3e-4
+    saved = alg.save()
+    other, _ = make_alg()
+    other.load(saved, None, strict=True)
+    assert other.learning_rate == pytest.approx(3e-4)
+    assert all(group["lr"] is other._lr for group in other.optimizer.param_groups)
+
+
 def test_roa_coefficient_follows_iteration():
     alg, _ = make_alg()
     alg.set_iteration(3500)

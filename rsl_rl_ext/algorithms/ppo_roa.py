@@ -8,6 +8,9 @@ Per minibatch (k = learning iteration):
 After a rollout that used z_hist (k % dagger_update_freq == 0), epochs × minibatches over the stored obs:
     L_adapt = ‖sg(z_priv) − z_hist‖₂                                  (own Adam, history encoder only)
 ‖·‖₂ is the per-sample L2 norm, averaged over the batch.
+
+The adaptive learning rate is the same rule as rsl-rl's PPO, kept on the device (a 0-d tensor shared by
+the fused Adam's param groups), so that the 20 minibatch updates of an iteration wait on no host read.
 """
 
 from __future__ import annotations
@@ -73,15 +76,38 @@ class PPOROA(PPO):
             raise NotImplementedError("PPOROA supports feed-forward actor and critic only.")
         if priv_reg_coef_schedule[3] <= 0:
             raise ValueError("priv_reg_coef_schedule[3] is the ramp length and must be positive.")
+        if optimizer not in ("adam", "adamw"):
+            raise ValueError(f"PPOROA keeps its learning rate on the device, which needs a fused Adam or AdamW, "
+                             f"not {optimizer!r}.")
         # PPO's optimiser must not touch the regressed sub-networks, so rebuild it without them.
         self.optimizer = resolve_optimizer(optimizer)(
-            chain(actor.rl_parameters(), self.critic.parameters()), lr=learning_rate
+            chain(actor.rl_parameters(), self.critic.parameters()), lr=self._lr, fused=True
         )  # type: ignore
-        self.estimator_optimizer = torch.optim.Adam(actor.estimator.parameters(), lr=estimator_learning_rate)
-        self.adaptation_optimizer = torch.optim.Adam(actor.history_encoder.parameters(), lr=adaptation_learning_rate)
+        self.estimator_optimizer = torch.optim.Adam(actor.estimator.parameters(), lr=estimator_learning_rate,
+                                                    fused=True)
+        self.adaptation_optimizer = torch.optim.Adam(actor.history_encoder.parameters(), lr=adaptation_learning_rate,
+                                                     fused=True)
         self.priv_reg_coef_schedule = tuple(priv_reg_coef_schedule)
         self.dagger_update_freq = dagger_update_freq
         self.set_iteration(0)
+
+    # --- learning rate on the device ------------------------------------------------------------
+    @property
+    def learning_rate(self) -> float:
+        """The current PPO learning rate (a host read: the runner logs it once per iteration)."""
+        return float(self._lr)
+
+    @learning_rate.setter
+    def learning_rate(self, value) -> None:
+        if not hasattr(self, "_lr"):
+            self._lr = torch.tensor(float(value), device=self.device)
+        else:
+            self._lr.fill_(float(value))
+
+    def _share_learning_rate(self) -> None:
+        """Point every PPO param group at the one device tensor (a loaded state dict brings its own)."""
+        for group in self.optimizer.param_groups:
+            group["lr"] = self._lr
 
     # --- iteration bookkeeping --------------------------------------------------------------------
     def set_iteration(self, iteration: int) -> None:
@@ -121,13 +147,10 @@ class PPOROA(PPO):
             if self.is_multi_gpu:  # every rank takes the same step size from the mean KL
                 torch.distributed.all_reduce(kl, op=torch.distributed.ReduceOp.SUM)
                 kl /= self.gpu_world_size
-            kl = kl.item()
-        if kl > 2.0 * self.desired_kl:
-            self.learning_rate = max(1e-5, self.learning_rate / 1.5)
-        elif 0.0 < kl < self.desired_kl / 2.0:
-            self.learning_rate = min(1e-2, self.learning_rate * 1.5)
-        for group in self.optimizer.param_groups:
-            group["lr"] = self.learning_rate
+            lower = (self._lr / 1.5).clamp(min=1e-5)
+            higher = (self._lr * 1.5).clamp(max=1e-2)
+            small = (kl > 0.0) & (kl < self.desired_kl / 2.0)
+            self._lr.copy_(torch.where(kl > 2.0 * self.desired_kl, lower, torch.where(small, higher, self._lr)))
 
     # --- updates ----------------------------------------------------------------------------------
     def update(self) -> dict[str, float]:
@@ -228,6 +251,7 @@ class PPOROA(PPO):
     def load(self, loaded_dict: dict, load_cfg: dict | None, strict: bool) -> bool:
         """PPO's load; the extra optimisers follow the ``optimizer`` switch of ``load_cfg``."""
         load_iteration = super().load(loaded_dict, load_cfg, strict)
+        self._share_learning_rate()
         if load_cfg is None or load_cfg.get("optimizer"):
             self.estimator_optimizer.load_state_dict(loaded_dict["estimator_optimizer_state_dict"])
             self.adaptation_optimizer.load_state_dict(loaded_dict["adaptation_optimizer_state_dict"])
