@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # The GPU benchmark suite in one command: physics-only (both control laws, four sizes, and the
 # shared-terrain layout), teacher training, and student training with both cameras.
-# JSON and a Markdown summary go to benchmarks/results/ (and to $OUT when set).
+# JSON and a Markdown summary go to benchmarks/results/ (and, as bench_results.tar, to $OUT when set).
 #   bash benchmarks/run_gpu_suite.sh [physics|teacher|student|all] [teacher run or model_N.pt]
 set -uo pipefail
 part=${1:-all}
 teacher=${2:-}
 dev=cuda:0
-keep() { [ -n "${OUT:-}" ] && cp benchmarks/results/*NVIDIA* "$OUT"/ 2>/dev/null; true; }
+# One archive, rewritten after each step: the device tool brings back at most 8 files per call.
+keep() { [ -n "${OUT:-}" ] && tar cf "$OUT/bench_results.tar" benchmarks/results/*NVIDIA* 2>/dev/null; true; }
 run() {
   echo "+ $*"; timeout "$@" >/tmp/bench_step.log 2>&1; local rc=$?
   grep -E '"(device|num_envs|env_steps_per_s|collection_env_steps_per_s|render_ms_per_frame|gpu_peak_memory_gb|layout|control)"' /tmp/bench_step.log

@@ -16,7 +16,9 @@ from tensordict import TensorDict
 
 from legged_gym.envs.go2.obs_layout import ObsLayout
 from rsl_rl.env import VecEnv
+from rsl_rl.utils.logger import Logger
 from rsl_rl_ext import PPOROA, ParkourTeacher, TeacherRunner, export_teacher, latent_distance, priv_reg_coef
+from rsl_rl_ext.runners.episode_logger import DeviceEpisodeLogger
 
 LAYOUT = ObsLayout()
 NUM_ACTIONS = 12
@@ -282,6 +284,33 @@ def test_learning_rate_stays_shared_after_load():
     assert all(group["lr"] is other._lr for group in other.optimizer.param_groups)
 
 
+def test_nan_in_the_rollout_stops_the_update_with_its_name():
+    alg, env = make_alg()
+    fill_storage(alg, env)
+    alg.storage.observations["policy"][3, 1, 5] = float("nan")
+    with pytest.raises(ValueError, match="observation group 'policy'"):
+        alg.update()
+
+
+def test_device_logger_keeps_rsl_rl_episode_statistics():
+    """The same last-100 finished episodes as rsl-rl's Logger, also when more finish in one step."""
+    n = 300
+    kwargs = dict(log_dir=None, cfg=train_cfg(), env_cfg={}, num_envs=n, is_distributed=False,
+                  gpu_world_size=1, gpu_global_rank=0, device="cpu")
+    ours, reference = DeviceEpisodeLogger(**kwargs), Logger(**kwargs)
+    ours.writer = reference.writer = "writing"  # both book episodes only while a writer exists
+    gen = torch.Generator().manual_seed(0)
+    for step in range(40):
+        rewards = torch.randn(n, generator=gen)
+        dones = (torch.rand(n, generator=gen) < (0.9 if step == 7 else 0.05)).long()
+        ours.process_env_step(rewards, dones, {})
+        reference.process_env_step(rewards, dones, {})
+        kept = min(int(ours._finished), ours.capacity)
+        assert sorted(ours._returns[:kept].tolist()) == pytest.approx(sorted(reference.rewbuffer))
+        assert sorted(ours._lengths[:kept].tolist()) == sorted(reference.lenbuffer)
+    assert int(ours._finished) > 2 * ours.capacity
+
+
 def test_roa_coefficient_follows_iteration():
     alg, _ = make_alg()
     alg.set_iteration(3500)
@@ -299,6 +328,8 @@ def test_runner_schedule_logging_save_and_resume(tmp_path):
     assert not runner.alg.actor.use_history_latent
     assert any(name.startswith("events.out.tfevents") for name in os.listdir(tmp_path))
     assert not [n for n in os.listdir(tmp_path) if n.endswith(".tmp")]
+    assert isinstance(runner.logger, DeviceEpisodeLogger)
+    assert len(runner.logger.rewbuffer) == env.num_envs  # episodes of 10 steps ended at step 10 of 16
 
     checkpoint = torch.load(tmp_path / "model_3.pt", weights_only=False)
     assert {

@@ -31,6 +31,7 @@ from rsl_rl.env import VecEnv
 from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import resolve_optimizer
 
+from rsl_rl_ext.algorithms.rollout_checks import assert_finite_rollout
 from rsl_rl_ext.modules.student import IMAGE_GROUPS, MultiViewStudent
 from rsl_rl_ext.modules.teacher import ParkourTeacher
 
@@ -105,6 +106,7 @@ class DAgger(Distillation):
 
     def update(self) -> dict[str, float]:
         """Replay the rollout in order from its start state; one optimiser step per ``gradient_length`` steps."""
+        assert_finite_rollout(self.storage)
         self.num_updates += 1
         yaw_slice = slice(*self._raw_student.layout.yaw_slice)
         totals = torch.zeros(2, device=self.device)

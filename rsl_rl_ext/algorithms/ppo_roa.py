@@ -25,6 +25,7 @@ from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import resolve_optimizer
 from rsl_rl.utils.utils import reduce_gradients_in_buckets
 
+from rsl_rl_ext.algorithms.rollout_checks import assert_finite_rollout
 from rsl_rl_ext.modules.teacher import ParkourTeacher
 
 
@@ -155,6 +156,7 @@ class PPOROA(PPO):
     # --- updates ----------------------------------------------------------------------------------
     def update(self) -> dict[str, float]:
         """PPO + ROA + estimator over the rollout; then the adaptation update after a history rollout."""
+        assert_finite_rollout(self.storage)
         coef = self.priv_reg_coef()
         totals = torch.zeros(5, device=self.device)
         for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):

@@ -15,10 +15,11 @@ from rsl_rl.runners import DistillationRunner
 
 from rsl_rl_ext.algorithms.dagger import DAgger, storage_bytes_per_env
 from rsl_rl_ext.runners.distributed import CpuCapableDistributed
+from rsl_rl_ext.runners.episode_logger import DeviceLogging
 from rsl_rl_ext.runners.teacher_runner import TeacherRunner
 
 
-class StudentRunner(CpuCapableDistributed, DistillationRunner):
+class StudentRunner(DeviceLogging, CpuCapableDistributed, DistillationRunner):
     """rsl-rl's ``DistillationRunner`` with clear checkpoint errors and atomic saves."""
 
     alg: DAgger

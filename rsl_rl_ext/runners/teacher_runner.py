@@ -3,7 +3,8 @@
 rsl-rl's ``OnPolicyRunner.learn`` runs rollout → ``alg.update()`` → log → save with no per-iteration
 hook, so the iteration schedule (history-latent rollout and adaptation update every
 ``dagger_update_freq`` iterations) lives in ``PPOROA``: this runner seeds it with the iteration it
-starts (or resumes) from, and otherwise keeps rsl-rl's loop, logging and TensorBoard untouched.
+starts (or resumes) from, and otherwise keeps rsl-rl's loop and TensorBoard logging (its per-step
+bookkeeping kept on the device: ``DeviceEpisodeLogger``).
 Checkpoints carry the extra optimisers (``PPOROA.save``) and are written atomically.
 """
 
@@ -17,9 +18,10 @@ from rsl_rl.runners import OnPolicyRunner
 
 from rsl_rl_ext.algorithms.ppo_roa import PPOROA
 from rsl_rl_ext.runners.distributed import CpuCapableDistributed
+from rsl_rl_ext.runners.episode_logger import DeviceLogging
 
 
-class TeacherRunner(CpuCapableDistributed, OnPolicyRunner):
+class TeacherRunner(DeviceLogging, CpuCapableDistributed, OnPolicyRunner):
     """``OnPolicyRunner`` whose iteration k uses z_hist (and then adapts φ) iff k % dagger_update_freq == 0."""
 
     alg: PPOROA

@@ -148,4 +148,6 @@ class LeggedRobotCfgPPO(BaseConfig):
         load_run = -1
         checkpoint = -1
         obs_groups = {"actor": ["policy"], "critic": ["policy"]}
-        check_for_nan = True
+        # rsl-rl's per-step NaN check reads the outputs back every step; the algorithms check the
+        # whole rollout once per iteration instead (rsl_rl_ext.algorithms.rollout_checks).
+        check_for_nan = False

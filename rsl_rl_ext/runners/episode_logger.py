@@ -1,0 +1,76 @@
+"""rsl-rl's Logger without a host read per env step.
+
+rsl-rl's ``Logger.process_env_step`` finds finished episodes with ``nonzero()`` and copies their returns
+to a host deque every step: two host syncs per step, which stall the GPU pipeline. This logger keeps
+the last ``capacity`` finished episodes' return and length in device ring buffers and hands them to
+rsl-rl's deques once per iteration, at ``log()``; the printed and logged means are the same statistic
+(mean over the last 100 finished episodes).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import torch
+
+from rsl_rl.utils.logger import Logger
+
+
+class DeviceEpisodeLogger(Logger):
+    """Logger whose per-step bookkeeping is a few device ops; one host read per ``log()``."""
+
+    capacity = 100  # rsl-rl's deque length
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        if self.cfg["algorithm"].get("rnd_cfg"):
+            raise NotImplementedError("DeviceEpisodeLogger does not log RND's intrinsic rewards.")
+        # One extra slot takes the writes of envs that did not finish (a scatter needs an index for all).
+        self._returns = torch.zeros(self.capacity + 1, device=self.device)
+        self._lengths = torch.zeros(self.capacity + 1, device=self.device)
+        self._finished = torch.zeros((), dtype=torch.long, device=self.device)
+
+    def process_env_step(self, rewards, dones, extras, intrinsic_rewards=None) -> None:
+        if self.writer is None:
+            return
+        if "episode" in extras:
+            self.ep_extras.append(extras["episode"])
+        elif "log" in extras:
+            self.ep_extras.append(extras["log"])
+        self.cur_reward_sum += rewards
+        self.cur_episode_length += 1
+        done = dones > 0
+        order = torch.cumsum(done.long(), 0)  # 1..k over this step's finished envs, by env index
+        count = order[-1]
+        # Of more than `capacity` finishing at once, the last `capacity` (by env index) are kept.
+        keep = done & (order > count - self.capacity)
+        slot = torch.where(keep, (self._finished + order - 1) % self.capacity, self.capacity)
+        self._returns.scatter_(0, slot, self.cur_reward_sum)
+        self._lengths.scatter_(0, slot, self.cur_episode_length)
+        self._finished += count
+        self.cur_reward_sum.masked_fill_(done, 0.0)
+        self.cur_episode_length.masked_fill_(done, 0.0)
+
+    def log(self, *args, **kwargs) -> None:
+        if self.writer is not None:
+            n = min(int(self._finished), self.capacity)  # the one host read of the iteration
+            self.rewbuffer = deque(self._returns[:n].tolist(), maxlen=self.capacity)
+            self.lenbuffer = deque(self._lengths[:n].tolist(), maxlen=self.capacity)
+        super().log(*args, **kwargs)
+
+
+class DeviceLogging:
+    """Runner mixin: rsl-rl's runner with its Logger replaced by a DeviceEpisodeLogger (same arguments)."""
+
+    def __init__(self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
+        super().__init__(env, train_cfg, log_dir, device)
+        self.logger = DeviceEpisodeLogger(
+            log_dir=log_dir,
+            cfg=self.cfg,
+            env_cfg=self.env.cfg,
+            num_envs=self.env.num_envs,
+            is_distributed=self.is_distributed,
+            gpu_world_size=self.gpu_world_size,
+            gpu_global_rank=self.gpu_global_rank,
+            device=self.device,
+        )
