@@ -1,21 +1,34 @@
-"""Profile the env step: the torch profiler's top operations, and (on CUDA) a check for host syncs.
+"""Profile the env step: the torch profiler's top operations, torch ops per step by phase, and (on
+CUDA) a check for host syncs.
 
     python benchmarks/profile_step.py --device cuda:0 --num_envs 4096 [--task go2_multiview]
 
 On CUDA the timed steps run under `torch.cuda.set_sync_debug_mode("warn")`, so every operation
 that makes the host wait for the GPU inside the step path prints a warning with its stack.
+The op count per phase does not depend on the device or the number of envs: with small tensors on
+a GPU each op costs its launch (several µs of host time), so the count bounds the step from below.
 """
 
 import argparse
+import collections
+import json
+import sys
 import time
 
 import torch
 import warp as wp
-from torch.profiler import ProfilerActivity, profile
+from torch.profiler import ProfilerActivity, profile, record_function
 
 import legged_gym.envs  # noqa: F401
 from legged_gym.utils.cli import default_device
 from legged_gym.utils.task_registry import task_registry
+
+sys.path.insert(0, __file__.rsplit("/", 1)[0])
+from common import commit, device_name, write_result  # noqa: E402
+
+# The step's phases (LeggedRobot methods); ops outside them (action handling, the extras) count as "step".
+PHASES = ("_refresh_state", "_update_contacts", "_update_goals", "_check_termination", "_compute_reward",
+          "_reset", "_sample_commands", "_compute_observations")
 
 
 def main():
@@ -33,6 +46,7 @@ def main():
     env_cfg.env.num_envs = args.num_envs
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     actions = torch.zeros(args.num_envs, env.num_actions, device=args.device)
+    mark_phases(env)
     for _ in range(10):  # warm-up: kernel loads, graph capture
         env.step(actions)
     sync = torch.cuda.synchronize if cuda else (lambda: None)
@@ -52,6 +66,39 @@ def main():
     print(prof.key_averages().table(sort_by=sort, row_limit=args.rows))
     print(f"{args.steps} steps × {args.num_envs} envs in {elapsed:.2f} s under the profiler "
           f"({args.steps * args.num_envs / elapsed:,.0f} env-steps/s)")
+    per_phase = ops_per_phase(prof, args.steps)
+    print("torch ops per env step, by phase:", json.dumps(per_phase))
+    write_result("profile_step", {
+        "benchmark": "profile_step", "task": args.task, "device": device_name(args.device),
+        "num_envs": args.num_envs, "env_steps_per_s": args.steps * args.num_envs / elapsed,
+        "under_profiler": True, "torch_ops_per_step": sum(per_phase.values()), "torch_ops_per_step_by_phase": per_phase,
+        "commit": commit(), "command": "python benchmarks/profile_step.py " + " ".join(
+            f"--{k} {v}" for k, v in vars(args).items()),
+    })
+
+
+def mark_phases(env) -> None:
+    """Wrap each phase method of this env in a profiler range named after it."""
+    for name in PHASES:
+        method = getattr(env, name)
+
+        def marked(*args, _method=method, _name=name, **kwargs):
+            with record_function("phase" + _name):
+                return _method(*args, **kwargs)
+
+        setattr(env, name, marked)
+
+
+def ops_per_phase(prof, steps: int) -> dict:
+    """Outermost aten ops (those a Python line issues; their inner calls are not counted) per step,
+    by the innermost phase range around them."""
+    counts = collections.Counter()
+    for event in prof.events():
+        parent = event.cpu_parent
+        if not event.name.startswith("aten::") or (parent is not None and not parent.name.startswith("phase")):
+            continue
+        counts[parent.name[len("phase_"):] if parent is not None else "step"] += 1
+    return {name: count / steps for name, count in counts.most_common()}
 
 
 if __name__ == "__main__":
