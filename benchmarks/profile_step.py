@@ -14,6 +14,7 @@ import collections
 import json
 import sys
 import time
+import warnings
 
 import torch
 import warp as wp
@@ -55,11 +56,15 @@ def main():
     if cuda:
         torch.cuda.set_sync_debug_mode("warn")
     t0 = time.time()
-    with profile(activities=activities) as prof:
+    with profile(activities=activities) as prof, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         for _ in range(args.steps):
             env.step(actions)
         sync()
     elapsed = time.time() - t0
+    for warning in caught:
+        print(warnings.formatwarning(warning.message, warning.category, warning.filename, warning.lineno))
+    host_syncs = sum("synchroniz" in str(w.message) for w in caught) / args.steps if cuda else None
     if cuda:
         torch.cuda.set_sync_debug_mode("default")
     sort = "cuda_time_total" if cuda else "cpu_time_total"
@@ -71,7 +76,7 @@ def main():
     write_result("profile_step", {
         "benchmark": "profile_step", "task": args.task, "device": device_name(args.device),
         "num_envs": args.num_envs, "env_steps_per_s": args.steps * args.num_envs / elapsed,
-        "under_profiler": True, "torch_ops_per_step": sum(per_phase.values()), "torch_ops_per_step_by_phase": per_phase,
+        "under_profiler": True, "host_syncs_per_step": host_syncs, "torch_ops_per_step": sum(per_phase.values()), "torch_ops_per_step_by_phase": per_phase,
         "commit": commit(), "command": "python benchmarks/profile_step.py " + " ".join(
             f"--{k} {v}" for k, v in vars(args).items()),
     })

@@ -3,6 +3,7 @@
 # shared-terrain layout), teacher training, and student training with both cameras.
 # JSON and a Markdown summary go to benchmarks/results/ (and, as bench_results.tar, to $OUT when set).
 #   bash benchmarks/run_gpu_suite.sh [physics|teacher|student|all] [teacher run or model_N.pt]
+# Each part fits one 10-minute command on an H100 once Warp's kernels are cached (~150 s to build).
 set -uo pipefail
 part=${1:-all}
 teacher=${2:-}
@@ -11,17 +12,21 @@ dev=cuda:0
 keep() { [ -n "${OUT:-}" ] && tar cf "$OUT/bench_results.tar" benchmarks/results/*NVIDIA* 2>/dev/null; true; }
 run() {
   echo "+ $*"; timeout "$@" >/tmp/bench_step.log 2>&1; local rc=$?
-  grep -E '"(device|num_envs|env_steps_per_s|collection_env_steps_per_s|render_ms_per_frame|gpu_peak_memory_gb|layout|control)"' /tmp/bench_step.log
+  grep -E '"(device|num_envs|env_steps_per_s|collection_env_steps_per_s|render_ms_per_frame|gpu_peak_memory_gb|layout|control|host_syncs_per_step|torch_ops_per_step)"' /tmp/bench_step.log
   [ $rc -eq 0 ] || { echo "exit $rc:"; grep -v '^Module' /tmp/bench_step.log | tail -25; }
   keep
 }
 # Most important first (a lease can end mid-suite): the 4096-env ceiling, then training, then the rest.
 has() { [ "$part" = "$1" ] || [ "$part" = all ]; }
 has physics && run 300 python benchmarks/bench_sim.py --device $dev --num_envs 4096
-has teacher && run 200 python benchmarks/bench_train.py --device $dev --num_envs 4096 --iterations 20 --warmup 3
+if has teacher; then
+  for n in 4096 8192 1024; do run 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations 20 --warmup 3; done
+  run 150 python benchmarks/profile_step.py --device $dev --num_envs 4096 --steps 20
+fi
 if has student && [ -n "$teacher" ]; then
-  run 250 python benchmarks/bench_student.py --device $dev --num_envs 4096 --iterations 3 --warmup 1 --teacher "$teacher"
-  run 200 python benchmarks/bench_student.py --device $dev --num_envs 1024 --iterations 3 --warmup 1 --teacher "$teacher"
+  for n in 4096 1024; do
+    run 300 python benchmarks/bench_student.py --device $dev --num_envs $n --iterations 20 --warmup 2 --teacher "$teacher"
+  done
 fi
 if has physics; then
   for n in 1024 8192 16384; do run 120 python benchmarks/bench_sim.py --device $dev --num_envs $n; done
