@@ -234,6 +234,7 @@ def test_curves_plot_and_csv(runs, tmp_path):
         writer = SummaryWriter(str(run))
         for it in range(150):
             writer.add_scalar("Train/mean_reward", float(it + i), it)
+            writer.add_scalar("Episode/terrain_level", it / 150, it)
         writer.close()
     shutil.copy(os.path.join(runs["go2_multiview"], "config.json"), run_a / "config.json")
     out = tmp_path / "curves"
@@ -243,6 +244,9 @@ def test_curves_plot_and_csv(runs, tmp_path):
     last = [r for r in rows if r["run"] == "other"][-1]
     assert float(last["moving_average_100"]) == pytest.approx(sum(range(50, 150)) / 100 + 1)
     assert (out / "training_reward.png").stat().st_size > 1000
+    # each run's own curves: the tags it logged, not those it did not (adaptation loss here)
+    assert sorted(os.listdir(out / "curves" / "other")) == [
+        "Episode_terrain_level.csv", "Episode_terrain_level.png", "Train_mean_reward.csv", "Train_mean_reward.png"]
     with pytest.raises(SystemExit, match="Train/mean_reward"):
         evaluate.main(["--curves", runs["go2_multiview"], str(tmp_path / "a"), "--out", str(out)])
 

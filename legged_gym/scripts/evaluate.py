@@ -5,7 +5,8 @@
         --combined_rd RUN [--remote_only_rd RUN]
     # the R_s cross-evaluation: each model at R_s^e = 0.0 … 0.5 m without RD
     python legged_gym/scripts/evaluate.py --rs_grid --rs_models 0.0=RUN 0.1=RUN 0.2=RUN 0.3=RUN 0.4=RUN 0.5=RUN
-    # the training-reward figure (moving average over 100 iterations)
+    # the training-reward figure (moving average over 100 iterations), and per run the curves of
+    # reward, terrain level, goals reached and adaptation loss (curves/<label>/<tag>.csv and .png)
     python legged_gym/scripts/evaluate.py --curves RUN [RUN ...]   (or LABEL=RUN)
 
 Each evaluation builds the checkpoint's own task (read from the run's config.json) under the protocol
@@ -26,7 +27,7 @@ import sys
 import warp as wp
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.plots import plot_rs, plot_training_curves
+from legged_gym.eval.plots import export_scalars, plot_rs, plot_training_curves
 from legged_gym.eval.protocols import QUICK, get_protocol
 from legged_gym.eval.runner import check_loads, device_card, evaluate_checkpoint, one_line, run_config
 from legged_gym.eval.tables import COMPARISON_ROWS, R_S_VALUES, write_comparison, write_rs_grid
@@ -184,8 +185,10 @@ def run_curves(ev: Evaluation, items) -> dict:
         plot_training_curves(runs, png, csv)
     except KeyError as err:
         raise ValueError(f"--curves: {err.args[0]}") from err
-    print(f"[evaluate] curves: {png}, {csv}")
-    return {"png": png, "csv": csv}
+    per_run = {label: export_scalars(run_dir, os.path.join(ev.out, "curves", label.replace(" ", "_")))
+               for label, run_dir in runs.items()}
+    print(f"[evaluate] curves: {png}, {csv}, {os.path.join(ev.out, 'curves')}/")
+    return {"png": png, "csv": csv, "per_run": per_run}
 
 
 def main(argv=None) -> dict:
