@@ -109,3 +109,14 @@ def test_action_delay_switches_after_the_configured_env_steps():
     assert env.action_delay() == 1
     env.step(first)  # delayed: the previous (zero) action is applied
     torch.testing.assert_close(env.sim.ctrl, env.default_dof_pos.expand(2, -1))
+
+
+def test_finished_episodes_log_their_per_term_sums_per_second():
+    env = make_env(small_cfg(num_envs=3))
+    names = list(env.reward_scales)
+    env.episode_sums = torch.arange(3 * len(names), dtype=torch.float).view(3, len(names))
+    env._record_episode(torch.tensor([True, False, True]))
+    seconds = env.cfg.env.episode_length_s
+    for i, name in enumerate(names):
+        logged = env.last_episode[f"rew_{name}"]
+        assert logged.tolist() == pytest.approx([i / seconds, 0.0, (2 * len(names) + i) / seconds])

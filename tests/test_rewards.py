@@ -65,7 +65,8 @@ def test_total_reward_is_dt_weighted_sum_clipped_at_zero():
     reward, terms = R.total_reward(s, scales, only_positive=False)
     expected = 0.02 * (0.5 * torch.tensor([math.exp(-0.5), math.exp(-1.0)]) - 1e-5 * 48.0)
     torch.testing.assert_close(reward, expected)
-    assert set(terms) == set(scales)
+    assert terms.shape == (2, 2)
+    torch.testing.assert_close(terms[:, 1], torch.full((2,), -0.02 * 1e-5 * 48.0))  # the order of `scales`
     clipped, _ = R.total_reward(s, {"torques": -1.0}, only_positive=True)
     assert (clipped == 0).all()
 

@@ -108,8 +108,11 @@ class LeggedRobot(VecEnv):
         self.bad_world_count = z((), dtype=torch.long)
         names = [k for k, w in class_to_dict(self.cfg.rewards.scales).items() if w != 0]
         self.reward_scales = {k: getattr(self.cfg.rewards.scales, k) for k in names}
-        self.episode_sums = {k: z(n) for k in names}
-        self.last_episode = {f"rew_{k}": z(n) for k in names}
+        # Per-term sums as one (N, T) matrix (one op per step, not one per term); the logged dict
+        # holds views of its columns, so in-place updates reach the logger.
+        self.episode_sums = z(n, len(names))
+        self.last_episode_rewards = z(n, len(names))
+        self.last_episode = {f"rew_{k}": self.last_episode_rewards[:, i] for i, k in enumerate(names)}
         self.last_episode.update(goals_reached=z(n), terrain_level=z(n))
         self.push_interval = int(math.ceil(self.cfg.domain_rand.push_interval_s / self.dt))
         self.command_interval = int(math.ceil(self.cfg.commands.resampling_time / self.dt))
@@ -244,9 +247,8 @@ class LeggedRobot(VecEnv):
         state = self._reward_state()
         self.feet_on_edge_count = (state.foot_contact & state.foot_on_edge).sum(dim=1)  # for the MEV metric
         reward, terms = total_reward(state, self.reward_scales, self.cfg.rewards.only_positive_rewards)
-        self.rew_buf = torch.where(bad, torch.zeros_like(reward), reward)
-        for name, value in terms.items():
-            self.episode_sums[name] += torch.where(bad, torch.zeros_like(value), value)
+        self.rew_buf = reward.masked_fill(bad, 0.0)
+        self.episode_sums += terms.masked_fill(bad.unsqueeze(1), 0.0)
 
     def _sample_commands(self):
         return parkour.sample_commands(self.num_envs, self.cfg.commands.lin_vel_x, self.gen, self.device)
@@ -286,15 +288,13 @@ class LeggedRobot(VecEnv):
         self.last_dof_vel, self.last_torques = zero(self.last_dof_vel), zero(self.last_torques)
         self.last_contact = zero(self.last_contact)
         self.obs_history = zero(self.obs_history)
-        for name in self.episode_sums:
-            self.episode_sums[name] = zero(self.episode_sums[name])
+        self.episode_sums = zero(self.episode_sums)
 
     def _record_episode(self, done: torch.Tensor):
         """Keep each env's last finished episode's statistics (logged without a host sync)."""
         ep = self.last_episode
-        for name, total in self.episode_sums.items():
-            key = f"rew_{name}"
-            ep[key] = torch.where(done, total / self.cfg.env.episode_length_s, ep[key])
+        per_second = self.episode_sums / self.cfg.env.episode_length_s
+        self.last_episode_rewards.copy_(torch.where(done.unsqueeze(1), per_second, self.last_episode_rewards))
         reached = self.goal_idx.clamp(max=self.cfg.env.num_goals - 1).float() / (self.cfg.env.num_goals - 1)
         ep["goals_reached"] = torch.where(done, reached, ep["goals_reached"])
         ep["terrain_level"] = self.level.float()

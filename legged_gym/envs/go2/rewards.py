@@ -109,9 +109,10 @@ REWARD_TERMS = {
 
 
 def total_reward(s: RewardState, scales: dict, only_positive: bool):
-    """(reward (N,), per-term dt-scaled values {name: (N,)}): dt · Σ wᵢ rᵢ, clipped at 0."""
-    terms = {name: REWARD_TERMS[name](s) * (w * s.dt) for name, w in scales.items() if w != 0}
-    reward = torch.stack(list(terms.values())).sum(dim=0)
+    """(reward (N,), dt-scaled terms (N, T)): dt · Σ wᵢ rᵢ, clipped at 0; the columns follow the
+    order of `scales` (terms of weight 0 are not computed)."""
+    terms = torch.stack([REWARD_TERMS[name](s) * (w * s.dt) for name, w in scales.items() if w != 0], dim=1)
+    reward = terms.sum(dim=1)
     if only_positive:
         reward = reward.clamp(min=0.0)
     return reward, terms
