@@ -80,6 +80,19 @@ def test_feet_carry_the_weight_upwards(flat_scene):
     np.testing.assert_allclose(foot[..., 2].sum(dim=1).numpy(), weight, rtol=0.03)
 
 
+def test_parameters_not_randomised_stay_nominal_and_only_masked_worlds_redraw(flat_terrain):
+    scene = Go2Scene(flat_terrain, 3, "cpu", SimCfg(), DomainRandCfg(randomize_friction=False, randomize_motor=False))
+    r = scene.randomizer
+    r.resample(torch.tensor([True, True, False]))
+    assert (r.friction == 1.0).all() and (r.kp_scale == 1.0).all() and (r.kd_scale == 1.0).all()
+    assert (r.added_mass[:2] > 0).all() and r.added_mass[2] == 0 and (r.com_offset[2] == 0).all()
+    assert (scene.sim.body_mass[:, r.base] == r.nominal_base_mass + r.added_mass).all()
+    priv = r.privileged_params()
+    torch.testing.assert_close(priv[:, 0], r.added_mass)
+    torch.testing.assert_close(priv[:, 4], r.friction)
+    assert (priv[:, 5:] == 0).all()  # s − 1 of unrandomised motors
+
+
 def test_randomised_mass_com_and_friction_reach_the_physics(flat_terrain):
     dr = DomainRandCfg(push_robots=False)
     scene = Go2Scene(flat_terrain, 3, "cpu", SimCfg(), dr)
