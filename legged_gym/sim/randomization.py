@@ -34,15 +34,12 @@ class DomainRandCfg:
     max_push_vel_xy: float = 0.5
 
 
-class DomainRandomizer:
-    """Holds each world's sampled parameters and writes them into the simulator's model.
+def _uniform(shape, low, high, generator, device):
+    return low + (high - low) * torch.rand(shape, generator=generator, device=device)
 
-    The parameters live in one (N, 29) tensor in the order of the privileged observation (added
-    mass, CoM offset (3), friction, s_p (12), s_d (12)), so that a reset draws them in one call and
-    the observation reads them in one op; `friction`, `added_mass`, `com_offset`, `kp_scale` and
-    `kd_scale` are views of its columns. A parameter that is not randomised is drawn from the
-    one-point range of its nominal value.
-    """
+
+class DomainRandomizer:
+    """Holds each world's sampled parameters and writes them into the simulator's model."""
 
     def __init__(self, sim: WarpSim, cfg: DomainRandCfg, terrain_geom_ids, base_body_id: int, generator):
         self.sim, self.cfg, self.gen = sim, cfg, generator
@@ -57,22 +54,26 @@ class DomainRandomizer:
         # The world body and the base are the bodies whose subtree holds the base.
         self.mass_carriers = torch.tensor([0, base_body_id], device=dev)
         nu = sim.actuator_gainprm.shape[1]
-        c = cfg
-        ranges = ([c.added_mass_range if c.randomize_base_mass else (0.0, 0.0)]
-                  + [c.com_displacement_range if c.randomize_base_com else (0.0, 0.0)] * 3
-                  + [c.friction_range if c.randomize_friction else (1.0, 1.0)]
-                  + [c.motor_strength_range if c.randomize_motor else (1.0, 1.0)] * (2 * nu))
-        self.low, high = torch.tensor(ranges, device=dev).T
-        self.span = high - self.low
-        self.params = torch.tensor([0.0] * 4 + [1.0] * (1 + 2 * nu), device=dev).repeat(n, 1)
-        self.added_mass, self.com_offset, self.friction = self.params[:, 0], self.params[:, 1:4], self.params[:, 4]
-        self.kp_scale, self.kd_scale = self.params[:, 5:5 + nu], self.params[:, 5 + nu:]
-        self._privileged_offset = torch.tensor([0.0] * 5 + [1.0] * (2 * nu), device=dev)
+        self.friction = torch.ones(n, device=dev)
+        self.added_mass = torch.zeros(n, device=dev)
+        self.com_offset = torch.zeros(n, 3, device=dev)
+        self.kp_scale = torch.ones(n, nu, device=dev)
+        self.kd_scale = torch.ones(n, nu, device=dev)
 
     def resample(self, mask: torch.Tensor):
         """Draw new parameters for the masked worlds and write every world's values to the model."""
-        draw = self.low + self.span * torch.rand(self.params.shape, generator=self.gen, device=self.params.device)
-        self.params.copy_(torch.where(mask.unsqueeze(1), draw, self.params))
+        c, n, dev, g = self.cfg, self.sim.num_worlds, self.sim.device, self.gen
+        nu = self.kp_scale.shape[1]
+        m1, m2 = mask, mask.unsqueeze(1)
+        if c.randomize_friction:
+            self.friction = torch.where(m1, _uniform(n, *c.friction_range, g, dev), self.friction)
+        if c.randomize_base_mass:
+            self.added_mass = torch.where(m1, _uniform(n, *c.added_mass_range, g, dev), self.added_mass)
+        if c.randomize_base_com:
+            self.com_offset = torch.where(m2, _uniform((n, 3), *c.com_displacement_range, g, dev), self.com_offset)
+        if c.randomize_motor:
+            self.kp_scale = torch.where(m2, _uniform((n, nu), *c.motor_strength_range, g, dev), self.kp_scale)
+            self.kd_scale = torch.where(m2, _uniform((n, nu), *c.motor_strength_range, g, dev), self.kd_scale)
         self.apply()
 
     def apply(self):
@@ -90,10 +91,13 @@ class DomainRandomizer:
     def push_velocity(self) -> torch.Tensor:
         """Horizontal kick per world: uniform direction, magnitude U(0, max_push_vel_xy)."""
         n, dev = self.sim.num_worlds, self.sim.device
-        angle = 2 * math.pi * torch.rand(n, generator=self.gen, device=dev)
-        speed = self.cfg.max_push_vel_xy * torch.rand(n, generator=self.gen, device=dev)
+        angle = _uniform(n, 0.0, 2 * math.pi, self.gen, dev)
+        speed = _uniform(n, 0.0, self.cfg.max_push_vel_xy, self.gen, dev)
         return torch.stack([speed * torch.cos(angle), speed * torch.sin(angle)], dim=1)
 
     def privileged_params(self) -> torch.Tensor:
         """(N, 29): added mass, CoM offset (3), friction, s_p − 1 (12), s_d − 1 (12), as the baseline."""
-        return self.params - self._privileged_offset
+        return torch.cat(
+            [self.added_mass.unsqueeze(1), self.com_offset, self.friction.unsqueeze(1), self.kp_scale - 1, self.kd_scale - 1],
+            dim=1,
+        )
