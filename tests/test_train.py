@@ -2,6 +2,7 @@
 
 import glob
 import os
+import signal
 
 import pytest
 import torch
@@ -62,3 +63,31 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
     assert checkpoints.checkpoint_iterations(resumed) == [1]
     with pytest.raises(SystemExit, match="pass --teacher"):
         train_script.main(student_args)
+
+
+def test_sigterm_stops_after_the_iteration_in_progress_and_saves_it(log_root, monkeypatch):
+    real_setup = train_script.setup
+    runs = []
+
+    def setup_that_is_signalled(args):
+        runner, log_dir, iterations = real_setup(args)
+        runs.append(log_dir)
+        step, steps = runner.env.step, []
+
+        def step_then_signal(actions):
+            steps.append(1)
+            if len(steps) == 30:  # during iteration 1 (24 steps each)
+                os.kill(os.getpid(), signal.SIGTERM)
+            return step(actions)
+
+        runner.env.step = step_then_signal
+        return runner, log_dir, iterations
+
+    monkeypatch.setattr(train_script, "setup", setup_that_is_signalled)
+    with pytest.raises(SystemExit) as stopped:
+        train_script.train(train_script.cli.train_parser().parse_args(
+            ARGS + ["--max_iterations", "5", "--experiment_name", "stopped"]))
+    assert stopped.value.code == 128 + signal.SIGTERM
+    assert checkpoints.checkpoint_iterations(runs[0]) == [0, 1]
+    assert torch.load(os.path.join(runs[0], "model_1.pt"), weights_only=False)["iter"] == 1
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is gone with the run

@@ -1,8 +1,11 @@
 """Train a task: `python legged_gym/scripts/train.py --task go2_parkour_teacher --headless`.
 
 Logs, TensorBoard events, config.json and model_N.pt go to logs/<experiment>/<date_run>/.
+SIGTERM or Ctrl-C stops the run after the iteration in progress and saves it as model_<iteration>.pt
+(exit status 128 + the signal's number), so `--resume` continues from there.
 """
 
+import os
 import sys
 
 import numpy as np
@@ -13,6 +16,7 @@ import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, save_configs
+from rsl_rl_ext.runners.graceful_stop import TrainingStopped
 
 TEACHER_EXPERIMENT = "go2_parkour_teacher"
 
@@ -52,7 +56,16 @@ def setup(args):
 
 def train(args):
     runner, log_dir, iterations = setup(args)
-    runner.learn(num_learning_iterations=iterations, init_at_random_ep_len=True)
+    try:
+        with runner.logger.stop_request.installed():
+            runner.learn(num_learning_iterations=iterations, init_at_random_ep_len=True)
+    except TrainingStopped as stop:
+        if log_dir is not None:
+            path = os.path.join(log_dir, f"model_{runner.current_learning_iteration}.pt")
+            runner.save(path)
+            runner.logger.stop_logging_writer()
+            print(f"[train] {stop}: saved {path}", flush=True)
+        sys.exit(128 + stop.signum)
     return log_dir
 
 

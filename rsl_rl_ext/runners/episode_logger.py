@@ -15,9 +15,15 @@ import torch
 
 from rsl_rl.utils.logger import Logger
 
+from rsl_rl_ext.runners.graceful_stop import StopRequest
+
 
 class DeviceEpisodeLogger(Logger):
-    """Logger whose per-step bookkeeping is a few device ops; one host read per ``log()``."""
+    """Logger whose per-step bookkeeping is a few device ops; one host read per ``log()``.
+
+    ``log()`` is rsl-rl's one call per finished iteration, so it is also where a pending stop request
+    (``stop_request``, see graceful_stop.py) ends the run.
+    """
 
     capacity = 100  # rsl-rl's deque length
 
@@ -29,6 +35,7 @@ class DeviceEpisodeLogger(Logger):
         self._returns = torch.zeros(self.capacity + 1, device=self.device)
         self._lengths = torch.zeros(self.capacity + 1, device=self.device)
         self._finished = torch.zeros((), dtype=torch.long, device=self.device)
+        self.stop_request = StopRequest()
 
     def process_env_step(self, rewards, dones, extras, intrinsic_rewards=None) -> None:
         if self.writer is None:
@@ -57,6 +64,7 @@ class DeviceEpisodeLogger(Logger):
             self.rewbuffer = deque(self._returns[:n].tolist(), maxlen=self.capacity)
             self.lenbuffer = deque(self._lengths[:n].tolist(), maxlen=self.capacity)
         super().log(*args, **kwargs)
+        self.stop_request.check()
 
 
 class DeviceLogging:
