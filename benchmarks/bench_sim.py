@@ -27,7 +27,7 @@ from legged_gym.sim.scene import JOINTS, Go2Scene
 from legged_gym.utils.cli import default_device
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import commit, device_name, write_result  # noqa: E402
+from common import command_line, commit, device_name, write_result  # noqa: E402
 
 
 def shared_layout_sim(tiles, num_envs, device, sim_cfg):
@@ -130,8 +130,7 @@ def main():
         "nconmax": sim_cfg.nconmax,
         "njmax": sim_cfg.njmax,
         "commit": commit(),
-        "command": "python benchmarks/bench_sim.py " + " ".join(
-            f"--{k} {v}" for k, v in vars(args).items() if v not in ("", None)),
+        "command": command_line("bench_sim.py", args),
     }
     print(json.dumps(result, indent=2))
     write_result("sim", result, f"_{args.layout}_{args.control}{('_' + args.tag) if args.tag else ''}")

@@ -26,7 +26,7 @@ from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, runner_cfg
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import commit, device_name, write_result  # noqa: E402
+from common import command_line, commit, device_name, write_result  # noqa: E402
 
 
 def main():
@@ -59,6 +59,8 @@ def main():
         elapsed = time.time() - t0
     steps = args.iterations * train_cfg.runner.num_steps_per_env * args.num_envs
     student = hasattr(env, "depth")
+    render = render_ms(env, sync) if student else None
+    peak_gb = torch.cuda.max_memory_allocated() / 1e9 if args.device.startswith("cuda") else None  # render included
     result = {
         "benchmark": "train_student_dagger" if student else "train_teacher_ppo",
         "task": args.task,
@@ -72,14 +74,12 @@ def main():
         "warmup_iterations": args.warmup,
         "setup_s": setup_s,
         "bad_worlds_reset": int(env.bad_world_count),
-        "render_ms_per_frame": render_ms(env, sync) if student else None,
-        "gpu_peak_memory_gb": torch.cuda.max_memory_allocated() / 1e9 if args.device.startswith("cuda") else None,
-        "gpu_peak_memory_mb_per_env": (torch.cuda.max_memory_allocated() / 1e6 / args.num_envs
-                                       if args.device.startswith("cuda") else None),
+        "render_ms_per_frame": render,
+        "gpu_peak_memory_gb": peak_gb,
+        "gpu_peak_memory_mb_per_env": None if peak_gb is None else 1e3 * peak_gb / args.num_envs,
         "train_cfg": runner_cfg(train_cfg),
         "commit": commit(),
-        "command": "python benchmarks/bench_train.py " + " ".join(
-            f"--{k} {v}" for k, v in vars(args).items() if v is not None),
+        "command": command_line("bench_train.py", args),
     }
     print(json.dumps({k: v for k, v in result.items() if k != "train_cfg"}, indent=2))
     write_result("student" if student else "train", result)

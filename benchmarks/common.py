@@ -24,6 +24,12 @@ def device_name(device: str) -> str:
     return torch.cuda.get_device_name(torch.device(device)) if device.startswith("cuda") else "cpu"
 
 
+def command_line(script: str, args) -> str:
+    """The command that reproduces a run: `python benchmarks/<script>` with every flag that has a value."""
+    flags = " ".join(f"--{k} {v}" for k, v in vars(args).items() if v not in ("", None))
+    return f"python benchmarks/{script} {flags}"
+
+
 def write_result(prefix: str, result: dict, suffix: str = "") -> str:
     """benchmarks/results/<prefix>_<card>_<num_envs><suffix>.json"""
     os.makedirs(RESULTS, exist_ok=True)

@@ -25,7 +25,7 @@ from legged_gym.utils.cli import default_device
 from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import commit, device_name, write_result  # noqa: E402
+from common import command_line, commit, device_name, write_result  # noqa: E402
 
 # The step's phases (LeggedRobot methods); ops outside them (action handling, the extras) count as "step".
 PHASES = ("_refresh_state", "_update_contacts", "_update_goals", "_check_termination", "_compute_reward",
@@ -76,9 +76,9 @@ def main():
     write_result("profile_step", {
         "benchmark": "profile_step", "task": args.task, "device": device_name(args.device),
         "num_envs": args.num_envs, "env_steps_per_s": args.steps * args.num_envs / elapsed,
-        "under_profiler": True, "host_syncs_per_step": host_syncs, "torch_ops_per_step": sum(per_phase.values()), "torch_ops_per_step_by_phase": per_phase,
-        "commit": commit(), "command": "python benchmarks/profile_step.py " + " ".join(
-            f"--{k} {v}" for k, v in vars(args).items()),
+        "under_profiler": True, "host_syncs_per_step": host_syncs,
+        "torch_ops_per_step": sum(per_phase.values()), "torch_ops_per_step_by_phase": per_phase,
+        "commit": commit(), "command": command_line("profile_step.py", args),
     })
 
 

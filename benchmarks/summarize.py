@@ -33,8 +33,9 @@ def is_ceiling(run: dict) -> bool:
 def label(run: dict) -> str:
     if run["benchmark"] == "sim_physics_only":
         return f"physics only ({run['layout']} terrain, {run['control']} PD)"
-    return {"train_teacher_ppo": "teacher PPO", "train_student_dagger": "student DAgger, 2 cameras",
-            "profile_step": f"teacher env step under the profiler ({run.get('torch_ops_per_step', 0):.0f} torch ops)"}.get(
+    if run["benchmark"] == "profile_step":
+        return f"{run['task']} step under the profiler ({run['torch_ops_per_step']:.0f} torch ops)"
+    return {"train_teacher_ppo": "teacher PPO", "train_student_dagger": "student DAgger, 2 cameras"}.get(
         run["benchmark"], run["benchmark"])
 
 
