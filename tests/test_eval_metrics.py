@@ -273,3 +273,27 @@ def test_moving_average_partial_window():
     from legged_gym.eval.plots import moving_average
 
     np.testing.assert_allclose(moving_average([1.0, 3.0, 5.0, 7.0], window=2), [1.0, 2.0, 4.0, 6.0])
+
+
+def test_curves_follow_a_resumed_run(tmp_path):
+    """A run resumed twice (each in its own folder, its config.json naming the checkpoint it resumed
+    from, as written on another machine) reads as one curve; an overlapping step keeps the later run."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    from legged_gym.eval import plots
+    from legged_gym.eval.runner import resume_chain
+
+    exp = tmp_path / "logs" / "teacher"
+    spans = {"Dec13_a": (0, 10, None), "Dec13_b": (9, 20, "/elsewhere/teacher/Dec13_a/model_9.pt"),
+             "Dec13_c": (20, 30, str(exp / "Dec13_b" / "model_19.pt"))}
+    for name, (lo, hi, parent) in spans.items():
+        with SummaryWriter(str(exp / name)) as w:
+            for it in range(lo, hi):
+                w.add_scalar("Train/mean_reward", it + (0.5 if name == "Dec13_b" else 0.0), it)
+        (exp / name / "config.json").write_text(json.dumps({"task": "t", "resumed_from": parent}))
+    chain = resume_chain(str(exp / "Dec13_c"))
+    assert chain == [str(exp / n) for n in ("Dec13_a", "Dec13_b", "Dec13_c")]
+    steps, values = plots.read_scalars(chain)["Train/mean_reward"]
+    np.testing.assert_array_equal(steps, np.arange(30))
+    assert values[9] == 9.5 and values[8] == 8.0 and values[25] == 25.0
+    assert resume_chain(str(exp / "Dec13_a")) == [str(exp / "Dec13_a")]

@@ -42,6 +42,28 @@ def test_train_then_resume_continues_count_and_optimizers(log_root):
     assert not glob.glob(os.path.join(second, "*.tmp"))
 
 
+def test_resume_continues_the_terrain_curriculum(log_root, tmp_path):
+    """A checkpoint carries every env's terrain level; a resume (here with twice the envs) puts each
+    env back on its saved level (env i of N takes entry ⌊i·M/N⌋) and its tile; bad levels are refused."""
+    run = train_script.train(train_script.cli.train_parser().parse_args(
+        ARGS + ["--max_iterations", "1", "--experiment_name", "curriculum"]))
+    path = os.path.join(run, "model_0.pt")
+    checkpoint = torch.load(path, weights_only=False)
+    assert checkpoint["env_state"]["terrain_level"].shape == (8,)
+    levels = torch.tensor([7, 6, 5, 4, 3, 2, 1, 0])
+    checkpoint["env_state"]["terrain_level"] = levels
+    torch.save(checkpoint, path)
+    args = ARGS + ["--experiment_name", "curriculum", "--num_envs", "16", "--resume", "--load_run", run]
+    runner, _, _ = train_script.setup(train_script.cli.train_parser().parse_args(args))
+    env = runner.env
+    torch.testing.assert_close(env.level, levels.repeat_interleave(2))
+    torch.testing.assert_close(env.tile_ids, env.scene.tile_index(env.level, env.column))
+    checkpoint["env_state"]["terrain_level"] = torch.tensor([0, env.num_levels])
+    torch.save(checkpoint, path)
+    with pytest.raises(ValueError, match="terrain config changed"):
+        train_script.setup(train_script.cli.train_parser().parse_args(args))
+
+
 def test_missing_checkpoint_and_bad_flags_are_clear_errors(log_root):
     with pytest.raises(SystemExit, match="run 'nope' not found"):
         train_script.main(ARGS + ["--resume", "--load_run", "nope"])

@@ -48,21 +48,24 @@ def plot_rs(results: dict, out_dir: str) -> dict:
 
 
 # ---- TensorBoard scalars -----------------------------------------------------------------------
-def read_scalars(run_dir: str, tags=EXPORT_TAGS) -> dict:
-    """{tag: (steps, values)} for the tags present in the run folder's event files (others are
-    absent). Steps are sorted; a step logged twice (a resumed run) keeps the later value."""
-    acc = event_accumulator.EventAccumulator(run_dir, size_guidance={event_accumulator.SCALARS: 0})
-    acc.Reload()
-    available = set(acc.Tags().get("scalars", ()))
+def read_scalars(run_dirs, tags=EXPORT_TAGS) -> dict:
+    """{tag: (steps, values)} for the tags present in the event files of `run_dirs` (one run folder,
+    or a resumed run's folders oldest first); tags never logged are absent. Steps are sorted; a step
+    logged twice (a run resumed from an earlier checkpoint) keeps the later run's value."""
+    latest = {}
+    for run_dir in [run_dirs] if isinstance(run_dirs, str) else run_dirs:
+        acc = event_accumulator.EventAccumulator(run_dir, size_guidance={event_accumulator.SCALARS: 0})
+        acc.Reload()
+        available = set(acc.Tags().get("scalars", ()))
+        for tag in tags:
+            if tag in available:
+                for e in sorted(acc.Scalars(tag), key=lambda e: (e.step, e.wall_time)):
+                    latest.setdefault(tag, {})[e.step] = e.value
     out = {}
     for tag in tags:
-        if tag not in available:
-            continue
-        latest = {}
-        for e in sorted(acc.Scalars(tag), key=lambda e: (e.step, e.wall_time)):
-            latest[e.step] = e.value
-        steps = np.array(sorted(latest), dtype=np.int64)
-        out[tag] = (steps, np.array([latest[s] for s in steps], dtype=np.float64))
+        if tag in latest:
+            steps = np.array(sorted(latest[tag]), dtype=np.int64)
+            out[tag] = (steps, np.array([latest[tag][s] for s in steps], dtype=np.float64))
     return out
 
 
@@ -99,14 +102,14 @@ def _plot_curves(path: str, curves: dict, tag: str, window: int):
 
 
 def plot_training_curves(runs: dict, out_png: str, out_csv: str, tag: str = REWARD_TAG, window: int = 100):
-    """The paper's training figure: `tag` of several runs ({label: run folder}) against the
+    """The paper's training figure: `tag` of several runs ({label: run folder(s)}) against the
     iteration, as a moving average (window 100) over the faint raw curve; the same curves go to
     `out_csv` (run, step, value, moving average). A run without the tag raises KeyError."""
     curves = {}
-    for label, run_dir in runs.items():
-        scalars = read_scalars(run_dir, (tag,))
+    for label, run_dirs in runs.items():
+        scalars = read_scalars(run_dirs, (tag,))
         if tag not in scalars:
-            raise KeyError(f"{run_dir} has no scalar {tag!r}")
+            raise KeyError(f"{label} ({run_dirs}) has no scalar {tag!r}")
         curves[label] = scalars[tag]
     for p in (out_png, out_csv):
         os.makedirs(os.path.dirname(os.path.abspath(p)), exist_ok=True)
@@ -114,13 +117,15 @@ def plot_training_curves(runs: dict, out_png: str, out_csv: str, tag: str = REWA
     _write_curve_csv(out_csv, curves, window)
 
 
-def export_scalars(run_dir: str, out_dir: str, tags=EXPORT_TAGS, window: int = 100) -> dict:
-    """Each tag present in the run's events → `<tag, '/' → '_'>.csv` and `.png` in out_dir.
-    Returns {tag: (csv path, png path)}; tags the run did not log are skipped (absent)."""
+def export_scalars(run_dirs, out_dir: str, tags=EXPORT_TAGS, window: int = 100) -> dict:
+    """Each tag present in the run's events (one folder, or a resumed run's folders oldest first)
+    → `<tag, '/' → '_'>.csv` and `.png` in out_dir. Returns {tag: (csv path, png path)}; tags the
+    run did not log are skipped (absent)."""
     os.makedirs(out_dir, exist_ok=True)
     written = {}
-    name = os.path.basename(os.path.normpath(run_dir))
-    for tag, curve in read_scalars(run_dir, tags).items():
+    last = run_dirs if isinstance(run_dirs, str) else run_dirs[-1]
+    name = os.path.basename(os.path.normpath(last))
+    for tag, curve in read_scalars(run_dirs, tags).items():
         stem = os.path.join(out_dir, tag.replace("/", "_"))
         _write_curve_csv(stem + ".csv", {name: curve}, window)
         _plot_curves(stem + ".png", {name: curve}, tag, window)

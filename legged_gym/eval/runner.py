@@ -57,6 +57,29 @@ def run_config(checkpoint: str) -> dict:
     return config
 
 
+def resume_chain(run_dir: str) -> list:
+    """The run folders of a training that was resumed from checkpoints, oldest first, ending with
+    `run_dir`: each run's config.json names the checkpoint it resumed from (`resumed_from`). That
+    path may belong to another machine, so a missing folder is looked up by name beside `run_dir`;
+    the chain stops at a run that was not resumed or whose parent is not here."""
+    chain = [os.path.normpath(run_dir)]
+    while True:
+        try:
+            parent = run_config(chain[0]).get("resumed_from")
+        except CheckpointError:
+            break
+        if not parent:
+            break
+        parent_dir = os.path.dirname(os.path.normpath(parent))
+        if not os.path.isdir(parent_dir):
+            parent_dir = os.path.join(os.path.dirname(chain[0]), os.path.basename(parent_dir))
+        parent_dir = os.path.normpath(parent_dir)
+        if not os.path.isdir(parent_dir) or parent_dir in chain:
+            break
+        chain.insert(0, parent_dir)
+    return chain
+
+
 def training_budget(checkpoint: str, config: dict) -> dict:
     """Iterations × steps per env × envs of the training that produced the checkpoint.
 

@@ -29,7 +29,8 @@ import warp as wp
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.plots import export_scalars, plot_rs, plot_training_curves
 from legged_gym.eval.protocols import QUICK, get_protocol
-from legged_gym.eval.runner import check_loads, device_card, evaluate_checkpoint, one_line, run_config
+from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, one_line, resume_chain,
+                                   run_config)
 from legged_gym.eval.tables import COMPARISON_ROWS, R_S_VALUES, write_comparison, write_rs_grid
 from legged_gym.utils import checkpoints, cli
 
@@ -163,7 +164,8 @@ def run_rs_grid(ev: Evaluation, items) -> dict:
 
 
 def run_curves(ev: Evaluation, items) -> dict:
-    """The training-reward figure and its CSV from the runs' TensorBoard events."""
+    """The training-reward figure and its CSV from the runs' TensorBoard events; a run resumed from
+    checkpoints is drawn from all its folders (the chain of `resumed_from` in their config.json)."""
     runs = {}
     for item in items:
         label, sep, spec = item.partition("=")
@@ -179,14 +181,14 @@ def run_curves(ev: Evaluation, items) -> dict:
                 label = os.path.basename(os.path.normpath(run_dir))
             if label in runs:
                 label = f"{label} ({os.path.basename(os.path.normpath(run_dir))})"
-        runs[label] = run_dir
+        runs[label] = resume_chain(run_dir)
     png, csv = (os.path.join(ev.out, f"training_reward.{ext}") for ext in ("png", "csv"))
     try:
         plot_training_curves(runs, png, csv)
     except KeyError as err:
         raise ValueError(f"--curves: {err.args[0]}") from err
-    per_run = {label: export_scalars(run_dir, os.path.join(ev.out, "curves", label.replace(" ", "_")))
-               for label, run_dir in runs.items()}
+    per_run = {label: export_scalars(chain, os.path.join(ev.out, "curves", label.replace(" ", "_")))
+               for label, chain in runs.items()}
     print(f"[evaluate] curves: {png}, {csv}, {os.path.join(ev.out, 'curves')}/")
     return {"png": png, "csv": csv, "per_run": per_run}
 

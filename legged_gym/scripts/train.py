@@ -45,6 +45,9 @@ def setup(args):
         print(f"[train] resuming from {resume_path}")
         runner.load(resume_path)
         runner.current_learning_iteration += 1  # the loaded iteration is done; continue after it
+        env_state = torch.load(resume_path, map_location="cpu", weights_only=False).get("env_state")
+        if env_state is not None:  # the curriculum continues at the saved terrain levels
+            env.restore_curriculum(env_state)
         # Step-count schedules (the action-delay switch) continue where the run stopped.
         env.common_step_counter = runner.current_learning_iteration * r.num_steps_per_env
     if rank == 0:

@@ -5,7 +5,8 @@ hook, so the iteration schedule (history-latent rollout and adaptation update ev
 ``dagger_update_freq`` iterations) lives in ``PPOROA``: this runner seeds it with the iteration it
 starts (or resumes) from, and otherwise keeps rsl-rl's loop and TensorBoard logging (its per-step
 bookkeeping kept on the device: ``DeviceEpisodeLogger``).
-Checkpoints carry the extra optimisers (``PPOROA.save``) and are written atomically.
+Checkpoints carry the extra optimisers (``PPOROA.save``) and the env's terrain levels, and are
+written atomically.
 """
 
 from __future__ import annotations
@@ -37,6 +38,8 @@ class TeacherRunner(DeviceLogging, CpuCapableDistributed, OnPolicyRunner):
         checkpoint = self.alg.save()
         checkpoint["iter"] = self.current_learning_iteration
         checkpoint["infos"] = infos
+        if hasattr(self.env, "curriculum_state"):  # our envs: the terrain levels, for a resume
+            checkpoint["env_state"] = self.env.curriculum_state()
         tmp_path = path + ".tmp"
         torch.save(checkpoint, tmp_path)
         os.replace(tmp_path, path)

@@ -253,6 +253,28 @@ class LeggedRobot(VecEnv):
     def _sample_commands(self):
         return parkour.sample_commands(self.num_envs, self.cfg.commands.lin_vel_x, self.gen, self.device)
 
+    # ---- checkpoint state --------------------------------------------------------------------
+    def curriculum_state(self) -> dict:
+        """Every env's terrain level, saved with a checkpoint: a resumed run continues the curriculum
+        where it stopped instead of restarting it from levels 0…max_init_terrain_level."""
+        return {"terrain_level": self.level.cpu()}
+
+    def restore_curriculum(self, state: dict):
+        """Take the saved levels and reset every env onto its tile. Env i of N takes saved entry
+        ⌊i·M/N⌋ of M, so a resume with another num_envs keeps each column's share of the levels."""
+        if not self.cfg.terrain.curriculum:
+            return
+        saved = torch.as_tensor(state["terrain_level"], device=self.device).long()
+        if saved.ndim != 1 or saved.numel() == 0:
+            raise ValueError(f"checkpoint terrain levels must be a non-empty 1-D tensor, got shape {tuple(saved.shape)}")
+        if int(saved.min()) < 0 or int(saved.max()) >= self.num_levels:
+            raise ValueError(f"checkpoint terrain levels span {int(saved.min())}…{int(saved.max())}, but this "
+                             f"terrain has levels 0…{self.num_levels - 1} (terrain config changed?)")
+        index = torch.div(torch.arange(self.num_envs, device=self.device) * saved.numel(), self.num_envs,
+                          rounding_mode="floor")
+        self.level = saved[index]
+        self.reset()
+
     # ---- reset -------------------------------------------------------------------------------
     def _reset(self, mask: torch.Tensor, initial: bool = False):
         """Reset the masked envs: curriculum, tile, randomisation, state and buffers."""
