@@ -35,6 +35,9 @@ def label(run: dict) -> str:
         return f"physics only ({run['layout']} terrain, {run['control']} PD)"
     if run["benchmark"] == "profile_step":
         return f"{run['task']} step under the profiler ({run['torch_ops_per_step']:.0f} torch ops)"
+    if run["benchmark"] == "check_cuda_graph":
+        return (f"teacher update alone, CUDA graphs ({run['speedup']:.1f}× the eager update, "
+                f"{'same' if run['agree'] else 'DIFFERENT'} numbers)")
     return {"train_teacher_ppo": "teacher PPO", "train_student_dagger": "student DAgger, 2 cameras"}.get(
         run["benchmark"], run["benchmark"])
 

@@ -284,6 +284,26 @@ def test_learning_rate_stays_shared_after_load():
     assert all(group["lr"] is other._lr for group in other.optimizer.param_groups)
 
 
+def test_minibatch_update_reads_beta_from_the_device_and_leaves_its_batch_unchanged():
+    """The update is replayed from static copies of each batch on a GPU (``cuda_graph``), so it must
+    not rebind the batch's fields (here with per-minibatch advantage normalisation) and must take β
+    from a tensor. On the CPU it runs eagerly."""
+    from rsl_rl_ext.algorithms.cuda_graph import batch_tensors, clone_batch
+
+    alg, env = make_alg()
+    assert alg._graphed is None and not alg.cuda_graph
+    alg.normalize_advantage_per_mini_batch = True
+    fill_storage(alg, env)
+    batch = next(alg.storage.mini_batch_generator(alg.num_mini_batches, 1))
+    before = clone_batch(batch)
+    alg._update_minibatch(batch)
+    for after, saved in zip(batch_tensors(batch), batch_tensors(before)):
+        assert (after == saved).all()
+    alg.set_iteration(3500)
+    alg.update()  # on the rollout already stored
+    assert float(alg._coef) == pytest.approx(priv_reg_coef(3500, alg.priv_reg_coef_schedule))
+
+
 def test_nan_in_the_rollout_stops_the_update_with_its_name():
     alg, env = make_alg()
     fill_storage(alg, env)

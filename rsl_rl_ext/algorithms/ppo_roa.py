@@ -11,6 +11,8 @@ After a rollout that used z_hist (k % dagger_update_freq == 0), epochs × miniba
 
 The adaptive learning rate is the same rule as rsl-rl's PPO, kept on the device (a 0-d tensor shared by
 the fused Adam's param groups), so that the 20 minibatch updates of an iteration wait on no host read.
+On one CUDA device each minibatch update is then replayed as a captured CUDA graph (``cuda_graph``;
+see ``cuda_graph.py``): its ~400 kernels are launched at once instead of one by one.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import resolve_optimizer
 from rsl_rl.utils.utils import reduce_gradients_in_buckets
 
+from rsl_rl_ext.algorithms.cuda_graph import GraphedStep
 from rsl_rl_ext.algorithms.rollout_checks import assert_finite_rollout
 from rsl_rl_ext.modules.teacher import ParkourTeacher
 
@@ -68,6 +71,7 @@ class PPOROA(PPO):
         estimator_learning_rate: float = 1e-4,
         adaptation_learning_rate: float = 2e-4,
         dagger_update_freq: int = 20,
+        cuda_graph: bool = True,
         **ppo_kwargs,
     ) -> None:
         super().__init__(actor, critic, storage, learning_rate=learning_rate, optimizer=optimizer, **ppo_kwargs)
@@ -80,14 +84,23 @@ class PPOROA(PPO):
         if optimizer not in ("adam", "adamw"):
             raise ValueError(f"PPOROA keeps its learning rate on the device, which needs a fused Adam or AdamW, "
                              f"not {optimizer!r}.")
+        # Graph replay needs one CUDA device (the multi-GPU path all-reduces between the steps).
+        self.cuda_graph = cuda_graph and torch.device(self.device).type == "cuda" and not self.is_multi_gpu
+        if self.cuda_graph and any(getattr(m, "obs_normalization", False) for m in (actor, critic)):
+            raise ValueError("cuda_graph needs obs_normalization off: rsl-rl's normaliser replaces its std "
+                             "tensor at every update, which a captured graph would never read; set "
+                             "algorithm.cuda_graph = False to normalise observations.")
         # PPO's optimiser must not touch the regressed sub-networks, so rebuild it without them.
         self.optimizer = resolve_optimizer(optimizer)(
-            chain(actor.rl_parameters(), self.critic.parameters()), lr=self._lr, fused=True
+            chain(actor.rl_parameters(), self.critic.parameters()), lr=self._lr, fused=True,
+            capturable=self.cuda_graph,
         )  # type: ignore
         self.estimator_optimizer = torch.optim.Adam(actor.estimator.parameters(), lr=estimator_learning_rate,
-                                                    fused=True)
+                                                    fused=True, capturable=self.cuda_graph)
         self.adaptation_optimizer = torch.optim.Adam(actor.history_encoder.parameters(), lr=adaptation_learning_rate,
                                                      fused=True)
+        self._coef = torch.zeros((), device=self.device)  # β of this iteration, read by the (captured) update
+        self._graphed = self._new_graphed_step()
         self.priv_reg_coef_schedule = tuple(priv_reg_coef_schedule)
         self.dagger_update_freq = dagger_update_freq
         self.set_iteration(0)
@@ -110,6 +123,15 @@ class PPOROA(PPO):
         for group in self.optimizer.param_groups:
             group["lr"] = self._lr
 
+    # --- CUDA graph -------------------------------------------------------------------------------
+    def _new_graphed_step(self) -> GraphedStep | None:
+        """The minibatch update as a CUDA graph, keyed by the latent source (two code paths)."""
+        return GraphedStep(self._update_minibatch, self._clear_grads) if self.cuda_graph else None
+
+    def _clear_grads(self) -> None:
+        for optimizer in (self.optimizer, self.estimator_optimizer):
+            optimizer.zero_grad(set_to_none=True)
+
     # --- iteration bookkeeping --------------------------------------------------------------------
     def set_iteration(self, iteration: int) -> None:
         """Select the latent source for iteration k's rollout and update: history iff k % freq == 0."""
@@ -125,10 +147,11 @@ class PPOROA(PPO):
         """‖z_priv − sg(z_hist)‖₂: pulls the privileged encoder towards what history can recover."""
         return latent_distance(self._raw_actor.privileged_latent(obs), self._raw_actor.history_latent(obs).detach())
 
-    def _surrogate_loss(self, batch: RolloutStorage.Batch, log_prob: torch.Tensor) -> torch.Tensor:
+    def _surrogate_loss(self, batch: RolloutStorage.Batch, advantages: torch.Tensor,
+                        log_prob: torch.Tensor) -> torch.Tensor:
         """Clipped surrogate −min(r·A, clip(r, 1±ε)·A), r = π(a|o)/π_old(a|o)."""
         ratio = torch.exp(log_prob - batch.old_actions_log_prob.squeeze(-1))
-        advantages = batch.advantages.squeeze(-1)
+        advantages = advantages.squeeze(-1)
         clipped = ratio.clamp(1.0 - self.clip_param, 1.0 + self.clip_param)
         return torch.max(-advantages * ratio, -advantages * clipped).mean()
 
@@ -158,9 +181,13 @@ class PPOROA(PPO):
         """PPO + ROA + estimator over the rollout; then the adaptation update after a history rollout."""
         assert_finite_rollout(self.storage)
         coef = self.priv_reg_coef()
+        self._coef.fill_(coef)
         totals = torch.zeros(5, device=self.device)
         for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
-            totals += self._update_minibatch(batch, coef)
+            if self._graphed is not None:
+                totals += self._graphed(self._raw_actor.use_history_latent, batch)
+            else:
+                totals += self._update_minibatch(batch)
         # One host sync for all logged means.
         surrogate, value, entropy, priv_reg, estimator = (totals / self._num_minibatch_updates()).tolist()
         loss_dict = {
@@ -178,11 +205,13 @@ class PPOROA(PPO):
         self.set_iteration(self.iteration + 1)
         return loss_dict
 
-    def _update_minibatch(self, batch: RolloutStorage.Batch, coef: float) -> torch.Tensor:
-        """One PPO step (with the ROA term) and one estimator step; returns the detached loss terms."""
+    def _update_minibatch(self, batch: RolloutStorage.Batch) -> torch.Tensor:
+        """One PPO step (with the ROA term β = ``_coef``) and one estimator step; returns the detached
+        loss terms. Leaves ``batch`` unchanged and reads no host value, so it can be graph-captured."""
+        advantages = batch.advantages
         if self.normalize_advantage_per_mini_batch:
             with torch.no_grad():
-                batch.advantages = (batch.advantages - batch.advantages.mean()) / (batch.advantages.std() + 1e-8)
+                advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
         obs = batch.observations
         flat_obs = self._raw_actor.observation(obs)
         self.actor(obs, stochastic_output=True)
@@ -191,10 +220,10 @@ class PPOROA(PPO):
         entropy = self.actor.output_entropy.mean()
         self._adapt_learning_rate(batch.old_distribution_params)
 
-        surrogate = self._surrogate_loss(batch, log_prob)
+        surrogate = self._surrogate_loss(batch, advantages, log_prob)
         value = self._value_loss(batch, values)
         priv_reg = self.priv_reg_loss(flat_obs)
-        loss = surrogate + self.value_loss_coef * value - self.entropy_coef * entropy + coef * priv_reg
+        loss = surrogate + self.value_loss_coef * value - self.entropy_coef * entropy + self._coef * priv_reg
         self.optimizer.zero_grad()
         loss.backward()
         if self.is_multi_gpu:
@@ -257,4 +286,8 @@ class PPOROA(PPO):
         if load_cfg is None or load_cfg.get("optimizer"):
             self.estimator_optimizer.load_state_dict(loaded_dict["estimator_optimizer_state_dict"])
             self.adaptation_optimizer.load_state_dict(loaded_dict["adaptation_optimizer_state_dict"])
+        for optimizer in (self.optimizer, self.estimator_optimizer):  # a loaded state dict brings its own flag
+            for group in optimizer.param_groups:
+                group["capturable"] = self.cuda_graph
+        self._graphed = self._new_graphed_step()  # the graphs held the replaced optimiser states
         return load_iteration

@@ -123,6 +123,9 @@ class LeggedRobotCfgPPO(BaseConfig):
         estimator_learning_rate = 1e-4
         adaptation_learning_rate = 2e-4
         dagger_update_freq = 20
+        # On one CUDA device, replay each minibatch update as a captured CUDA graph (same numbers,
+        # a fraction of the launches; benchmarks/check_cuda_graph.py compares it with the eager update).
+        cuda_graph = True
 
     class actor:
         class_name = "rsl_rl_ext.modules.teacher:ParkourTeacher"

@@ -1,0 +1,128 @@
+"""The PPO + ROA update replayed as CUDA graphs against the eager update: same numbers, less time.
+
+    python benchmarks/check_cuda_graph.py --device cuda:0 --num_envs 4096
+
+Builds the teacher task and runner as train.py does and trains two iterations (a history-latent
+iteration and a privileged-latent one, so both graphs are captured). It then learns iteration 2's
+rollout twice from one saved state: replaying the graphs, and eagerly. The parameters must agree:
+the largest difference between the two results, over the largest change the update made, must
+stay within --rtol (exit 1 otherwise; 0 when both paths run the same kernels bit for bit). Each
+path is then timed on that rollout --repeats times. JSON: benchmarks/results/check_cuda_graph_<card>_<envs>.json, where
+env_steps_per_s is the learning phase's (rollout env-steps / graphed update seconds).
+"""
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+
+import torch
+
+import legged_gym.envs  # noqa: F401
+from legged_gym.utils.task_registry import task_registry
+from legged_gym.utils.training import make_runner
+
+sys.path.insert(0, __file__.rsplit("/", 1)[0])
+from common import command_line, commit, device_name, write_result  # noqa: E402
+
+
+def parameters(alg) -> list:
+    return [*alg.actor.parameters(), *alg.critic.parameters()]
+
+
+def state_tensors(alg) -> list:
+    """Every tensor an update changes, in a fixed order: parameters and buffers, optimiser states, lr."""
+    tensors = [*alg.actor.state_dict(keep_vars=True).values(), *alg.critic.state_dict(keep_vars=True).values()]
+    for optimizer in (alg.optimizer, alg.estimator_optimizer, alg.adaptation_optimizer):
+        for state in optimizer.state.values():
+            tensors += [v for v in state.values() if torch.is_tensor(v)]
+    return tensors + [alg._lr]
+
+
+def timed(fn) -> tuple:
+    torch.cuda.synchronize()
+    t0 = time.time()
+    out = fn()
+    torch.cuda.synchronize()
+    return out, time.time() - t0
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--device", default="cuda:0")
+    p.add_argument("--num_envs", type=int, default=4096)
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--rtol", type=float, default=1e-2)
+    args = p.parse_args()
+    if not args.device.startswith("cuda"):
+        raise SystemExit("check_cuda_graph.py needs a CUDA device: the graphs exist only there")
+    env_cfg, train_cfg = task_registry.get_cfgs("go2_parkour_teacher")
+    env_cfg.env.num_envs = args.num_envs
+    env, _ = task_registry.make_env("go2_parkour_teacher", env_cfg, device=args.device)
+    with tempfile.TemporaryDirectory() as log_dir:
+        runner = make_runner(env, train_cfg, log_dir, args.device)
+        alg = runner.alg
+        if not alg.cuda_graph:
+            raise SystemExit("the algorithm config has cuda_graph off")
+        runner.learn(2, init_at_random_ep_len=True)
+        update, report = alg.update, {}
+
+        def compare_then_update():
+            saved = [t.detach().clone() for t in state_tensors(alg)]
+            before = [t.detach().clone() for t in parameters(alg)]
+            rng, iteration = torch.cuda.get_rng_state(), alg.iteration
+            graphed, report["graphed_s"] = timed(update)
+            after_graph = [t.detach().clone() for t in parameters(alg)]
+            graphs = alg._graphed
+
+            def eager():
+                with torch.no_grad():
+                    for t, s in zip(state_tensors(alg), saved):
+                        t.copy_(s)
+                torch.cuda.set_rng_state(rng)
+                alg.set_iteration(iteration)
+                alg._graphed = None
+                try:
+                    return update()
+                finally:
+                    alg._graphed = graphs
+
+            eager_losses, report["eager_s"] = timed(eager)
+            report["max_abs_diff"] = max(float((g - e).abs().max()) for g, e in zip(after_graph, parameters(alg)))
+            report["max_update"] = max(float((g - b).abs().max()) for g, b in zip(after_graph, before))
+            report["losses"] = {"graphed": graphed, "eager": eager_losses}
+            for path, graph in (("graphed", graphs), ("eager", None)):  # same rollout, state drifts: timing only
+                alg._graphed = graph
+                spent = [timed(lambda: (alg.set_iteration(iteration), update()))[1] for _ in range(args.repeats)]
+                report[f"{path}_repeats_s"] = spent
+            alg._graphed = graphs
+            return eager_losses
+
+        alg.update = compare_then_update
+        runner.learn(1)
+    steps = train_cfg.runner.num_steps_per_env * args.num_envs
+    graphed_s, eager_s = min(report["graphed_repeats_s"]), min(report["eager_repeats_s"])
+    result = {
+        "benchmark": "check_cuda_graph",
+        "task": "go2_parkour_teacher",
+        "device": device_name(args.device),
+        "num_envs": args.num_envs,
+        "env_steps_per_s": steps / graphed_s,
+        "update_seconds_graphed": graphed_s,
+        "update_seconds_eager": eager_s,
+        "speedup": eager_s / graphed_s,
+        "max_abs_diff": report["max_abs_diff"],
+        "max_update": report["max_update"],
+        "agree": report["max_abs_diff"] <= args.rtol * report["max_update"],
+        "losses": report["losses"],
+        "commit": commit(),
+        "command": command_line("check_cuda_graph.py", args),
+    }
+    print(json.dumps(result, indent=2))
+    write_result("check_cuda_graph", result)
+    sys.exit(0 if result["agree"] else 1)
+
+
+if __name__ == "__main__":
+    main()

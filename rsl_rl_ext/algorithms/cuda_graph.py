@@ -1,0 +1,84 @@
+"""Replay a minibatch update as one CUDA graph.
+
+One PPO + ROA minibatch update (forward of actor and critic, two backward passes, two fused Adam
+steps, gradient clipping, the adaptive learning rate) issues about 400 small kernels. At 4,096
+envs their launches, not their arithmetic, bound the learning phase on a GPU; a captured graph
+launches them all at once. Replay needs fixed addresses, so each batch is copied into static
+buffers first (about 16 copies), and every value that changes between calls lives in a tensor.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Hashable
+
+import torch
+
+from rsl_rl.storage import RolloutStorage
+
+
+def clone_batch(batch: RolloutStorage.Batch) -> RolloutStorage.Batch:
+    """A batch with its own storage for every field a feed-forward PPO update reads."""
+    return RolloutStorage.Batch(
+        observations=batch.observations.clone(),
+        actions=batch.actions.clone(),
+        values=batch.values.clone(),
+        advantages=batch.advantages.clone(),
+        returns=batch.returns.clone(),
+        old_actions_log_prob=batch.old_actions_log_prob.clone(),
+        old_distribution_params=tuple(p.clone() for p in batch.old_distribution_params),
+    )
+
+
+def batch_tensors(batch: RolloutStorage.Batch) -> tuple:
+    """The batch's fields in a fixed order (observations as one TensorDict)."""
+    return (batch.observations, batch.actions, batch.values, batch.advantages, batch.returns,
+            batch.old_actions_log_prob, *batch.old_distribution_params)
+
+
+class GraphedStep:
+    """``step(batch) -> Tensor``, captured once per key (a code path) and replayed afterwards.
+
+    A key's first ``warmup`` calls run eagerly on a side stream (optimiser state, autograd and
+    cuBLAS buffers come into being then, outside any capture). The next call copies its batch into
+    static buffers, clears the gradients (``clear_grads``: the backward passes inside the capture
+    then allocate them from the graph's memory and overwrite them on every replay, as
+    ``zero_grad(set_to_none=True)`` before each backward does eagerly), captures ``step`` and
+    replays it; later calls copy and replay. The returned tensor is the graph's static output:
+    read or accumulate it before the next call.
+
+    Captured graphs hold the addresses of the parameters and optimiser states: after a checkpoint
+    load (which replaces optimiser states), build a new ``GraphedStep``.
+    """
+
+    def __init__(self, step: Callable[[RolloutStorage.Batch], torch.Tensor], clear_grads: Callable[[], None],
+                 warmup: int = 3) -> None:
+        self.step = step
+        self.clear_grads = clear_grads
+        self.warmup = warmup
+        self.eager_calls: dict[Hashable, int] = {}
+        self.graphs: dict[Hashable, tuple[torch.cuda.CUDAGraph, tuple, torch.Tensor]] = {}
+
+    def __call__(self, key: Hashable, batch: RolloutStorage.Batch) -> torch.Tensor:
+        if key in self.graphs:
+            graph, inputs, output = self.graphs[key]
+            for static, new in zip(inputs, batch_tensors(batch)):
+                static.copy_(new)
+            graph.replay()
+            return output
+        if self.eager_calls.get(key, 0) < self.warmup:
+            self.eager_calls[key] = self.eager_calls.get(key, 0) + 1
+            side = torch.cuda.Stream()
+            side.wait_stream(torch.cuda.current_stream())
+            with torch.cuda.stream(side):
+                output = self.step(batch)
+            torch.cuda.current_stream().wait_stream(side)
+            return output
+        static_batch = clone_batch(batch)
+        inputs = batch_tensors(static_batch)  # the captured addresses, whatever step does to the batch
+        self.clear_grads()
+        graph = torch.cuda.CUDAGraph()
+        with torch.cuda.graph(graph):
+            output = self.step(static_batch)
+        graph.replay()  # capture records the kernels without running them
+        self.graphs[key] = (graph, inputs, output)
+        return output
