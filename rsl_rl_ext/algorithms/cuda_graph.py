@@ -77,8 +77,12 @@ class GraphedStep:
         inputs = batch_tensors(static_batch)  # the captured addresses, whatever step does to the batch
         self.clear_grads()
         graph = torch.cuda.CUDAGraph()
-        with torch.cuda.graph(graph):
-            output = self.step(static_batch)
+        try:
+            with torch.cuda.graph(graph):
+                output = self.step(static_batch)
+        except RuntimeError as err:
+            raise RuntimeError(f"CUDA graph capture of the update failed ({err}); set algorithm.cuda_graph = "
+                               "False to run it eagerly") from err
         graph.replay()  # capture records the kernels without running them
         self.graphs[key] = (graph, inputs, output)
         return output
