@@ -2,6 +2,10 @@
 
 The ceiling is the fastest physics-only run (per-world terrain, actuator control law) of the same
 card and env count; figures with no such run are shared against the card's fastest physics run.
+Below the table, each throughput target of the performance issue is marked met or missed, and
+every training run is broken into physics, the rest of the env step and learning (what bounds it),
+with the env step's torch ops by phase from the newest `profile_step` run (this card's, else the
+CPU's: the count does not depend on the device).
 
     python benchmarks/summarize.py --device "NVIDIA H200"      # writes results/summary_NVIDIA_H200.md
 """
@@ -58,6 +62,66 @@ def table(runs: list[dict]) -> str:
     return "\n".join(rows)
 
 
+# (benchmark, num_envs at least, env-steps/s at least, share of the ceiling at least)
+TARGETS = {
+    "sim_physics_only": (4096, 750_000, None),
+    "train_teacher_ppo": (4096, 300_000, 0.5),
+    "train_student_dagger": (4096, 100_000, None),
+}
+
+
+def targets(runs: list[dict], ceilings: dict) -> str:
+    """One line per target: the best qualifying run of this card, met or missed."""
+    lines = []
+    for benchmark, (min_envs, min_rate, min_share) in TARGETS.items():
+        candidates = [r for r in runs if r["benchmark"] == benchmark and r["num_envs"] >= min_envs
+                      and (benchmark != "sim_physics_only" or is_ceiling(r))]
+        if not candidates:
+            lines.append(f"- {benchmark}: no run at ≥ {min_envs} envs on this card")
+            continue
+        best = max(candidates, key=lambda r: r["env_steps_per_s"])
+        rate = best["env_steps_per_s"]
+        text = f"- {label(best)}, {best['num_envs']} envs: {rate:,.0f} env-steps/s, target ≥ {min_rate:,}: " + (
+            "met" if rate >= min_rate else "**missed**")
+        ceiling = ceilings.get(best["num_envs"])
+        if min_share is not None and ceiling:
+            text += f"; {rate / ceiling:.0%} of the physics ceiling, target ≥ {min_share:.0%}: " + (
+                "met" if rate >= min_share * ceiling else "**missed**")
+        lines.append(text)
+    return "\n".join(lines)
+
+
+def bounds(runs: list[dict], ceilings: dict) -> str:
+    """Per training run: ms per control step of physics (the ceiling's rate at that env count) and of
+    everything else in collection, and the learning phase's share of the iteration."""
+    rows = ["| run | envs | physics ms/step | rest of collection ms/step | learning s/iteration | learning share |",
+            "|---|---|---|---|---|---|"]
+    for r in sorted(runs, key=lambda r: (r["benchmark"], r["num_envs"])):
+        if not r["benchmark"].startswith("train_") or not r.get("collection_env_steps_per_s"):
+            continue
+        ceiling = ceilings.get(r["num_envs"])
+        physics = 1e3 * r["num_envs"] / ceiling if ceiling else None
+        collection = 1e3 * r["num_envs"] / r["collection_env_steps_per_s"]
+        rest = None if physics is None else collection - physics
+        learn = r.get("learn_seconds_per_iteration")
+        share = None if learn is None else learn / r["seconds_per_iteration"]
+        rows.append(f"| {label(r)} | {r['num_envs']} | {fmt(physics, '{:.2f}')} | {fmt(rest, '{:.2f}')} | "
+                    f"{fmt(learn, '{:.3f}')} | {fmt(share, '{:.0%}')} |")
+    return "\n".join(rows) if len(rows) > 2 else ""
+
+
+def op_profile(device: str) -> str:
+    """The env step's torch ops by phase, from this card's newest profile_step run, else the CPU's."""
+    for card in (device, "cpu"):
+        profiles = [r for r in load(card) if r["benchmark"] == "profile_step"]
+        if profiles:
+            p = profiles[-1]
+            phases = ", ".join(f"{k} {v:.0f}" for k, v in p["torch_ops_per_step_by_phase"].items())
+            return (f"Env step of {p['task']}: {p['torch_ops_per_step']:.0f} torch ops ({phases}), each a kernel "
+                    f"launch on a GPU (`{p['file']}`, commit {p.get('commit', '?')}).")
+    return ""
+
+
 def fmt(value, pattern: str) -> str:
     return "–" if value is None else pattern.format(value)
 
@@ -70,8 +134,16 @@ def main():
     if not runs:
         raise SystemExit(f"no benchmark JSON for device {args.device!r} in {RESULTS}")
     commits = sorted({r.get("commit", "?") for r in runs})
+    ceilings = {r["num_envs"]: r["env_steps_per_s"] for r in runs if is_ceiling(r)}
     text = (f"# Benchmarks on {args.device}\n\nCommits: {', '.join(commits)}. "
             "Each JSON holds the command that produced it.\n\n" + table(runs) + "\n")
+    if args.device != "cpu":
+        text += "\n## Targets\n\n" + targets(runs, ceilings) + "\n"
+        breakdown = bounds(runs, ceilings)
+        if breakdown:
+            text += ("\n## What bounds training\n\nPhysics at the ceiling's rate for the same env count; the "
+                     "rest of collection is the env's torch step, the policy and the rollout storage.\n\n"
+                     + breakdown + "\n\n" + op_profile(args.device) + "\n")
     path = os.path.join(RESULTS, f"summary_{args.device.replace(' ', '_')}.md")
     with open(path, "w") as f:
         f.write(text)
