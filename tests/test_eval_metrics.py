@@ -297,3 +297,23 @@ def test_curves_follow_a_resumed_run(tmp_path):
     np.testing.assert_array_equal(steps, np.arange(30))
     assert values[9] == 9.5 and values[8] == 8.0 and values[25] == 25.0
     assert resume_chain(str(exp / "Dec13_a")) == [str(exp / "Dec13_a")]
+
+
+def test_teacher_check_marks_each_target():
+    """MXD ≥ 0.8 and TSR ≥ 70 % on gap and on step; a NaN (no finished episode) is a miss."""
+    from legged_gym.eval.tables import teacher_check_rows, write_teacher_check
+
+    def summary(mxd, tsr):
+        return {"overall": {"MXD": {"mean": mxd, "std": 0.1}, "TSR": {"mean": tsr, "std": 40.0}, "num_episodes": 9}}
+
+    rows = teacher_check_rows({"gap": summary(0.8, 70.0), "step": summary(0.79, float("nan"))})
+    assert [(r["terrain"], r["difficulty"], r["MXD_met"], r["TSR_met"]) for r in rows] == [
+        ("gap", 0.5, True, True), ("step", 0.5, False, False)]
+    header = {"card": "cpu", "checkpoints": {}, "command": "test"}
+    import tempfile
+    with tempfile.TemporaryDirectory() as out:
+        written = write_teacher_check({"gap": summary(0.9, 80.0), "step": summary(0.85, 75.0)}, out, header)
+        assert written["passed"]
+        written = write_teacher_check({"gap": summary(0.9, 80.0), "step": summary(0.85, 65.0)}, out, header)
+        md = open(written["md"]).read()
+        assert not written["passed"] and "65.00 % ✗" in md and "not met" in md

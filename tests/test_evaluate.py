@@ -251,6 +251,23 @@ def test_curves_plot_and_csv(runs, tmp_path):
         evaluate.main(["--curves", runs["go2_multiview"], str(tmp_path / "a"), "--out", str(out)])
 
 
+def test_quick_teacher_check_evaluates_gap_and_step_tiles(runs, tmp_path):
+    """--teacher_check runs the teacher once per terrain of the check, every tile of that type at
+    difficulty 0.5, and writes the Markdown and JSON; a student checkpoint is refused."""
+    out = tmp_path / "check"
+    written = evaluate.main(["--quick", "--teacher_check", runs["go2_parkour_teacher"], "--device", "cpu",
+                             "--out", str(out)])["teacher_check"]
+    data = json.loads((out / "teacher_check.json").read_text())
+    assert [r["terrain"] for r in data["rows"]] == ["gap", "step"] and data["passed"] == written["passed"]
+    for terrain in ("gap", "step"):
+        settings = data["summaries"][terrain]["meta"]["settings"]
+        assert (settings["only_type"], settings["difficulty"], settings["num_envs"]) == (terrain, 0.5, 8)
+        assert data["summaries"][terrain]["meta"]["steps"] == 60
+    assert "| gap | 0.5 |" in (out / "teacher_check.md").read_text()
+    with pytest.raises(SystemExit, match="go2_parkour_teacher"):
+        evaluate.main(["--quick", "--teacher_check", runs["go2_multiview"], "--device", "cpu", "--out", str(out)])
+
+
 def test_incompatible_or_missing_checkpoints_are_clear_errors(runs, tmp_path):
     base = ["--quick", "--table", "--device", "cpu", "--out", str(tmp_path)]
     teacher = runs["go2_parkour_teacher"]

@@ -132,7 +132,8 @@ def eval_settings(env_cfg) -> dict:
     """The settings an evaluation ran with, as recorded in its results."""
     t, dr = env_cfg.terrain, env_cfg.domain_rand
     out = {"terrain_preset": t.preset, "horizontal_scale": t.horizontal_scale, "y_range": t.y_range,
-           "curriculum": t.curriculum, "num_envs": env_cfg.env.num_envs,
+           "curriculum": t.curriculum, "only_type": t.only_type, "difficulty": t.difficulty,
+           "num_envs": env_cfg.env.num_envs,
            "seed": env_cfg.seed, "episode_length_s": env_cfg.env.episode_length_s,
            "domain_rand": {k: getattr(dr, k) for k in DOMAIN_RAND_KEYS}}
     depth = getattr(env_cfg, "depth", None)

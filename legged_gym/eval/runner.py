@@ -113,14 +113,18 @@ def describe_checkpoint(spec: str, expected_tasks=None) -> dict:
     return {"path": os.path.abspath(path), "task": config["task"], "training_budget": training_budget(path, config)}
 
 
-def eval_cfgs(config: dict, protocol, rd_mode: str, rs, num_envs, seed):
+def eval_cfgs(config: dict, protocol, rd_mode: str, rs, num_envs, seed, tiles=None):
     """(env_cfg, train_cfg): the task's registered configs, overwritten by the run's saved ones (so
-    the models and observations are those of training), then the protocol and the evaluation mode."""
+    the models and observations are those of training), then the protocol and the evaluation mode.
+    tiles = (terrain type, difficulty) puts every tile of the evaluation grid at that type and
+    difficulty (the teacher check); None keeps the protocol's mix."""
     env_cfg, train_cfg = task_registry.get_cfgs(config["task"])
     update_from_dict(env_cfg, config.get("env_cfg", {}))
     update_from_dict(train_cfg, config.get("train_cfg", {}))
     apply_protocol(env_cfg, protocol, num_envs=num_envs, seed=seed)
     apply_eval_mode(env_cfg, rd_mode, rs)
+    if tiles is not None:
+        env_cfg.terrain.only_type, env_cfg.terrain.difficulty = tiles
     return env_cfg, train_cfg
 
 
@@ -183,7 +187,7 @@ def rollout(env, policy, steps: int, label: str = "", progress: bool = True) -> 
 
 # ---- one checkpoint ------------------------------------------------------------------------------
 def build(checkpoint: str, protocol, rd_mode: str = "off", rs: float | None = None, num_envs: int | None = None,
-          seed: int | None = None, device: str = "cpu", quiet: bool = True):
+          seed: int | None = None, device: str = "cpu", quiet: bool = True, tiles=None):
     """(env, policy, env_cfg, run config) of a resolved checkpoint under a protocol and mode.
 
     quiet hides what building the env and the models prints (model summaries). Raises CheckpointError
@@ -192,7 +196,7 @@ def build(checkpoint: str, protocol, rd_mode: str = "off", rs: float | None = No
     from legged_gym.utils.policy_io import load_policy  # the deployable-policy loader (teacher or student)
 
     config = run_config(checkpoint)
-    env_cfg, train_cfg = eval_cfgs(config, protocol, rd_mode, rs, num_envs, seed)
+    env_cfg, train_cfg = eval_cfgs(config, protocol, rd_mode, rs, num_envs, seed, tiles)
     if torch.device(device).type == "cpu":
         wp.set_device("cpu")
     torch.manual_seed(env_cfg.seed)
@@ -213,20 +217,20 @@ def check_loads(spec: str, expected_tasks=None, device: str = "cpu") -> dict:
 def evaluate_checkpoint(task: str | None, checkpoint: str, protocol: str = "paper", rd_mode: str = "off",
                         rs: float | None = None, num_envs: int | None = None, steps: int | None = None,
                         device: str = "cpu", seed: int | None = None, expected_tasks=None, label: str = "",
-                        progress: bool = True, quiet: bool = True) -> dict:
+                        progress: bool = True, quiet: bool = True, tiles=None) -> dict:
     """metrics.summarize() of one evaluation, plus "meta": what was evaluated and how.
 
     task: the task to evaluate the checkpoint as (None: the run's, from its config.json; given, it must
     be the run's). protocol: "paper" | "reference"; rd_mode: "off" | "rd" | "full"; rs: R_s^e in m
     (None: the run's training radius); num_envs / steps / seed: None for the protocol's 256 / 1500 /
     fixed seed. expected_tasks: the tasks the caller accepts (e.g. a table row's); progress: a progress
-    bar over the steps; quiet: see `build`. Raises CheckpointError for a missing, unreadable or
+    bar over the steps; quiet: see `build`; tiles: see `eval_cfgs`. Raises CheckpointError for a missing, unreadable or
     incompatible checkpoint, ValueError for a mode the model cannot have.
     """
     proto = get_protocol(protocol)
     info = describe_checkpoint(checkpoint, expected_tasks if task is None else (task,))
     check_task(info["path"], info["task"], expected_tasks)
-    env, policy, env_cfg, config = build(info["path"], proto, rd_mode, rs, num_envs, seed, device, quiet)
+    env, policy, env_cfg, config = build(info["path"], proto, rd_mode, rs, num_envs, seed, device, quiet, tiles)
     steps = proto.steps if steps is None else steps
     start = time.perf_counter()
     episodes = rollout(env, policy, steps, label or config["task"], progress)

@@ -1,4 +1,5 @@
-"""Result tables: the paper's "Comparison of vision configurations" and the R_s cross-evaluation grid.
+"""Result tables: the paper's "Comparison of vision configurations", the R_s cross-evaluation grid,
+and the teacher check (the reproduction issue's teacher target).
 
 Inputs are `metrics.summarize(...)` dicts; the "overall" block is what the tables show (the JSON
 keeps the whole summary, per terrain included). Every file carries a header dict with at least
@@ -249,3 +250,46 @@ def write_rs_grid(results: dict, out_dir: str, header: dict, stem: str = "rs_gri
     _write_csv(paths["csv"], header, columns, rows)
     _write_json(paths["json"], {"header": header, "rs_train": R_S_VALUES, "rs_eval": R_S_VALUES, **grid})
     return paths
+
+
+# ---- teacher check -------------------------------------------------------------------------------
+# The teacher is ready to distil when, on gap and on step tiles at difficulty 0.5, MXD ≥ 0.8 and
+# TSR ≥ 70% (the reproduction issue's target).
+TEACHER_CHECK_TILES = (("gap", 0.5), ("step", 0.5))
+TEACHER_TARGETS = {"MXD": 0.8, "TSR": 70.0}
+
+
+def teacher_check_rows(results: dict) -> list[dict]:
+    """results: terrain type → summarize() of the teacher on those tiles. One row per terrain with
+    each target metric's mean and whether it meets its target (NaN, no finished episode, fails)."""
+    rows = []
+    for terrain, difficulty in TEACHER_CHECK_TILES:
+        overall = results[terrain]["overall"]
+        row = {"terrain": terrain, "difficulty": difficulty, "episodes": overall["num_episodes"]}
+        for metric, target in TEACHER_TARGETS.items():
+            mean = overall[metric]["mean"]
+            row[metric] = mean
+            row[f"{metric}_met"] = _finite(mean) and mean >= target
+        rows.append(row)
+    return rows
+
+
+def write_teacher_check(results: dict, out_dir: str, header: dict, stem: str = "teacher_check") -> dict:
+    """`<stem>.md` and `.json` in out_dir; returns {"md", "json"} → path and "passed"."""
+    _check_header(header)
+    os.makedirs(out_dir, exist_ok=True)
+    rows = teacher_check_rows(results)
+    passed = all(row[f"{m}_met"] for row in rows for m in TEACHER_TARGETS)
+    targets = ", ".join(f"{m} ≥ {t:g}" for m, t in TEACHER_TARGETS.items())
+    lines = _md_header("Teacher check", header)
+    lines += ["| terrain | difficulty | episodes | MXD | TSR |", "|---|---|---|---|---|"]
+    for row in rows:
+        cells = [f"{_cell(m, row[m], None)}{'' if row[f'{m}_met'] else ' ✗'}" for m in TEACHER_TARGETS]
+        lines.append(f"| {row['terrain']} | {row['difficulty']} | {row['episodes']} | " + " | ".join(cells) + " |")
+    lines += ["", f"Targets: {targets} on each terrain: {'met' if passed else 'not met'} (✗ marks a miss)."]
+    paths = {ext: os.path.join(out_dir, f"{stem}.{ext}") for ext in ("md", "json")}
+    with open(paths["md"], "w") as f:
+        f.write("\n".join(lines) + "\n")
+    _write_json(paths["json"], {"header": header, "targets": TEACHER_TARGETS, "rows": rows, "passed": passed,
+                                "summaries": results})
+    return {**paths, "passed": passed}

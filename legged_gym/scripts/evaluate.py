@@ -8,6 +8,8 @@
     # the training-reward figure (moving average over 100 iterations), and per run the curves of
     # reward, terrain level, goals reached and adaptation loss (curves/<label>/<tag>.csv and .png)
     python legged_gym/scripts/evaluate.py --curves RUN [RUN ...]   (or LABEL=RUN)
+    # is the teacher ready to distil? gap and step tiles at difficulty 0.5: MXD >= 0.8, TSR >= 70%
+    python legged_gym/scripts/evaluate.py --teacher_check TEACHER_RUN
 
 Each evaluation builds the checkpoint's own task (read from the run's config.json) under the protocol
 (`--protocol paper`: 256 envs, 1500 steps, training randomisation; `reference`: the released code's
@@ -31,7 +33,8 @@ from legged_gym.eval.plots import export_scalars, plot_rs, plot_training_curves
 from legged_gym.eval.protocols import QUICK, get_protocol
 from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, one_line, resume_chain,
                                    run_config)
-from legged_gym.eval.tables import COMPARISON_ROWS, R_S_VALUES, write_comparison, write_rs_grid
+from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, write_comparison,
+                                   write_rs_grid, write_teacher_check)
 from legged_gym.utils import checkpoints, cli
 
 SCRIPT = "legged_gym/scripts/evaluate.py"
@@ -45,6 +48,7 @@ ROW_MODELS = {
     "combined_rd": ("combined vision trained with RD", ("go2_multiview",)),
 }
 RS_TASKS = ("go2_multiview", "go2_multiview_nord")  # the R_s models are combined-vision policies
+TEACHER_TASKS = ("go2_parkour_teacher",)
 ROW_RD = {"off": "off", "random": "rd", "full": "full"}  # tables.ComparisonRow.dropout → RD mode
 
 
@@ -65,6 +69,8 @@ def evaluate_parser() -> argparse.ArgumentParser:
     p.add_argument("--rs_grid", action="store_true", help="the R_s^t × R_s^e cross-evaluation")
     p.add_argument("--rs_models", nargs="+", metavar="RS=RUN_OR_PT", help="R_s^t (m) = its checkpoint")
     p.add_argument("--curves", nargs="+", metavar="[LABEL=]RUN", help="training-reward curves of these runs")
+    p.add_argument("--teacher_check", metavar="RUN_OR_PT",
+                   help="the teacher on gap and on step tiles at difficulty 0.5 against MXD >= 0.8, TSR >= 70%%")
     return p
 
 
@@ -91,8 +97,8 @@ def _validate(args):
     models = {f: getattr(args, f) for f in ROW_MODELS if getattr(args, f) is not None}
     if models and not args.table:
         raise ValueError(f"--{', --'.join(models)} belong to --table")
-    if not (args.table or args.rs_grid or args.curves):
-        raise ValueError("nothing to do: pass --table, --rs_grid and/or --curves")
+    if not (args.table or args.rs_grid or args.curves or args.teacher_check):
+        raise ValueError("nothing to do: pass --table, --rs_grid, --curves and/or --teacher_check")
     if args.table and not models:
         raise ValueError(f"--table needs at least one of --{', --'.join(ROW_MODELS)}")
     if args.rs_grid != bool(args.rs_models):
@@ -117,10 +123,10 @@ class Evaluation:
                        "protocol": args.protocol, "num_envs": self.num_envs, "steps": self.steps,
                        "seed": self.seed, "device": args.device, "quick": args.quick}
 
-    def run(self, spec: str, tasks, label: str, rd_mode: str = "off", rs=None) -> dict:
+    def run(self, spec: str, tasks, label: str, rd_mode: str = "off", rs=None, tiles=None) -> dict:
         summary = evaluate_checkpoint(None, spec, self.protocol, rd_mode, rs, self.num_envs, self.steps,
                                       self.device, self.seed, expected_tasks=tasks, label=label,
-                                      progress=self.progress)
+                                      progress=self.progress, tiles=tiles)
         print(one_line(summary, label), flush=True)
         return summary
 
@@ -193,6 +199,17 @@ def run_curves(ev: Evaluation, items) -> dict:
     return {"png": png, "csv": csv, "per_run": per_run}
 
 
+def run_teacher_check(ev: Evaluation, spec: str) -> dict:
+    """The teacher on every tile type of TEACHER_CHECK_TILES at its difficulty, under the protocol's
+    randomisation, horizon and env count; the check's files and whether it passed."""
+    info = ev.check("--teacher_check", spec, TEACHER_TASKS)
+    results = {terrain: ev.run(info["path"], TEACHER_TASKS, f"teacher {terrain} {difficulty}",
+                               tiles=(terrain, difficulty)) for terrain, difficulty in TEACHER_CHECK_TILES}
+    written = write_teacher_check(results, ev.out, {**ev.header, "checkpoints": {"teacher": info}})
+    print(f"[evaluate] teacher check {'passed' if written['passed'] else 'failed'}: {written['md']}, {written['json']}")
+    return written
+
+
 def main(argv=None) -> dict:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = evaluate_parser().parse_args(argv)
@@ -207,6 +224,8 @@ def main(argv=None) -> dict:
             written["rs_grid"] = run_rs_grid(ev, args.rs_models)
         if args.curves:
             written["curves"] = run_curves(ev, args.curves)
+        if args.teacher_check:
+            written["teacher_check"] = run_teacher_check(ev, args.teacher_check)
         return written
     except (checkpoints.CheckpointError, KeyError, ValueError) as err:
         sys.exit(f"error: {err}")
