@@ -280,7 +280,7 @@ def write_teacher_check(results: dict, out_dir: str, header: dict, stem: str = "
     os.makedirs(out_dir, exist_ok=True)
     rows = teacher_check_rows(results)
     passed = all(row[f"{m}_met"] for row in rows for m in TEACHER_TARGETS)
-    targets = ", ".join(f"{m} ≥ {t:g}" for m, t in TEACHER_TARGETS.items())
+    targets = ", ".join(f"{m} ≥ {t:g}{' %' if m == 'TSR' else ''}" for m, t in TEACHER_TARGETS.items())
     lines = _md_header("Teacher check", header)
     lines += ["| terrain | difficulty | episodes | MXD | TSR |", "|---|---|---|---|---|"]
     for row in rows:
