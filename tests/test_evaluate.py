@@ -304,3 +304,23 @@ def test_bad_flags_are_clear_errors(runs):
         evaluate.main(["--rs_grid", "--rs_models", f"0.25={runs['go2_multiview']}"])
     with pytest.raises(SystemExit, match="RS=RUN_OR_PT"):
         evaluate.main(["--rs_grid", "--rs_models", runs["go2_multiview"]])
+
+
+@pytest.mark.parametrize("task", ["go2_parkour_teacher", "go2_multiview"])
+def test_slim_checkpoint_keeps_the_deployable_weights_in_float16(runs, tmp_path, task):
+    """The finished model holds only the played network (float16: its actions match float32 within
+    --atol on a short rollout); it loads for play and evaluation; train.py refuses to resume it."""
+    from legged_gym.scripts import slim_checkpoint
+    from legged_gym.utils.policy_io import KINDS
+
+    out = slim_checkpoint.main([runs[task], str(tmp_path / "slim"), "--steps", "10"])
+    saved = torch.load(out, weights_only=False)
+    key = KINDS["teacher" if task == "go2_parkour_teacher" else "student"][1]
+    assert set(saved) == {key, "iter", "infos", "weights_only"} and saved["weights_only"]
+    assert all(v.dtype == torch.float16 for v in saved[key].values() if v.is_floating_point())
+    source = checkpoints.resolve_checkpoint("", runs[task])
+    assert os.path.getsize(out) < os.path.getsize(source) / 2
+    assert slim_checkpoint.action_gap(source, out, steps=3) <= 0.01  # what play and evaluate load
+    with pytest.raises(checkpoints.CheckpointError, match="weights only"):
+        train.setup(cli.train_parser().parse_args(
+            ["--task", task, "--num_envs", "2", "--device", "cpu", "--resume", "--load_run", str(tmp_path / "slim")]))

@@ -34,6 +34,11 @@ def setup(args):
         wp.set_device("cpu")
     r = train_cfg.runner
     resume_path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint) if r.resume else None
+    resumed = torch.load(resume_path, map_location="cpu", weights_only=False) if resume_path else None
+    if resumed is not None and resumed.get("weights_only"):
+        raise checkpoints.CheckpointError(
+            f"{resume_path} is a finished model (weights only, from slim_checkpoint.py): it plays, evaluates and "
+            "can be distilled from, but holds no optimiser state to resume; resume from its run's model_N.pt")
     teacher_path = _teacher_checkpoint(args, r) if resume_path is None else None
     env, _ = task_registry.make_env(args.task, env_cfg, device=device)
     log_dir = checkpoints.new_run_dir(r.experiment_name, r.run_name) if rank == 0 else None
@@ -45,7 +50,7 @@ def setup(args):
         print(f"[train] resuming from {resume_path}")
         runner.load(resume_path)
         runner.current_learning_iteration += 1  # the loaded iteration is done; continue after it
-        env_state = torch.load(resume_path, map_location="cpu", weights_only=False).get("env_state")
+        env_state = resumed.get("env_state")
         if env_state is not None:  # the curriculum continues at the saved terrain levels
             env.restore_curriculum(env_state)
         # Step-count schedules (the action-delay switch) continue where the run stopped.

@@ -1,0 +1,97 @@
+"""Keep a finished model small for pretrained/: `python legged_gym/scripts/slim_checkpoint.py RUN_OR_PT OUT_DIR`.
+
+A training checkpoint carries optimiser states (the teacher's three Adams; the student's Adam and a
+copy of its teacher) beside float32 weights. A finished model needs only what play, evaluation and
+distillation load: the teacher's actor or the student's network. These are stored in float16 when
+the float16 policy's actions stay within --atol of the float32 policy's on a short rollout of the
+model's own task (driven by the float32 policy, 4 envs on the CPU); otherwise in float32.
+OUT_DIR receives model_N.pt, marked `weights_only` (train.py refuses to resume from it), and the
+run's config.json.
+"""
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+
+import torch
+import warp as wp
+
+import legged_gym.envs  # noqa: F401  (registers the tasks)
+from legged_gym.eval.protocols import get_protocol
+from legged_gym.eval.runner import eval_cfgs, resolve_model, run_config
+from legged_gym.utils.checkpoints import CheckpointError
+from legged_gym.utils.policy_io import KINDS, load_policy, policy_kind
+from legged_gym.utils.task_registry import task_registry
+
+
+def slim(saved: dict, key: str, half: bool) -> dict:
+    """The weights-only checkpoint of `saved`'s model under `key`, floats in float16 if `half`."""
+    weights = {k: v.half() if half and v.is_floating_point() else v for k, v in saved[key].items()}
+    return {key: weights, "iter": saved.get("iter", 0), "infos": None, "weights_only": True}
+
+
+def action_gap(checkpoint: str, candidate: str, steps: int) -> float:
+    """max |a(candidate) − a(checkpoint)| over `steps` control steps of the checkpoint's task, the env
+    driven by the checkpoint's policy (4 envs, CPU, the paper protocol's terrain and randomisation)."""
+    config = run_config(checkpoint)
+    env_cfg, train_cfg = eval_cfgs(config, get_protocol("paper"), "off", None, 4, None)
+    env, _ = task_registry.make_env(config["task"], env_cfg, device="cpu")
+    reference, other = load_policy(checkpoint, env, train_cfg), load_policy(candidate, env, train_cfg)
+    gap, obs = 0.0, env.get_observations()
+    for _ in range(steps):
+        actions = reference.act(obs)
+        gap = max(gap, float((other.act(obs) - actions).abs().max()))
+        obs, _, dones, _ = env.step(actions)
+        reference.reset(dones)
+        other.reset(dones)
+    return gap
+
+
+def write(checkpoint: dict, path: str) -> None:
+    tmp = path + ".tmp"
+    torch.save(checkpoint, tmp)
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> str:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("checkpoint", help="run folder (its last model_N.pt) or a model_N.pt")
+    p.add_argument("out_dir", help="folder for model_N.pt and config.json, e.g. pretrained/go2_multiview")
+    p.add_argument("--atol", type=float, default=0.01, help="largest float16 action error accepted (action units)")
+    p.add_argument("--steps", type=int, default=100, help="control steps of the float16 check")
+    p.add_argument("--fp32", action="store_true", help="keep float32 without checking float16")
+    args = p.parse_args(argv)
+    wp.set_device("cpu")
+    try:
+        source = resolve_model(args.checkpoint)
+        config = run_config(source)
+        _, train_cfg = task_registry.get_cfgs(config["task"])
+        key = KINDS[policy_kind(train_cfg)][1]
+        saved = torch.load(source, map_location="cpu", weights_only=False)
+        if key not in saved:
+            raise CheckpointError(f"{source} holds no {key} (task {config['task']})")
+    except (CheckpointError, KeyError, ValueError) as err:
+        sys.exit(f"error: {err}")
+    half = not args.fp32
+    if half:
+        with tempfile.TemporaryDirectory() as tmp:
+            candidate = os.path.join(tmp, os.path.basename(source))
+            write(slim(saved, key, True), candidate)
+            shutil.copy(os.path.join(os.path.dirname(source), "config.json"), tmp)
+            gap = action_gap(source, candidate, args.steps)
+        half = gap <= args.atol
+        print(f"[slim] float16 actions within {gap:.2e} of float32 over {args.steps} steps: "
+              f"{'float16' if half else f'float32 (above --atol {args.atol})'}")
+    os.makedirs(args.out_dir, exist_ok=True)
+    out = os.path.join(args.out_dir, os.path.basename(source))
+    write(slim(saved, key, half), out)
+    shutil.copy(os.path.join(os.path.dirname(source), "config.json"), args.out_dir)
+    print(f"[slim] {source} ({os.path.getsize(source) / 2**20:.1f} MiB) → {out} "
+          f"({os.path.getsize(out) / 2**20:.1f} MiB, weights only)")
+    return out
+
+
+if __name__ == "__main__":
+    main()
