@@ -3,12 +3,14 @@
     python benchmarks/check_cuda_graph.py --device cuda:0 --num_envs 4096
 
 Builds the teacher task and runner as train.py does and trains two iterations (a history-latent
-iteration and a privileged-latent one, so both graphs are captured). It then learns iteration 2's
-rollout twice from one saved state: replaying the graphs, and eagerly. The parameters must agree:
-the largest difference between the two results, over the largest change the update made, must
-stay within --rtol (exit 1 otherwise; 0 when both paths run the same kernels bit for bit). Each
-path is then timed on that rollout --repeats times. JSON: benchmarks/results/check_cuda_graph_<card>_<envs>.json, where
-env_steps_per_s is the learning phase's (rollout env-steps / graphed update seconds).
+iteration and a privileged-latent one, so both graphs are captured). It then learns the next
+rollout twice from one saved state, replaying the graphs and eagerly, once as a privileged-latent
+iteration and once as a history-latent one (whose eager adaptation update follows). For every
+parameter, buffer, optimiser state and the learning rate, the gap between the two results must
+stay within --rtol of the change the update made to that tensor (exit 1 otherwise; 0 when both
+paths run the same kernels bit for bit). Each path is then timed on that rollout --repeats times.
+JSON: benchmarks/results/check_cuda_graph_<card>_<envs>.json, where env_steps_per_s is the
+learning phase's (rollout env-steps / graphed update seconds).
 """
 
 import argparse
@@ -48,6 +50,33 @@ def timed(fn) -> tuple:
     return out, time.time() - t0
 
 
+def compare(alg, update, iteration: int) -> dict:
+    """Learn the stored rollout as `iteration` by graph replay and, from the same state (tensors
+    restored in place, the RNG rewound), eagerly. Returns the largest gap/change ratio over the
+    state tensors (a tensor the update left unchanged must come out identical) and both loss dicts."""
+    saved = [t.detach().clone() for t in state_tensors(alg)]
+    rng = torch.cuda.get_rng_state(alg.device)
+    alg.set_iteration(iteration)
+    graphed = update()
+    after_graph = [t.detach().clone() for t in state_tensors(alg)]
+    with torch.no_grad():
+        for t, s in zip(state_tensors(alg), saved):
+            t.copy_(s)
+    torch.cuda.set_rng_state(rng, alg.device)
+    alg.set_iteration(iteration)
+    graphs, alg._graphed = alg._graphed, None
+    try:
+        eager = update()
+    finally:
+        alg._graphed = graphs
+    worst = 0.0
+    for g, e, before in zip(after_graph, state_tensors(alg), saved):
+        gap, change = float((g - e).abs().max()), float((g - before).abs().max())
+        if gap > 0.0:
+            worst = max(worst, gap / change if change > 0.0 else float("inf"))
+    return {"worst_gap_over_change": worst, "losses": {"graphed": graphed, "eager": eager}}
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--device", default="cuda:0")
@@ -68,41 +97,23 @@ def main():
         runner.learn(2, init_at_random_ep_len=True)
         update, report = alg.update, {}
 
-        def compare_then_update():
-            saved = [t.detach().clone() for t in state_tensors(alg)]
-            before = [t.detach().clone() for t in parameters(alg)]
-            rng, iteration = torch.cuda.get_rng_state(), alg.iteration
-            graphed, report["graphed_s"] = timed(update)
-            after_graph = [t.detach().clone() for t in parameters(alg)]
-            graphs = alg._graphed
-
-            def eager():
-                with torch.no_grad():
-                    for t, s in zip(state_tensors(alg), saved):
-                        t.copy_(s)
-                torch.cuda.set_rng_state(rng)
-                alg.set_iteration(iteration)
-                alg._graphed = None
-                try:
-                    return update()
-                finally:
-                    alg._graphed = graphs
-
-            eager_losses, report["eager_s"] = timed(eager)
-            report["max_abs_diff"] = max(float((g - e).abs().max()) for g, e in zip(after_graph, parameters(alg)))
-            report["max_update"] = max(float((g - b).abs().max()) for g, b in zip(after_graph, before))
-            report["losses"] = {"graphed": graphed, "eager": eager_losses}
-            for path, graph in (("graphed", graphs), ("eager", None)):  # same rollout, state drifts: timing only
-                alg._graphed = graph
-                spent = [timed(lambda: (alg.set_iteration(iteration), update()))[1] for _ in range(args.repeats)]
-                report[f"{path}_repeats_s"] = spent
+        def compare_then_time():
+            iteration, graphs = alg.iteration, alg._graphed
+            history = iteration + alg.dagger_update_freq - iteration % alg.dagger_update_freq
+            report["privileged"] = compare(alg, update, iteration)
+            report["history"] = compare(alg, update, history)
+            for path, path_graphs in (("graphed", graphs), ("eager", None)):  # timing only: the state drifts
+                alg._graphed = path_graphs
+                report[path] = [timed(lambda: (alg.set_iteration(iteration), update()))[1]
+                                for _ in range(args.repeats)]
             alg._graphed = graphs
-            return eager_losses
+            return report["privileged"]["losses"]["eager"]
 
-        alg.update = compare_then_update
+        alg.update = compare_then_time
         runner.learn(1)
     steps = train_cfg.runner.num_steps_per_env * args.num_envs
-    graphed_s, eager_s = min(report["graphed_repeats_s"]), min(report["eager_repeats_s"])
+    graphed_s, eager_s = min(report["graphed"]), min(report["eager"])
+    worst = max(report[k]["worst_gap_over_change"] for k in ("privileged", "history"))
     result = {
         "benchmark": "check_cuda_graph",
         "task": "go2_parkour_teacher",
@@ -112,10 +123,9 @@ def main():
         "update_seconds_graphed": graphed_s,
         "update_seconds_eager": eager_s,
         "speedup": eager_s / graphed_s,
-        "max_abs_diff": report["max_abs_diff"],
-        "max_update": report["max_update"],
-        "agree": report["max_abs_diff"] <= args.rtol * report["max_update"],
-        "losses": report["losses"],
+        "worst_gap_over_change": worst,
+        "agree": worst <= args.rtol,
+        "paths": {k: report[k] for k in ("privileged", "history")},
         "commit": commit(),
         "command": command_line("check_cuda_graph.py", args),
     }

@@ -47,18 +47,25 @@ class GraphedStep:
     read or accumulate it before the next call.
 
     Captured graphs hold the addresses of the parameters and optimiser states: after a checkpoint
-    load (which replaces optimiser states), build a new ``GraphedStep``.
+    load (which replaces optimiser states), build a new ``GraphedStep``. Python objects the step
+    creates are those of the capture: e.g. the policy's last distribution stays the rollout's, so
+    the action std the runner logs after a replayed update is the one the rollout acted with.
     """
 
     def __init__(self, step: Callable[[RolloutStorage.Batch], torch.Tensor], clear_grads: Callable[[], None],
-                 warmup: int = 3) -> None:
+                 device: torch.device | str, warmup: int = 3) -> None:
         self.step = step
+        self.device = torch.device(device)  # streams and captures belong to it, whatever the current device
         self.clear_grads = clear_grads
         self.warmup = warmup
         self.eager_calls: dict[Hashable, int] = {}
         self.graphs: dict[Hashable, tuple[torch.cuda.CUDAGraph, tuple, torch.Tensor]] = {}
 
     def __call__(self, key: Hashable, batch: RolloutStorage.Batch) -> torch.Tensor:
+        with torch.cuda.device(self.device):
+            return self._call(key, batch)
+
+    def _call(self, key: Hashable, batch: RolloutStorage.Batch) -> torch.Tensor:
         if key in self.graphs:
             graph, inputs, output = self.graphs[key]
             for static, new in zip(inputs, batch_tensors(batch)):

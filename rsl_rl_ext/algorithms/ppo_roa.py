@@ -126,7 +126,7 @@ class PPOROA(PPO):
     # --- CUDA graph -------------------------------------------------------------------------------
     def _new_graphed_step(self) -> GraphedStep | None:
         """The minibatch update as a CUDA graph, keyed by the latent source (two code paths)."""
-        return GraphedStep(self._update_minibatch, self._clear_grads) if self.cuda_graph else None
+        return GraphedStep(self._update_minibatch, self._clear_grads, self.device) if self.cuda_graph else None
 
     def _clear_grads(self) -> None:
         for optimizer in (self.optimizer, self.estimator_optimizer):
