@@ -31,7 +31,7 @@ def test_configs_are_fresh_copies():
     a, _ = task_registry.get_cfgs("go2_parkour_teacher")
     a.env.num_envs = 1
     b, _ = task_registry.get_cfgs("go2_parkour_teacher")
-    assert b.env.num_envs == 4096
+    assert b.env.num_envs == 6144  # the baseline teacher's env count, untouched by a's edit
 
 
 def test_step_contract_and_observation_layout():

@@ -10,7 +10,7 @@ class LeggedRobotCfg(BaseConfig):
     seed = 1
 
     class env:
-        num_envs = 4096
+        num_envs = 6144  # the baseline teacher's (24 steps → 147,456 samples per PPO iteration)
         episode_length_s = 20.0
         num_actions = 12
         history_len = 10
