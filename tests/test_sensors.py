@@ -183,7 +183,9 @@ def test_exo_pose_perturbation_reaches_the_camera(scene):
     cfg = ExoCameraCfg(sphere_radius=0.3, resample="frame")
     pose = ExoCameraPose(scene.sim, scene.exo_camera, cfg, torch.Generator().manual_seed(1))
     everyone = torch.ones(NUM_WORLDS, dtype=torch.bool)
-    pose.reset(everyone)
+    pose.reset(everyone)  # "frame" mode: the episode start draws nothing (the next frame draws for all)
+    assert torch.equal(pose.offset, torch.tensor(EXO_OFFSET).expand(NUM_WORLDS, 3))
+    pose.on_frame()
     place(scene)
     scene.sim.forward()
     cam_pos, cam_mat = cam_pose(scene, scene.exo_camera)
@@ -206,6 +208,7 @@ def test_exo_pose_perturbation_reaches_the_camera(scene):
     fixed = ExoCameraPose(scene.sim, scene.exo_camera, dataclasses.replace(cfg, resample="episode"),
                           torch.Generator().manual_seed(2))
     fixed.reset(everyone)
+    assert not torch.equal(fixed.offset, torch.tensor(EXO_OFFSET).expand(NUM_WORLDS, 3))
     before = fixed.offset.clone()
     fixed.on_frame()
     assert torch.equal(fixed.offset, before)

@@ -52,21 +52,6 @@ def _rot_z(a):
     return torch.stack([c, -s, z, s, c, z, z, z, o], dim=-1).reshape(*a.shape, 3, 3)
 
 
-def _quat_mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """Hamilton product a⊗b, (w, x, y, z)."""
-    aw, ax, ay, az = a.unbind(-1)
-    bw, bx, by, bz = b.unbind(-1)
-    return torch.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        dim=-1,
-    )
-
-
 def exo_rotation(nominal: torch.Tensor, rpy: torch.Tensor, law: str = "paper") -> torch.Tensor:
     """World orientation (N, 3, 3) of the exo camera (MuJoCo camera frame: x right, y up, −z view).
 
@@ -141,8 +126,10 @@ class ExoCameraPose:
         self.sim.cam_mat0[:, self.cam] = self.rotation
 
     def reset(self, mask: torch.Tensor):
-        """Episode start of the masked worlds (both resample modes draw a new pose here)."""
-        self.resample(mask)
+        """Episode start of the masked worlds: a new pose in "episode" mode. In "frame" mode every
+        world draws one before each rendered frame anyway, so a draw here would never be seen."""
+        if self.cfg.resample == "episode":
+            self.resample(mask)
 
     def on_frame(self):
         """Before rendering a depth frame: every world draws a new pose in "frame" mode."""
@@ -165,7 +152,10 @@ class EgoCameraPitch:
     def __init__(self, sim, camera_id: int, cfg: EgoCameraCfg, generator: torch.Generator):
         self.sim, self.cam, self.cfg, self.gen = sim, camera_id, cfg, generator
         n, dev = sim.num_worlds, sim.device
-        self.nominal_quat = torch.as_tensor(sim.mjm.cam_quat[camera_id], dtype=torch.float32, device=dev)
+        w, x, y, z = torch.as_tensor(sim.mjm.cam_quat[camera_id], dtype=torch.float32, device=dev)
+        # (cos θ/2, 0, sin θ/2, 0) ⊗ q_nom = cos θ/2 · q_nom + sin θ/2 · (−y, z, w, −x)
+        self.nominal_quat = torch.stack([w, x, y, z])
+        self._turned_quat = torch.stack([-y, z, w, -x])
         self.pitch = torch.zeros(n, device=dev)
         self.write()
 
@@ -176,10 +166,8 @@ class EgoCameraPitch:
         self.write()
 
     def write(self):
-        half = 0.5 * self.pitch
-        z = torch.zeros_like(half)
-        q_pitch = torch.stack([torch.cos(half), z, torch.sin(half), z], dim=1)
-        self.sim.cam_quat[:, self.cam] = _quat_mul(q_pitch, self.nominal_quat.expand_as(q_pitch))
+        half = (0.5 * self.pitch).unsqueeze(1)
+        self.sim.cam_quat[:, self.cam] = torch.cos(half) * self.nominal_quat + torch.sin(half) * self._turned_quat
 
     def reset(self, mask: torch.Tensor):
         self.resample(mask)
