@@ -4,7 +4,7 @@ The ceiling is the fastest physics-only run (per-world terrain, actuator control
 card and env count; figures with no such run are shared against the card's fastest physics run.
 Below the table, each throughput target of the performance issue is marked met or missed, and
 every training run is broken into physics, the rest of the env step and learning (what bounds it),
-with the env step's torch ops by phase from the newest `profile_step` run (this card's, else the
+with the env step's torch ops by phase from each task's `profile_step` run (this card's, else the
 CPU's: the count does not depend on the device).
 
     python benchmarks/summarize.py --device "NVIDIA H200"      # writes results/summary_NVIDIA_H200.md
@@ -111,14 +111,15 @@ def bounds(runs: list[dict], ceilings: dict) -> str:
 
 
 def op_profile(device: str) -> str:
-    """The env step's torch ops by phase, from this card's newest profile_step run, else the CPU's."""
+    """The env step's torch ops by phase, per task: this card's profile_step runs, else the CPU's."""
     for card in (device, "cpu"):
-        profiles = [r for r in load(card) if r["benchmark"] == "profile_step"]
-        if profiles:
-            p = profiles[-1]
-            phases = ", ".join(f"{k} {v:.0f}" for k, v in p["torch_ops_per_step_by_phase"].items())
-            return (f"Env step of {p['task']}: {p['torch_ops_per_step']:.0f} torch ops ({phases}), each a kernel "
-                    f"launch on a GPU (`{p['file']}`, commit {p.get('commit', '?')}).")
+        latest = {r["task"]: r for r in load(card) if r["benchmark"] == "profile_step"}
+        if latest:
+            return "\n".join(
+                f"- {task}: {p['torch_ops_per_step']:.0f} torch ops per env step ("
+                + ", ".join(f"{k} {v:.0f}" for k, v in p["torch_ops_per_step_by_phase"].items())
+                + f"), each a kernel launch on a GPU (`{p['file']}`, commit {p.get('commit', '?')})"
+                for task, p in sorted(latest.items()))
     return ""
 
 
