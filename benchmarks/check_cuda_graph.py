@@ -29,10 +29,6 @@ sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from common import command_line, commit, device_name, write_result  # noqa: E402
 
 
-def parameters(alg) -> list:
-    return [*alg.actor.parameters(), *alg.critic.parameters()]
-
-
 def state_tensors(alg) -> list:
     """Every tensor an update changes, in a fixed order: parameters and buffers, optimiser states, lr."""
     tensors = [*alg.actor.state_dict(keep_vars=True).values(), *alg.critic.state_dict(keep_vars=True).values()]

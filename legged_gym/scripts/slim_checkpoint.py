@@ -21,7 +21,7 @@ import warp as wp
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.eval.protocols import get_protocol
 from legged_gym.eval.runner import eval_cfgs, resolve_model, run_config
-from legged_gym.utils.checkpoints import CheckpointError
+from legged_gym.utils.checkpoints import CheckpointError, save_atomically
 from legged_gym.utils.policy_io import KINDS, load_policy, policy_kind
 from legged_gym.utils.task_registry import task_registry
 
@@ -49,12 +49,6 @@ def action_gap(checkpoint: str, candidate: str, steps: int) -> float:
     return gap
 
 
-def write(checkpoint: dict, path: str) -> None:
-    tmp = path + ".tmp"
-    torch.save(checkpoint, tmp)
-    os.replace(tmp, path)
-
-
 def main(argv=None) -> str:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("checkpoint", help="run folder (its last model_N.pt) or a model_N.pt")
@@ -78,7 +72,7 @@ def main(argv=None) -> str:
     if half:
         with tempfile.TemporaryDirectory() as tmp:
             candidate = os.path.join(tmp, os.path.basename(source))
-            write(slim(saved, key, True), candidate)
+            save_atomically(slim(saved, key, True), candidate)
             shutil.copy(os.path.join(os.path.dirname(source), "config.json"), tmp)
             gap = action_gap(source, candidate, args.steps)
         half = gap <= args.atol
@@ -86,7 +80,7 @@ def main(argv=None) -> str:
               f"{'float16' if half else f'float32 (above --atol {args.atol})'}")
     os.makedirs(args.out_dir, exist_ok=True)
     out = os.path.join(args.out_dir, os.path.basename(source))
-    write(slim(saved, key, half), out)
+    save_atomically(slim(saved, key, half), out)
     shutil.copy(os.path.join(os.path.dirname(source), "config.json"), args.out_dir)
     print(f"[slim] {source} ({os.path.getsize(source) / 2**20:.1f} MiB) → {out} "
           f"({os.path.getsize(out) / 2**20:.1f} MiB, weights only)")

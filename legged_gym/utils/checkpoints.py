@@ -4,6 +4,8 @@ import os
 import re
 from datetime import datetime
 
+import torch
+
 from legged_gym import LEGGED_GYM_ROOT_DIR
 
 LOG_ROOT = os.environ.get("LEGGED_GYM_LOG_ROOT", os.path.join(LEGGED_GYM_ROOT_DIR, "logs"))
@@ -12,6 +14,13 @@ _MODEL_RE = re.compile(r"^model_(\d+)\.pt$")
 
 class CheckpointError(FileNotFoundError):
     pass
+
+
+def save_atomically(obj, path: str) -> None:
+    """torch.save to ``path + ".tmp"``, then rename: an interrupted save never leaves a torn file."""
+    tmp = path + ".tmp"
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
 
 
 def new_run_dir(experiment: str, run_name: str = "", root: str | None = None) -> str:

@@ -11,12 +11,9 @@ written atomically.
 
 from __future__ import annotations
 
-import os
-
-import torch
-
 from rsl_rl.runners import OnPolicyRunner
 
+from legged_gym.utils.checkpoints import save_atomically
 from rsl_rl_ext.algorithms.ppo_roa import PPOROA
 from rsl_rl_ext.runners.distributed import CpuCapableDistributed
 from rsl_rl_ext.runners.episode_logger import DeviceLogging
@@ -40,7 +37,5 @@ class TeacherRunner(DeviceLogging, CpuCapableDistributed, OnPolicyRunner):
         checkpoint["infos"] = infos
         if hasattr(self.env, "curriculum_state"):  # our envs: the terrain levels, for a resume
             checkpoint["env_state"] = self.env.curriculum_state()
-        tmp_path = path + ".tmp"
-        torch.save(checkpoint, tmp_path)
-        os.replace(tmp_path, path)
+        save_atomically(checkpoint, path)
         self.logger.save_model(path, self.current_learning_iteration)
