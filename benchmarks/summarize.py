@@ -46,8 +46,7 @@ def label(run: dict) -> str:
         run["benchmark"], run["benchmark"])
 
 
-def table(runs: list[dict]) -> str:
-    ceilings = {r["num_envs"]: r["env_steps_per_s"] for r in runs if is_ceiling(r)}
+def table(runs: list[dict], ceilings: dict) -> str:
     best = max(ceilings.values(), default=None)
     rows = ["| run | envs | env-steps/s | collection env-steps/s | share of physics ceiling | render ms/frame "
             "| GPU MB/env | file |", "|---|---|---|---|---|---|---|---|"]
@@ -135,9 +134,9 @@ def main():
     if not runs:
         raise SystemExit(f"no benchmark JSON for device {args.device!r} in {RESULTS}")
     commits = sorted({r.get("commit", "?") for r in runs})
-    ceilings = {r["num_envs"]: r["env_steps_per_s"] for r in runs if is_ceiling(r)}
+    ceilings = {r["num_envs"]: r["env_steps_per_s"] for r in runs if is_ceiling(r)}  # num_envs → ceiling
     text = (f"# Benchmarks on {args.device}\n\nCommits: {', '.join(commits)}. "
-            "Each JSON holds the command that produced it.\n\n" + table(runs) + "\n")
+            "Each JSON holds the command that produced it.\n\n" + table(runs, ceilings) + "\n")
     if args.device != "cpu":
         text += "\n## Targets\n\n" + targets(runs, ceilings) + "\n"
         breakdown = bounds(runs, ceilings)
