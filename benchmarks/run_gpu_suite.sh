@@ -12,7 +12,7 @@ dev=cuda:0
 keep() { [ -n "${OUT:-}" ] && tar cf "$OUT/bench_results.tar" benchmarks/results/*NVIDIA* 2>/dev/null; true; }
 run() {
   echo "+ $*"; timeout "$@" >/tmp/bench_step.log 2>&1; local rc=$?
-  grep -E '"(device|num_envs|env_steps_per_s|collection_env_steps_per_s|render_ms_per_frame|gpu_peak_memory_gb|layout|control|host_syncs_per_step|torch_ops_per_step|speedup|agree|max_abs_diff)"' /tmp/bench_step.log
+  grep -E '"(device|num_envs|env_steps_per_s|env_steps_per_s_eager|worst_slot|collection_env_steps_per_s|render_ms_per_frame|gpu_peak_memory_gb|layout|control|host_syncs_per_step|torch_ops_per_step|speedup|agree|max_abs_diff)"' /tmp/bench_step.log
   [ $rc -eq 0 ] || { echo "exit $rc:"; grep -v '^Module' /tmp/bench_step.log | tail -25; }
   keep
 }
@@ -20,6 +20,7 @@ run() {
 has() { [ "$part" = "$1" ] || [ "$part" = all ]; }
 has physics && run 300 python benchmarks/bench_sim.py --device $dev --num_envs 4096
 if has teacher; then
+  run 200 python benchmarks/check_env_graph.py --device $dev --num_envs 4096
   run 200 python benchmarks/check_cuda_graph.py --device $dev --num_envs 4096
   for n in 4096 6144 8192 1024; do run 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations 20 --warmup 3; done
   run 150 python benchmarks/profile_step.py --device $dev --num_envs 4096 --steps 20

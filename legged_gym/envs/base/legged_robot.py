@@ -20,6 +20,7 @@ from legged_gym.sim.randomization import DomainRandCfg
 from legged_gym.sim.scene import JOINTS, Go2Scene
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.math import euler_xyz_from_quat, quat_rotate_inverse
+from legged_gym.utils.step_graph import GraphedStep
 
 TERRAIN_PRESETS = {
     "teacher": terrain_pkg.teacher_terrain_cfg,
@@ -65,6 +66,9 @@ class LeggedRobot(VecEnv):
                                       self.scene.horizontal_scale)
         self._init_buffers()
         self._init_sensors()
+        self._post_physics = self._post_physics_step
+        if self.device.type == "cuda" and cfg.sim.graph_env_step:
+            self._post_physics = GraphedStep(self._post_physics_step, self, self.device, [self.gen])
         self.reset()
 
     # ---- setup -------------------------------------------------------------------------------
@@ -114,6 +118,7 @@ class LeggedRobot(VecEnv):
         self.last_episode_rewards = z(n, len(names))
         self.last_episode = {f"rew_{k}": self.last_episode_rewards[:, i] for i, k in enumerate(names)}
         self.last_episode.update(goals_reached=z(n), terrain_level=z(n))
+        self.last_episode["Sim/diverged_worlds_reset"] = self.bad_world_count  # read at the log interval only
         self.push_interval = int(math.ceil(self.cfg.domain_rand.push_interval_s / self.dt))
         self.command_interval = int(math.ceil(self.cfg.commands.resampling_time / self.dt))
         self.goal_delay_steps = int(round(self.cfg.env.reach_goal_delay / self.dt))
@@ -121,6 +126,10 @@ class LeggedRobot(VecEnv):
 
     def _init_sensors(self):
         """Hook for sensors beyond the scandots (the student's cameras), built before the first reset."""
+
+    def _update_sensors(self):
+        """Hook run after each step's observations, outside the graphed post-physics step: for
+        sensors with host-side schedules (the student's 10 Hz frames and their latency)."""
 
     # ---- VecEnv ------------------------------------------------------------------------------
     def get_observations(self) -> TensorDict:
@@ -132,18 +141,28 @@ class LeggedRobot(VecEnv):
         self._refresh_state()
         self._update_contacts()
         self._compute_observations()
+        self._update_sensors()
         return self.get_observations()
 
     def step(self, actions: torch.Tensor):
+        self._apply_actions(actions)
+        self.sim.step()
+        self.common_step_counter += 1
+        self._post_physics(self._push_due())
+        self._update_sensors()
+        extras = {"time_outs": self.time_out_buf, "episode": self.last_episode}
+        return self.get_observations(), self.rew_buf, self.reset_buf.long(), extras
+
+    def _apply_actions(self, actions: torch.Tensor):
+        """Clip, delay (the action history) and write the joint targets q0 + scale·a."""
         clip = self.cfg.control.clip_actions
         self.actions = torch.clamp(actions, -clip, clip)
         self.action_history = torch.cat([self.action_history[:, 1:], self.actions.unsqueeze(1)], dim=1)
         applied = self.action_history[:, -1 - self.action_delay()]
         self.sim.ctrl.copy_(self.default_dof_pos + self.cfg.control.action_scale * applied)
-        self.sim.step()
-        self._post_physics_step()
-        extras = {"time_outs": self.time_out_buf, "episode": self.last_episode}
-        return self.get_observations(), self.rew_buf, self.reset_buf.long(), extras
+
+    def _push_due(self) -> bool:
+        return self.cfg.domain_rand.push_robots and self.common_step_counter % self.push_interval == 0
 
     def action_delay(self) -> int:
         """Control steps between a policy action and its use: the configured delay, or 1 once the
@@ -153,9 +172,10 @@ class LeggedRobot(VecEnv):
         return 1 if switch is not None and self.common_step_counter >= switch else c.action_delay
 
     # ---- step internals ----------------------------------------------------------------------
-    def _post_physics_step(self):
+    def _post_physics_step(self, push: bool):
+        """Everything after the physics: pure tensor work whose Python branches depend on `push`
+        alone, so that on a GPU it can be replayed as a CUDA graph (legged_gym/utils/step_graph.py)."""
         self.episode_length_buf += 1
-        self.common_step_counter += 1
         self._refresh_state()
         self._update_contacts()
         self._update_goals()
@@ -169,7 +189,7 @@ class LeggedRobot(VecEnv):
         self._reset(self.reset_buf)
         # A reset world's contacts are those of its last step until the next physics step: drop them.
         self.contact_filt = self.contact_filt & ~self.reset_buf.unsqueeze(1)
-        if self.cfg.domain_rand.push_robots and self.common_step_counter % self.push_interval == 0:
+        if push:
             self.sim.qvel[:, 0:2] += self.scene.randomizer.push_velocity()
         resample = (self.episode_length_buf % self.command_interval) == 0  # also every env just reset
         self.commands = torch.where(resample, self._sample_commands(), self.commands)
@@ -227,7 +247,6 @@ class LeggedRobot(VecEnv):
         self.time_out_buf = timed_out | finished | bad
         self.reset_buf = self.fell_buf | self.time_out_buf
         self.bad_world_count += bad.sum()
-        self.last_episode["Sim/diverged_worlds_reset"] = self.bad_world_count  # read at the log interval only
 
     def _reward_state(self) -> RewardState:
         ix, iy = self.scene.cell_index(self.foot_pos[..., :2])

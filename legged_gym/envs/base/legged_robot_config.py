@@ -97,7 +97,10 @@ class LeggedRobotCfg(BaseConfig):
         dt = 0.005
         nconmax = 32
         njmax = 128
-        use_cuda_graph = True
+        use_cuda_graph = True  # the physics of a control step as one Warp graph
+        # On a GPU, replay the post-physics step (observations, rewards, resets) as one CUDA graph;
+        # benchmarks/check_env_graph.py compares it with the eager step.
+        graph_env_step = True
 
 
 class LeggedRobotCfgPPO(BaseConfig):

@@ -35,8 +35,7 @@ class MultiViewParkour(LeggedRobot):
         super()._reset(mask, initial)
         self.depth.reset(mask)
 
-    def _compute_observations(self):
-        super()._compute_observations()
+    def _update_sensors(self):
         self.images, self.remote_flag = self.depth.step(self.common_step_counter)
 
     def get_observations(self) -> TensorDict:

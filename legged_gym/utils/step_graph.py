@@ -1,0 +1,160 @@
+"""Replay the env's post-physics step as one CUDA graph.
+
+At 4,096 envs the teacher's post-physics step (observations, rewards, terminations, resets: about
+560 small kernels) costs more in kernel launches than the physics does. Captured once, it replays
+in a single launch.
+
+The step is plain torch code: it reads tensor attributes and rebinds them to new tensors
+(``self.x = torch.where(...)``). A graph always reads and writes the addresses of its capture, so
+every attribute the step rebinds gets a fixed *home* tensor: before the capture the attribute is
+bound to its home, and at the end of the captured step (still inside the capture) the step's new
+value is copied into it. State therefore stays at fixed addresses from one replay to the next and
+the env code needs no special form. Two things a replay cannot repeat are refused at capture:
+a change of a plain Python attribute (a counter, a flag), and a rebinding that the eager run of
+the same key did not make.
+
+``StateSlots`` (the bookkeeping, device-free) is separate from ``GraphedStep`` so the CPU tests can
+check that the env's step is graph-safe.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Hashable
+
+import torch
+
+PACKAGES = ("legged_gym", "terrain", "rsl_rl_ext")  # objects of these packages hold env state
+PLAIN = (int, float, bool, str, type(None))
+
+
+def _is_state_holder(obj) -> bool:
+    if isinstance(obj, GraphedStep):  # the graph's own bookkeeping is not env state
+        return False
+    return isinstance(obj, dict) or type(obj).__module__.split(".")[0] in PACKAGES
+
+
+def _entries(holder) -> dict:
+    return holder if isinstance(holder, dict) else vars(holder)
+
+
+class StateSlots:
+    """Every (holder, name) of the objects reachable from ``root`` through our packages' objects and dicts."""
+
+    def __init__(self, root):
+        self.holders = []
+        seen, todo = set(), [root]
+        while todo:
+            obj = todo.pop()
+            if id(obj) in seen:
+                continue
+            seen.add(id(obj))
+            self.holders.append(obj)
+            todo += [v for v in _entries(obj).values() if _is_state_holder(v)]
+
+    def tensors(self) -> dict:
+        """{(holder id, name): tensor} of every tensor slot."""
+        return {(id(h), k): v for h in self.holders for k, v in list(_entries(h).items()) if torch.is_tensor(v)}
+
+    def plain_values(self) -> dict:
+        """{(holder id, name): value} of the plain Python attributes (what a replay cannot update)."""
+        return {(id(h), k): v for h in self.holders if not isinstance(h, dict)
+                for k, v in vars(h).items() if isinstance(v, PLAIN)}
+
+    def bind(self, key, tensor: torch.Tensor):
+        holder = next(h for h in self.holders if id(h) == key[0])
+        if isinstance(holder, dict):
+            holder[key[1]] = tensor
+        else:
+            setattr(holder, key[1], tensor)
+
+    def name(self, key) -> str:
+        holder = next(h for h in self.holders if id(h) == key[0])
+        return f"{type(holder).__name__}.{key[1]}"
+
+
+def same_memory(a: torch.Tensor, b: torch.Tensor) -> bool:
+    return a is b or (a.data_ptr() == b.data_ptr() and a.shape == b.shape and a.stride() == b.stride())
+
+
+def rebound(before: dict, after: dict) -> set:
+    """Slots now bound to other memory (a fresh view of the same memory does not count)."""
+    return {k for k, t in after.items() if k not in before or not same_memory(before[k], t)}
+
+
+def adopt(slots: StateSlots, bound: dict):
+    """Rebind every slot to the tensor a graph reads (``bound``), first copying in any value that code
+    outside the graph (a reset, a resume, the runner) bound to the slot in the meantime."""
+    current = slots.tensors()
+    for key, tensor in bound.items():
+        value = current.get(key)
+        if value is tensor:
+            continue
+        if value is None or value.shape != tensor.shape or value.dtype != tensor.dtype:
+            raise RuntimeError(f"{slots.name(key)} was rebound outside the graphed step to "
+                               f"{None if value is None else (tuple(value.shape), value.dtype)}, but its graph "
+                               f"reads {(tuple(tensor.shape), tensor.dtype)}")
+        if not same_memory(value, tensor):
+            tensor.copy_(value)
+        slots.bind(key, tensor)
+
+
+class GraphedStep:
+    """``step(key, *args)``: ``fn(*args)`` eagerly on a key's first call, then captured and replayed.
+
+    ``key`` names the code path (``fn``'s Python branches must depend on it alone); ``generators``
+    are the non-default torch generators ``fn`` draws from (registered with each graph so every
+    replay draws new numbers, as the eager step would).
+    """
+
+    def __init__(self, fn: Callable, root, device, generators=()):
+        self.fn, self.root, self.device = fn, root, torch.device(device)
+        self.generators = tuple(generators)
+        self.slots: StateSlots | None = None
+        self.homes: dict = {}  # slot → the fixed tensor that carries a rebound value between replays
+        self.bound: dict = {}  # slot → the tensor every graph reads (homes included)
+        self.moved: dict[Hashable, set] = {}
+        self.graphs: dict[Hashable, torch.cuda.CUDAGraph] = {}
+        self.pool = None
+
+    def __call__(self, key: Hashable, *args):
+        if key in self.graphs:
+            adopt(self.slots, self.bound)
+            self.graphs[key].replay()
+        elif key in self.moved:
+            self._capture(key, args)
+        else:
+            self.slots = self.slots or StateSlots(self.root)
+            before = self.slots.tensors()
+            self.fn(*args)
+            self.moved[key] = rebound(before, self.slots.tensors())
+
+    def _capture(self, key, args):
+        adopt(self.slots, self.bound)
+        current = self.slots.tensors()
+        for k in self.moved[key] - self.homes.keys():
+            self.homes[k] = current[k].clone()
+            self.slots.bind(k, self.homes[k])
+        before, plain = self.slots.tensors(), self.slots.plain_values()
+        graph = torch.cuda.CUDAGraph()
+        for gen in self.generators:
+            graph.register_generator_state(gen)
+        torch.cuda.synchronize(self.device)
+        with torch.cuda.graph(graph, pool=self.pool):
+            self.fn(*args)
+            after = self.slots.tensors()
+            moved = rebound(before, after)
+            for k in moved & self.homes.keys():
+                self.homes[k].copy_(after[k])
+        unexpected = moved - self.moved[key]
+        changed = [self.slots.name(k) for k, v in self.slots.plain_values().items() if k not in plain or plain[k] != v]
+        if unexpected or changed:
+            raise RuntimeError("the step cannot be replayed as a CUDA graph: "
+                               + (f"it rebinds {sorted(map(self.slots.name, unexpected))} only when captured; "
+                                  if unexpected else "")
+                               + (f"it changes the Python attributes {sorted(changed)}" if changed else ""))
+        self.bound.update(before)  # homes, and the first of any fresh views of fixed memory
+        for k, tensor in before.items():  # (the captured outputs hold nothing yet: bind, never copy)
+            self.slots.bind(k, tensor)
+        self.pool = graph.pool()
+        self.graphs[key] = graph
+        graph.replay()  # a capture records the kernels without running them
