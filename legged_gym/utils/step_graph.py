@@ -99,9 +99,9 @@ def adopt(slots: StateSlots, bound: dict):
 
 
 class GraphedStep:
-    """``step(key, *args)``: ``fn(*args)`` eagerly on a key's first call, then captured and replayed.
+    """``step(*args)``: ``fn(*args)`` eagerly on the first call with these args, then captured and replayed.
 
-    ``key`` names the code path (``fn``'s Python branches must depend on it alone); ``generators``
+    The args (hashable) name the code path: ``fn``'s Python branches must depend on them alone; ``generators``
     are the non-default torch generators ``fn`` draws from (registered with each graph so every
     replay draws new numbers, as the eager step would).
     """
@@ -116,7 +116,8 @@ class GraphedStep:
         self.graphs: dict[Hashable, torch.cuda.CUDAGraph] = {}
         self.pool = None
 
-    def __call__(self, key: Hashable, *args):
+    def __call__(self, *args: Hashable):
+        key = args
         if key in self.graphs:
             adopt(self.slots, self.bound)
             self.graphs[key].replay()
