@@ -23,7 +23,7 @@ from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 from rsl_rl.utils import resolve_nn_activation
 
-DEFAULT_DISTRIBUTION = {"class_name": "rsl_rl.modules:GaussianDistribution", "init_std": 1.0}
+DEFAULT_DISTRIBUTION = {"class_name": "rsl_rl_ext.modules.distribution:SyncFreeGaussianDistribution", "init_std": 1.0}
 
 
 class StateHistoryEncoder(nn.Module):
