@@ -11,9 +11,12 @@ cameras at 10 Hz), runs `--warmup` iterations (kernel compilation, graph capture
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
+import warnings
+from collections import Counter
 
 import torch
 import warp as wp
@@ -57,6 +60,7 @@ def main():
         runner.learn(args.iterations)
         sync()
         elapsed = time.time() - t0
+        syncs = host_syncs(runner) if args.device.startswith("cuda") else None
     steps = args.iterations * train_cfg.runner.num_steps_per_env * args.num_envs
     student = hasattr(env, "depth")
     render = render_ms(env, sync) if student else None
@@ -74,6 +78,8 @@ def main():
         "warmup_iterations": args.warmup,
         "setup_s": setup_s,
         "bad_worlds_reset": int(env.bad_world_count),
+        "host_syncs_per_iteration": None if syncs is None else sum(syncs.values()),
+        "host_sync_sites": syncs,
         "render_ms_per_frame": render,
         "gpu_peak_memory_gb": peak_gb,
         "gpu_peak_memory_mb_per_env": None if peak_gb is None else 1e3 * peak_gb / args.num_envs,
@@ -101,6 +107,21 @@ def time_updates(alg, sync) -> list:
 
     alg.update = timed_update
     return spent
+
+
+def host_syncs(runner) -> dict:
+    """{"file:line": count} of the synchronising CUDA calls of one more iteration (torch's sync
+    debug mode, which sees most but not all of them); a rollout step should make none."""
+    torch.cuda.set_sync_debug_mode("warn")
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            runner.learn(1)
+    finally:
+        torch.cuda.set_sync_debug_mode(0)
+    sites = Counter(f"{os.path.relpath(w.filename)}:{w.lineno}" for w in caught
+                    if "synchronizing" in str(w.message))
+    return dict(sites.most_common())
 
 
 def render_ms(env, sync, repeats: int = 20) -> float:
