@@ -414,3 +414,17 @@ def test_runner_jit_export_uses_deployable_policy(tmp_path):
     inputs = [torch.randn(2, n) for n in (50, 500, 132)]
     with torch.no_grad():
         assert torch.allclose(scripted(*inputs), runner.alg.actor.act_deploy(*inputs), atol=1e-5)
+
+
+def test_sync_free_gaussian_samples_the_distributions_law():
+    from rsl_rl_ext.modules.distribution import SyncFreeGaussianDistribution
+
+    dist = SyncFreeGaussianDistribution(3, init_std=0.5)
+    mean = torch.tensor([-1.0, 0.0, 2.0]).expand(200_000, 3)
+    dist.update(mean)
+    torch.manual_seed(0)
+    x = dist.sample()
+    torch.testing.assert_close(x.mean(0), mean[0], atol=0.01, rtol=0)  # 5 standard errors
+    torch.testing.assert_close(x.std(0), torch.full((3,), 0.5), atol=0.005, rtol=0)
+    torch.testing.assert_close(dist.log_prob(x), torch.distributions.Normal(mean, 0.5).log_prob(x).sum(-1))
+    assert isinstance(make_actor().distribution, SyncFreeGaussianDistribution)  # the teacher's default
