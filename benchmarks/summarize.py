@@ -42,6 +42,9 @@ def label(run: dict) -> str:
     if run["benchmark"] == "check_cuda_graph":
         return (f"teacher update alone, CUDA graphs ({run['speedup']:.1f}× the eager update, "
                 f"{'same' if run['agree'] else 'DIFFERENT'} numbers)")
+    if run["benchmark"] == "check_env_graph":
+        return (f"{run['task']} env step, post-physics as a CUDA graph ({run['speedup']:.2f}× the eager step, "
+                f"{'same' if run['agree'] else 'DIFFERENT'} numbers)")
     return {"train_teacher_ppo": "teacher PPO", "train_student_dagger": "student DAgger, 2 cameras"}.get(
         run["benchmark"], run["benchmark"])
 
@@ -109,6 +112,20 @@ def bounds(runs: list[dict], ceilings: dict) -> str:
     return "\n".join(rows) if len(rows) > 2 else ""
 
 
+def env_step_split(runs: list[dict], ceilings: dict) -> str:
+    """Per check_env_graph run: ms per control step of physics and of the post-physics step, replayed and eager."""
+    lines = []
+    for r in runs:
+        ceiling = ceilings.get(r["num_envs"])
+        if r["benchmark"] != "check_env_graph" or not ceiling:
+            continue
+        physics = 1e3 * r["num_envs"] / ceiling
+        graphed, eager = (1e3 * r["num_envs"] / r[k] - physics for k in ("env_steps_per_s", "env_steps_per_s_eager"))
+        lines.append(f"- {r['task']}, {r['num_envs']} envs: physics {physics:.2f} ms per env step, the post-physics "
+                     f"step {graphed:.2f} ms as a graph ({eager:.2f} ms eager; `{r['file']}`, commit {r['commit']})")
+    return "\n".join(lines)
+
+
 def op_profile(device: str) -> str:
     """The env step's torch ops by phase, per task: this card's profile_step runs, else the CPU's."""
     for card in (device, "cpu"):
@@ -117,7 +134,7 @@ def op_profile(device: str) -> str:
             return "\n".join(
                 f"- {task}: {p['torch_ops_per_step']:.0f} torch ops per env step ("
                 + ", ".join(f"{k} {v:.0f}" for k, v in p["torch_ops_per_step_by_phase"].items())
-                + f"), each a kernel launch on a GPU (`{p['file']}`, commit {p.get('commit', '?')})"
+                + f") issued by the host, a CUDA graph replay counting as none (`{p['file']}`, commit {p.get('commit', '?')})"
                 for task, p in sorted(latest.items()))
     return ""
 
@@ -143,7 +160,8 @@ def main():
         if breakdown:
             text += ("\n## What bounds training\n\nPhysics at the ceiling's rate for the same env count; the "
                      "rest of collection is the env's torch step, the policy and the rollout storage.\n\n"
-                     + breakdown + "\n\n" + op_profile(args.device) + "\n")
+                     + breakdown + "\n\n"
+                     + "\n".join(filter(None, [env_step_split(runs, ceilings), op_profile(args.device)])) + "\n")
     path = os.path.join(RESULTS, f"summary_{args.device.replace(' ', '_')}.md")
     with open(path, "w") as f:
         f.write(text)
