@@ -1,6 +1,7 @@
 """train.py end to end on the CPU: logs, checkpoints, resume, clear errors."""
 
 import glob
+import json
 import os
 import signal
 
@@ -78,13 +79,22 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
         ["--task", "go2_parkour_teacher", "--num_envs", "4", "--device", "cpu", "--max_iterations", "1"]))
     student_args = ["--task", "go2_multiview", "--num_envs", "4", "--device", "cpu", "--max_iterations", "1",
                     "--experiment_name", "s"]
-    run = train_script.train(train_script.cli.train_parser().parse_args(student_args + ["--teacher", teacher]))
+    parse = train_script.cli.train_parser().parse_args
+    run = train_script.train(parse(student_args + ["--teacher", teacher, "--sphere_radius", "0.3"]))
     saved = torch.load(os.path.join(run, "model_0.pt"), weights_only=False)
     assert {"student_state_dict", "teacher_state_dict", "optimizer_state_dict"} <= set(saved)
-    resumed = train_script.train(train_script.cli.train_parser().parse_args(student_args + ["--resume"]))
+    with open(os.path.join(run, "config.json")) as f:
+        assert json.load(f)["env_cfg"]["depth"]["sphere_radius"] == 0.3  # R_s^t, read by the R_s grid
+    with pytest.raises(SystemExit, match=r"trained with R_s = 0.3 m, this resume would use 0.0 m: pass --sphere_radius 0.3"):
+        train_script.main(student_args + ["--resume"])
+    resumed = train_script.train(parse(student_args + ["--resume", "--sphere_radius", "0.3"]))
     assert checkpoints.checkpoint_iterations(resumed) == [1]
     with pytest.raises(SystemExit, match="pass --teacher"):
         train_script.main(student_args)
+    with pytest.raises(SystemExit, match="--sphere_radius is for student tasks"):
+        train_script.main(ARGS + ["--sphere_radius", "0.1"])
+    with pytest.raises(SystemExit):
+        train_script.main(student_args + ["--sphere_radius", "-1"])
 
 
 def test_sigterm_stops_after_the_iteration_in_progress_and_saves_it(log_root, monkeypatch):

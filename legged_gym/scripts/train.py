@@ -13,6 +13,7 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
+from legged_gym.eval.runner import trained_sphere_radius
 from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, save_configs
@@ -39,6 +40,8 @@ def setup(args):
         raise checkpoints.CheckpointError(
             f"{resume_path} is a finished model (weights only, from slim_checkpoint.py): it plays, evaluates and "
             "can be distilled from, but holds no optimiser state to resume; resume from its run's model_N.pt")
+    if resume_path is not None:
+        _check_same_sphere_radius(resume_path, env_cfg)
     teacher_path = _teacher_checkpoint(args, r) if resume_path is None else None
     env, _ = task_registry.make_env(args.task, env_cfg, device=device)
     log_dir = checkpoints.new_run_dir(r.experiment_name, r.run_name) if rank == 0 else None
@@ -75,6 +78,16 @@ def train(args):
             print(f"[train] {stop}: saved {path}", flush=True)
         sys.exit(128 + stop.signum)
     return log_dir
+
+
+def _check_same_sphere_radius(resume_path: str, env_cfg):
+    """A resumed student keeps its R_s^t: the flag must repeat the run's radius (config.json beside it)."""
+    if not hasattr(env_cfg, "depth"):
+        return
+    trained = trained_sphere_radius(resume_path)
+    if trained is not None and float(trained) != float(env_cfg.depth.sphere_radius):
+        raise ValueError(f"{resume_path} was trained with R_s = {trained} m, this resume would use "
+                         f"{env_cfg.depth.sphere_radius} m: pass --sphere_radius {trained}")
 
 
 def _teacher_checkpoint(args, runner_cfg):

@@ -16,6 +16,13 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _radius(text: str) -> float:
+    value = float(text)
+    if not value >= 0.0:
+        raise argparse.ArgumentTypeError(f"must be a radius in metres (>= 0), got {text}")
+    return value
+
+
 def _device(text: str) -> str:
     try:
         dev = torch.device(text)
@@ -48,6 +55,8 @@ def train_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue from --load_run/--checkpoint")
     p.add_argument("--logger", choices=("tensorboard", "wandb"), help="log writer")
     p.add_argument("--teacher", help="student only: teacher run folder (or checkpoint file) to distil from")
+    p.add_argument("--sphere_radius", type=_radius, metavar="R_S",
+                   help="student only: R_s^t (m), the radius of the remote camera's position perturbation")
     return p
 
 
@@ -67,3 +76,7 @@ def apply_overrides(args, env_cfg, train_cfg):
         r.resume = True
     if getattr(args, "logger", None) is not None:
         r.logger = args.logger
+    if getattr(args, "sphere_radius", None) is not None:
+        if not hasattr(env_cfg, "depth"):
+            raise ValueError(f"--sphere_radius is for student tasks; '{args.task}' has no remote camera")
+        env_cfg.depth.sphere_radius = args.sphere_radius
