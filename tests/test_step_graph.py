@@ -25,6 +25,7 @@ def _env(task):
 def test_post_physics_step_changes_no_python_state_and_rebinds_by_key_alone(task):
     env = _env(task)
     slots = StateSlots(env)
+    holders = slots.ids()
     moved = {}
     for k in range(12):
         env.sim.step()
@@ -34,6 +35,7 @@ def test_post_physics_step_changes_no_python_state_and_rebinds_by_key_alone(task
         env._post_physics_step(push)
         after = slots.tensors()
         assert slots.plain_values() == plain
+        assert StateSlots(env).ids() == holders  # the same objects: a captured graph stays valid
         assert all(after[s].shape == before[s].shape and after[s].dtype == before[s].dtype
                    for s in before.keys() & after.keys())
         # every call of a key rebinds the same attributes, from the first step on

@@ -52,6 +52,9 @@ class StateSlots:
             self.holders.append(obj)
             todo += [v for v in _entries(obj).values() if _is_state_holder(v)]
 
+    def ids(self) -> list:
+        return [id(h) for h in self.holders]
+
     def tensors(self) -> dict:
         """{(holder id, name): tensor} of every tensor slot."""
         return {(id(h), k): v for h in self.holders for k, v in list(_entries(h).items()) if torch.is_tensor(v)}
@@ -119,16 +122,25 @@ class GraphedStep:
 
     def __call__(self, *args: Hashable):
         key = args
+        self._follow_objects()
         if key in self.graphs:
             adopt(self.slots, self.bound)
             self.graphs[key].replay()
         elif key in self.moved:
             self._capture(key, args)
         else:
-            self.slots = self.slots or StateSlots(self.root)
             before = self.slots.tensors()
             self.fn(*args)
             self.moved[key] = rebound(before, self.slots.tensors())
+
+    def _follow_objects(self):
+        """A graph replays the code of the objects it was captured with: when an object of the state
+        was added or replaced since (a sensor swapped in by play.py, say), start over from eager."""
+        slots = StateSlots(self.root)
+        if self.slots is not None and slots.ids() == self.slots.ids():
+            return
+        self.slots = slots
+        self.homes, self.bound, self.moved, self.graphs, self.pool = {}, {}, {}, {}, None
 
     def _capture(self, key, args):
         adopt(self.slots, self.bound)
