@@ -26,7 +26,8 @@ def device_name(device: str) -> str:
 
 def command_line(script: str, args) -> str:
     """The command that reproduces a run: `python benchmarks/<script>` with every flag that has a value."""
-    flags = " ".join(f"--{k} {v}" for k, v in vars(args).items() if v not in ("", None))
+    flags = " ".join(f"--{k}" if v is True else f"--{k} {v}" for k, v in vars(args).items()
+                     if v is not None and v is not False and v != "")
     return f"python benchmarks/{script} {flags}"
 
 

@@ -5,6 +5,8 @@ CUDA) a check for host syncs.
 
 On CUDA the timed steps run under `torch.cuda.set_sync_debug_mode("warn")`, so every operation
 that makes the host wait for the GPU inside the step path prints a warning with its stack.
+With the post-physics step replayed as a CUDA graph (the default on a GPU), its ops are not issued
+one by one and the count shows what is left outside the graph; `--eager` counts them by phase.
 The op count per phase does not depend on the device or the number of envs: with small tensors on
 a GPU each op costs its launch (several µs of host time), so the count bounds the step from below.
 """
@@ -39,12 +41,15 @@ def main():
     p.add_argument("--num_envs", type=int, default=4096)
     p.add_argument("--steps", type=int, default=50)
     p.add_argument("--rows", type=int, default=25, help="profiler table rows")
+    p.add_argument("--eager", action="store_true",
+                   help="run the post-physics step eagerly (sim.graph_env_step off) to see its ops by phase on a GPU")
     args = p.parse_args()
     cuda = args.device.startswith("cuda")
     if not cuda:
         wp.set_device("cpu")
     env_cfg, _ = task_registry.get_cfgs(args.task)
     env_cfg.env.num_envs = args.num_envs
+    env_cfg.sim.graph_env_step = not args.eager
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     actions = torch.zeros(args.num_envs, env.num_actions, device=args.device)
     mark_phases(env)
@@ -76,10 +81,10 @@ def main():
     write_result("profile_step", {
         "benchmark": "profile_step", "task": args.task, "device": device_name(args.device),
         "num_envs": args.num_envs, "env_steps_per_s": args.steps * args.num_envs / elapsed,
-        "under_profiler": True, "host_syncs_per_step": host_syncs,
+        "under_profiler": True, "graph_env_step": env_cfg.sim.graph_env_step, "host_syncs_per_step": host_syncs,
         "torch_ops_per_step": sum(per_phase.values()), "torch_ops_per_step_by_phase": per_phase,
         "commit": commit(), "command": command_line("profile_step.py", args),
-    })
+    }, suffix="_eager" if cuda and args.eager else "")
 
 
 def mark_phases(env) -> None:

@@ -24,6 +24,7 @@ if has teacher; then
   run 200 python benchmarks/check_cuda_graph.py --device $dev --num_envs 4096
   for n in 4096 6144 8192 1024; do run 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations 20 --warmup 3; done
   run 150 python benchmarks/profile_step.py --device $dev --num_envs 4096 --steps 20
+  run 150 python benchmarks/profile_step.py --device $dev --num_envs 4096 --steps 20 --eager
 fi
 if has student && [ -n "$teacher" ]; then
   for n in 4096 1024; do
