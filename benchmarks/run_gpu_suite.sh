@@ -27,6 +27,7 @@ if has teacher; then
   run 150 python benchmarks/profile_step.py --device $dev --num_envs 4096 --steps 20 --eager
 fi
 if has student && [ -n "$teacher" ]; then
+  run 300 python benchmarks/check_env_graph.py --device $dev --num_envs 1024 --task go2_multiview
   for n in 4096 1024; do
     run 300 python benchmarks/bench_student.py --device $dev --num_envs $n --iterations 20 --warmup 2 --teacher "$teacher"
   done
