@@ -146,7 +146,8 @@ class GraphedStep:
         adopt(self.slots, self.bound)
         current = self.slots.tensors()
         for k in self.moved[key] - self.homes.keys():
-            self.homes[k] = current[k].clone()
+            with torch.inference_mode(False):  # a normal tensor: writable in and out of inference mode
+                self.homes[k] = current[k].clone()
             self.slots.bind(k, self.homes[k])
         before, plain = self.slots.tensors(), self.slots.plain_values()
         graph = torch.cuda.CUDAGraph()
