@@ -120,3 +120,17 @@ def test_finished_episodes_log_their_per_term_sums_per_second():
     for i, name in enumerate(names):
         logged = env.last_episode[f"rew_{name}"]
         assert logged.tolist() == pytest.approx([i / seconds, 0.0, (2 * len(names) + i) / seconds])
+
+
+def test_delay_flag_gives_the_one_step_delay_from_the_start():
+    from legged_gym.utils import cli
+
+    env_cfg, train_cfg = task_registry.get_cfgs("go2_parkour_teacher")
+    args = cli.train_parser().parse_args(["--task", "go2_parkour_teacher", "--delay"])
+    cli.apply_overrides(args, env_cfg, train_cfg)
+    assert (env_cfg.control.action_delay, env_cfg.control.delay_switch_env_steps) == (1, None)
+    env_cfg.env.num_envs, env_cfg.terrain.num_rows, env_cfg.terrain.num_cols = 2, 2, 5
+    env = make_env(env_cfg)
+    assert env.action_delay() == 1
+    env.step(torch.full((2, 12), 0.4))  # the first action waits one step: the reset's zero action is applied
+    torch.testing.assert_close(env.sim.ctrl, env.default_dof_pos.expand(2, -1))

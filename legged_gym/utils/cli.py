@@ -55,6 +55,9 @@ def train_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue from --load_run/--checkpoint")
     p.add_argument("--logger", choices=("tensorboard", "wandb"), help="log writer")
     p.add_argument("--teacher", help="student only: teacher run folder (or checkpoint file) to distil from")
+    p.add_argument("--delay", action="store_true",
+                   help="one control step of action delay from the first step (the teacher otherwise "
+                        "switches it on after 8k iterations; the students always have it)")
     p.add_argument("--sphere_radius", type=_radius, metavar="R_S",
                    help="student only: R_s^t (m), the radius of the remote camera's position perturbation")
     return p
@@ -76,6 +79,9 @@ def apply_overrides(args, env_cfg, train_cfg):
         r.resume = True
     if getattr(args, "logger", None) is not None:
         r.logger = args.logger
+    if getattr(args, "delay", False):
+        env_cfg.control.action_delay = 1
+        env_cfg.control.delay_switch_env_steps = None
     if getattr(args, "sphere_radius", None) is not None:
         if not hasattr(env_cfg, "depth"):
             raise ValueError(f"--sphere_radius is for student tasks; '{args.task}' has no remote camera")
