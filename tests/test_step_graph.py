@@ -45,6 +45,17 @@ def test_post_physics_step_changes_no_python_state_and_rebinds_by_key_alone(task
     assert "DomainRandomizer.friction" in names  # holders below the env are walked too
 
 
+@pytest.mark.parametrize("task", ["go2_parkour_teacher", "go2_multiview"])
+def test_observations_share_no_memory_with_the_env_state(task):
+    """rsl-rl stores the observation an action was taken on after the next step; the graphed step
+    writes its state in place, so a returned observation must be a copy, not a view of that state."""
+    env = _env(task)
+    obs = env.step(torch.zeros(3, 12))[0]
+    state = {t.untyped_storage().data_ptr() for t in StateSlots(env).tensors().values()}
+    shared = [k for k, v in obs.items() if v.untyped_storage().data_ptr() in state]
+    assert not shared
+
+
 def test_the_step_graph_walks_only_env_state():
     env = _env("go2_parkour_teacher")
     env.step(torch.zeros(3, 12))

@@ -133,7 +133,9 @@ class LeggedRobot(VecEnv):
 
     # ---- VecEnv ------------------------------------------------------------------------------
     def get_observations(self) -> TensorDict:
-        return TensorDict({"policy": self.obs_buf}, batch_size=[self.num_envs], device=self.device)
+        """A copy: the graphed step overwrites `obs_buf` in place, and rsl-rl stores the observation an
+        action was taken on only after the next step. (Rewards and flags are read at once, not copied.)"""
+        return TensorDict({"policy": self.obs_buf.clone()}, batch_size=[self.num_envs], device=self.device)
 
     def reset(self):
         self._reset(torch.ones(self.num_envs, dtype=torch.bool, device=self.device), initial=True)

@@ -40,10 +40,10 @@ class MultiViewParkour(LeggedRobot):
 
     def get_observations(self) -> TensorDict:
         n = self.num_envs
-        # Copies: the delivery buffers are updated in place by the next step.
+        # Copies: the delivery buffers and obs_buf are updated in place by the next step.
         return TensorDict(
             {
-                "policy": self.obs_buf,
+                "policy": self.obs_buf.clone(),
                 "depth_ego": self.images[:, 0:1].clone(),
                 "depth_exo": self.images[:, 1:2].clone(),
                 "remote_flag": self.remote_flag.clone(),
