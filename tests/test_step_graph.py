@@ -1,16 +1,19 @@
-"""The post-physics step is graph-safe (checked on the CPU); the slot bookkeeping of GraphedStep.
+"""The post-physics step is graph-safe, and in-place state gives the eager results (on the CPU).
 
 A CUDA graph replays kernels, not Python: the step may rebind tensor attributes (GraphedStep gives
 each a fixed home) but must not change plain Python state, and its rebindings must not depend on
-anything but its key. benchmarks/check_env_graph.py compares replay and eager step on a GPU.
+anything but its key. `GraphedStep(capture=False)` runs the step with the graph's state handling
+(homes written in place), so the env and rsl-rl's use of it are checked here against what a replay
+computes; benchmarks/check_env_graph.py compares a real replay with the eager step on a GPU.
 """
 
 import pytest
 import torch
 
 import legged_gym.envs  # noqa: F401
-from legged_gym.utils.step_graph import StateSlots, adopt, rebound
+from legged_gym.utils.step_graph import GraphedStep, StateSlots, adopt, rebound
 from legged_gym.utils.task_registry import task_registry
+from legged_gym.utils.training import make_runner
 
 
 def _env(task):
@@ -85,3 +88,44 @@ def test_adopt_copies_outside_rebindings_into_the_graphs_tensors():
     h.x = torch.zeros(4)
     with pytest.raises(RuntimeError, match=r"_Holder.x was rebound outside the graphed step"):
         adopt(slots, bound)
+
+
+def _homed(env):
+    """The env with its post-physics step run under the graph's state handling (homes written in
+    place, outside bindings adopted), eagerly: what a CUDA-graph replay computes."""
+    env._post_physics = GraphedStep(env._post_physics_step, env, "cpu", [env.gen], capture=False)
+    return env
+
+
+@pytest.mark.parametrize("task", ["go2_parkour_teacher", "go2_multiview"])
+def test_in_place_state_gives_the_eager_rollout(task):
+    plain, homed = _env(task), _homed(_env(task))
+    for env in (plain, homed):
+        env.push_interval = 5  # both code paths (push / none) within the rollout
+    gen = torch.Generator().manual_seed(0)
+    resets = 0
+    for k in range(80):
+        actions = 3.0 * torch.randn(3, 12, generator=gen)  # falls, so resets happen
+        (obs_a, rew_a, done_a, _), (obs_b, rew_b, done_b, _) = plain.step(actions), homed.step(actions)
+        for name in obs_a.keys():
+            assert torch.equal(obs_a[name], obs_b[name]), (k, name)
+        assert torch.equal(rew_a, rew_b) and torch.equal(done_a, done_b)
+        resets += int(done_a.sum())
+    assert resets > 0 and len(homed._post_physics.homes) > 20
+
+
+def test_rsl_rl_stores_the_observation_each_action_was_taken_on():
+    """PPO stores (o_t, a_t) after the step that produced o_{t+1}: with state written in place, the
+    env must hand out observations that the next step does not overwrite."""
+    stored = []
+    for env in (_env("go2_parkour_teacher"), _homed(_env("go2_parkour_teacher"))):
+        _, train_cfg = task_registry.get_cfgs("go2_parkour_teacher")
+        train_cfg.runner.num_steps_per_env = 6
+        torch.manual_seed(0)  # the same initial weights and action noise for both
+        runner = make_runner(env, train_cfg, None, "cpu")
+        alg, update = runner.alg, runner.alg.update
+        alg.update = lambda: (stored.append(alg.storage.observations["policy"].clone()), update())[1]
+        runner.learn(1)
+    plain, homed = stored
+    assert not torch.equal(plain[0], plain[1])
+    torch.testing.assert_close(homed, plain, rtol=0, atol=0)

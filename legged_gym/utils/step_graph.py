@@ -108,11 +108,16 @@ class GraphedStep:
     The args (hashable) name the code path: ``fn``'s Python branches must depend on them alone; ``generators``
     are the non-default torch generators ``fn`` draws from (registered with each graph so every
     replay draws new numbers, as the eager step would).
+
+    ``capture=False`` runs every later call eagerly but with the graph's state handling (homes,
+    adoption, the refusals): what a replay computes, on any device. The CPU tests use it to check the
+    env and its consumers against state that is updated in place.
     """
 
-    def __init__(self, fn: Callable, root, device, generators=()):
+    def __init__(self, fn: Callable, root, device, generators=(), capture: bool = True):
         self.fn, self.root, self.device = fn, root, torch.device(device)
         self.generators = tuple(generators)
+        self.capture = capture
         self.slots: StateSlots | None = None
         self.homes: dict = {}  # slot → the fixed tensor that carries a rebound value between replays
         self.bound: dict = {}  # slot → the tensor every graph reads (homes included)
@@ -126,12 +131,15 @@ class GraphedStep:
         if key in self.graphs:
             adopt(self.slots, self.bound)
             self.graphs[key].replay()
-        elif key in self.moved:
-            self._capture(key, args)
-        else:
+        elif key not in self.moved:
             before = self.slots.tensors()
             self.fn(*args)
             self.moved[key] = rebound(before, self.slots.tensors())
+        elif self.capture:
+            self._capture(key, args)
+        else:
+            before, plain = self._homes_for(key)
+            self._settle(key, before, plain, self._homed_step(args, before))
 
     def _follow_objects(self):
         """A graph replays the code of the objects it was captured with: when an object of the state
@@ -142,24 +150,27 @@ class GraphedStep:
         self.slots = slots
         self.homes, self.bound, self.moved, self.graphs, self.pool = {}, {}, {}, {}, None
 
-    def _capture(self, key, args):
+    def _homes_for(self, key) -> tuple[dict, dict]:
+        """Bind every slot the key's step rebinds to its home; returns the tensor and plain slots then."""
         adopt(self.slots, self.bound)
         current = self.slots.tensors()
         for k in self.moved[key] - self.homes.keys():
             with torch.inference_mode(False):  # a normal tensor: writable in and out of inference mode
                 self.homes[k] = current[k].clone()
             self.slots.bind(k, self.homes[k])
-        before, plain = self.slots.tensors(), self.slots.plain_values()
-        graph = torch.cuda.CUDAGraph()
-        for gen in self.generators:
-            graph.register_generator_state(gen)
-        torch.cuda.synchronize(self.device)
-        with torch.cuda.graph(graph, pool=self.pool):
-            self.fn(*args)
-            after = self.slots.tensors()
-            moved = rebound(before, after)
-            for k in moved & self.homes.keys():
-                self.homes[k].copy_(after[k])
+        return self.slots.tensors(), self.slots.plain_values()
+
+    def _homed_step(self, args, before: dict) -> set:
+        """The step, then each rebound value copied into its home (what a capture records)."""
+        self.fn(*args)
+        after = self.slots.tensors()
+        moved = rebound(before, after)
+        for k in moved & self.homes.keys():
+            self.homes[k].copy_(after[k])
+        return moved
+
+    def _settle(self, key, before: dict, plain: dict, moved: set):
+        """Refuse what a replay could not repeat; bind every slot back to what the step read."""
         unexpected = moved - self.moved[key]
         changed = [self.slots.name(k) for k, v in self.slots.plain_values().items() if k not in plain or plain[k] != v]
         if unexpected or changed:
@@ -168,8 +179,18 @@ class GraphedStep:
                                   if unexpected else "")
                                + (f"it changes the Python attributes {sorted(changed)}" if changed else ""))
         self.bound.update(before)  # homes, and the first of any fresh views of fixed memory
-        for k, tensor in before.items():  # (the captured outputs hold nothing yet: bind, never copy)
+        for k, tensor in before.items():  # (after a capture the outputs hold nothing yet: bind, never copy)
             self.slots.bind(k, tensor)
+
+    def _capture(self, key, args):
+        before, plain = self._homes_for(key)
+        graph = torch.cuda.CUDAGraph()
+        for gen in self.generators:
+            graph.register_generator_state(gen)
+        torch.cuda.synchronize(self.device)
+        with torch.cuda.graph(graph, pool=self.pool):
+            moved = self._homed_step(args, before)
+        self._settle(key, before, plain, moved)
         self.pool = graph.pool()
         self.graphs[key] = graph
         graph.replay()  # a capture records the kernels without running them
