@@ -188,8 +188,12 @@ class GraphedStep:
         for gen in self.generators:
             graph.register_generator_state(gen)
         torch.cuda.synchronize(self.device)
-        with torch.cuda.graph(graph, pool=self.pool):
-            moved = self._homed_step(args, before)
+        try:
+            with torch.cuda.graph(graph, pool=self.pool):
+                moved = self._homed_step(args, before)
+        except RuntimeError as err:
+            raise RuntimeError(f"CUDA graph capture of the env step failed ({err}); set sim.graph_env_step = "
+                               "False to run it eagerly") from err
         self._settle(key, before, plain, moved)
         self.pool = graph.pool()
         self.graphs[key] = graph
