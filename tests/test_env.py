@@ -134,3 +134,14 @@ def test_delay_flag_gives_the_one_step_delay_from_the_start():
     assert env.action_delay() == 1
     env.step(torch.full((2, 12), 0.4))  # the first action waits one step: the reset's zero action is applied
     torch.testing.assert_close(env.sim.ctrl, env.default_dof_pos.expand(2, -1))
+
+
+def test_student_env_reports_when_frames_may_arrive():
+    env_cfg, _ = task_registry.get_cfgs("go2_multiview")
+    env_cfg.env.num_envs, env_cfg.terrain.num_rows, env_cfg.terrain.num_cols = 2, 2, 5
+    env, _ = task_registry.make_env("go2_multiview", env_cfg, device="cpu")
+    for _ in range(12):
+        obs, _, _, extras = env.step(torch.zeros(2, 12))
+        hint = extras["frames_may_arrive"]
+        assert hint is (env.common_step_counter % 5 in (0, 1))  # frame steps and deliveries (20 ms later)
+        assert hint or not obs["depth_fresh"].any()

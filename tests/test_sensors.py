@@ -455,3 +455,16 @@ def test_a_world_reset_between_render_and_delivery_never_sees_the_old_frame():
     assert seen[10] == [105.0, 110.0] and fresh[10] == [False, True]  # its new episode's first frame, at once
     assert seen[11] == [110.0, 110.0] and fresh[11] == [True, False]  # the same frame is fresh only once
     assert fresh[0] == [True, True] and not any(any(f) for f in fresh[1:6])  # first frame: at once, once
+
+
+def test_may_be_fresh_is_set_whenever_a_world_is_fresh_and_clear_between_frames():
+    """The host-side hint a consumer may skip its encoder on: never False while some world is fresh."""
+    gen = torch.Generator().manual_seed(3)
+    buf = DelayedFrameBuffer(4, (1,), update_interval=5, delay=1)
+    hints = []
+    for k in range(60):
+        buf.reset(torch.rand(4, generator=gen) < 0.1)  # episode starts at random steps
+        buf.step(k, torch.full((4, 1), float(k)) if buf.is_frame_step(k) else None)
+        assert buf.may_be_fresh or not buf.fresh.any(), k
+        hints.append(buf.may_be_fresh)
+    assert hints == [k % 5 in (0, 1) for k in range(60)]  # frame steps (first frames) and deliveries only

@@ -335,6 +335,39 @@ def test_iterations_lower_the_loss_on_a_fixed_teacher():
     assert all(torch.equal(a, b) for a, b in zip(estimator_before, alg.student.actor_input.estimator.parameters()))
 
 
+class HintedStudentEnv(RandomStudentEnv):
+    """RandomStudentEnv that also reports its frame schedule on the host, as MultiViewParkour does."""
+
+    def step(self, actions: torch.Tensor):
+        obs, rewards, dones, extras = super().step(actions)
+        extras["frames_may_arrive"] = self.counter % FRAME_PERIOD == 0
+        return obs, rewards, dones, extras
+
+
+def test_env_frame_hints_skip_host_reads_without_changing_the_training():
+    """With the env's hint, rollout and replay run the encoder exactly where the GPU read would have
+    (no read needed); losses and weights are the same as without it, and no hint outlives its step."""
+    results = []
+    for env_class in (RandomStudentEnv, HintedStudentEnv):
+        alg, _ = make_alg()
+        env = env_class(4)
+        student = alg.student
+        encodes, encode = [], student._encode_frame
+        student._encode_frame = lambda *a, **k: (encodes.append(student.frames_may_arrive), encode(*a, **k))[1]
+        losses = []
+        for _ in range(2):
+            collect(alg, env)
+            losses.append(alg.update())
+        assert student.frames_may_arrive is None
+        results.append((losses, [p.clone() for p in student.parameters()], encodes))
+    (plain_losses, plain_weights, plain_encodes), (hinted_losses, hinted_weights, hinted_encodes) = results
+    assert hinted_losses == plain_losses
+    assert all(torch.equal(a, b) for a, b in zip(plain_weights, hinted_weights))
+    assert len(hinted_encodes) == len(plain_encodes) > 0
+    # Unhinted: only the first observation of the run, in its rollout and in its replay.
+    assert set(plain_encodes) == {None} and hinted_encodes.count(None) == 2
+
+
 # --- runner ----------------------------------------------------------------------------------------
 def test_runner_logs_saves_atomically_and_resumes(tmp_path):
     teacher_path = ppo_checkpoint(tmp_path / "teacher.pt", make_teacher().state_dict())

@@ -144,7 +144,9 @@ class DelayedFrameBuffer:
     episode's images.
 
     `fresh` (N,) bool marks the worlds that received a new frame at the last `step()` (the student's
-    encoder steps exactly then); each delivered frame counts as fresh once per world.
+    encoder steps exactly then); each delivered frame counts as fresh once per world. `may_be_fresh`
+    (host bool) is False at the steps where no world can be fresh: a consumer can skip its encoder
+    then without reading `fresh` back from the GPU.
     `step()` returns the delivery buffer itself, updated in place (clone it to keep a copy).
     """
 
@@ -162,24 +164,27 @@ class DelayedFrameBuffer:
         self.fresh = torch.zeros(num_worlds, dtype=torch.bool, device=device)
         self._frames_rendered = 0  # id of the next frame (host int: all worlds render together)
         self._release = None  # control step at which `pending` is delivered
+        self.may_be_fresh = False
         self._bcast = (num_worlds,) + (1,) * len(frame_shape)
 
     def is_frame_step(self, step: int) -> bool:
         return step % self.update_interval == 0
 
-    def _deliver_pending(self, step: int):
-        if self._release is not None and step >= self._release:
-            take = self.pending_valid
-            self.delivered.copy_(torch.where(take.view(self._bcast), self.pending, self.delivered))
-            self.delivered_id.copy_(torch.where(take, self._frames_rendered - 1, self.delivered_id))
-            self._release = None
+    def _deliver_pending(self, step: int) -> bool:
+        if self._release is None or step < self._release:
+            return False
+        take = self.pending_valid
+        self.delivered.copy_(torch.where(take.view(self._bcast), self.pending, self.delivered))
+        self.delivered_id.copy_(torch.where(take, self._frames_rendered - 1, self.delivered_id))
+        self._release = None
+        return True
 
     def step(self, step: int, frame: torch.Tensor | None = None) -> torch.Tensor:
         """Advance to control step `step`; `frame` (N, …) is the frame rendered at this step (frame steps only)."""
         if (frame is not None) != self.is_frame_step(step):
             raise ValueError(f"a frame is rendered exactly at the steps k % {self.update_interval} == 0 (step {step})")
         before = self.delivered_id.clone()
-        self._deliver_pending(step)
+        self.may_be_fresh = self._deliver_pending(step) or frame is not None
         if frame is not None:
             frame_id = self._frames_rendered
             self._frames_rendered += 1

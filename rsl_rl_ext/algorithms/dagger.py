@@ -22,6 +22,8 @@ of 40,368 (float16 resolves normalised depth in [−0.5, 0.5] to ≤ 2.4e-4, i.e
 
 from __future__ import annotations
 
+import contextlib
+
 import torch
 import torch.nn as nn
 from tensordict import TensorDict
@@ -43,6 +45,17 @@ def dagger_loss(
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """(L_a, L_ψ) = (mean_b ‖a_S − a_T‖₂, mean_b ‖Δψ_S − Δψ_T‖₂); the loss is L_a + L_ψ."""
     return (student_actions - teacher_actions).norm(dim=-1).mean(), (student_yaw - teacher_yaw).norm(dim=-1).mean()
+
+
+@contextlib.contextmanager
+def frames_hint(student: MultiViewStudent, hint: bool | None):
+    """The student's ``frames_may_arrive`` for one forward, cleared after it (a stale hint would
+    make a later caller skip real frames)."""
+    student.frames_may_arrive = hint
+    try:
+        yield
+    finally:
+        student.frames_may_arrive = None
 
 
 def storage_bytes_per_env(storage: RolloutStorage) -> int:
@@ -94,6 +107,19 @@ class DAgger(Distillation):
         )
         # Distillation's optimiser holds every student parameter; leave the frozen estimator out.
         self.optimizer = resolve_optimizer(optimizer)(student.trainable_parameters(), lr=learning_rate)  # type: ignore
+        # The env's host-side frame schedule (extras["frames_may_arrive"]) for the next observation,
+        # and per stored step, so neither the rollout nor its replay reads depth_fresh back per step.
+        self._next_frames_hint: bool | None = None
+        self._rollout_frames_hints: list = []
+
+    def act(self, obs: TensorDict) -> torch.Tensor:
+        self._rollout_frames_hints.append(self._next_frames_hint)
+        with frames_hint(self._raw_student, self._next_frames_hint):
+            return super().act(obs)
+
+    def process_env_step(self, obs: TensorDict, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
+        self._next_frames_hint = extras.get("frames_may_arrive")
+        super().process_env_step(obs, rewards, dones, extras)
 
     @staticmethod
     def construct_algorithm(obs: TensorDict, env: VecEnv, cfg: dict, device: str) -> DAgger:
@@ -113,8 +139,9 @@ class DAgger(Distillation):
         for _ in range(self.num_learning_epochs):
             self.student.reset(hidden_state=self.last_hidden_states[0])
             window = []
-            for batch in self.storage.generator():
-                actions = self.student(batch.observations)
+            for batch, hint in zip(self.storage.generator(), self._rollout_frames_hints, strict=True):
+                with frames_hint(self._raw_student, hint):
+                    actions = self.student(batch.observations)
                 terms = dagger_loss(
                     actions,
                     batch.privileged_actions,
@@ -129,6 +156,7 @@ class DAgger(Distillation):
                 self.student.reset(batch.dones.view(-1))
         self.last_hidden_states = (self.student.get_hidden_state(), None)
         self.storage.clear()
+        self._rollout_frames_hints = []
         action, yaw = (totals / (self.num_learning_epochs * self.storage.num_transitions_per_env)).tolist()
         return {"action": action, "yaw": yaw}
 

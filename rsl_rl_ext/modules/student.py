@@ -22,9 +22,11 @@ Observation groups (fixed names): ``policy`` (N, 714), ``depth_ego`` / ``depth_e
 
 Recurrent state, per world: (h (1, N, 512), [z | Δψ̂] (N, 34)). A world whose depth_fresh is 0 keeps
 its h and (z, Δψ̂). Frames come every 5th control step for all worlds together, so the encoder runs
-for the whole batch only on steps where some world is fresh (one host read per step decides) and
+for the whole batch only on steps where some world is fresh and
 its result is kept for the fresh worlds alone (a world reset between frames is not fresh until its
-new episode's first frame). The very first step after a full ``reset()`` encodes whatever image it
+new episode's first frame). Whether some world is fresh comes from the env's host-side frame
+schedule when the caller passes it (``frames_may_arrive``, as DAgger does), else from one host
+read of depth_fresh. The very first step after a full ``reset()`` encodes whatever image it
 gets, since there is no frame to hold yet. ``reset(dones)`` zeroes h of the done worlds only (EP
 never reset it); their held (z, Δψ̂) stays until their next frame, from which their GRU restarts at zero.
 
@@ -220,6 +222,10 @@ class MultiViewStudent(MLPModel):
         self.image_shape = image_shape
         self.hidden_state: tuple[torch.Tensor, torch.Tensor] | None = None
         self.predicted_yaw: torch.Tensor | None = None  # Δψ̂ of the last forward, for the DAgger loss
+        # Host-side hint for the next forward, set by its caller (DAgger, from the env's schedule):
+        # False: no world's frame is fresh (skip the encoder); True: some may be (masked encoder);
+        # None: read depth_fresh back from the GPU to decide (one host sync).
+        self.frames_may_arrive: bool | None = None
 
     # --- teacher weights ---------------------------------------------------------------------------
     def load_teacher_parts(self, teacher_actor_state_dict: dict[str, torch.Tensor]) -> None:
@@ -256,8 +262,8 @@ class MultiViewStudent(MLPModel):
         fresh = obs[FRESH_GROUP][:, 0] > 0
         if self.hidden_state is None:
             self._encode_frame(obs, proprio)
-        elif bool(fresh.any()):  # the one host sync per step
-            self._encode_frame(obs, proprio, fresh)
+        elif self.frames_may_arrive is not False and (self.frames_may_arrive or bool(fresh.any())):
+            self._encode_frame(obs, proprio, fresh)  # without the hint, bool(fresh.any()) is a host sync
         frame = self.hidden_state[1]
         depth_latent, self.predicted_yaw = frame[:, :-2], frame[:, -2:]
         return self.actor_input(proprio, policy[:, self.layout.history], depth_latent, self.predicted_yaw)

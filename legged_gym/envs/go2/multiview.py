@@ -56,4 +56,6 @@ class MultiViewParkour(LeggedRobot):
     def step(self, actions: torch.Tensor):
         obs, rew, dones, extras = super().step(actions)
         extras["episode"] = {**extras["episode"], **self.dropout.log_dict()}
+        # Host bool: can any world's depth_fresh be set? (lets the student skip its encoder unread)
+        extras["frames_may_arrive"] = self.depth.images.may_be_fresh
         return obs, rew, dones, extras
