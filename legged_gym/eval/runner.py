@@ -177,10 +177,11 @@ def rollout(env, policy, steps: int, label: str = "", progress: bool = True) -> 
     probe = StepProbe(env)
     recorder = EpisodeRecorder(env.num_envs, env.dt, device=env.device, num_goals=env.cfg.env.num_goals)
     bar = _progress(steps, label, progress)
-    obs = env.get_observations()
+    obs, hint = env.get_observations(), None
     for _ in range(steps):
         probe.before()
-        obs, _, dones, _ = env.step(policy.act(obs))
+        obs, _, dones, extras = env.step(policy.act(obs, hint))
+        hint = extras.get("frames_may_arrive")
         recorder.step(**probe.after(dones))
         policy.reset(dones)
         if bar is not None:

@@ -45,13 +45,15 @@ class DeployedPolicy:
     def __init__(self, model: torch.nn.Module):
         self.model = model.eval()
 
-    def act(self, obs: TensorDict) -> torch.Tensor:
-        """Actions (N, 12) for the env's observation; a normal tensor, so the env may modify it in place."""
+    def act(self, obs: TensorDict, frames_may_arrive: bool | None = None) -> torch.Tensor:
+        """Actions (N, 12) for the env's observation; a normal tensor, so the env may modify it in place.
+        `frames_may_arrive`: the env's `extras["frames_may_arrive"]` of the step that produced `obs`
+        (students skip their encoder between frames without a GPU read), or None."""
         with torch.inference_mode():
-            actions = self._act(obs)
+            actions = self._act(obs, frames_may_arrive)
         return actions.clone()  # outside inference mode: not an inference tensor
 
-    def _act(self, obs: TensorDict) -> torch.Tensor:
+    def _act(self, obs: TensorDict, frames_may_arrive: bool | None) -> torch.Tensor:
         raise NotImplementedError
 
     def reset(self, dones: torch.Tensor) -> None:
@@ -65,7 +67,7 @@ class DeployedPolicy:
 class TeacherPolicy(DeployedPolicy):
     kind = "teacher"
 
-    def _act(self, obs: TensorDict) -> torch.Tensor:
+    def _act(self, obs: TensorDict, frames_may_arrive: bool | None) -> torch.Tensor:
         x, lay = obs["policy"], self.model.layout
         return self.model.act_deploy(x[:, lay.proprio], x[:, lay.history], x[:, lay.scan])
 
@@ -94,10 +96,11 @@ class StudentPolicy(DeployedPolicy):
         self._groups = list(model.obs_groups)
         model.reset()  # no state until the first frame
 
-    def _act(self, obs: TensorDict) -> torch.Tensor:
+    def _act(self, obs: TensorDict, frames_may_arrive: bool | None) -> torch.Tensor:
         deployable = {g: obs[g] for g in self._groups}
         deployable["policy"] = obs["policy"] * self._keep
-        return self.model(TensorDict(deployable, batch_size=obs.batch_size, device=obs.device))
+        with self.model.frames_hint(frames_may_arrive):
+            return self.model(TensorDict(deployable, batch_size=obs.batch_size, device=obs.device))
 
     def reset(self, dones: torch.Tensor) -> None:
         with torch.inference_mode():

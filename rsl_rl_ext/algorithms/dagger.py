@@ -22,8 +22,6 @@ of 40,368 (float16 resolves normalised depth in [−0.5, 0.5] to ≤ 2.4e-4, i.e
 
 from __future__ import annotations
 
-import contextlib
-
 import torch
 import torch.nn as nn
 from tensordict import TensorDict
@@ -45,17 +43,6 @@ def dagger_loss(
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """(L_a, L_ψ) = (mean_b ‖a_S − a_T‖₂, mean_b ‖Δψ_S − Δψ_T‖₂); the loss is L_a + L_ψ."""
     return (student_actions - teacher_actions).norm(dim=-1).mean(), (student_yaw - teacher_yaw).norm(dim=-1).mean()
-
-
-@contextlib.contextmanager
-def frames_hint(student: MultiViewStudent, hint: bool | None):
-    """The student's ``frames_may_arrive`` for one forward, cleared after it (a stale hint would
-    make a later caller skip real frames)."""
-    student.frames_may_arrive = hint
-    try:
-        yield
-    finally:
-        student.frames_may_arrive = None
 
 
 def storage_bytes_per_env(storage: RolloutStorage) -> int:
@@ -114,7 +101,7 @@ class DAgger(Distillation):
 
     def act(self, obs: TensorDict) -> torch.Tensor:
         self._rollout_frames_hints.append(self._next_frames_hint)
-        with frames_hint(self._raw_student, self._next_frames_hint):
+        with self._raw_student.frames_hint(self._next_frames_hint):
             return super().act(obs)
 
     def process_env_step(self, obs: TensorDict, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
@@ -140,7 +127,7 @@ class DAgger(Distillation):
             self.student.reset(hidden_state=self.last_hidden_states[0])
             window = []
             for batch, hint in zip(self.storage.generator(), self._rollout_frames_hints, strict=True):
-                with frames_hint(self._raw_student, hint):
+                with self._raw_student.frames_hint(hint):
                     actions = self.student(batch.observations)
                 terms = dagger_loss(
                     actions,

@@ -41,6 +41,7 @@ The DAgger student acts deterministically (EP): the model has no output distribu
 
 from __future__ import annotations
 
+import contextlib
 import copy
 
 import torch
@@ -253,6 +254,17 @@ class MultiViewStudent(MLPModel):
         return [p for p in self.parameters() if p.requires_grad]
 
     # --- one control step --------------------------------------------------------------------------
+    @contextlib.contextmanager
+    def frames_hint(self, hint: bool | None):
+        """``frames_may_arrive`` for the forwards inside, cleared after them (a stale hint would make a
+        later caller skip real frames). ``hint`` is the env's ``extras["frames_may_arrive"]`` of the
+        step that produced the observation, or None."""
+        self.frames_may_arrive = hint
+        try:
+            yield
+        finally:
+            self.frames_may_arrive = None
+
     def get_latent(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state=None) -> torch.Tensor:
         """Head input of this control step; runs the encoder only if a new depth frame arrived."""
         if masks is not None:
