@@ -33,6 +33,8 @@ def setup(args):
     np.random.seed(train_cfg.seed)
     if device == "cpu":
         wp.set_device("cpu")
+    else:
+        torch.cuda.set_device(device)  # each rank's streams, graphs and allocations on its own GPU
     r = train_cfg.runner
     resume_path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint) if r.resume else None
     resumed = torch.load(resume_path, map_location="cpu", weights_only=False) if resume_path else None

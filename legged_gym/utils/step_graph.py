@@ -130,13 +130,15 @@ class GraphedStep:
         self._follow_objects()
         if key in self.graphs:
             adopt(self.slots, self.bound)
-            self.graphs[key].replay()
+            with torch.cuda.device(self.device):  # the graph's device, whatever the current one is
+                self.graphs[key].replay()
         elif key not in self.moved:
             before = self.slots.tensors()
             self.fn(*args)
             self.moved[key] = rebound(before, self.slots.tensors())
         elif self.capture:
-            self._capture(key, args)
+            with torch.cuda.device(self.device):
+                self._capture(key, args)
         else:
             before, plain = self._homes_for(key)
             self._settle(key, before, plain, self._homed_step(args, before))
