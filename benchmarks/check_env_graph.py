@@ -35,6 +35,16 @@ def restore(slots: StateSlots, saved: dict):
         slots.bind(k, tensor)
 
 
+def max_gap(a: torch.Tensor, b: torch.Tensor) -> float:
+    """max |a − b|, a NaN facing a NaN counting as equal and a NaN facing a number as inf."""
+    if a.numel() == 0:
+        return 0.0
+    a, b = a.double(), b.double()
+    gap = (a - b).abs()
+    gap = torch.where(a.isnan() & b.isnan(), 0.0, torch.where(a.isnan() | b.isnan(), float("inf"), gap))
+    return float(gap.max())
+
+
 def compare_step(env, graphed: GraphedStep, actions: torch.Tensor) -> dict:
     """Physics once, then the post-physics step eagerly and by replay from the same state."""
     env._apply_actions(actions)
@@ -50,10 +60,9 @@ def compare_step(env, graphed: GraphedStep, actions: torch.Tensor) -> dict:
     graphed(push)
     worst, where = 0.0, None
     for k, t in slots.tensors().items():
-        if k in eager:
-            gap = float((t.double() - eager[k].double()).abs().max()) if t.numel() else 0.0
-            if gap > worst or (gap != gap):
-                worst, where = gap, slots.name(k)
+        gap = max_gap(t, eager[k]) if k in eager else 0.0
+        if gap > worst:
+            worst, where = gap, slots.name(k)
     env._update_sensors()
     return {"push": push, "resets": int(env.reset_buf.sum()), "worst_gap": worst, "worst_slot": where}
 
@@ -99,7 +108,7 @@ def main():
         env._post_physics = env._post_physics_step
         eager_rate = timed_steps(env, args.steps, gen)
         env._post_physics = graphed
-    worst = max(checks, key=lambda c: c["worst_gap"] if c["worst_gap"] == c["worst_gap"] else float("inf"))
+    worst = max(checks, key=lambda c: c["worst_gap"])
     agree = all(c["worst_gap"] <= args.atol for c in checks)
     result = {
         "benchmark": "check_env_graph",
