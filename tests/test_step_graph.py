@@ -114,18 +114,49 @@ def test_in_place_state_gives_the_eager_rollout(task):
     assert resets > 0 and len(homed._post_physics.homes) > 20
 
 
-def test_rsl_rl_stores_the_observation_each_action_was_taken_on():
+def test_rsl_rl_stores_the_observation_each_action_was_taken_on(tmp_path):
     """PPO stores (o_t, a_t) after the step that produced o_{t+1}: with state written in place, the
-    env must hand out observations that the next step does not overwrite."""
+    env must hand out observations that the next step does not overwrite. Two logged iterations:
+    rsl-rl's logger edits the episode dict it is handed, which must not reach the env's state."""
     stored = []
-    for env in (_env("go2_parkour_teacher"), _homed(_env("go2_parkour_teacher"))):
+    for name, env in (("plain", _env("go2_parkour_teacher")), ("homed", _homed(_env("go2_parkour_teacher")))):
         _, train_cfg = task_registry.get_cfgs("go2_parkour_teacher")
         train_cfg.runner.num_steps_per_env = 6
         torch.manual_seed(0)  # the same initial weights and action noise for both
-        runner = make_runner(env, train_cfg, None, "cpu")
+        runner = make_runner(env, train_cfg, str(tmp_path / name), "cpu")
         alg, update = runner.alg, runner.alg.update
         alg.update = lambda: (stored.append(alg.storage.observations["policy"].clone()), update())[1]
-        runner.learn(1)
-    plain, homed = stored
-    assert not torch.equal(plain[0], plain[1])
+        runner.learn(2)
+    plain, homed = stored[:2], stored[2:]
+    assert not torch.equal(plain[0][0], plain[0][1])
     torch.testing.assert_close(homed, plain, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("task", ["go2_parkour_teacher", "go2_multiview"])
+def test_a_step_outside_inference_mode_after_steps_inside_it(task):
+    """rsl-rl collects under inference mode; evaluation and play may step without it afterwards."""
+    env = _homed(_env(task))
+    with torch.inference_mode():
+        for _ in range(7):
+            env.step(torch.zeros(3, 12))
+    for _ in range(6):
+        env.step(torch.zeros(3, 12))
+    assert torch.isfinite(env.get_observations()["policy"]).all()
+
+
+def test_keys_that_rebind_different_attributes_are_refused():
+    """A graph reads an attribute it does not rebind where it is; if another key's step rebinds it,
+    that graph would go stale, so GraphedStep refuses the second key."""
+    h = _Holder()
+
+    def step(push: bool):
+        h.x = h.x + 1
+        if push:
+            h.table["y"] = h.table["y"] * 2
+
+    graphed = GraphedStep(step, h, "cpu", capture=False)
+    graphed(False)
+    graphed(False)
+    graphed(True)  # the key's first call runs eagerly
+    with pytest.raises(RuntimeError, match=r"rebinds \['dict.y'\], which another captured key's step only reads"):
+        graphed(True)

@@ -65,6 +65,16 @@ def test_resume_continues_the_terrain_curriculum(log_root, tmp_path):
         train_script.setup(train_script.cli.train_parser().parse_args(args))
 
 
+def test_a_delay_run_resumes_only_with_delay(log_root):
+    args = ARGS + ["--experiment_name", "delay", "--max_iterations", "1"]
+    run = train_script.train(train_script.cli.train_parser().parse_args(args + ["--delay"]))
+    with pytest.raises(SystemExit, match="was trained with --delay .*: pass --delay to resume it"):
+        train_script.main(args + ["--resume", "--load_run", run])
+    resumed = train_script.train(train_script.cli.train_parser().parse_args(
+        args + ["--resume", "--load_run", run, "--delay"]))
+    assert checkpoints.checkpoint_iterations(resumed) == [1]
+
+
 def test_missing_checkpoint_and_bad_flags_are_clear_errors(log_root):
     with pytest.raises(SystemExit, match="run 'nope' not found"):
         train_script.main(ARGS + ["--resume", "--load_run", "nope"])
@@ -93,8 +103,9 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
         train_script.main(student_args)
     with pytest.raises(SystemExit, match="--sphere_radius is for student tasks"):
         train_script.main(ARGS + ["--sphere_radius", "0.1"])
-    with pytest.raises(SystemExit):
-        train_script.main(student_args + ["--sphere_radius", "-1"])
+    for bad in ("-1", "inf", "nan"):
+        with pytest.raises(SystemExit):
+            train_script.main(student_args + ["--sphere_radius", bad])
 
 
 def test_sigterm_stops_after_the_iteration_in_progress_and_saves_it(log_root, monkeypatch):

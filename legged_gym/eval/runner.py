@@ -57,11 +57,6 @@ def run_config(checkpoint: str) -> dict:
     return config
 
 
-
-def trained_sphere_radius(checkpoint: str):
-    """R_s^t (m) the run was trained with, from its config.json (None for a task without a remote camera)."""
-    return run_config(checkpoint).get("env_cfg", {}).get("depth", {}).get("sphere_radius")
-
 def resume_chain(run_dir: str) -> list:
     """The run folders of a training that was resumed from checkpoints, oldest first, ending with
     `run_dir`: each run's config.json names the checkpoint it resumed from (`resumed_from`). That

@@ -32,7 +32,7 @@ from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.plots import export_scalars, plot_rs, plot_training_curves
 from legged_gym.eval.protocols import QUICK, get_protocol
 from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, one_line, resume_chain,
-                                   run_config, trained_sphere_radius)
+                                   run_config)
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, write_comparison,
                                    write_rs_grid, write_teacher_check)
 from legged_gym.utils import checkpoints, cli
@@ -158,7 +158,7 @@ def run_rs_grid(ev: Evaluation, items) -> dict:
     models = parse_rs_models(items)
     described = {rs_t: ev.check(f"--rs_models {rs_t}", spec, RS_TASKS) for rs_t, spec in models.items()}
     for rs_t, info in described.items():
-        trained = trained_sphere_radius(info["path"])
+        trained = run_config(info["path"]).get("env_cfg", {}).get("depth", {}).get("sphere_radius")
         if trained is not None and round(trained, 3) != rs_t:
             print(f"[evaluate] warning: {info['path']} was trained with R_s = {trained} m, listed as R_s^t = {rs_t}")
     results = {(rs_t, rs_e): ev.run(info["path"], RS_TASKS, f"R_s^t {rs_t:.1f}", "off", rs_e)

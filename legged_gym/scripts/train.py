@@ -13,7 +13,7 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
-from legged_gym.eval.runner import trained_sphere_radius
+from legged_gym.eval.runner import run_config
 from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, save_configs
@@ -43,7 +43,7 @@ def setup(args):
             f"{resume_path} is a finished model (weights only, from slim_checkpoint.py): it plays, evaluates and "
             "can be distilled from, but holds no optimiser state to resume; resume from its run's model_N.pt")
     if resume_path is not None:
-        _check_same_sphere_radius(resume_path, env_cfg)
+        _check_resume_keeps_the_run(resume_path, env_cfg)
     teacher_path = _teacher_checkpoint(args, r) if resume_path is None else None
     env, _ = task_registry.make_env(args.task, env_cfg, device=device)
     log_dir = checkpoints.new_run_dir(r.experiment_name, r.run_name) if rank == 0 else None
@@ -82,14 +82,23 @@ def train(args):
     return log_dir
 
 
-def _check_same_sphere_radius(resume_path: str, env_cfg):
-    """A resumed student keeps its R_s^t: the flag must repeat the run's radius (config.json beside it)."""
-    if not hasattr(env_cfg, "depth"):
+def _check_resume_keeps_the_run(resume_path: str, env_cfg):
+    """A resume keeps what the flags set: the student's R_s^t (--sphere_radius) and the action delay
+    (--delay) must repeat the run's (its config.json beside the checkpoint; unchecked without one)."""
+    try:
+        saved = run_config(resume_path).get("env_cfg", {})
+    except checkpoints.CheckpointError:
         return
-    trained = trained_sphere_radius(resume_path)
-    if trained is not None and float(trained) != float(env_cfg.depth.sphere_radius):
-        raise ValueError(f"{resume_path} was trained with R_s = {trained} m, this resume would use "
-                         f"{env_cfg.depth.sphere_radius} m: pass --sphere_radius {trained}")
+    if hasattr(env_cfg, "depth"):
+        trained = saved.get("depth", {}).get("sphere_radius")
+        if trained is not None and float(trained) != float(env_cfg.depth.sphere_radius):
+            raise ValueError(f"{resume_path} was trained with R_s = {trained} m, this resume would use "
+                             f"{env_cfg.depth.sphere_radius} m: pass --sphere_radius {trained}")
+    control = saved.get("control", {})
+    delayed_from_start = control.get("action_delay") == 1 and control.get("delay_switch_env_steps") is None
+    if delayed_from_start and env_cfg.control.action_delay != 1:
+        raise ValueError(f"{resume_path} was trained with --delay (one step of action delay from the start): "
+                         "pass --delay to resume it")
 
 
 def _teacher_checkpoint(args, runner_cfg):

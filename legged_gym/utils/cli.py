@@ -18,7 +18,7 @@ def _positive_int(text: str) -> int:
 
 def _radius(text: str) -> float:
     value = float(text)
-    if not value >= 0.0:
+    if not 0.0 <= value < float("inf"):
         raise argparse.ArgumentTypeError(f"must be a radius in metres (>= 0), got {text}")
     return value
 

@@ -85,6 +85,7 @@ def rebound(before: dict, after: dict) -> set:
     return {k for k, t in after.items() if k not in before or not same_memory(before[k], t)}
 
 
+@torch.inference_mode()  # the copies may land in tensors made under inference mode
 def adopt(slots: StateSlots, bound: dict):
     """Rebind every slot to the tensor a graph reads (``bound``), first copying in any value that code
     outside the graph (a reset, a resume, the runner) bound to the slot in the meantime."""
@@ -156,6 +157,10 @@ class GraphedStep:
         """Bind every slot the key's step rebinds to its home; returns the tensor and plain slots then."""
         adopt(self.slots, self.bound)
         current = self.slots.tensors()
+        read_in_place = sorted(self.slots.name(k) for k in self.moved[key] & self.bound.keys() - self.homes.keys())
+        if read_in_place:  # a captured graph reads them where they are: a new home would leave it stale
+            raise RuntimeError(f"the step with args {key} rebinds {read_in_place}, which another captured key's "
+                               "step only reads; every key of a GraphedStep must rebind the same attributes")
         for k in self.moved[key] - self.homes.keys():
             with torch.inference_mode(False):  # a normal tensor: writable in and out of inference mode
                 self.homes[k] = current[k].clone()

@@ -152,7 +152,8 @@ class LeggedRobot(VecEnv):
         self.common_step_counter += 1
         self._post_physics(self._push_due())
         self._update_sensors()
-        extras = {"time_outs": self.time_out_buf, "episode": self.last_episode}
+        # A copy of the dict: rsl-rl's logger rebinds its 0-d entries (unsqueeze) at log time.
+        extras = {"time_outs": self.time_out_buf, "episode": {**self.last_episode}}
         return self.get_observations(), self.rew_buf, self.reset_buf.long(), extras
 
     def _apply_actions(self, actions: torch.Tensor):
