@@ -60,6 +60,7 @@ def main():
         runner.learn(args.iterations)
         sync()
         elapsed = time.time() - t0
+        learn_total = learn_s[0]  # before the sync count's extra iteration
         syncs = host_syncs(runner) if args.device.startswith("cuda") else None
     steps = args.iterations * train_cfg.runner.num_steps_per_env * args.num_envs
     student = hasattr(env, "depth")
@@ -72,8 +73,8 @@ def main():
         "num_envs": args.num_envs,
         "env_steps_per_s": steps / elapsed,
         "seconds_per_iteration": elapsed / args.iterations,
-        "collection_env_steps_per_s": steps / (elapsed - learn_s[0]),
-        "learn_seconds_per_iteration": learn_s[0] / args.iterations,
+        "collection_env_steps_per_s": steps / (elapsed - learn_total),
+        "learn_seconds_per_iteration": learn_total / args.iterations,
         "timed_iterations": args.iterations,
         "warmup_iterations": args.warmup,
         "setup_s": setup_s,
@@ -112,6 +113,7 @@ def time_updates(alg, sync) -> list:
 def host_syncs(runner) -> dict:
     """{"file:line": count} of the synchronising CUDA calls of one more iteration (torch's sync
     debug mode, which sees most but not all of them); a rollout step should make none."""
+    save, runner.save = runner.save, lambda *args, **kwargs: None  # a checkpoint's copies to the host are not the step's
     torch.cuda.set_sync_debug_mode("warn")
     try:
         with warnings.catch_warnings(record=True) as caught:
@@ -119,6 +121,7 @@ def host_syncs(runner) -> dict:
             runner.learn(1)
     finally:
         torch.cuda.set_sync_debug_mode(0)
+        runner.save = save
     sites = Counter(f"{os.path.relpath(w.filename)}:{w.lineno}" for w in caught
                     if "synchronizing" in str(w.message))
     return dict(sites.most_common())

@@ -26,7 +26,7 @@ from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, write_result  # noqa: E402
+from common import command_line, commit, device_name, max_gap, write_result  # noqa: E402
 
 
 def state_tensors(alg) -> list:
@@ -67,7 +67,7 @@ def compare(alg, update, iteration: int) -> dict:
         alg._graphed = graphs
     worst = 0.0
     for g, e, before in zip(after_graph, state_tensors(alg), saved):
-        gap, change = float((g - e).abs().max()), float((g - before).abs().max())
+        gap, change = max_gap(g, e), max_gap(g, before)
         if gap > 0.0:
             worst = max(worst, gap / change if change > 0.0 else float("inf"))
     return {"worst_gap_over_change": worst, "losses": {"graphed": graphed, "eager": eager}}

@@ -22,7 +22,7 @@ from legged_gym.utils.step_graph import GraphedStep, StateSlots
 from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, write_result  # noqa: E402
+from common import command_line, commit, device_name, max_gap, write_result  # noqa: E402
 
 
 def snapshot(slots: StateSlots) -> dict:
@@ -33,16 +33,6 @@ def restore(slots: StateSlots, saved: dict):
     for k, (tensor, value) in saved.items():
         tensor.copy_(value)
         slots.bind(k, tensor)
-
-
-def max_gap(a: torch.Tensor, b: torch.Tensor) -> float:
-    """max |a − b|, a NaN facing a NaN counting as equal and a NaN facing a number as inf."""
-    if a.numel() == 0:
-        return 0.0
-    a, b = a.double(), b.double()
-    gap = (a - b).abs()
-    gap = torch.where(a.isnan() & b.isnan(), 0.0, torch.where(a.isnan() | b.isnan(), float("inf"), gap))
-    return float(gap.max())
 
 
 def compare_step(env, graphed: GraphedStep, actions: torch.Tensor) -> dict:
@@ -101,8 +91,11 @@ def main():
             env.step(torch.randn(env.num_envs, env.num_actions, device=env.device, generator=gen))
         if len(graphed.graphs) != 2:
             raise SystemExit(f"expected the push and no-push graphs, captured {list(graphed.graphs)}")
+        captured = dict(graphed.graphs)
         checks = [compare_step(env, graphed, 2 * torch.randn(env.num_envs, env.num_actions, device=env.device,
                                                              generator=gen)) for _ in range(args.check_steps)]
+        if graphed.graphs != captured:  # else some comparisons ran eager against eager
+            raise SystemExit("the graphs were rebuilt during the comparison: the env's objects changed")
         env.push_interval = int(round(env.cfg.domain_rand.push_interval_s / env.dt))
         graphed_rate = timed_steps(env, args.steps, gen)
         env._post_physics = env._post_physics_step

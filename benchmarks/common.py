@@ -39,3 +39,13 @@ def write_result(prefix: str, result: dict, suffix: str = "") -> str:
     with open(path, "w") as f:
         json.dump(result, f, indent=2, default=str)
     return path
+
+
+def max_gap(a: torch.Tensor, b: torch.Tensor) -> float:
+    """max |a − b| over elements, equal values (infs and NaNs included) counting 0 and a NaN facing
+    anything else inf, so that a non-finite mismatch is never hidden."""
+    if a.numel() == 0:
+        return 0.0
+    a, b = a.double(), b.double()
+    same = (a == b) | (a.isnan() & b.isnan())
+    return float(torch.where(same, 0.0, (a - b).abs().nan_to_num(nan=float("inf"), posinf=float("inf"))).max())

@@ -14,9 +14,10 @@ export LEGGED_GYM_LOG_ROOT=${LEGGED_GYM_LOG_ROOT:-$HOME/logs}
 out=${OUT:-/tmp}
 timeout -s TERM "$seconds" python legged_gym/scripts/train.py --task "$task" --headless --run_name "$run" "$@" \
   > "$out/train_$run.log" 2>&1
-echo "train.py exit $? (124 or 143: stopped by the time limit, the iteration saved)"
-dir=$(ls -d "$LEGGED_GYM_LOG_ROOT"/*/*_"$run" 2>/dev/null | tail -1)
-[ -n "$dir" ] || { tail -30 "$out/train_$run.log"; exit 1; }
+rc=$?
+echo "train.py exit $rc (124: stopped by the time limit, the iteration saved)"
+dir=$(sed -n 's/^\[train\] rank 0.*logging to \(.*\)$/\1/p' "$out/train_$run.log" | tail -1)
+if [ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] || [ ! -d "$dir" ]; then tail -30 "$out/train_$run.log"; exit 1; fi
 cp "$(ls "$dir"/model_*.pt | sort -V | tail -1)" "$dir"/events.out.* "$dir/config.json" "$out/"
 echo "run folder: $dir"
 grep -E "Learning iteration|Mean reward|terrain_level|Total timesteps|steps/s" "$out/train_$run.log" | tail -6

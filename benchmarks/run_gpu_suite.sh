@@ -8,11 +8,18 @@ set -uo pipefail
 part=${1:-all}
 teacher=${2:-}
 dev=cuda:0
+: "${BENCH_COMMIT:?set BENCH_COMMIT to the commit under test (the tree on the GPU host has no .git)}"
+test -f "$HOME/site/.staged" || { echo "the site is not staged (benchmarks/stage_gpu_site.sh)"; exit 3; }
+export PYTHONPATH=$PWD:$HOME/site:${PYTHONPATH:-} WARP_CACHE_PATH=$HOME/warpcache PYTHONUNBUFFERED=1
+started=$(mktemp)  # only results written by this run go back (a step that times out leaves none)
 # One archive, rewritten after each step: the device tool brings back at most 8 files per call.
-keep() { [ -n "${OUT:-}" ] && tar cf "$OUT/bench_results.tar" benchmarks/results/*NVIDIA* 2>/dev/null; true; }
+keep() {
+  [ -n "${OUT:-}" ] || return 0
+  find benchmarks/results -name '*NVIDIA*' -newer "$started" -print0 | tar cf "$OUT/bench_results.tar" --null -T -
+}
 run() {
   echo "+ $*"; timeout "$@" >/tmp/bench_step.log 2>&1; local rc=$?
-  grep -E '"(device|num_envs|env_steps_per_s|env_steps_per_s_eager|worst_slot|collection_env_steps_per_s|render_ms_per_frame|gpu_peak_memory_gb|layout|control|host_syncs_per_step|torch_ops_per_step|speedup|agree|max_abs_diff)"' /tmp/bench_step.log
+  grep -E '"(device|num_envs|env_steps_per_s|env_steps_per_s_eager|worst_slot|host_syncs_per_iteration|collection_env_steps_per_s|render_ms_per_frame|gpu_peak_memory_gb|layout|control|host_syncs_per_step|torch_ops_per_step|speedup|agree|max_abs_diff)"' /tmp/bench_step.log
   [ $rc -eq 0 ] || { echo "exit $rc:"; grep -v '^Module' /tmp/bench_step.log | tail -25; }
   keep
 }

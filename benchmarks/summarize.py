@@ -55,7 +55,8 @@ def table(runs: list[dict], ceilings: dict) -> str:
             "| GPU MB/env | file |", "|---|---|---|---|---|---|---|---|"]
     for r in sorted(runs, key=lambda r: (r["benchmark"], r["num_envs"], r["file"])):
         ceiling = ceilings.get(r["num_envs"], best)
-        share = f"{r['env_steps_per_s'] / ceiling:.0%}" if ceiling else "–"
+        # (the update check's rate is the learning phase's alone: no share of an env-step ceiling)
+        share = f"{r['env_steps_per_s'] / ceiling:.0%}" if ceiling and r["benchmark"] != "check_cuda_graph" else "–"
         rows.append("| " + " | ".join([
             label(r), str(r["num_envs"]), f"{r['env_steps_per_s']:,.0f}",
             fmt(r.get("collection_env_steps_per_s"), "{:,.0f}"), share,
@@ -129,13 +130,14 @@ def env_step_split(runs: list[dict], ceilings: dict) -> str:
 def op_profile(device: str) -> str:
     """The env step's torch ops by phase, per task: this card's profile_step runs, else the CPU's."""
     for card in (device, "cpu"):
-        latest = {r["task"]: r for r in load(card) if r["benchmark"] == "profile_step"}
+        latest = {(r["task"], r.get("graph_env_step", False)): r for r in load(card) if r["benchmark"] == "profile_step"}
         if latest:
             return "\n".join(
-                f"- {task}: {p['torch_ops_per_step']:.0f} torch ops per env step ("
+                f"- {task}{', post-physics step as a CUDA graph' if graphed else ''}: "
+                f"{p['torch_ops_per_step']:.0f} torch ops per env step ("
                 + ", ".join(f"{k} {v:.0f}" for k, v in p["torch_ops_per_step_by_phase"].items())
                 + f") issued by the host, a CUDA graph replay counting as none (`{p['file']}`, commit {p.get('commit', '?')})"
-                for task, p in sorted(latest.items()))
+                for (task, graphed), p in sorted(latest.items()))
     return ""
 
 
