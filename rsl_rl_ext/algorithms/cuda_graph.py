@@ -35,7 +35,7 @@ def batch_tensors(batch: RolloutStorage.Batch) -> tuple:
             batch.old_actions_log_prob, *batch.old_distribution_params)
 
 
-class GraphedStep:
+class GraphedUpdate:
     """``step(batch) -> Tensor``, captured once per key (a code path) and replayed afterwards.
 
     A key's first ``warmup`` calls run eagerly on a side stream (optimiser state, autograd and
@@ -47,7 +47,7 @@ class GraphedStep:
     read or accumulate it before the next call.
 
     Captured graphs hold the addresses of the parameters and optimiser states: after a checkpoint
-    load (which replaces optimiser states), build a new ``GraphedStep``. Python objects the step
+    load (which replaces optimiser states), build a new ``GraphedUpdate``. Python objects the step
     creates are those of the capture: e.g. the policy's last distribution stays the rollout's, so
     the action std the runner logs after a replayed update is the one the rollout acted with.
     """

@@ -27,7 +27,7 @@ from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import resolve_optimizer
 from rsl_rl.utils.utils import reduce_gradients_in_buckets
 
-from rsl_rl_ext.algorithms.cuda_graph import GraphedStep
+from rsl_rl_ext.algorithms.cuda_graph import GraphedUpdate
 from rsl_rl_ext.algorithms.rollout_checks import assert_finite_rollout
 from rsl_rl_ext.modules.teacher import ParkourTeacher
 
@@ -100,7 +100,7 @@ class PPOROA(PPO):
         self.adaptation_optimizer = torch.optim.Adam(actor.history_encoder.parameters(), lr=adaptation_learning_rate,
                                                      fused=True)
         self._coef = torch.zeros((), device=self.device)  # β of this iteration, read by the (captured) update
-        self._graphed = self._new_graphed_step()
+        self._graphed = self._new_graphed_update()
         self.priv_reg_coef_schedule = tuple(priv_reg_coef_schedule)
         self.dagger_update_freq = dagger_update_freq
         self.set_iteration(0)
@@ -124,9 +124,9 @@ class PPOROA(PPO):
             group["lr"] = self._lr
 
     # --- CUDA graph -------------------------------------------------------------------------------
-    def _new_graphed_step(self) -> GraphedStep | None:
+    def _new_graphed_update(self) -> GraphedUpdate | None:
         """The minibatch update as a CUDA graph, keyed by the latent source (two code paths)."""
-        return GraphedStep(self._update_minibatch, self._clear_grads, self.device) if self.cuda_graph else None
+        return GraphedUpdate(self._update_minibatch, self._clear_grads, self.device) if self.cuda_graph else None
 
     def _clear_grads(self) -> None:
         for optimizer in (self.optimizer, self.estimator_optimizer):
@@ -289,5 +289,5 @@ class PPOROA(PPO):
         for optimizer in (self.optimizer, self.estimator_optimizer):  # a loaded state dict brings its own flag
             for group in optimizer.param_groups:
                 group["capturable"] = self.cuda_graph
-        self._graphed = self._new_graphed_step()  # the graphs held the replaced optimiser states
+        self._graphed = self._new_graphed_update()  # the graphs held the replaced optimiser states
         return load_iteration
