@@ -8,8 +8,7 @@
 set -uo pipefail
 task=$1 run=$2 seconds=$3
 shift 3
-test -f "$HOME/site/.staged" || { echo "the site is not staged (benchmarks/stage_gpu_site.sh)"; exit 3; }
-export PYTHONPATH=$PWD:$HOME/site:${PYTHONPATH:-} WARP_CACHE_PATH=$HOME/warpcache PYTHONUNBUFFERED=1
+source "$(dirname "$0")/gpu_host_env.sh"
 export LEGGED_GYM_LOG_ROOT=${LEGGED_GYM_LOG_ROOT:-$HOME/logs}
 out=${OUT:-/tmp}
 timeout -s TERM "$seconds" python legged_gym/scripts/train.py --task "$task" --headless --run_name "$run" "$@" \

@@ -9,8 +9,7 @@ part=${1:-all}
 teacher=${2:-}
 dev=cuda:0
 : "${BENCH_COMMIT:?set BENCH_COMMIT to the commit under test (the tree on the GPU host has no .git)}"
-test -f "$HOME/site/.staged" || { echo "the site is not staged (benchmarks/stage_gpu_site.sh)"; exit 3; }
-export PYTHONPATH=$PWD:$HOME/site:${PYTHONPATH:-} WARP_CACHE_PATH=$HOME/warpcache PYTHONUNBUFFERED=1
+source "$(dirname "$0")/gpu_host_env.sh"
 started=$(mktemp)  # only results written by this run go back (a step that times out leaves none)
 # One archive, rewritten after each step: the device tool brings back at most 8 files per call.
 keep() {
