@@ -17,7 +17,6 @@ import argparse
 import json
 import sys
 import tempfile
-import time
 
 import torch
 
@@ -26,7 +25,7 @@ from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, max_gap, write_result  # noqa: E402
+from common import command_line, commit, device_name, max_gap, timed, write_result  # noqa: E402
 
 
 def state_tensors(alg) -> list:
@@ -36,14 +35,6 @@ def state_tensors(alg) -> list:
         for state in optimizer.state.values():
             tensors += [v for v in state.values() if torch.is_tensor(v)]
     return tensors + [alg._lr]
-
-
-def timed(fn) -> tuple:
-    torch.cuda.synchronize()
-    t0 = time.time()
-    out = fn()
-    torch.cuda.synchronize()
-    return out, time.time() - t0
 
 
 def compare(alg, update, iteration: int) -> dict:

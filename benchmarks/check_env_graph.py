@@ -13,7 +13,6 @@ graph and eagerly. JSON: benchmarks/results/check_env_graph_<card>_<envs>.json.
 import argparse
 import json
 import sys
-import time
 
 import torch
 
@@ -22,7 +21,7 @@ from legged_gym.utils.step_graph import GraphedStep, StateSlots
 from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, max_gap, write_result  # noqa: E402
+from common import command_line, commit, device_name, max_gap, timed, write_result  # noqa: E402
 
 
 def snapshot(slots: StateSlots) -> dict:
@@ -59,12 +58,8 @@ def compare_step(env, graphed: GraphedStep, actions: torch.Tensor) -> dict:
 
 def timed_steps(env, steps: int, gen: torch.Generator) -> float:
     actions = torch.randn(env.num_envs, env.num_actions, device=env.device, generator=gen)
-    torch.cuda.synchronize()
-    t0 = time.time()
-    for _ in range(steps):
-        env.step(actions)
-    torch.cuda.synchronize()
-    return env.num_envs * steps / (time.time() - t0)
+    _, seconds = timed(lambda: [env.step(actions) for _ in range(steps)])
+    return env.num_envs * steps / seconds
 
 
 def main():

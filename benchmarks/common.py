@@ -3,6 +3,7 @@
 import json
 import os
 import subprocess
+import time
 
 import torch
 
@@ -49,3 +50,12 @@ def max_gap(a: torch.Tensor, b: torch.Tensor) -> float:
     a, b = a.double(), b.double()
     same = (a == b) | (a.isnan() & b.isnan())
     return float(torch.where(same, 0.0, (a - b).abs().nan_to_num(nan=float("inf"), posinf=float("inf"))).max())
+
+
+def timed(fn) -> tuple:
+    """(fn(), seconds) with the GPU drained before and after, so the time is the work's own."""
+    torch.cuda.synchronize()
+    t0 = time.time()
+    out = fn()
+    torch.cuda.synchronize()
+    return out, time.time() - t0
