@@ -26,11 +26,12 @@ run() {
 has() { [ "$part" = "$1" ] || [ "$part" = all ]; }
 has physics && run 300 python benchmarks/bench_sim.py --device $dev --num_envs 4096
 if has teacher; then
-  run 300 python benchmarks/check_env_graph.py --device $dev --num_envs 4096
   run 200 python benchmarks/check_cuda_graph.py --device $dev --num_envs 4096
-  for n in 4096 6144 8192 1024; do run 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations 20 --warmup 3; done
+  for n in 4096 8192; do run 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations 20 --warmup 3; done
   run 150 python benchmarks/profile_step.py --device $dev --num_envs 4096 --steps 20
+  for n in 6144 1024; do run 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations 20 --warmup 3; done
   run 150 python benchmarks/profile_step.py --device $dev --num_envs 4096 --steps 20 --eager
+  run 300 python benchmarks/check_env_graph.py --device $dev --num_envs 4096
 fi
 if has student && [ -n "$teacher" ]; then
   run 300 python benchmarks/check_env_graph.py --device $dev --num_envs 1024 --task go2_multiview
