@@ -298,6 +298,17 @@ def test_curves_follow_a_resumed_run(tmp_path):
     assert values[9] == 9.5 and values[8] == 8.0 and values[25] == 25.0
     assert resume_chain(str(exp / "Dec13_a")) == [str(exp / "Dec13_a")]
 
+    # Resumed from a copy in pretrained/ (checkpoint and config, no events): traced to the run that wrote it.
+    copy = tmp_path / "pretrained" / "teacher"
+    copy.mkdir(parents=True)
+    (copy / "config.json").write_text((exp / "Dec13_c" / "config.json").read_text())
+    (copy / "model_29.pt").write_bytes(b"")
+    (exp / "Dec13_c" / "model_29.pt").write_bytes(b"")
+    with SummaryWriter(str(exp / "Dec13_d")) as w:
+        w.add_scalar("Train/mean_reward", 30.0, 30)
+    (exp / "Dec13_d" / "config.json").write_text(json.dumps({"task": "t", "resumed_from": str(copy / "model_29.pt")}))
+    assert resume_chain(str(exp / "Dec13_d")) == [str(exp / n) for n in ("Dec13_a", "Dec13_b", "Dec13_c", "Dec13_d")]
+
 
 def test_teacher_check_marks_each_target():
     """MXD ≥ 0.8 and TSR ≥ 70 % on gap and on step; a NaN (no finished episode) is a miss."""

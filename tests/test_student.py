@@ -296,6 +296,29 @@ def test_update_loss_is_the_formula_over_the_replayed_rollout():
     assert losses["yaw"] == pytest.approx(expected[1].item(), rel=1e-5)
 
 
+def test_env_minibatches_replay_each_env_whole_and_step_per_group_window():
+    """Without weight changes, a replay in 3 random env groups gives the full replay's losses and
+    end state exactly (each env's sequence is replayed whole from its own start state); with them, one
+    Adam step per group and window (3 groups × 10/5 windows = 6)."""
+    results = []
+    for groups in (1, 3):
+        alg, env = make_alg(num_envs=6, learning_rate=0.0, num_mini_batches=groups)
+        for _ in range(2):  # the second update starts from the first one's stored state
+            collect(alg, env)
+            losses = alg.update()
+        results.append((losses, alg.student.get_hidden_state()))
+    (full_losses, (full_h, full_frame)), (group_losses, (group_h, group_frame)) = results
+    assert group_losses == pytest.approx(full_losses, rel=1e-5)
+    assert torch.allclose(group_h, full_h, atol=1e-6) and torch.allclose(group_frame, full_frame, atol=1e-6)
+
+    alg, env = make_alg(num_envs=6, num_mini_batches=3)
+    steps = []
+    alg.optimizer.step = lambda *a, step=alg.optimizer.step, **k: (steps.append(1), step(*a, **k))[1]
+    collect(alg, env)
+    alg.update()
+    assert len(steps) == 6
+
+
 def test_env_is_driven_by_the_student_and_labelled_by_the_deployable_teacher():
     alg, env = make_alg()
     obs = env.get_observations()
@@ -312,7 +335,8 @@ def test_env_is_driven_by_the_student_and_labelled_by_the_deployable_teacher():
 def test_dagger_config_errors():
     env = RandomStudentEnv()
     for change, message in (({"teacher": {"use_history_latent": False}}, "use_history_latent"),
-                            ({"algorithm": {"gradient_length": 7}}, "gradient_length")):
+                            ({"algorithm": {"gradient_length": 7}}, "gradient_length"),
+                            ({"algorithm": {"num_mini_batches": 0}}, "num_mini_batches")):
         cfg = train_cfg(10, 5)
         for section, values in change.items():
             cfg[section].update(values)

@@ -60,8 +60,10 @@ def run_config(checkpoint: str) -> dict:
 def resume_chain(run_dir: str) -> list:
     """The run folders of a training that was resumed from checkpoints, oldest first, ending with
     `run_dir`: each run's config.json names the checkpoint it resumed from (`resumed_from`). That
-    path may belong to another machine, so a missing folder is looked up by name beside `run_dir`;
-    the chain stops at a run that was not resumed or whose parent is not here."""
+    path may belong to another machine, so a missing folder is looked up by name beside `run_dir`.
+    A parent that is a copy without TensorBoard events (a pretrained/ folder) stands for the one run
+    beside `run_dir` that wrote the same model_N.pt. The chain stops at a run that was not resumed
+    or whose parent is not here."""
     chain = [os.path.normpath(run_dir)]
     while True:
         try:
@@ -73,11 +75,24 @@ def resume_chain(run_dir: str) -> list:
         parent_dir = os.path.dirname(os.path.normpath(parent))
         if not os.path.isdir(parent_dir):
             parent_dir = os.path.join(os.path.dirname(chain[0]), os.path.basename(parent_dir))
+        elif not _has_events(parent_dir):
+            parent_dir = _run_that_wrote(os.path.dirname(chain[0]), os.path.basename(parent)) or parent_dir
         parent_dir = os.path.normpath(parent_dir)
         if not os.path.isdir(parent_dir) or parent_dir in chain:
             break
         chain.insert(0, parent_dir)
     return chain
+
+
+def _has_events(folder: str) -> bool:
+    return any(f.startswith("events.out.tfevents") for f in os.listdir(folder))
+
+
+def _run_that_wrote(experiment_dir: str, checkpoint_name: str) -> str | None:
+    """The only run folder in `experiment_dir` holding `checkpoint_name` and TensorBoard events, else None."""
+    runs = [d for d in (os.path.join(experiment_dir, r) for r in sorted(os.listdir(experiment_dir)))
+            if os.path.isfile(os.path.join(d, checkpoint_name)) and _has_events(d)]
+    return runs[0] if len(runs) == 1 else None
 
 
 def training_budget(checkpoint: str, config: dict) -> dict:

@@ -14,6 +14,13 @@ with Δψ_T the true (Δψ, Δψ_next) of the policy observation (entries 5:7). 
 window's mean loss (1/K)·Σ_{t in window} L_t, gradients clipped to ``max_grad_norm``, then the recurrent
 state is detached. The frozen estimator is left out of the optimiser.
 
+Env minibatches: each epoch replays the rollout for ``num_mini_batches`` random groups of envs in
+turn (each group's sequences whole, from its own start state), so one rollout gives
+``num_mini_batches × T / gradient_length`` Adam steps. The baseline (EP) takes one Adam step per
+rollout of 96 envs × 120 steps (11.5k samples) for 10k iterations; with one group, 4,096 envs take
+only 5 steps per 491k samples, too few for the same sample budget (tested on CPU: the loss stays
+flat). 8 groups at 4,096 envs take 40 steps of 12.3k samples per iteration, EP's batch size.
+
 Storage: rsl-rl's ``RolloutStorage`` keeps each group in the dtype of the template observation it is
 built from, so ``construct_algorithm`` builds it from a template whose image groups are float16 (runner
 key ``float16_obs_groups``, default depth_ego and depth_exo): 20,184 B of images per env-step instead
@@ -64,6 +71,7 @@ class DAgger(Distillation):
         teacher: ParkourTeacher,
         storage: RolloutStorage,
         num_learning_epochs: int = 1,
+        num_mini_batches: int = 1,
         gradient_length: int = 24,
         learning_rate: float = 1e-3,
         max_grad_norm: float = 1.0,
@@ -79,6 +87,8 @@ class DAgger(Distillation):
             raise ValueError(
                 f"gradient_length ({gradient_length}) must divide num_steps_per_env ({storage.num_transitions_per_env})"
             )
+        if num_mini_batches < 1:
+            raise ValueError(f"num_mini_batches must be ≥ 1, got {num_mini_batches}")
         if use_mixed_precision:
             raise NotImplementedError("DAgger trains in float32")
         super().__init__(
@@ -94,6 +104,7 @@ class DAgger(Distillation):
         )
         # Distillation's optimiser holds every student parameter; leave the frozen estimator out.
         self.optimizer = resolve_optimizer(optimizer)(student.trainable_parameters(), lr=learning_rate)  # type: ignore
+        self.num_mini_batches = num_mini_batches
         # The env's host-side frame schedule (extras["frames_may_arrive"]) for the next observation,
         # and per stored step, so neither the rollout nor its replay reads depth_fresh back per step.
         self._next_frames_hint: bool | None = None
@@ -118,34 +129,67 @@ class DAgger(Distillation):
         return Distillation.construct_algorithm(template, env, cfg, device)  # type: ignore
 
     def update(self) -> dict[str, float]:
-        """Replay the rollout in order from its start state; one optimiser step per ``gradient_length`` steps."""
+        """Replay the rollout in order from its start state, per env group; one optimiser step per
+        ``gradient_length`` steps of a group."""
         assert_finite_rollout(self.storage)
         self.num_updates += 1
-        yaw_slice = slice(*self._raw_student.layout.yaw_slice)
         totals = torch.zeros(2, device=self.device)
         for _ in range(self.num_learning_epochs):
-            self.student.reset(hidden_state=self.last_hidden_states[0])
-            window = []
-            for batch, hint in zip(self.storage.generator(), self._rollout_frames_hints, strict=True):
-                with self._raw_student.frames_hint(hint):
-                    actions = self.student(batch.observations)
-                terms = dagger_loss(
-                    actions,
-                    batch.privileged_actions,
-                    self._raw_student.predicted_yaw,
-                    batch.observations["policy"][:, yaw_slice],
-                )
-                window.append(terms[0] + terms[1])
-                totals += torch.stack(terms).detach()
-                if len(window) == self.gradient_length:
-                    self._gradient_step(torch.stack(window).mean())
-                    window = []
-                self.student.reset(batch.dones.view(-1))
+            groups = self._env_groups()
+            end_states = [self._replay(group, totals) for group in groups]
+            self.student.reset(hidden_state=self._merge_states(groups, end_states))
         self.last_hidden_states = (self.student.get_hidden_state(), None)
         self.storage.clear()
         self._rollout_frames_hints = []
-        action, yaw = (totals / (self.num_learning_epochs * self.storage.num_transitions_per_env)).tolist()
+        replays = self.num_learning_epochs * len(groups) * self.storage.num_transitions_per_env
+        action, yaw = (totals / replays).tolist()
         return {"action": action, "yaw": yaw}
+
+    def _env_groups(self) -> list:
+        """[None] (all envs, in place) for one minibatch, else a random partition of the envs."""
+        if self.num_mini_batches == 1:
+            return [None]
+        return list(torch.randperm(self.storage.num_envs, device=self.device).chunk(self.num_mini_batches))
+
+    def _replay(self, group: torch.Tensor | None, totals: torch.Tensor):
+        """Replay the rollout of the envs `group` (None: all) with TBPTT; adds its per-step mean
+        (L_a, L_ψ) to `totals`; returns the group's recurrent state at the rollout's end."""
+        def pick(x):
+            return x if group is None or x is None else x[group]
+
+        yaw_slice = slice(*self._raw_student.layout.yaw_slice)
+        self.student.reset(hidden_state=self._select_state(self.last_hidden_states[0], group))
+        window = []
+        for batch, hint in zip(self.storage.generator(), self._rollout_frames_hints, strict=True):
+            obs = pick(batch.observations)
+            with self._raw_student.frames_hint(hint):
+                actions = self.student(obs)
+            terms = dagger_loss(
+                actions, pick(batch.privileged_actions), self._raw_student.predicted_yaw, obs["policy"][:, yaw_slice]
+            )
+            window.append(terms[0] + terms[1])
+            totals += torch.stack(terms).detach()
+            if len(window) == self.gradient_length:
+                self._gradient_step(torch.stack(window).mean())
+                window = []
+            self.student.reset(pick(batch.dones).view(-1))
+        return self.student.get_hidden_state()
+
+    @staticmethod
+    def _select_state(state, group: torch.Tensor | None):
+        """The student's state (h (1, N, H), frame (N, F)) of the envs `group`."""
+        if state is None or group is None:
+            return state
+        hidden, frame = state
+        return hidden[:, group], frame[group]
+
+    @staticmethod
+    def _merge_states(groups: list, states: list):
+        """The full-batch state from the groups' states (in env order)."""
+        if groups == [None]:
+            return states[0]
+        order = torch.argsort(torch.cat(groups))
+        return (torch.cat([h for h, _ in states], dim=1)[:, order], torch.cat([f for _, f in states])[order])
 
     def _gradient_step(self, loss: torch.Tensor) -> None:
         """Adam step on the window loss with clipped gradients, then cut the graph through the state."""

@@ -48,6 +48,9 @@ class Go2MultiviewCfgDAgger(BaseConfig):
     class algorithm:
         class_name = "rsl_rl_ext.algorithms.dagger:DAgger"
         num_learning_epochs = 1
+        # Env groups replayed in turn: 8 × 5 windows = 40 Adam steps of 512 envs × 24 steps per
+        # iteration at 4,096 envs, the baseline's ~11.5k samples per step (see dagger.py).
+        num_mini_batches = 8
         gradient_length = 24  # truncated BPTT window, control steps (divides num_steps_per_env)
         learning_rate = 1e-3
         max_grad_norm = 1.0
