@@ -26,7 +26,9 @@ ARGS = ["--task", "go2_parkour_teacher", "--num_envs", "8", "--device", "cpu", "
 
 
 def test_train_then_resume_continues_count_and_optimizers(log_root):
+    torch.backends.cuda.matmul.allow_tf32 = False
     first = train_script.train(train_script.cli.train_parser().parse_args(ARGS + ["--max_iterations", "2"]))
+    assert torch.backends.cuda.matmul.allow_tf32  # the training config's runner.tf32_matmul
     assert glob.glob(os.path.join(first, "events.out.tfevents.*"))
     assert os.path.isfile(os.path.join(first, "config.json"))
     assert checkpoints.checkpoint_iterations(first) == [0, 1]

@@ -3,6 +3,7 @@
 import json
 import os
 
+import torch
 from rsl_rl.utils import resolve_callable
 
 from legged_gym.utils.config import class_to_dict
@@ -18,6 +19,8 @@ def runner_cfg(train_cfg) -> dict:
 
 
 def make_runner(env, train_cfg, log_dir, device: str):
+    """The task's runner; also lets CUDA float32 matmuls use TF32 as ``runner.tf32_matmul`` says."""
+    torch.backends.cuda.matmul.allow_tf32 = bool(getattr(train_cfg.runner, "tf32_matmul", False))
     runner_class = resolve_callable(train_cfg.runner_class_name)
     return runner_class(env, runner_cfg(train_cfg), log_dir=log_dir, device=device)
 

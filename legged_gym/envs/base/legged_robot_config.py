@@ -157,3 +157,6 @@ class LeggedRobotCfgPPO(BaseConfig):
         # rsl-rl's per-step NaN check reads the outputs back every step; the algorithms check the
         # whole rollout once per iteration instead (rsl_rl_ext.algorithms.rollout_checks).
         check_for_nan = False
+        # float32 matmuls on TF32 tensor cores (CUDA only; a process-wide torch setting made when the
+        # runner is built): the 20 minibatch updates of PPO are compute-bound in plain float32.
+        tf32_matmul = True
