@@ -119,7 +119,7 @@ def test_missing_checkpoint_names_the_path(run_dir):
 
 def test_checkpoint_errors_of_the_loader(run_dir, env_and_policy, tmp_path):
     env, _ = env_and_policy
-    _, train_cfg = play.play_cfgs(play.play_parser().parse_args(play_argv(run_dir)))
+    _, train_cfg, _ = play.play_cfgs(play.play_parser().parse_args(play_argv(run_dir)))
     missing = str(tmp_path / "model_5.pt")
     with pytest.raises(checkpoints.CheckpointError, match="model_5.pt does not exist"):
         load_policy(missing, env, train_cfg)
@@ -142,3 +142,20 @@ def test_episode_summary_reports_a_fall(env_and_policy):
     (fell,) = tracker.episodes
     assert fell.outcome == "fell" and fell.env == 0 and fell.goals == 0
     assert [ep.outcome for ep in tracker.finish()] == ["fell", "running"]
+
+
+def test_play_takes_the_run_settings_of_its_task(run_dir, tmp_path):
+    """A run trained with --delay plays with the delay (its config.json), whatever the registered
+    config says; a run of another task does not lend its settings (load_policy refuses it)."""
+    saved = json.loads(open(f"{run_dir}/config.json").read())
+    saved["env_cfg"]["control"]["action_delay"] = 1
+    (tmp_path / "config.json").write_text(json.dumps(saved))
+    (tmp_path / "model_1.pt").write_bytes(open(f"{run_dir}/model_1.pt", "rb").read())
+    env_cfg, _, path = play.play_cfgs(play.play_parser().parse_args(play_argv(str(tmp_path))))
+    assert env_cfg.control.action_delay == 1 and path == str(tmp_path / "model_1.pt")
+    assert env_cfg.env.num_envs == 1 and not env_cfg.domain_rand.push_robots  # play's own settings on top
+
+    saved["task"] = "go2_multiview"
+    (tmp_path / "config.json").write_text(json.dumps(saved))
+    env_cfg, _, _ = play.play_cfgs(play.play_parser().parse_args(play_argv(str(tmp_path))))
+    assert env_cfg.control.action_delay == 0

@@ -32,9 +32,10 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
+from legged_gym.eval.runner import run_config
 from legged_gym.sim.scene import JOINTS
 from legged_gym.utils import checkpoints, cli
-from legged_gym.utils.config import class_to_dict
+from legged_gym.utils.config import class_to_dict, update_from_dict
 from legged_gym.utils.policy_io import load_policy
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.video import WorldMirror, WorldRecorder, panel_column, strip_indices, write_strip
@@ -82,8 +83,13 @@ def play_parser() -> argparse.ArgumentParser:
 
 
 def play_cfgs(args):
-    """The task's configs for play: 1 env by default, a fixed 5 × 5 tile set, no randomisation or pushes."""
+    """(env_cfg, train_cfg, checkpoint path): the run's training configs, then play's settings (1 env
+    by default, a fixed 5 × 5 tile set, no randomisation or pushes) and the command line."""
     env_cfg, train_cfg = task_registry.get_cfgs(args.task)
+    cli.apply_overrides(args, env_cfg, train_cfg)
+    r = train_cfg.runner
+    path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint)
+    _take_training_settings(path, args.task, env_cfg, train_cfg)
     env_cfg.env.num_envs = 1
     cli.apply_overrides(args, env_cfg, train_cfg)
     t = env_cfg.terrain
@@ -93,7 +99,23 @@ def play_cfgs(args):
     dr.randomize_friction = dr.randomize_base_mass = dr.randomize_base_com = dr.randomize_motor = False
     dr.push_robots = False
     _apply_vision_flags(args, env_cfg)
-    return env_cfg, train_cfg
+    return env_cfg, train_cfg, path
+
+
+def _take_training_settings(path: str, task: str, env_cfg, train_cfg):
+    """Overlay the run's saved configs (config.json beside the checkpoint), so the policy plays as it
+    was trained (action delay, R_s, dropout law, network sizes); without one, the task's registered
+    configs stay. A run of another task keeps them too: `load_policy` then refuses its weights and
+    names the task they were trained for."""
+    try:
+        saved = run_config(path)
+    except checkpoints.CheckpointError as err:
+        print(f"[play] {err}: playing with the registered configs of {task}")
+        return
+    if saved["task"] != task:
+        return
+    update_from_dict(env_cfg, saved.get("env_cfg", {}))
+    update_from_dict(train_cfg, saved.get("train_cfg", {}))
 
 
 def _apply_vision_flags(args, env_cfg):
@@ -115,9 +137,7 @@ def make_env_and_policy(args):
     With --drop_at the remote link of world 0 is forced (ForcedDisconnect) and the env reset once more,
     so the hold applies from the rollout's very first depth frame.
     """
-    env_cfg, train_cfg = play_cfgs(args)
-    r = train_cfg.runner
-    path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint)
+    env_cfg, train_cfg, path = play_cfgs(args)
     if args.device == "cpu":
         wp.set_device("cpu")
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
