@@ -334,6 +334,8 @@ def test_paper_dropout_minimum_geometric_tail_and_fraction():
     torch.testing.assert_close(rd.disconnected_fraction(), 1.0 - history.float().mean())
     assert int(rd.spell_hist[0].sum()) == len(off) and int(rd.spell_hist[1].sum()) == int((spells[:, 0] == 1).sum())
     assert abs(float(rd.mean_completed_spell_s()) - float(off[:, 1].mean()) * 0.1) < 1e-3
+    world_minutes = history.numel() * cfg.frame_dt / 60.0  # history: (frames, worlds)
+    assert float(rd.dropouts_per_world_minute()) == pytest.approx(len(off) / world_minutes, rel=1e-5)
 
 
 def test_reference_dropout_minimum_holds_for_both_states():

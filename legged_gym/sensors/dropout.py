@@ -131,9 +131,15 @@ class RemoteDropout:
         lengths = torch.arange(h.shape[0], device=h.device, dtype=torch.float32)
         return (h * lengths).sum() / h.sum().clamp(min=1.0) * self.cfg.frame_dt
 
+    def dropouts_per_world_minute(self) -> torch.Tensor:
+        """Completed disconnections per world and minute of camera time (a rate, unlike their count)."""
+        world_minutes = self.frames.clamp(min=1).float() * self.cfg.frame_dt / 60.0
+        return self.spell_hist[0].sum().float() / world_minutes
+
     def log_dict(self) -> dict:
+        """Statistics since the process started (all worlds): logged each iteration beside the episodes'."""
         return {
             "remote_disconnected_fraction": self.disconnected_fraction(),
             "remote_mean_dropout_s": self.mean_completed_spell_s(False),
-            "remote_completed_dropouts": self.spell_hist[0].sum(),
+            "remote_dropouts_per_world_min": self.dropouts_per_world_minute(),
         }
