@@ -306,30 +306,6 @@ def test_bad_flags_are_clear_errors(runs):
         evaluate.main(["--rs_grid", "--rs_models", runs["go2_multiview"]])
 
 
-def test_slim_checkpoint_int8_student_loads_dequantized(runs, tmp_path):
-    """--int8 stores the student's weight matrices as int8 (a scale per row, under half the float16
-    file) when its actions stay within --atol; loaders see float32 weights; a teacher is refused."""
-    from legged_gym.scripts import slim_checkpoint
-    from legged_gym.utils.quantize import dequantize
-
-    half = slim_checkpoint.main([runs["go2_multiview"], str(tmp_path / "fp16"), "--steps", "5"])
-    out = slim_checkpoint.main([runs["go2_multiview"], str(tmp_path / "int8"), "--int8", "--atol", "0.05",
-                                "--steps", "10"])
-    saved = torch.load(out, weights_only=False)
-    weights, scales = saved["student_state_dict"], saved["int8_scales"]
-    assert scales and all(weights[name].dtype == torch.int8 for name in scales)
-    assert os.path.getsize(out) < 0.6 * os.path.getsize(half)
-    source = torch.load(checkpoints.resolve_checkpoint("", runs["go2_multiview"]), weights_only=False)
-    restored = dequantize(weights, scales)
-    for name, w in source["student_state_dict"].items():
-        if w.is_floating_point():
-            bound = scales[name] / 2 + 1e-7 if name in scales else w.abs() * 1e-3 + 1e-7  # rounding / float16
-            assert ((restored[name] - w).abs() <= bound).all(), name
-    assert slim_checkpoint.action_gap(checkpoints.resolve_checkpoint("", runs["go2_multiview"]), out, steps=3) <= 0.05
-    with pytest.raises(SystemExit, match="--int8 is for students"):
-        slim_checkpoint.main([runs["go2_parkour_teacher"], str(tmp_path / "t"), "--int8"])
-
-
 @pytest.mark.parametrize("task", ["go2_parkour_teacher", "go2_multiview"])
 def test_slim_checkpoint_keeps_the_deployable_weights_in_float16(runs, tmp_path, task):
     """The finished model holds only the played network (float16: its actions match float32 within

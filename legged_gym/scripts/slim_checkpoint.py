@@ -4,9 +4,7 @@ A training checkpoint carries optimiser states (the teacher's three Adams; the s
 copy of its teacher) beside float32 weights. A finished model needs only what play, evaluation and
 distillation load: the teacher's actor or the student's network. These are stored in float16 when
 the float16 policy's actions stay within --atol of the float32 policy's on a short rollout of the
-model's own task (driven by the float32 policy, 4 envs on the CPU); otherwise in float32. A student
-can also be stored with int8 weight matrices (`--int8`, `legged_gym/utils/quantize.py`, half the
-float16 size), under the same check; a teacher is distilled from and stays in float.
+model's own task (driven by the float32 policy, 4 envs on the CPU); otherwise in float32.
 OUT_DIR receives model_N.pt, marked `weights_only` (train.py refuses to resume from it), and the
 run's config.json.
 """
@@ -25,34 +23,13 @@ from legged_gym.eval.protocols import get_protocol
 from legged_gym.eval.runner import eval_cfgs, resolve_model, run_config
 from legged_gym.utils.checkpoints import CheckpointError, save_atomically
 from legged_gym.utils.policy_io import KINDS, load_policy, policy_kind
-from legged_gym.utils.quantize import quantize_int8
 from legged_gym.utils.task_registry import task_registry
 
 
-def slim(saved: dict, key: str, precision: str) -> dict:
-    """The weights-only checkpoint of `saved`'s model under `key`, stored in `precision`."""
-    extra = {}
-    if precision == "int8":
-        weights, extra["int8_scales"] = quantize_int8(saved[key])
-    else:
-        weights = {k: v.half() if precision == "float16" and v.is_floating_point() else v
-                   for k, v in saved[key].items()}
-    return {key: weights, "iter": saved.get("iter", 0), "infos": None, "weights_only": True, **extra}
-
-
-def checked_precision(source: str, saved: dict, key: str, candidates: list, atol: float, steps: int) -> str:
-    """The first of `candidates` whose actions stay within `atol` of the checkpoint's, else float32."""
-    for precision in candidates:
-        with tempfile.TemporaryDirectory() as tmp:
-            candidate = os.path.join(tmp, os.path.basename(source))
-            save_atomically(slim(saved, key, precision), candidate)
-            shutil.copy(os.path.join(os.path.dirname(source), "config.json"), tmp)
-            gap = action_gap(source, candidate, steps)
-        print(f"[slim] {precision} actions within {gap:.2e} of float32 over {steps} steps"
-              f"{'' if gap <= atol else f', above --atol {atol}'}")
-        if gap <= atol:
-            return precision
-    return "float32"
+def slim(saved: dict, key: str, half: bool) -> dict:
+    """The weights-only checkpoint of `saved`'s model under `key`, floats in float16 if `half`."""
+    weights = {k: v.half() if half and v.is_floating_point() else v for k, v in saved[key].items()}
+    return {key: weights, "iter": saved.get("iter", 0), "infos": None, "weights_only": True}
 
 
 def action_gap(checkpoint: str, candidate: str, steps: int) -> float:
@@ -76,10 +53,9 @@ def main(argv=None) -> str:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("checkpoint", help="run folder (its last model_N.pt) or a model_N.pt")
     p.add_argument("out_dir", help="folder for model_N.pt and config.json, e.g. pretrained/go2_multiview")
-    p.add_argument("--atol", type=float, default=0.01, help="largest action error accepted (action units)")
-    p.add_argument("--steps", type=int, default=100, help="control steps of the precision check")
+    p.add_argument("--atol", type=float, default=0.01, help="largest float16 action error accepted (action units)")
+    p.add_argument("--steps", type=int, default=100, help="control steps of the float16 check")
     p.add_argument("--fp32", action="store_true", help="keep float32 without checking float16")
-    p.add_argument("--int8", action="store_true", help="students: try int8 weight matrices first")
     args = p.parse_args(argv)
     wp.set_device("cpu")
     try:
@@ -92,16 +68,22 @@ def main(argv=None) -> str:
             raise CheckpointError(f"{source} holds no {key} (task {config['task']})")
     except (CheckpointError, KeyError, ValueError) as err:
         sys.exit(f"error: {err}")
-    if args.int8 and key != KINDS["student"][1]:
-        sys.exit("error: --int8 is for students; a teacher is distilled from, so it stays in float")
-    candidates = [] if args.fp32 else ["int8", "float16"] if args.int8 else ["float16"]
-    precision = checked_precision(source, saved, key, candidates, args.atol, args.steps)
+    half = not args.fp32
+    if half:
+        with tempfile.TemporaryDirectory() as tmp:
+            candidate = os.path.join(tmp, os.path.basename(source))
+            save_atomically(slim(saved, key, True), candidate)
+            shutil.copy(os.path.join(os.path.dirname(source), "config.json"), tmp)
+            gap = action_gap(source, candidate, args.steps)
+        half = gap <= args.atol
+        print(f"[slim] float16 actions within {gap:.2e} of float32 over {args.steps} steps: "
+              f"{'float16' if half else f'float32 (above --atol {args.atol})'}")
     os.makedirs(args.out_dir, exist_ok=True)
     out = os.path.join(args.out_dir, os.path.basename(source))
-    save_atomically(slim(saved, key, precision), out)
+    save_atomically(slim(saved, key, half), out)
     shutil.copy(os.path.join(os.path.dirname(source), "config.json"), args.out_dir)
     print(f"[slim] {source} ({os.path.getsize(source) / 2**20:.1f} MiB) → {out} "
-          f"({os.path.getsize(out) / 2**20:.1f} MiB, weights only, {precision})")
+          f"({os.path.getsize(out) / 2**20:.1f} MiB, weights only)")
     return out
 
 

@@ -25,7 +25,6 @@ from rsl_rl.utils import resolve_class, resolve_obs_groups
 from tensordict import TensorDict
 
 from legged_gym.utils.checkpoints import CheckpointError
-from legged_gym.utils.quantize import dequantize
 from legged_gym.utils.training import runner_cfg
 from rsl_rl_ext import export_student, export_teacher
 
@@ -136,10 +135,6 @@ def _read_checkpoint(path: str, device) -> dict:
     if not isinstance(saved, dict) or not any(key in saved for _, key in KINDS.values()):
         raise CheckpointError(f"{path} is neither a teacher (actor_state_dict) nor a student "
                               f"(student_state_dict) checkpoint")
-    if "int8_scales" in saved:  # slim_checkpoint.py --int8
-        for _, key in KINDS.values():
-            if key in saved:
-                saved[key] = dequantize(saved[key], saved["int8_scales"])
     return saved
 
 
