@@ -62,6 +62,7 @@ def main():
         elapsed = time.time() - t0
         learn_total = learn_s[0]  # before the sync count's extra iteration
         syncs = host_syncs(runner) if args.device.startswith("cuda") else None
+        breakdown = collection_breakdown(runner, env, args.device.startswith("cuda"))
     steps = args.iterations * train_cfg.runner.num_steps_per_env * args.num_envs
     student = hasattr(env, "depth")
     render = render_ms(env, sync) if student else None
@@ -81,6 +82,7 @@ def main():
         "bad_worlds_reset": int(env.bad_world_count),
         "host_syncs_per_iteration": None if syncs is None else sum(syncs.values()),
         "host_sync_sites": syncs,
+        "collection_ms_per_step": breakdown,
         "render_ms_per_frame": render,
         "gpu_peak_memory_gb": peak_gb,
         "gpu_peak_memory_mb_per_env": None if peak_gb is None else 1e3 * peak_gb / args.num_envs,
@@ -125,6 +127,64 @@ def host_syncs(runner) -> dict:
     sites = Counter(f"{os.path.relpath(w.filename)}:{w.lineno}" for w in caught
                     if "synchronizing" in str(w.message))
     return dict(sites.most_common())
+
+
+COLLECTION_REGIONS = {  # region → (object, method) of one rollout step, in the order they run
+    "policy": ("alg", "act"),
+    "actions": ("env", "_apply_actions"),
+    "physics": ("sim", "step"),
+    "post_physics": ("env", "_post_physics"),
+    "sensors": ("env", "_update_sensors"),
+    "storage": ("alg", "process_env_step"),
+}
+
+
+def collection_breakdown(runner, env, cuda: bool) -> dict:
+    """Milliseconds per rollout step of each region of COLLECTION_REGIONS, over the second of two more
+    iterations (the first warms the wrappers up): `host`, the call's host time; on CUDA `gpu`, the
+    time between events recorded on the stream around the call. `gpu_outside_regions` is the rest of
+    the rollout's GPU span per step: the runner's own ops, and the GPU waiting for the host."""
+    owners = {"alg": runner.alg, "env": env, "sim": env.sim}
+    calls = {name: [] for name in COLLECTION_REGIONS}  # per call: (host s, start event, end event)
+
+    def timed(name, fn):
+        def call(*args, **kwargs):
+            events = (torch.cuda.Event(enable_timing=True), torch.cuda.Event(enable_timing=True)) if cuda else (None, None)
+            if cuda:
+                events[0].record()
+            t0 = time.perf_counter()
+            out = fn(*args, **kwargs)
+            host = time.perf_counter() - t0
+            if cuda:
+                events[1].record()
+            calls[name].append((host, *events))
+            return out
+        return call
+
+    own = {name: owners[o].__dict__.get(m) for name, (o, m) in COLLECTION_REGIONS.items()}  # instance attributes
+    for name, (o, m) in COLLECTION_REGIONS.items():
+        setattr(owners[o], m, timed(name, getattr(owners[o], m)))
+    save, runner.save = runner.save, lambda *args, **kwargs: None
+    try:
+        runner.learn(2)
+    finally:
+        runner.save = save
+        for name, (o, m) in COLLECTION_REGIONS.items():
+            if own[name] is None:
+                delattr(owners[o], m)  # the class's method again
+            else:
+                setattr(owners[o], m, own[name])
+    if cuda:
+        torch.cuda.synchronize()
+    n = runner.cfg["num_steps_per_env"]
+    timed_calls = {name: c[n:] for name, c in calls.items()}  # each region runs once per rollout step
+    out = {name: {"host": 1e3 * sum(h for h, _, _ in c) / n,
+                  "gpu": sum(a.elapsed_time(b) for _, a, b in c) / n if cuda else None}
+           for name, c in timed_calls.items()}
+    if cuda:
+        span = timed_calls["policy"][0][1].elapsed_time(timed_calls["storage"][-1][2])
+        out["gpu_outside_regions"] = span / n - sum(v["gpu"] for v in out.values())
+    return out
 
 
 def render_ms(env, sync, repeats: int = 20) -> float:

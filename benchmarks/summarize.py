@@ -113,6 +113,24 @@ def bounds(runs: list[dict], ceilings: dict) -> str:
     return "\n".join(rows) if len(rows) > 2 else ""
 
 
+def collection_split(runs: list[dict]) -> str:
+    """Per training run with a `collection_ms_per_step` breakdown: GPU (host) ms per rollout step by region."""
+    runs = [r for r in runs if r.get("collection_ms_per_step")]
+    if not runs:
+        return ""
+    regions = list(runs[0]["collection_ms_per_step"])
+    rows = ["| run | envs | " + " | ".join(regions) + " |", "|---|---|" + "---|" * len(regions)]
+    for r in sorted(runs, key=lambda r: (r["benchmark"], r["num_envs"])):
+        cells = []
+        for name in regions:
+            v = r["collection_ms_per_step"].get(name, {})
+            v = v if isinstance(v, dict) else {"gpu": v, "host": None}
+            cells.append(fmt(v.get("gpu"), "{:.2f}") + (f" ({v['host']:.2f})" if v.get("host") is not None else ""))
+        rows.append(f"| {label(r)} | {r['num_envs']} | " + " | ".join(cells) + " |")
+    return ("GPU ms per rollout step by region (host ms of the call in brackets); `gpu_outside_regions` is the "
+            "rest of the step's GPU span: the runner's own ops and the GPU waiting for the host.\n\n" + "\n".join(rows))
+
+
 def env_step_split(runs: list[dict], ceilings: dict) -> str:
     """Per check_env_graph run: ms per control step of physics and of the post-physics step, replayed and eager."""
     lines = []
@@ -163,7 +181,8 @@ def main():
             text += ("\n## What bounds training\n\nPhysics at the ceiling's rate for the same env count; the "
                      "rest of collection is the env's torch step, the policy and the rollout storage.\n\n"
                      + breakdown + "\n\n"
-                     + "\n".join(filter(None, [env_step_split(runs, ceilings), op_profile(args.device)])) + "\n")
+                     + "\n\n".join(filter(None, [collection_split(runs), env_step_split(runs, ceilings),
+                                                   op_profile(args.device)])) + "\n")
     path = os.path.join(RESULTS, f"summary_{args.device.replace(' ', '_')}.md")
     with open(path, "w") as f:
         f.write(text)
