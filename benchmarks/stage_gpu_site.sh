@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# Packs our non-torch dependencies for the offline GPU host into two ~50 MB parts (.devsite/p0, p1),
-# one per device call: the wheels that ../shared/device/stage_wheels.sh stages, unpacked, without
-# Warp's CPU compiler (warp-clang.so; the GPU run never builds CPU kernels), examples and tests, and
-# xz-compressed (~100 MB against ~185 MB of wheels, so two transfers instead of three).
-#   bash benchmarks/stage_gpu_site.sh      # in the project root; prints the commands of the two calls
+# Packs our non-torch dependencies for the offline GPU host into parts (.devsite/p0, p1, ...), one per
+# device call: the wheels that ../shared/device/stage_wheels.sh stages, unpacked, without Warp's CPU
+# compiler (warp-clang.so; the GPU run never builds CPU kernels), examples and tests, and
+# xz-compressed (~100 MB against ~185 MB of wheels). A call carries the working tree and one part
+# within 64 MiB, so the parts are as many as the tracked tree's size leaves room for (two while it
+# stays under ~16 MB).
+#   bash benchmarks/stage_gpu_site.sh      # in the project root; prints the commands of the calls
 set -euo pipefail
 [ -d .devwheels ] || bash ../shared/device/stage_wheels.sh
 tmp=$(mktemp -d)
@@ -14,10 +16,18 @@ rm -rf "$tmp/site/warp/bin/warp-clang.so" "$tmp/site/warp/examples" "$tmp/site/w
 touch "$tmp/site/.staged"
 tar cf - -C "$tmp" site | xz -T0 -6 > "$tmp/site.tar.xz"
 sum=$(sha256sum "$tmp/site.tar.xz" | cut -d' ' -f1)
-rm -rf .devsite && mkdir -p .devsite/p0 .devsite/p1
-split -n 2 -d -a 1 "$tmp/site.tar.xz" .devsite/part.
-mv .devsite/part.0 .devsite/p0/ && mv .devsite/part.1 .devsite/p1/
+tree=$(git ls-files -z | xargs -0 du -cb | tail -1 | cut -f1)
+room=$((64 * 1024 * 1024 - tree - 2 * 1024 * 1024))  # 2 MiB for files not yet committed
+[ "$room" -gt $((8 * 1024 * 1024)) ] || { echo "the tracked tree ($tree B) leaves too little room per call"; exit 1; }
+size=$(stat -c %s "$tmp/site.tar.xz")
+parts=$(( (size + room - 1) / room ))
+rm -rf .devsite && mkdir -p .devsite
+split -n "$parts" -d -a 1 "$tmp/site.tar.xz" .devsite/part.
+for ((i = 0; i < parts; i++)); do mkdir -p ".devsite/p$i" && mv ".devsite/part.$i" ".devsite/p$i/"; done
 rm -rf "$tmp"
-echo "call 1, carry .devsite/p0:  mkdir -p \$HOME/ds && cp .devsite/p0/part.0 \$HOME/ds/"
-echo "call 2, carry .devsite/p1:  cp .devsite/p1/part.1 \$HOME/ds/ && cat \$HOME/ds/part.* | sha256sum | grep -q $sum && cat \$HOME/ds/part.* | xz -d | tar xf - -C \$HOME"
-echo "every command after:        test -f \$HOME/site/.staged || exit 3; export PYTHONPATH=\$PWD:\$HOME/site:\$PYTHONPATH WARP_CACHE_PATH=\$HOME/warpcache"
+last=$((parts - 1))
+for ((i = 0; i < last; i++)); do
+  echo "call $((i + 1)), carry .devsite/p$i:  mkdir -p \$HOME/ds && cp .devsite/p$i/part.$i \$HOME/ds/"
+done
+echo "call $parts, carry .devsite/p$last:  mkdir -p \$HOME/ds && cp .devsite/p$last/part.$last \$HOME/ds/ && cat \$HOME/ds/part.* | sha256sum | grep -q $sum && cat \$HOME/ds/part.* | xz -d | tar xf - -C \$HOME && touch \$HOME/site/.staged"
+echo "every command after:        source benchmarks/gpu_host_env.sh"
