@@ -220,7 +220,7 @@ def test_latent_and_yaw_are_held_between_frames():
 
 @pytest.mark.parametrize("fresh", [True, False])
 def test_action_ignores_privileged_observations(fresh):
-    student = make_student()
+    student = make_student().eval()  # deployed
     gen = torch.Generator().manual_seed(4)
     first, obs = random_obs(3, gen), random_obs(3, gen, fresh=fresh)
     perturbed = obs.clone()
@@ -233,6 +233,33 @@ def test_action_ignores_privileged_observations(fresh):
         step(student, first)
         actions.append(step(student, x))
     assert torch.equal(actions[0], actions[1])
+
+
+def test_training_head_takes_the_true_heading_only_where_it_is_far_off():
+    """In training, worlds with |Δψ| ≥ 0.6 act on the true (Δψ, Δψ_next), the others on Δψ̂ (EP's
+    distillation, both signs alike); in eval mode every world acts on Δψ̂, and Δψ̂ itself is unchanged."""
+    student = make_student()
+    obs = random_obs(4, torch.Generator().manual_seed(5))
+    yaw = slice(*LAYOUT.yaw_slice)
+    obs["policy"][:, yaw] = torch.tensor([[0.1, 2.0], [-0.5, 0.3], [0.7, -1.0], [-1.2, 0.2]])
+    outputs = {}
+    for mode in ("train", "eval"):
+        getattr(student, mode)()
+        student.reset()
+        actions = step(student, obs)
+        outputs[mode] = (actions, student.predicted_yaw.clone())
+        if mode == "train":  # the same step with the head forced to Δψ̂ everywhere: what eval computes
+            x = obs["policy"]
+            head_input = student.actor_input(x[:, LAYOUT.proprio], x[:, LAYOUT.history],
+                                             student.hidden_state[1][:, :-2], torch.where(
+                                                 x[:, 5:6].abs() < 0.6, student.predicted_yaw, x[:, yaw]))
+            with torch.no_grad():
+                assert torch.allclose(student.mlp(head_input), actions, atol=1e-6)
+    (train_a, train_yaw), (eval_a, eval_yaw) = outputs["train"], outputs["eval"]
+    assert torch.equal(train_yaw, eval_yaw)
+    near = torch.tensor([True, True, False, False])  # |Δψ| < 0.6
+    assert torch.allclose(train_a[near], eval_a[near], atol=1e-6)
+    assert (train_a[~near] - eval_a[~near]).abs().amax(dim=-1).min() > 1e-4
 
 
 def test_dagger_loss_is_the_paper_formula():

@@ -36,7 +36,9 @@ Parameter counts (cameras="both", use_remote_flag=True):
     actor: head 220,044, history encoder 4,980 (fine-tuned), estimator 14,979 (frozen)
     total 1,211,397 (1,196,418 trainable) with the compact backbones; 17,136,645 with the baseline.
 
-The DAgger student acts deterministically (EP): the model has no output distribution.
+The DAgger student acts deterministically (EP): the model has no output distribution. In training
+mode the head takes the true (Δψ, Δψ_next) in place of Δψ̂ where |Δψ| ≥ ``true_yaw_from`` (EP's
+distillation; see ``_head_yaw``); in eval mode, as deployed, it always takes Δψ̂.
 """
 
 from __future__ import annotations
@@ -198,6 +200,7 @@ class MultiViewStudent(MLPModel):
         estimator_hidden_dims: tuple[int, ...] | list[int] = (128, 64),
         scan_latent_dim: int = 32,
         history_latent_dim: int = 20,
+        true_yaw_from: float | None = 0.6,
     ) -> None:
         if cameras not in CAMERAS:
             raise ValueError(f"cameras must be one of {list(CAMERAS)}, got {cameras!r}")
@@ -223,6 +226,8 @@ class MultiViewStudent(MLPModel):
         self.image_shape = image_shape
         self.hidden_state: tuple[torch.Tensor, torch.Tensor] | None = None
         self.predicted_yaw: torch.Tensor | None = None  # Δψ̂ of the last forward, for the DAgger loss
+        # Training only: the head takes the true (Δψ, Δψ_next) where |Δψ| ≥ true_yaw_from (None: never).
+        self.true_yaw_from = true_yaw_from
         # Host-side hint for the next forward, set by its caller (DAgger, from the env's schedule):
         # False: no world's frame is fresh (skip the encoder); True: some may be (masked encoder);
         # None: read depth_fresh back from the GPU to decide (one host sync).
@@ -278,7 +283,17 @@ class MultiViewStudent(MLPModel):
             self._encode_frame(obs, proprio, fresh)  # without the hint, bool(fresh.any()) is a host sync
         frame = self.hidden_state[1]
         depth_latent, self.predicted_yaw = frame[:, :-2], frame[:, -2:]
-        return self.actor_input(proprio, policy[:, self.layout.history], depth_latent, self.predicted_yaw)
+        return self.actor_input(proprio, policy[:, self.layout.history], depth_latent, self._head_yaw(policy))
+
+    def _head_yaw(self, policy: torch.Tensor) -> torch.Tensor:
+        """The Δψ the head acts on: Δψ̂, except in training where the true heading error is large
+        (EP's distillation: predicted only where delta_yaw < 0.6, here |Δψ| so both turn directions
+        alike). A student that has not yet learned the heading would otherwise walk away from the
+        goals, and DAgger would label states the teacher never visits. Deployed, always Δψ̂."""
+        if not self.training or self.true_yaw_from is None:
+            return self.predicted_yaw
+        true = policy[:, slice(*self.layout.yaw_slice)]
+        return torch.where(true[:, :1].abs() < self.true_yaw_from, self.predicted_yaw, true)
 
     def _encode_frame(self, obs: TensorDict, proprio: torch.Tensor, fresh: torch.Tensor | None = None) -> None:
         """Step the GRU on the current images, keeping the result where `fresh` (all worlds if None).

@@ -61,6 +61,7 @@ class Go2MultiviewCfgDAgger(BaseConfig):
         cameras = "both"
         use_remote_flag = True
         backbone = "compact"  # "baseline": the reference 62400→128 CNN (≈206 MB checkpoint)
+        true_yaw_from = 0.6  # rad; in training the head takes the true Δψ where |Δψ| ≥ this (EP), None: never
         hidden_dims = [512, 256, 128]
         activation = "elu"
 
