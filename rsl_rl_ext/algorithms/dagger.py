@@ -186,7 +186,7 @@ class DAgger(Distillation):
     @staticmethod
     def _merge_states(groups: list, states: list):
         """The full-batch state from the groups' states (in env order)."""
-        if groups == [None]:
+        if groups[0] is None:
             return states[0]
         order = torch.argsort(torch.cat(groups))
         return (torch.cat([h for h, _ in states], dim=1)[:, order], torch.cat([f for _, f in states])[order])
