@@ -40,11 +40,15 @@ def main():
     p.add_argument("--iterations", type=int, default=20)
     p.add_argument("--warmup", type=int, default=3)
     p.add_argument("--teacher", help="student tasks: teacher run folder or model_N.pt")
+    p.add_argument("--num_mini_batches", type=int,
+                   help="override algorithm.num_mini_batches (PPO minibatches; DAgger env groups)")
     args = p.parse_args()
     if args.device == "cpu":
         wp.set_device("cpu")
     env_cfg, train_cfg = task_registry.get_cfgs(args.task)
     env_cfg.env.num_envs = args.num_envs
+    if args.num_mini_batches is not None:
+        train_cfg.algorithm.num_mini_batches = args.num_mini_batches
     t0 = time.time()
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     setup_s = time.time() - t0
@@ -91,7 +95,8 @@ def main():
         "command": command_line("bench_train.py", args),
     }
     print(json.dumps({k: v for k, v in result.items() if k != "train_cfg"}, indent=2))
-    write_result("student" if student else "train", result)
+    suffix = "" if args.num_mini_batches is None else f"_mb{args.num_mini_batches}"
+    write_result("student" if student else "train", result, suffix)
 
 
 def time_updates(alg, sync) -> list:

@@ -45,8 +45,10 @@ def label(run: dict) -> str:
     if run["benchmark"] == "check_env_graph":
         return (f"{run['task']} env step, post-physics as a CUDA graph ({run['speedup']:.2f}× the eager step, "
                 f"{'same' if run['agree'] else 'DIFFERENT'} numbers)")
-    return {"train_teacher_ppo": "teacher PPO", "train_student_dagger": "student DAgger, 2 cameras"}.get(
-        run["benchmark"], run["benchmark"])
+    if run["benchmark"] == "train_student_dagger":
+        groups = run.get("train_cfg", {}).get("algorithm", {}).get("num_mini_batches", 1)
+        return f"student DAgger, 2 cameras, {groups} env group{'s' if groups > 1 else ''}"
+    return {"train_teacher_ppo": "teacher PPO"}.get(run["benchmark"], run["benchmark"])
 
 
 def table(runs: list[dict], ceilings: dict) -> str:
@@ -74,11 +76,13 @@ TARGETS = {
 
 
 def targets(runs: list[dict], ceilings: dict) -> str:
-    """One line per target: the best qualifying run of this card, met or missed."""
+    """One line per target: the best qualifying run of this card (training configs only: no run
+    whose command overrides them), met or missed."""
     lines = []
     for benchmark, (min_envs, min_rate, min_share) in TARGETS.items():
         candidates = [r for r in runs if r["benchmark"] == benchmark and r["num_envs"] >= min_envs
-                      and (benchmark != "sim_physics_only" or is_ceiling(r))]
+                      and (benchmark != "sim_physics_only" or is_ceiling(r))
+                      and "--num_mini_batches" not in r.get("command", "")]
         if not candidates:
             lines.append(f"- {benchmark}: no run at ≥ {min_envs} envs on this card")
             continue
