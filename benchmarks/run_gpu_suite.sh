@@ -38,6 +38,8 @@ if has student && [ -n "$teacher" ]; then
   for n in 4096 1024; do
     run 300 python benchmarks/bench_student.py --device $dev --num_envs $n --iterations 20 --warmup 2 --teacher "$teacher"
   done
+  # What the replay in env groups costs against one group (the training config's default is 8).
+  run 300 python benchmarks/bench_student.py --device $dev --num_envs 4096 --iterations 10 --warmup 2 --teacher "$teacher" --num_mini_batches 1
 fi
 if has physics; then
   for n in 1024 8192 16384; do run 120 python benchmarks/bench_sim.py --device $dev --num_envs $n; done
