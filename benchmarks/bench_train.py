@@ -117,18 +117,25 @@ def time_updates(alg, sync) -> list:
     return spent
 
 
+def learn_without_saves(runner, iterations: int) -> None:
+    """runner.learn(iterations) with checkpoint saves stubbed: a save's copies to the host are not the step's."""
+    save, runner.save = runner.save, lambda *args, **kwargs: None
+    try:
+        runner.learn(iterations)
+    finally:
+        runner.save = save
+
+
 def host_syncs(runner) -> dict:
     """{"file:line": count} of the synchronising CUDA calls of one more iteration (torch's sync
     debug mode, which sees most but not all of them); a rollout step should make none."""
-    save, runner.save = runner.save, lambda *args, **kwargs: None  # a checkpoint's copies to the host are not the step's
     torch.cuda.set_sync_debug_mode("warn")
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            runner.learn(1)
+            learn_without_saves(runner, 1)
     finally:
         torch.cuda.set_sync_debug_mode(0)
-        runner.save = save
     sites = Counter(f"{os.path.relpath(w.filename)}:{w.lineno}" for w in caught
                     if "synchronizing" in str(w.message))
     return dict(sites.most_common())
@@ -169,11 +176,9 @@ def collection_breakdown(runner, env, cuda: bool) -> dict:
     own = {name: owners[o].__dict__.get(m) for name, (o, m) in COLLECTION_REGIONS.items()}  # instance attributes
     for name, (o, m) in COLLECTION_REGIONS.items():
         setattr(owners[o], m, timed(name, getattr(owners[o], m)))
-    save, runner.save = runner.save, lambda *args, **kwargs: None
     try:
-        runner.learn(2)
+        learn_without_saves(runner, 2)
     finally:
-        runner.save = save
         for name, (o, m) in COLLECTION_REGIONS.items():
             if own[name] is None:
                 delattr(owners[o], m)  # the class's method again

@@ -128,14 +128,20 @@ def describe_checkpoint(spec: str, expected_tasks=None) -> dict:
     return {"path": os.path.abspath(path), "task": config["task"], "training_budget": training_budget(path, config)}
 
 
+def take_run_configs(env_cfg, train_cfg, config: dict):
+    """Overwrite the configs with a run's saved ones (its config.json), so a checkpoint runs with the
+    models and observations of its training."""
+    update_from_dict(env_cfg, config.get("env_cfg", {}))
+    update_from_dict(train_cfg, config.get("train_cfg", {}))
+
+
 def eval_cfgs(config: dict, protocol, rd_mode: str, rs, num_envs, seed, tiles=None):
     """(env_cfg, train_cfg): the task's registered configs, overwritten by the run's saved ones (so
     the models and observations are those of training), then the protocol and the evaluation mode.
     tiles = (terrain type, difficulty) puts every tile of the evaluation grid at that type and
     difficulty (the teacher check); None keeps the protocol's mix."""
     env_cfg, train_cfg = task_registry.get_cfgs(config["task"])
-    update_from_dict(env_cfg, config.get("env_cfg", {}))
-    update_from_dict(train_cfg, config.get("train_cfg", {}))
+    take_run_configs(env_cfg, train_cfg, config)
     apply_protocol(env_cfg, protocol, num_envs=num_envs, seed=seed)
     apply_eval_mode(env_cfg, rd_mode, rs)
     if tiles is not None:

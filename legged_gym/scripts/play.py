@@ -32,10 +32,10 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
-from legged_gym.eval.runner import run_config
+from legged_gym.eval.runner import run_config, take_run_configs
 from legged_gym.sim.scene import JOINTS
 from legged_gym.utils import checkpoints, cli
-from legged_gym.utils.config import class_to_dict, update_from_dict
+from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.policy_io import load_policy
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.video import WorldMirror, WorldRecorder, panel_column, strip_indices, write_strip
@@ -114,8 +114,7 @@ def _take_training_settings(path: str, task: str, env_cfg, train_cfg):
         return
     if saved["task"] != task:
         return
-    update_from_dict(env_cfg, saved.get("env_cfg", {}))
-    update_from_dict(train_cfg, saved.get("train_cfg", {}))
+    take_run_configs(env_cfg, train_cfg, saved)
 
 
 def _apply_vision_flags(args, env_cfg):

@@ -155,7 +155,7 @@ class DAgger(Distillation):
         """Replay the rollout of the envs `group` (None: all) with TBPTT; adds its per-step mean
         (L_a, L_ψ) to `totals`; returns the group's recurrent state at the rollout's end."""
         def pick(x):
-            return x if group is None or x is None else x[group]
+            return x if group is None else x[group]
 
         yaw_slice = slice(*self._raw_student.layout.yaw_slice)
         self.student.reset(hidden_state=self._select_state(self.last_hidden_states[0], group))
