@@ -4,6 +4,7 @@ The environment is a tiny random VecEnv producing the student env's observation 
 the learning code only, the real env is tested elsewhere.
 """
 
+import copy
 import json
 import os
 
@@ -395,28 +396,76 @@ class HintedStudentEnv(RandomStudentEnv):
         return obs, rewards, dones, extras
 
 
-def test_env_frame_hints_skip_host_reads_without_changing_the_training():
-    """With the env's hint, rollout and replay run the encoder exactly where the GPU read would have
-    (no read needed); losses and weights are the same as without it, and no hint outlives its step."""
+def test_env_frame_hints_skip_host_reads_without_changing_the_training(monkeypatch):
+    """With the env's hint, rollout and replay never read depth_fresh back but for the run's very first
+    observation (which no step reported), and the losses and weights are those of the unhinted run;
+    no hint outlives its step."""
+    import rsl_rl_ext.algorithms.dagger as dagger_module
+    import rsl_rl_ext.modules.student as student_module
+
+    reads = []
+
+    def counted(fresh, read=student_module.frame_steps_of):
+        reads.append(fresh.shape[0])
+        return read(fresh)
+
+    monkeypatch.setattr(student_module, "frame_steps_of", counted)
+    monkeypatch.setattr(dagger_module, "frame_steps_of", counted)
     results = []
     for env_class in (RandomStudentEnv, HintedStudentEnv):
+        reads.clear()
         alg, _ = make_alg()
         env = env_class(4)
-        student = alg.student
-        encodes, encode = [], student._encode_frame
-        student._encode_frame = lambda *a, **k: (encodes.append(student.frames_may_arrive), encode(*a, **k))[1]
         losses = []
         for _ in range(2):
             collect(alg, env)
             losses.append(alg.update())
-        assert student.frames_may_arrive is None
-        results.append((losses, [p.clone() for p in student.parameters()], encodes))
-    (plain_losses, plain_weights, plain_encodes), (hinted_losses, hinted_weights, hinted_encodes) = results
+        assert alg.student.frames_may_arrive is None
+        results.append((losses, [p.clone() for p in alg.student.parameters()], list(reads)))
+    (plain_losses, plain_weights, plain_reads), (hinted_losses, hinted_weights, hinted_reads) = results
     assert hinted_losses == plain_losses
     assert all(torch.equal(a, b) for a, b in zip(plain_weights, hinted_weights))
-    assert len(hinted_encodes) == len(plain_encodes) > 0
-    # Unhinted: only the first observation of the run, in its rollout and in its replay.
-    assert set(plain_encodes) == {None} and hinted_encodes.count(None) == 2
+    # Unhinted: each rollout step after the first (one step each), each replayed window (5 steps each).
+    assert plain_reads == [1] * 9 + [5, 5] + [1] * 10 + [5, 5]
+    assert hinted_reads == [5]  # the first window of the first replay, whose first step no env step reported
+
+
+def test_windowed_replay_takes_the_steps_of_a_step_by_step_tbptt():
+    """The update (each window in one student pass) moves the weights as the algorithm's definition,
+    written step by step: per window of K steps one clipped Adam step on (1/K)·Σ_t L_t, h reset after
+    each done. Windows of 10 steps hold 2 frames and episode ends between and after them."""
+    alg, env = make_alg(num_steps=20, gradient_length=10, learning_rate=1e-3)
+    collect(alg, env)
+    alg.update()  # the second update starts from a stored recurrent state
+    collect(alg, env)
+    storage = alg.storage
+    rollout = [(storage.observations[t].clone(), storage.privileged_actions[t].clone(), storage.dones[t].clone())
+               for t in range(storage.num_transitions_per_env)]
+    start = alg.last_hidden_states[0]
+    student = alg.student
+    weights = {k: v.clone() for k, v in student.state_dict().items()}
+    optimizer_state = copy.deepcopy(alg.optimizer.state_dict())
+    alg.update()
+    updated = [p.detach().clone() for p in student.trainable_parameters()]
+
+    student.load_state_dict(weights)
+    alg.optimizer.load_state_dict(optimizer_state)
+    student.reset(hidden_state=start)
+    window = []
+    for obs, labels, dones in rollout:
+        actions = student(obs)
+        window.append(sum(dagger_loss(actions, labels, student.predicted_yaw, obs["policy"][:, 5:7])))
+        if len(window) == 10:
+            alg.optimizer.zero_grad()
+            torch.stack(window).mean().backward()
+            torch.nn.utils.clip_grad_norm_(student.trainable_parameters(), 1.0)
+            alg.optimizer.step()
+            student.detach_hidden_state()
+            window = []
+        student.reset(dones.view(-1))
+    assert sum(d.sum() for _, _, d in rollout) > 0
+    for reference, windowed in zip(student.trainable_parameters(), updated):
+        assert torch.allclose(reference, windowed, atol=1e-6)
 
 
 # --- runner ----------------------------------------------------------------------------------------

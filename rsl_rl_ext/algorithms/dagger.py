@@ -12,7 +12,10 @@ Update, per rollout of T control steps, replayed in order through the recurrent 
 with Δψ_T the true (Δψ, Δψ_next) of the policy observation (entries 5:7). Truncated BPTT: every
 ``gradient_length`` control steps (default 24 → 5 windows of a 120-step rollout) one Adam step on the
 window's mean loss (1/K)·Σ_{t in window} L_t, gradients clipped to ``max_grad_norm``, then the recurrent
-state is detached. The frozen estimator is left out of the optimiser.
+state is detached. The frozen estimator is left out of the optimiser. Each window is one
+``forward_sequence`` pass of the student (the GRU steps in order over the window's frames, the rest
+batched over its steps): the step-by-step replay took ~180 small kernels per step and was launch-bound
+on a GPU (5.7 s of a 7.6 s iteration at 4,096 envs in 8 groups on an H200).
 
 Env minibatches: each epoch replays the rollout for ``num_mini_batches`` random groups of envs in
 turn (each group's sequences whole, from its own start state), so one rollout gives
@@ -39,7 +42,7 @@ from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import resolve_optimizer
 
 from rsl_rl_ext.algorithms.rollout_checks import assert_finite_rollout
-from rsl_rl_ext.modules.student import IMAGE_GROUPS, MultiViewStudent
+from rsl_rl_ext.modules.student import FRESH_GROUP, IMAGE_GROUPS, MultiViewStudent, frame_steps_of
 from rsl_rl_ext.modules.teacher import ParkourTeacher
 
 DEFAULT_FLOAT16_OBS_GROUPS = tuple(IMAGE_GROUPS.values())
@@ -132,6 +135,9 @@ class DAgger(Distillation):
         """Replay the rollout in order from its start state, per env group; one optimiser step per
         ``gradient_length`` steps of a group."""
         assert_finite_rollout(self.storage)
+        if len(self._rollout_frames_hints) != self.storage.num_transitions_per_env:
+            raise RuntimeError(f"DAgger.act ran {len(self._rollout_frames_hints)} times for a rollout of "
+                               f"{self.storage.num_transitions_per_env} stored steps")
         self.num_updates += 1
         totals = torch.zeros(2, device=self.device)
         for _ in range(self.num_learning_epochs):
@@ -152,28 +158,35 @@ class DAgger(Distillation):
         return list(torch.randperm(self.storage.num_envs, device=self.device).chunk(self.num_mini_batches))
 
     def _replay(self, group: torch.Tensor | None, totals: torch.Tensor):
-        """Replay the rollout of the envs `group` (None: all) with TBPTT; adds its per-step mean
-        (L_a, L_ψ) to `totals`; returns the group's recurrent state at the rollout's end."""
+        """Replay the rollout of the envs `group` (None: all) with TBPTT, one window of
+        ``gradient_length`` steps per student pass; adds its per-step mean (L_a, L_ψ) to `totals`;
+        returns the group's recurrent state at the rollout's end."""
         def pick(x):
-            return x if group is None else x[group]
+            return x if group is None else x[:, group]
 
+        storage, length = self.storage, self.gradient_length
         yaw_slice = slice(*self._raw_student.layout.yaw_slice)
         self.student.reset(hidden_state=self._select_state(self.last_hidden_states[0], group))
-        window = []
-        for batch, hint in zip(self.storage.generator(), self._rollout_frames_hints, strict=True):
-            obs = pick(batch.observations)
-            with self._raw_student.frames_hint(hint):
-                actions = self.student(obs)
+        for start in range(0, storage.num_transitions_per_env, length):
+            window = slice(start, start + length)
+            obs, dones = pick(storage.observations[window]), pick(storage.dones[window])
+            actions = self._raw_student.forward_sequence(obs, dones, self._frame_steps(window, obs))
             terms = dagger_loss(
-                actions, pick(batch.privileged_actions), self._raw_student.predicted_yaw, obs["policy"][:, yaw_slice]
+                actions, pick(storage.privileged_actions[window]), self._raw_student.predicted_yaw,
+                obs["policy"][..., yaw_slice],
             )
-            window.append(terms[0] + terms[1])
-            totals += torch.stack(terms).detach()
-            if len(window) == self.gradient_length:
-                self._gradient_step(torch.stack(window).mean())
-                window = []
-            self.student.reset(pick(batch.dones).view(-1))
+            totals += length * torch.stack(terms).detach()  # each term is the mean over the window's steps
+            self._gradient_step(terms[0] + terms[1])
+            self.student.reset(dones[-1].view(-1))
         return self.student.get_hidden_state()
+
+    def _frame_steps(self, window: slice, obs: TensorDict) -> list[bool]:
+        """Whether a frame may arrive at each step of the window: the env's schedule as recorded in the
+        rollout, with one host read of depth_fresh only where it gave none."""
+        hints = self._rollout_frames_hints[window]
+        if None in hints:
+            return frame_steps_of(obs[FRESH_GROUP])
+        return hints
 
     @staticmethod
     def _select_state(state, group: torch.Tensor | None):

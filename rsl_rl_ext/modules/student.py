@@ -30,6 +30,10 @@ read of depth_fresh. The very first step after a full ``reset()`` encodes whatev
 gets, since there is no frame to hold yet. ``reset(dones)`` zeroes h of the done worlds only (EP
 never reset it); their held (z, Δψ̂) stays until their next frame, from which their GRU restarts at zero.
 
+``forward`` is one control step; ``forward_sequence`` runs K stored steps at once (the DAgger replay),
+with only the GRU stepping in order over the frame steps. One step is a sequence of one, so both
+share the code.
+
 Parameter counts (cameras="both", use_remote_flag=True):
     compact backbone  48,160 per camera (baseline DepthOnlyFCBackbone58x87: 8,010,784)
     fusion MLP 18,976 (115 → 128 → 32), GRU 838,656, output head 17,442
@@ -63,6 +67,12 @@ FLAG_GROUP = "remote_flag"
 FRESH_GROUP = "depth_fresh"
 CAMERAS = {"both": ("ego", "exo"), "ego": ("ego",), "exo": ("exo",)}
 YAW_SCALE = 1.5  # Δψ̂ = 1.5 · tanh(·), as EP
+
+
+def frame_steps_of(fresh: torch.Tensor) -> list[bool]:
+    """Per step of ``depth_fresh`` (K, N, 1): did some world get a new frame? One host read, for
+    callers without the env's schedule (``extras["frames_may_arrive"]``)."""
+    return (fresh > 0).flatten(1).any(dim=1).tolist()
 
 
 def baseline_backbone(image_shape: tuple[int, int, int], latent_dim: int, activation: str) -> nn.Sequential:
@@ -147,15 +157,23 @@ class MultiViewDepthEncoder(nn.Module):
         hidden: torch.Tensor,
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Images (B, 1, H, W), proprio (B, 50), b_t (B, 1), h (1, B, 512) → z (B, 32), Δψ̂ (B, 2), h'."""
+        out, hidden = self.gru(self.fuse(ego, exo, proprio, remote_flag).unsqueeze(0), hidden)
+        return (*self.readout(out.squeeze(0)), hidden)
+
+    def fuse(self, ego: torch.Tensor, exo: torch.Tensor, proprio: torch.Tensor, remote_flag: torch.Tensor) -> torch.Tensor:
+        """u = fusion([f_ego | f_exo | p₀ | b_t]) (B, 32): everything before the GRU, batched over frames."""
         images = {"ego": ego, "exo": exo}
         features = [backbone(images[camera]) for camera, backbone in self.backbones.items()]
         a, b = self.yaw_start, self.yaw_stop
         features.append(torch.cat([proprio[:, :a], torch.zeros_like(proprio[:, a:b]), proprio[:, b:]], dim=-1))
         if self.use_remote_flag:
             features.append(remote_flag)
-        out, hidden = self.gru(self.fusion(torch.cat(features, dim=-1)).unsqueeze(0), hidden)
-        y = self.output(out.squeeze(0))
-        return y[:, : self.latent_dim], self.yaw_scale * y[:, self.latent_dim :], hidden
+        return self.fusion(torch.cat(features, dim=-1))
+
+    def readout(self, hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """GRU output (..., 512) → z (..., 32), Δψ̂ (..., 2)."""
+        y = self.output(hidden)
+        return y[..., : self.latent_dim], self.yaw_scale * y[..., self.latent_dim :]
 
 
 class ActorInput(nn.Module):
@@ -271,47 +289,83 @@ class MultiViewStudent(MLPModel):
             self.frames_may_arrive = None
 
     def get_latent(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state=None) -> torch.Tensor:
-        """Head input of this control step; runs the encoder only if a new depth frame arrived."""
+        """Head input of this control step (a sequence of one); runs the encoder only if a new depth frame arrived."""
         if masks is not None:
             raise NotImplementedError("MultiViewStudent steps one control step at a time (no padded trajectories)")
-        policy = obs[POLICY_GROUP]
-        proprio = policy[:, self.layout.proprio]
-        fresh = obs[FRESH_GROUP][:, 0] > 0
-        if self.hidden_state is None:
-            self._encode_frame(obs, proprio)
-        elif self.frames_may_arrive is not False and (self.frames_may_arrive or bool(fresh.any())):
-            self._encode_frame(obs, proprio, fresh)  # without the hint, bool(fresh.any()) is a host sync
-        frame = self.hidden_state[1]
-        depth_latent, self.predicted_yaw = frame[:, :-2], frame[:, -2:]
-        return self.actor_input(proprio, policy[:, self.layout.history], depth_latent, self._head_yaw(policy))
+        hint = self.frames_may_arrive
+        if hint is None and self.hidden_state is not None:  # (the first step encodes in any case)
+            hint = frame_steps_of(obs[FRESH_GROUP].unsqueeze(0))[0]
+        latent, yaw = self._sequence_latent(obs.unsqueeze(0), None, [bool(hint)])
+        self.predicted_yaw = yaw[0]
+        return latent[0]
 
-    def _head_yaw(self, policy: torch.Tensor) -> torch.Tensor:
+    def forward_sequence(self, obs: TensorDict, dones: torch.Tensor, frame_steps: list[bool]) -> torch.Tensor:
+        """Actions (K, N, A) of K consecutive control steps (``obs`` batch (K, N)) in one pass; the same as K
+        ``forward`` calls with ``reset(dones[t])`` after each step but the last (which, as after ``forward``,
+        is the caller's). ``frame_steps[t]``: some world's frame may be fresh at step t (``frame_steps_of``).
+
+        Only the GRU steps in order, over the frame steps; the CNNs, the fusion, the read-out and the actor
+        run batched over all frames and steps (what makes the DAgger replay fast on a GPU). Sets
+        ``predicted_yaw`` (K, N, 2)."""
+        latent, self.predicted_yaw = self._sequence_latent(obs, dones, frame_steps)
+        return self.mlp(latent)
+
+    def _sequence_latent(
+        self, obs: TensorDict, dones: torch.Tensor | None, frame_steps: list[bool]
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Head inputs (K, N, D) and held Δψ̂ (K, N, 2) of K steps; advances the recurrent state."""
+        policy = obs[POLICY_GROUP]
+        num_steps, num_envs = policy.shape[:2]
+        proprio = policy[..., self.layout.proprio]
+        fresh = obs[FRESH_GROUP][..., 0] > 0
+        if self.hidden_state is None:  # no frame to hold yet: the first step encodes whatever it gets
+            gru = self.depth_encoder.gru
+            hidden = proprio.new_zeros(gru.num_layers, num_envs, gru.hidden_size)
+            frame = proprio.new_zeros(num_envs, self.depth_encoder.latent_dim + 2)
+            fresh = torch.cat([torch.ones_like(fresh[:1]), fresh[1:]])
+            frame_steps = [True, *frame_steps[1:]]
+        else:
+            hidden, frame = self.hidden_state
+        keep = None if dones is None else (dones.view(num_steps, num_envs) == 0).to(hidden.dtype)
+        steps = [t for t, may_arrive in enumerate(frame_steps) if may_arrive]
+        held = [frame]  # the (z, Δψ̂) held from each frame step on
+        if steps:
+            images = {c: obs[IMAGE_GROUPS[c]][steps].flatten(0, 1).float() for c in self.cameras}  # stored as float16
+            ego, exo = images.get("ego", images.get("exo")), images.get("exo", images.get("ego"))  # unused slot: any
+            flag = obs[FLAG_GROUP][steps].flatten(0, 1).float() if self.use_remote_flag else None
+            u = self.depth_encoder.fuse(ego, exo, proprio[steps].flatten(0, 1), flag).view(len(steps), num_envs, -1)
+            outputs, reset_through = [], 0
+            for i, t in enumerate(steps):
+                if keep is not None and t > reset_through:  # h ← 0 for the worlds done at steps reset_through..t−1
+                    hidden = hidden * keep[reset_through:t].prod(dim=0).view(1, -1, 1)
+                    reset_through = t
+                out, new_hidden = self.depth_encoder.gru(u[i : i + 1], hidden)
+                outputs.append(out[0])
+                hidden = torch.where(fresh[t].view(1, -1, 1), new_hidden, hidden)
+            depth_latent, yaw = self.depth_encoder.readout(torch.stack(outputs))
+            for i, t in enumerate(steps):
+                held.append(torch.where(fresh[t].view(-1, 1), torch.cat([depth_latent[i], yaw[i]], dim=-1), held[-1]))
+        if keep is not None and num_steps - 1 > reset_through:
+            hidden = hidden * keep[reset_through : num_steps - 1].prod(dim=0).view(1, -1, 1)
+        self.hidden_state = (hidden, held[-1])
+        lengths = [b - a for a, b in zip([0, *steps], [*steps, num_steps])]
+        frames = torch.cat([f.expand(n, -1, -1) for f, n in zip(held, lengths)]).flatten(0, 1)  # (K·N, 34)
+        depth_latent, yaw = frames[:, :-2], frames[:, -2:]
+        flat_policy = policy.flatten(0, 1)
+        head_input = self.actor_input(
+            proprio.flatten(0, 1), flat_policy[:, self.layout.history], depth_latent, self._head_yaw(flat_policy, yaw)
+        )
+        return head_input.view(num_steps, num_envs, -1), yaw.view(num_steps, num_envs, 2)
+
+    def _head_yaw(self, policy: torch.Tensor, predicted_yaw: torch.Tensor) -> torch.Tensor:
         """The Δψ the head acts on: Δψ̂, except in training where the true heading error is large
         (EP's distillation: predicted only where delta_yaw < 0.6, here |Δψ| so both turn directions
         alike). A student that has not yet learned the heading would otherwise walk away from the
         goals, and DAgger would label states the teacher never visits. Deployed, always Δψ̂."""
         if not self.training or self.true_yaw_from is None:
-            return self.predicted_yaw
+            return predicted_yaw
         true = policy[:, slice(*self.layout.yaw_slice)]
-        return torch.where(true[:, :1].abs() < self.true_yaw_from, self.predicted_yaw, true)
-
-    def _encode_frame(self, obs: TensorDict, proprio: torch.Tensor, fresh: torch.Tensor | None = None) -> None:
-        """Step the GRU on the current images, keeping the result where `fresh` (all worlds if None).
-
-        Stored images may be float16 (the encoder computes in float32)."""
-        images = {c: obs[IMAGE_GROUPS[c]].float() for c in self.cameras}
-        ego, exo = images.get("ego", images.get("exo")), images.get("exo", images.get("ego"))  # unused slot: any
-        flag = obs[FLAG_GROUP].float() if self.use_remote_flag else proprio[:, :1]  # not read without the flag
-        if self.hidden_state is None:
-            hidden = proprio.new_zeros(1, proprio.shape[0], self.depth_encoder.gru.hidden_size)
-        else:
-            hidden = self.hidden_state[0]
-        depth_latent, yaw, new_hidden = self.depth_encoder(ego, exo, proprio, flag, hidden)
-        frame = torch.cat([depth_latent, yaw], dim=-1)
-        if fresh is not None:
-            new_hidden = torch.where(fresh.view(1, -1, 1), new_hidden, hidden)
-            frame = torch.where(fresh.view(-1, 1), frame, self.hidden_state[1])
-        self.hidden_state = (new_hidden, frame)
+        return torch.where(true[:, :1].abs() < self.true_yaw_from, predicted_yaw, true)
 
     # --- recurrent-state hooks (rsl-rl's RNNModel interface) ----------------------------------------
     def reset(self, dones: torch.Tensor | None = None, hidden_state=None) -> None:
