@@ -54,7 +54,7 @@ def label(run: dict) -> str:
 def table(runs: list[dict], ceilings: dict) -> str:
     best = max(ceilings.values(), default=None)
     rows = ["| run | envs | env-steps/s | collection env-steps/s | share of physics ceiling | render ms/frame "
-            "| GPU MB/env | file |", "|---|---|---|---|---|---|---|---|"]
+            "| GPU MB/env | commit | file |", "|---|---|---|---|---|---|---|---|---|"]
     for r in sorted(runs, key=lambda r: (r["benchmark"], r["num_envs"], r["file"])):
         ceiling = ceilings.get(r["num_envs"], best)
         # (the update check's rate is the learning phase's alone: no share of an env-step ceiling)
@@ -63,7 +63,7 @@ def table(runs: list[dict], ceilings: dict) -> str:
             label(r), str(r["num_envs"]), f"{r['env_steps_per_s']:,.0f}",
             fmt(r.get("collection_env_steps_per_s"), "{:,.0f}"), share,
             fmt(r.get("render_ms_per_frame"), "{:.1f}"), fmt(r.get("gpu_peak_memory_mb_per_env"), "{:.2f}"),
-            f"`{r['file']}`"]) + " |")
+            r.get("commit", "–"), f"`{r['file']}`"]) + " |")
     return "\n".join(rows)
 
 
@@ -94,8 +94,20 @@ def targets(runs: list[dict], ceilings: dict) -> str:
         if min_share is not None and ceiling:
             text += f"; {rate / ceiling:.0%} of the physics ceiling, target ≥ {min_share:.0%}: " + (
                 "met" if rate >= min_share * ceiling else "**missed**")
+            if rate < min_share * ceiling and best.get("collection_env_steps_per_s"):
+                text += f" ({iteration_split(best, ceiling)})"
         lines.append(text)
     return "\n".join(lines)
+
+
+def iteration_split(run: dict, ceiling: float) -> str:
+    """Where a training iteration's time goes, per control step: physics at the ceiling's rate, the rest of
+    collection, the learning phase."""
+    step = 1e3 * run["seconds_per_iteration"] / run["train_cfg"]["num_steps_per_env"]
+    physics = 1e3 * run["num_envs"] / ceiling
+    collection = 1e3 * run["num_envs"] / run["collection_env_steps_per_s"]
+    parts = {"physics": physics, "the rest of collection": collection - physics, "learning": step - collection}
+    return f"per control step of the {run['num_envs']} envs: " + ", ".join(f"{name} {ms:.2f} ms ({ms / step:.0%})" for name, ms in parts.items())
 
 
 def bounds(runs: list[dict], ceilings: dict) -> str:
