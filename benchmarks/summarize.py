@@ -144,7 +144,10 @@ def collection_split(runs: list[dict]) -> str:
             cells.append(fmt(v.get("gpu"), "{:.2f}") + (f" ({v['host']:.2f})" if v.get("host") is not None else ""))
         rows.append(f"| {label(r)} | {r['num_envs']} | " + " | ".join(cells) + " |")
     return ("GPU ms per rollout step by region (host ms of the call in brackets); `gpu_outside_regions` is the "
-            "rest of the step's GPU span: the runner's own ops and the GPU waiting for the host.\n\n" + "\n".join(rows))
+            "rest of the step's GPU span: the runner's own ops and the GPU waiting for the host. Where the GPU "
+            "bounds the step, the host runs ahead until CUDA's launch queue is full and then waits inside "
+            "whichever call launches next (mostly the policy's many small kernels): a host time above the GPU "
+            "time is then that wait, not host work.\n\n" + "\n".join(rows))
 
 
 def env_step_split(runs: list[dict], ceilings: dict) -> str:
