@@ -12,13 +12,14 @@ import json
 import os
 import shutil
 
+import numpy as np
 import pytest
 import torch
 
 from legged_gym.envs.base.legged_robot import make_terrain_cfg
 from legged_gym.eval.episodes import EpisodeRecorder
 from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, apply_protocol
-from legged_gym.eval.runner import StepProbe, eval_cfgs
+from legged_gym.eval.runner import StepProbe, build, eval_cfgs, rollout
 from legged_gym.eval.tables import COMPARISON_ROWS, R_S_VALUES
 from legged_gym.scripts import evaluate, train
 from legged_gym.utils import checkpoints, cli
@@ -206,6 +207,24 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     assert by_key["baseline"]["meta"]["steps"] == 60 and by_key["baseline"]["meta"]["settings"]["num_envs"] == 8
     md = (out / "comparison.md").read_text()
     assert md.count("| Combined vision (RD during learning) |") == 2 * 3  # ours and the paper's
+
+
+def test_radii_in_blocks_split_one_rollout_by_world(runs):
+    """evaluate_radii's env: one block of worlds per R_s^e, each with its radius; recorded per block, the
+    rollout's episodes are exactly those of the same rollout recorded as one block."""
+    path = checkpoints.resolve_checkpoint("", runs["go2_multiview"])
+    proto = PROTOCOLS["paper"]
+    env, policy, env_cfg, _ = build(path, proto, "off", (0.0, 0.4), num_envs=4, seed=2)
+    assert env.num_envs == 8 and env_cfg.depth.sphere_radius == (0.0, 0.4)
+    assert env.depth.exo_pose.radius.view(-1).tolist() == pytest.approx([0.0] * 4 + [0.4] * 4)
+    blocks = rollout(env, policy, 150, progress=False, blocks=2)
+    env, policy, _, _ = build(path, proto, "off", (0.0, 0.4), num_envs=4, seed=2)
+    (whole,) = rollout(env, policy, 150, progress=False)
+    assert whole.num_episodes > 0
+    assert sum(b.num_episodes for b in blocks) == whole.num_episodes
+    assert sum(b.num_unfinished for b in blocks) == whole.num_unfinished
+    np.testing.assert_allclose(np.sort(np.concatenate([b.reward_sum for b in blocks])), np.sort(whole.reward_sum))
+    np.testing.assert_array_equal(sum(b.edge_step_hist for b in blocks), whole.edge_step_hist)
 
 
 def test_quick_rs_grid_writes_tables_and_plots(runs, tmp_path, capsys):

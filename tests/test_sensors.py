@@ -27,6 +27,7 @@ from legged_gym.sensors.remote_camera import (
     ExoCameraPose,
     exo_rotation,
     sample_sphere_offsets,
+    world_radii,
 )
 from legged_gym.sim.backend import SimCfg
 from legged_gym.sim.randomization import DomainRandCfg
@@ -257,6 +258,23 @@ def test_ego_pitch_looks_down_when_positive(scene):
     pitch.resample(torch.tensor([True, False, True]))
     assert pitch.pitch[1] == 0.0 and (pitch.pitch.abs() <= math.radians(5.0)).all()
     assert pitch.pitch[0] != math.radians(5.0)
+
+
+def test_exo_sphere_radius_per_block_of_worlds(scene):
+    """A tuple of radii gives each equal block of worlds its own R_s (one env, several R_s^e)."""
+    assert world_radii((0.1, 0.3), 6, "cpu").view(-1).tolist() == pytest.approx([0.1] * 3 + [0.3] * 3)
+    for bad in ((0.1, 0.2), (-0.1,), ()):
+        with pytest.raises(ValueError, match="sphere_radius"):
+            world_radii(bad, NUM_WORLDS, "cpu")
+    pose = ExoCameraPose(scene.sim, scene.exo_camera, ExoCameraCfg(sphere_radius=(0.0, 0.2, 0.5)),
+                         torch.Generator().manual_seed(2))
+    displacements = []
+    for _ in range(200):
+        pose.on_frame()
+        displacements.append((pose.offset - torch.tensor(EXO_OFFSET)).norm(dim=1))
+    largest = torch.stack(displacements).amax(dim=0)
+    assert largest[0] == 0.0
+    assert 0.18 < largest[1] <= 0.2 + 1e-6 and 0.45 < largest[2] <= 0.5 + 1e-6
 
 
 # ---- sphere sampler -----------------------------------------------------------------------------

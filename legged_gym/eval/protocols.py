@@ -107,7 +107,8 @@ def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, see
 
 
 def apply_eval_mode(env_cfg, rd_mode: str = "off", rs: float | None = None):
-    """Set the remote-camera condition on env_cfg (in place): RD mode and R_s^e (None: the run's own).
+    """Set the remote-camera condition on env_cfg (in place): RD mode and R_s^e (None: the run's own;
+    a sequence: one radius per equal block of worlds, see `remote_camera.world_radii`).
 
     Raises ValueError for a condition the model cannot have: RD or R_s^e without a remote camera
     (the teacher, the onboard-only baseline).
@@ -121,9 +122,10 @@ def apply_eval_mode(env_cfg, rd_mode: str = "off", rs: float | None = None):
     depth = env_cfg.depth
     depth.dropout_mode = RD_MODES[rd_mode]
     if rs is not None:
-        if rs < 0:
+        radii = tuple(rs) if isinstance(rs, (list, tuple)) else (rs,)
+        if not radii or min(radii) < 0:
             raise ValueError(f"R_s^e must be >= 0 m, got {rs}")
-        depth.sphere_radius = float(rs)
+        depth.sphere_radius = tuple(map(float, radii)) if isinstance(rs, (list, tuple)) else float(rs)
     depth.exo_resample = "frame"  # position and angles drawn anew at every depth frame
     return env_cfg
 

@@ -1,5 +1,7 @@
 """Evaluate one checkpoint under one protocol and mode: build the env, load the deployable policy,
-roll out, record every finished episode, summarise.
+roll out, record every finished episode, summarise. `evaluate_radii` evaluates several R_s^e in one
+env, one block of the protocol's worlds per radius, each block recorded on its own (the R_s grid:
+6 rollouts instead of 36).
 
 The env resets finished envs inside `step()`; what the recorder needs about the step itself it
 keeps across that reset: reward `rew_buf`, done `reset_buf`, failure `fell_buf`, the goal index the
@@ -139,11 +141,14 @@ def eval_cfgs(config: dict, protocol, rd_mode: str, rs, num_envs, seed, tiles=No
     """(env_cfg, train_cfg): the task's registered configs, overwritten by the run's saved ones (so
     the models and observations are those of training), then the protocol and the evaluation mode.
     tiles = (terrain type, difficulty) puts every tile of the evaluation grid at that type and
-    difficulty (the teacher check); None keeps the protocol's mix."""
+    difficulty (the teacher check); None keeps the protocol's mix. rs as a sequence of radii gives
+    the env one block of the protocol's (or `num_envs`) worlds per radius."""
     env_cfg, train_cfg = task_registry.get_cfgs(config["task"])
     take_run_configs(env_cfg, train_cfg, config)
     apply_protocol(env_cfg, protocol, num_envs=num_envs, seed=seed)
     apply_eval_mode(env_cfg, rd_mode, rs)
+    if isinstance(rs, (list, tuple)):
+        env_cfg.env.num_envs *= len(rs)
     if tiles is not None:
         env_cfg.terrain.only_type, env_cfg.terrain.difficulty = tiles
     return env_cfg, train_cfg
@@ -188,23 +193,28 @@ def _progress(steps: int, label: str, enabled: bool):
 
 
 @torch.no_grad()
-def rollout(env, policy, steps: int, label: str = "", progress: bool = True) -> EpisodeSet:
-    """`steps` control steps of the policy from the env's current state; the finished episodes."""
+def rollout(env, policy, steps: int, label: str = "", progress: bool = True, blocks: int = 1) -> list[EpisodeSet]:
+    """`steps` control steps of the policy from the env's current state; the finished episodes of
+    each of `blocks` equal consecutive blocks of worlds (evaluated conditions, e.g. R_s^e radii)."""
     probe = StepProbe(env)
-    recorder = EpisodeRecorder(env.num_envs, env.dt, device=env.device, num_goals=env.cfg.env.num_goals)
+    size = env.num_envs // blocks
+    recorders = [EpisodeRecorder(size, env.dt, device=env.device, num_goals=env.cfg.env.num_goals)
+                 for _ in range(blocks)]
     bar = _progress(steps, label, progress)
     obs, hint = env.get_observations(), None
     for _ in range(steps):
         probe.before()
         obs, _, dones, extras = env.step(policy.act(obs, hint))
         hint = extras.get("frames_may_arrive")
-        recorder.step(**probe.after(dones))
+        step = probe.after(dones)
+        for b, recorder in enumerate(recorders):
+            recorder.step(**{k: v[b * size:(b + 1) * size] for k, v in step.items()})
         policy.reset(dones)
         if bar is not None:
             bar.update()
     if bar is not None:
         bar.close()
-    return recorder.finish()
+    return [recorder.finish() for recorder in recorders]
 
 
 # ---- one checkpoint ------------------------------------------------------------------------------
@@ -249,27 +259,49 @@ def evaluate_checkpoint(task: str | None, checkpoint: str, protocol: str = "pape
     bar over the steps; quiet: see `build`; tiles: see `eval_cfgs`. Raises CheckpointError for a missing, unreadable or
     incompatible checkpoint, ValueError for a mode the model cannot have.
     """
+    return _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, seed, expected_tasks,
+                     label, progress, quiet, tiles)[0]
+
+
+def evaluate_radii(checkpoint: str, radii, protocol: str = "paper", rd_mode: str = "off", num_envs: int | None = None,
+                   steps: int | None = None, device: str = "cpu", seed: int | None = None, expected_tasks=None,
+                   label: str = "", progress: bool = True, quiet: bool = True) -> list[dict]:
+    """evaluate_checkpoint at each R_s^e of `radii` at once: one env holds one block of `num_envs` worlds
+    (the protocol's 256) per radius, so each radius still gets its own runs over the whole tile grid;
+    one summary per radius, in order. Each block's worlds take the tiles in turn from the block's
+    first world's place in the grid (as a standalone run, shifted)."""
+    return _evaluate(None, checkpoint, protocol, rd_mode, tuple(radii), num_envs, steps, device, seed,
+                     expected_tasks, label, progress, quiet, None)
+
+
+def _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, seed, expected_tasks, label,
+              progress, quiet, tiles) -> list[dict]:
     proto = get_protocol(protocol)
     info = describe_checkpoint(checkpoint, expected_tasks if task is None else (task,))
     check_task(info["path"], info["task"], expected_tasks)
     env, policy, env_cfg, config = build(info["path"], proto, rd_mode, rs, num_envs, seed, device, quiet, tiles)
     steps = proto.steps if steps is None else steps
+    radii = rs if isinstance(rs, tuple) else (env_cfg.depth.sphere_radius if has_remote_camera(env_cfg) else None,)
     start = time.perf_counter()
-    episodes = rollout(env, policy, steps, label or config["task"], progress)
+    block_episodes = rollout(env, policy, steps, label or config["task"], progress, blocks=len(radii))
     wall = time.perf_counter() - start
-
-    summary = summarize(episodes)
-    summary["meta"] = {
-        "task": config["task"], "checkpoint": info["path"], "policy_kind": getattr(policy, "kind", None),
-        "training_budget": info["training_budget"], "protocol": proto.name, "rd_mode": rd_mode,
-        "rs_eval": env_cfg.depth.sphere_radius if has_remote_camera(env_cfg) else None,
-        "rs_train": config.get("env_cfg", {}).get("depth", {}).get("sphere_radius"),
-        "ego_pitch_range_deg": list(proto.ego_pitch_range_deg) if hasattr(env_cfg, "depth") else None,
-        "steps": steps, "device": str(device), "card": device_card(device), "wall_s": wall,
-        "env_steps_per_s": steps * env.num_envs / wall if wall > 0 else None,
-        "settings": eval_settings(env_cfg),
-    }
-    return summary
+    summaries = []
+    for radius, episodes in zip(radii, block_episodes, strict=True):
+        summary = summarize(episodes)
+        summary["meta"] = {
+            "task": config["task"], "checkpoint": info["path"], "policy_kind": getattr(policy, "kind", None),
+            "training_budget": info["training_budget"], "protocol": proto.name, "rd_mode": rd_mode,
+            "rs_eval": radius, "rs_train": config.get("env_cfg", {}).get("depth", {}).get("sphere_radius"),
+            "ego_pitch_range_deg": list(proto.ego_pitch_range_deg) if hasattr(env_cfg, "depth") else None,
+            "steps": steps, "num_envs": env.num_envs // len(radii), "device": str(device),
+            "card": device_card(device), "wall_s": wall,
+            "env_steps_per_s": steps * env.num_envs / wall if wall > 0 else None,
+            "settings": eval_settings(env_cfg),
+        }
+        if len(radii) > 1:
+            summary["meta"]["evaluated_with_radii"] = list(radii)  # one env, one block of worlds per radius
+        summaries.append(summary)
+    return summaries
 
 
 def one_line(summary: dict, label: str) -> str:

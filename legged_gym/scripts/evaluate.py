@@ -31,7 +31,7 @@ import warp as wp
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.plots import export_scalars, plot_rs, plot_training_curves
 from legged_gym.eval.protocols import QUICK, get_protocol
-from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, one_line, resume_chain,
+from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_radii, one_line, resume_chain,
                                    run_config)
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, write_comparison,
                                    write_rs_grid, write_teacher_check)
@@ -130,6 +130,14 @@ class Evaluation:
         print(one_line(summary, label), flush=True)
         return summary
 
+    def run_radii(self, spec: str, tasks, label: str, radii) -> list[dict]:
+        """`run` without RD at every R_s^e of `radii`, in one env (a block of worlds per radius)."""
+        summaries = evaluate_radii(spec, radii, self.protocol, "off", self.num_envs, self.steps, self.device,
+                                   self.seed, expected_tasks=tasks, label=label, progress=self.progress)
+        for summary in summaries:
+            print(one_line(summary, label), flush=True)
+        return summaries
+
     def check(self, flag: str, spec: str, tasks) -> dict:
         """runner.check_loads on this device, its errors prefixed by the flag that named the checkpoint."""
         try:
@@ -161,8 +169,10 @@ def run_rs_grid(ev: Evaluation, items) -> dict:
         trained = run_config(info["path"]).get("env_cfg", {}).get("depth", {}).get("sphere_radius")
         if trained is not None and round(trained, 3) != rs_t:
             print(f"[evaluate] warning: {info['path']} was trained with R_s = {trained} m, listed as R_s^t = {rs_t}")
-    results = {(rs_t, rs_e): ev.run(info["path"], RS_TASKS, f"R_s^t {rs_t:.1f}", "off", rs_e)
-               for rs_t, info in described.items() for rs_e in R_S_VALUES}
+    results = {}
+    for rs_t, info in described.items():
+        row = ev.run_radii(info["path"], RS_TASKS, f"R_s^t {rs_t:.1f}", R_S_VALUES)
+        results.update({(rs_t, rs_e): summary for rs_e, summary in zip(R_S_VALUES, row, strict=True)})
     header = {**ev.header, "checkpoints": {f"R_s^t={rs_t:.1f}": info for rs_t, info in described.items()}}
     paths = {**write_rs_grid(results, ev.out, header), **{f"png_{k}": v for k, v in plot_rs(results, ev.out).items()}}
     print(f"[evaluate] R_s grid: {', '.join(paths.values())}")

@@ -21,8 +21,9 @@ import torch
 from legged_gym.utils.math import quat_from_euler_xyz, quat_to_mat
 
 
-def sample_sphere_offsets(n: int, radius: float, law: str = "paper", generator=None, device="cpu") -> torch.Tensor:
-    """(n, 3) displacements z of the exo camera around its nominal position.
+def sample_sphere_offsets(n: int, radius, law: str = "paper", generator=None, device="cpu") -> torch.Tensor:
+    """(n, 3) displacements z of the exo camera around its nominal position; `radius` R in m, a float
+    or an (n, 1) tensor of per-world radii.
 
     "paper" (eq. in the paper, Press et al. 21.5.11): z = R·cbrt(U)·X/‖X‖, X ~ N(0, I₃), U ~ U(0, 1):
     uniform in the ball of radius R (radius CDF (r/R)³).
@@ -40,6 +41,16 @@ def sample_sphere_offsets(n: int, radius: float, law: str = "paper", generator=N
     else:
         raise ValueError(f"sphere law must be 'paper' or 'reference', got {law!r}")
     return r * direction
+
+
+def world_radii(sphere_radius, num_worlds: int, device) -> torch.Tensor:
+    """(num_worlds, 1) R_s per world: one radius for all, or G radii over G equal consecutive blocks."""
+    radii = sphere_radius if isinstance(sphere_radius, (list, tuple)) else (sphere_radius,)
+    if not radii or num_worlds % len(radii) or min(radii) < 0:
+        raise ValueError(f"sphere_radius: {sphere_radius!r} must be ≥ 0 m, one value or one per equal block "
+                         f"of the {num_worlds} worlds")
+    block = torch.arange(num_worlds, device=device) // (num_worlds // len(radii))
+    return torch.tensor([float(r) for r in radii], device=device)[block].unsqueeze(1)
 
 
 def _rot_x(a):
@@ -82,7 +93,9 @@ class ExoCameraCfg:
     offset: tuple = (0.27, 0.0, 1.03)  # nominal world-frame offset from the base (1 m above the ego camera)
     angle_range_deg: tuple = (5.0, 5.0, 5.0)  # roll, pitch, yaw ~ U(−a, a) each
     angle_law: str = "paper"  # "paper" | "reference", see exo_rotation
-    sphere_radius: float = 0.0  # R_s (m); the paper trains R_s ∈ {0.0, 0.1, ..., 0.5}
+    # R_s (m); the paper trains R_s ∈ {0.0, 0.1, ..., 0.5}. A tuple of G radii splits the worlds into G
+    # equal consecutive blocks, block g at radii[g]: one env evaluates a model at G radii at once.
+    sphere_radius: float | tuple = 0.0
     sphere_law: str = "paper"  # "paper" | "reference", see sample_sphere_offsets
     resample: str = "frame"  # "frame": new pose at every depth frame; "episode": fixed per episode
 
@@ -99,6 +112,7 @@ class ExoCameraPose:
             raise ValueError(f"resample must be 'frame' or 'episode', got {cfg.resample!r}")
         self.sim, self.cam, self.cfg, self.gen = sim, camera_id, cfg, generator
         n, dev = sim.num_worlds, sim.device
+        self.radius = world_radii(cfg.sphere_radius, n, dev)
         self.nominal_offset = torch.tensor(cfg.offset, dtype=torch.float32, device=dev)
         # From the compiled model, not the (possibly already perturbed) batched field.
         nominal = torch.as_tensor(sim.mjm.cam_mat0[camera_id], dtype=torch.float32, device=dev)
@@ -114,7 +128,7 @@ class ExoCameraPose:
         """New offset and angles for the masked worlds, then write every world's pose to the model."""
         c, n, dev = self.cfg, self.sim.num_worlds, self.sim.device
         rpy = self._limits * (2.0 * torch.rand(n, 3, generator=self.gen, device=dev) - 1.0)
-        offset = self.nominal_offset + sample_sphere_offsets(n, c.sphere_radius, c.sphere_law, self.gen, dev)
+        offset = self.nominal_offset + sample_sphere_offsets(n, self.radius, c.sphere_law, self.gen, dev)
         m = mask.unsqueeze(1)
         self.rpy = torch.where(m, rpy, self.rpy)
         self.offset = torch.where(m, offset, self.offset)
