@@ -203,6 +203,9 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     by_key = {r["key"]: r["summary"] for r in table["rows"]}
     assert all(s is not None for s in by_key.values())
     assert [by_key[k]["meta"]["rd_mode"] for k in ("combined", "combined_rd", "combined_full")] == ["off", "rd", "full"]
+    # a model's rows share one env, a block of worlds per row
+    assert by_key["combined"]["meta"]["evaluated_with"] == [["off", 0.0], ["rd", 0.0], ["full", 0.0]]
+    assert by_key["combined_full"]["meta"]["settings"]["depth"]["dropout_mode"] == ["off", "random", "full"]
     assert by_key["remote_only_rd"]["meta"]["task"] == "go2_multiview_exo_rd"
     assert by_key["baseline"]["meta"]["steps"] == 60 and by_key["baseline"]["meta"]["settings"]["num_envs"] == 8
     md = (out / "comparison.md").read_text()

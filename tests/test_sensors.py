@@ -378,6 +378,23 @@ def test_full_and_off_modes():
     assert not full.connected.any()
 
 
+def test_dropout_modes_per_block_of_worlds():
+    """A tuple of modes: each equal block of worlds follows its own mode; a block in "random" draws the
+    same process as a whole env in that mode with the same generator."""
+    blocks = RemoteDropout(12, RemoteDropoutCfg(mode=("off", "random", "full")), torch.Generator().manual_seed(6))
+    alone = RemoteDropout(12, RemoteDropoutCfg(mode="random"), torch.Generator().manual_seed(6))
+    for _ in range(300):
+        b, a = blocks.step(), alone.step()
+        assert b[:4].all() and not b[8:].any()
+        assert torch.equal(b[4:8], a[4:8])
+    blocks.reset(torch.ones(12, dtype=torch.bool))
+    assert blocks.connected.tolist() == [True] * 8 + [False] * 4
+    with pytest.raises(ValueError, match="dropout mode"):
+        RemoteDropout(8, RemoteDropoutCfg(mode=("off", "random", "full")), torch.Generator())
+    with pytest.raises(ValueError, match="mode must be one of"):
+        RemoteDropout(8, RemoteDropoutCfg(mode=("off", "sometimes")), torch.Generator())
+
+
 def test_dropped_stream_is_zero_with_flag_zero():
     images = torch.rand(3, 2, 58, 87) - 0.5
     available = torch.tensor([True, False, True])

@@ -106,21 +106,24 @@ def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, see
     return env_cfg
 
 
-def apply_eval_mode(env_cfg, rd_mode: str = "off", rs: float | None = None):
-    """Set the remote-camera condition on env_cfg (in place): RD mode and R_s^e (None: the run's own;
-    a sequence: one radius per equal block of worlds, see `remote_camera.world_radii`).
+def apply_eval_mode(env_cfg, rd_mode="off", rs=None):
+    """Set the remote-camera condition on env_cfg (in place): RD mode and R_s^e (None: the run's own).
+    Either may be a tuple, one value per equal block of worlds (legged_gym/sensors/world_blocks.py):
+    one env then evaluates every block's condition at once.
 
     Raises ValueError for a condition the model cannot have: RD or R_s^e without a remote camera
     (the teacher, the onboard-only baseline).
     """
-    if rd_mode not in RD_MODES:
-        raise ValueError(f"unknown RD mode '{rd_mode}'; choose from {list(RD_MODES)}")
+    modes = tuple(rd_mode) if isinstance(rd_mode, (list, tuple)) else (rd_mode,)
+    unknown = [m for m in modes if m not in RD_MODES]
+    if unknown or not modes:
+        raise ValueError(f"unknown RD mode {rd_mode!r}; choose from {list(RD_MODES)}")
     if not has_remote_camera(env_cfg):
-        if rd_mode != "off" or rs is not None:
-            raise ValueError(f"RD mode '{rd_mode}' and R_s^e need a remote camera; this model has none")
+        if set(modes) != {"off"} or rs is not None:
+            raise ValueError(f"RD mode {rd_mode!r} and R_s^e need a remote camera; this model has none")
         return env_cfg
     depth = env_cfg.depth
-    depth.dropout_mode = RD_MODES[rd_mode]
+    depth.dropout_mode = tuple(RD_MODES[m] for m in modes) if isinstance(rd_mode, (list, tuple)) else RD_MODES[rd_mode]
     if rs is not None:
         radii = tuple(rs) if isinstance(rs, (list, tuple)) else (rs,)
         if not radii or min(radii) < 0:

@@ -1,7 +1,8 @@
 """Evaluate one checkpoint under one protocol and mode: build the env, load the deployable policy,
-roll out, record every finished episode, summarise. `evaluate_radii` evaluates several R_s^e in one
-env, one block of the protocol's worlds per radius, each block recorded on its own (the R_s grid:
-6 rollouts instead of 36).
+roll out, record every finished episode, summarise. `evaluate_conditions` evaluates one checkpoint
+under several conditions (RD mode, R_s^e) in one env, one block of the protocol's worlds per
+condition, each block recorded on its own: the R_s grid takes 6 rollouts instead of 36, a combined
+model's three table rows one.
 
 The env resets finished envs inside `step()`; what the recorder needs about the step itself it
 keeps across that reset: reward `rew_buf`, done `reset_buf`, failure `fell_buf`, the goal index the
@@ -141,14 +142,16 @@ def eval_cfgs(config: dict, protocol, rd_mode: str, rs, num_envs, seed, tiles=No
     """(env_cfg, train_cfg): the task's registered configs, overwritten by the run's saved ones (so
     the models and observations are those of training), then the protocol and the evaluation mode.
     tiles = (terrain type, difficulty) puts every tile of the evaluation grid at that type and
-    difficulty (the teacher check); None keeps the protocol's mix. rs as a sequence of radii gives
-    the env one block of the protocol's (or `num_envs`) worlds per radius."""
+    difficulty (the teacher check); None keeps the protocol's mix. rd_mode and/or rs as tuples (of one
+    length G) give the env G blocks of the protocol's (or `num_envs`) worlds, one per condition."""
     env_cfg, train_cfg = task_registry.get_cfgs(config["task"])
     take_run_configs(env_cfg, train_cfg, config)
     apply_protocol(env_cfg, protocol, num_envs=num_envs, seed=seed)
     apply_eval_mode(env_cfg, rd_mode, rs)
-    if isinstance(rs, (list, tuple)):
-        env_cfg.env.num_envs *= len(rs)
+    blocks = {len(x) for x in (rd_mode, rs) if isinstance(x, (list, tuple))}
+    if len(blocks) > 1:
+        raise ValueError(f"one RD mode and one R_s^e per block: got {rd_mode!r} and {rs!r}")
+    env_cfg.env.num_envs *= blocks.pop() if blocks else 1
     if tiles is not None:
         env_cfg.terrain.only_type, env_cfg.terrain.difficulty = tiles
     return env_cfg, train_cfg
@@ -263,15 +266,20 @@ def evaluate_checkpoint(task: str | None, checkpoint: str, protocol: str = "pape
                      label, progress, quiet, tiles)[0]
 
 
-def evaluate_radii(checkpoint: str, radii, protocol: str = "paper", rd_mode: str = "off", num_envs: int | None = None,
-                   steps: int | None = None, device: str = "cpu", seed: int | None = None, expected_tasks=None,
-                   label: str = "", progress: bool = True, quiet: bool = True) -> list[dict]:
-    """evaluate_checkpoint at each R_s^e of `radii` at once: one env holds one block of `num_envs` worlds
-    (the protocol's 256) per radius, so each radius still gets its own runs over the whole tile grid;
-    one summary per radius, in order. Each block's worlds take the tiles in turn from the block's
-    first world's place in the grid (as a standalone run, shifted)."""
-    return _evaluate(None, checkpoint, protocol, rd_mode, tuple(radii), num_envs, steps, device, seed,
-                     expected_tasks, label, progress, quiet, None)
+def evaluate_conditions(checkpoint: str, conditions, protocol: str = "paper", num_envs: int | None = None,
+                        steps: int | None = None, device: str = "cpu", seed: int | None = None, expected_tasks=None,
+                        label: str = "", progress: bool = True, quiet: bool = True) -> list[dict]:
+    """evaluate_checkpoint under each (rd_mode, rs) of `conditions` at once: one env holds one block of
+    `num_envs` worlds (the protocol's 256) per condition, so each still gets its own runs over the whole
+    tile grid; one summary per condition, in order. rs None keeps the run's radius (then for every
+    condition). Each block's worlds take the tiles in turn from the block's first world's place in
+    the grid (a standalone run's assignment, shifted)."""
+    modes = tuple(m for m, _ in conditions)
+    radii = tuple(r for _, r in conditions)
+    if None in radii and set(radii) != {None}:
+        raise ValueError(f"R_s^e for every condition or for none: {conditions}")
+    return _evaluate(None, checkpoint, protocol, modes, None if None in radii else radii, num_envs, steps, device,
+                     seed, expected_tasks, label, progress, quiet, None)
 
 
 def _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, seed, expected_tasks, label,
@@ -281,25 +289,27 @@ def _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, 
     check_task(info["path"], info["task"], expected_tasks)
     env, policy, env_cfg, config = build(info["path"], proto, rd_mode, rs, num_envs, seed, device, quiet, tiles)
     steps = proto.steps if steps is None else steps
-    radii = rs if isinstance(rs, tuple) else (env_cfg.depth.sphere_radius if has_remote_camera(env_cfg) else None,)
+    modes = rd_mode if isinstance(rd_mode, tuple) else (rd_mode,)
+    radius = env_cfg.depth.sphere_radius if has_remote_camera(env_cfg) else None
+    radii = radius if isinstance(radius, tuple) else (radius,) * len(modes)
     start = time.perf_counter()
-    block_episodes = rollout(env, policy, steps, label or config["task"], progress, blocks=len(radii))
+    block_episodes = rollout(env, policy, steps, label or config["task"], progress, blocks=len(modes))
     wall = time.perf_counter() - start
     summaries = []
-    for radius, episodes in zip(radii, block_episodes, strict=True):
+    for mode, radius, episodes in zip(modes, radii, block_episodes, strict=True):
         summary = summarize(episodes)
         summary["meta"] = {
             "task": config["task"], "checkpoint": info["path"], "policy_kind": getattr(policy, "kind", None),
-            "training_budget": info["training_budget"], "protocol": proto.name, "rd_mode": rd_mode,
+            "training_budget": info["training_budget"], "protocol": proto.name, "rd_mode": mode,
             "rs_eval": radius, "rs_train": config.get("env_cfg", {}).get("depth", {}).get("sphere_radius"),
             "ego_pitch_range_deg": list(proto.ego_pitch_range_deg) if hasattr(env_cfg, "depth") else None,
-            "steps": steps, "num_envs": env.num_envs // len(radii), "device": str(device),
+            "steps": steps, "num_envs": env.num_envs // len(modes), "device": str(device),
             "card": device_card(device), "wall_s": wall,
             "env_steps_per_s": steps * env.num_envs / wall if wall > 0 else None,
             "settings": eval_settings(env_cfg),
         }
-        if len(radii) > 1:
-            summary["meta"]["evaluated_with_radii"] = list(radii)  # one env, one block of worlds per radius
+        if len(modes) > 1:  # one env, one block of worlds per condition
+            summary["meta"]["evaluated_with"] = [list(c) for c in zip(modes, radii)]
         summaries.append(summary)
     return summaries
 

@@ -31,7 +31,7 @@ import warp as wp
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.plots import export_scalars, plot_rs, plot_training_curves
 from legged_gym.eval.protocols import QUICK, get_protocol
-from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_radii, one_line, resume_chain,
+from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line, resume_chain,
                                    run_config)
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, write_comparison,
                                    write_rs_grid, write_teacher_check)
@@ -130,11 +130,11 @@ class Evaluation:
         print(one_line(summary, label), flush=True)
         return summary
 
-    def run_radii(self, spec: str, tasks, label: str, radii) -> list[dict]:
-        """`run` without RD at every R_s^e of `radii`, in one env (a block of worlds per radius)."""
-        summaries = evaluate_radii(spec, radii, self.protocol, "off", self.num_envs, self.steps, self.device,
-                                   self.seed, expected_tasks=tasks, label=label, progress=self.progress)
-        for summary in summaries:
+    def run_conditions(self, spec: str, tasks, labels, conditions) -> list[dict]:
+        """`run` under every (RD mode, R_s^e) of `conditions`, in one env (a block of worlds each)."""
+        summaries = evaluate_conditions(spec, conditions, self.protocol, self.num_envs, self.steps, self.device,
+                                        self.seed, expected_tasks=tasks, label=labels[0], progress=self.progress)
+        for summary, label in zip(summaries, labels, strict=True):
             print(one_line(summary, label), flush=True)
         return summaries
 
@@ -151,11 +151,16 @@ def run_table(ev: Evaluation, models: dict) -> dict:
     if "remote_only" in models:
         models.setdefault("remote_only_rd", models["remote_only"])
     described = {flag: ev.check(f"--{flag}", spec, ROW_MODELS[flag][1]) for flag, spec in models.items()}
-    results = {}
+    rows_of = {}  # flag → its rows: each model's rows are evaluated in one env
     for row in COMPARISON_ROWS:
         flag = "remote_only_rd" if row.key == "remote_only_rd" else row.policy
         if flag in described:
-            results[row.key] = ev.run(described[flag]["path"], ROW_MODELS[flag][1], row.key, ROW_RD[row.dropout])
+            rows_of.setdefault(flag, []).append(row)
+    results = {}
+    for flag, rows in rows_of.items():
+        conditions = [(ROW_RD[row.dropout], None) for row in rows]
+        summaries = ev.run_conditions(described[flag]["path"], ROW_MODELS[flag][1], [r.key for r in rows], conditions)
+        results.update({row.key: summary for row, summary in zip(rows, summaries, strict=True)})
     paths = write_comparison(results, ev.out, {**ev.header, "checkpoints": described})
     print(f"[evaluate] table: {', '.join(paths.values())}")
     return paths
@@ -171,7 +176,8 @@ def run_rs_grid(ev: Evaluation, items) -> dict:
             print(f"[evaluate] warning: {info['path']} was trained with R_s = {trained} m, listed as R_s^t = {rs_t}")
     results = {}
     for rs_t, info in described.items():
-        row = ev.run_radii(info["path"], RS_TASKS, f"R_s^t {rs_t:.1f}", R_S_VALUES)
+        row = ev.run_conditions(info["path"], RS_TASKS, [f"R_s^t {rs_t:.1f}"] * len(R_S_VALUES),
+                                [("off", rs_e) for rs_e in R_S_VALUES])
         results.update({(rs_t, rs_e): summary for rs_e, summary in zip(R_S_VALUES, row, strict=True)})
     header = {**ev.header, "checkpoints": {f"R_s^t={rs_t:.1f}": info for rs_t, info in described.items()}}
     paths = {**write_rs_grid(results, ev.out, header), **{f"png_{k}": v for k, v in plot_rs(results, ev.out).items()}}

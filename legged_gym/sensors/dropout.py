@@ -17,7 +17,8 @@ Laws (`law`):
   ≥ a sample of N(mean, std) s (drawn here at each toggle and at reset), so connected spells have the
   same minimum as disconnected ones.
 Modes (`mode`): "random" (the law above), "full" (never connected: P_drop = 1, P_reconnect = 0, from
-the episode's start), "off" (always connected).
+the episode's start), "off" (always connected); a tuple of modes gives each equal block of worlds
+its own (legged_gym/sensors/world_blocks.py: one evaluation env for all three).
 
 Expected disconnected fractions (derived in legged_gym/sensors/README.md): paper 0.747, reference 0.5.
 
@@ -29,11 +30,13 @@ from dataclasses import dataclass
 
 import torch
 
+from legged_gym.sensors.world_blocks import block_of_world, block_values
+
 
 @dataclass
 class RemoteDropoutCfg:
     law: str = "paper"  # "paper" | "reference"
-    mode: str = "random"  # "random" | "full" | "off"
+    mode: str | tuple = "random"  # "random" | "full" | "off", or one per equal block of worlds
     p_drop: float = 0.1  # per frame, connected → disconnected
     p_reconnect: float = 0.1  # per frame once the minimum has elapsed, disconnected → connected
     min_duration_mean: float = 2.0  # s, T_d ~ N(mean, std)
@@ -57,12 +60,16 @@ class RemoteDropout:
     def __init__(self, num_worlds: int, cfg: RemoteDropoutCfg, generator: torch.Generator, device="cpu"):
         if cfg.law not in self.LAWS:
             raise ValueError(f"law must be one of {self.LAWS}, got {cfg.law!r}")
-        if cfg.mode not in self.MODES:
-            raise ValueError(f"mode must be one of {self.MODES}, got {cfg.mode!r}")
+        modes = block_values(cfg.mode, num_worlds, "dropout mode")
+        if not set(modes) <= set(self.MODES):
+            raise ValueError(f"mode must be one of {self.MODES} (or a tuple of them), got {cfg.mode!r}")
         self.cfg, self.gen, self.device = cfg, generator, torch.device(device)
         n = num_worlds
         self.num_worlds = n
-        self.connected = torch.full((n,), cfg.mode != "full", dtype=torch.bool, device=self.device)
+        mode = torch.tensor([self.MODES.index(m) for m in modes], device=self.device)[
+            block_of_world(len(modes), n, self.device)]
+        self._full, self._off = mode == self.MODES.index("full"), mode == self.MODES.index("off")
+        self.connected = ~self._full
         self.spell_len = torch.zeros(n, dtype=torch.long, device=self.device)
         self.min_duration = torch.zeros(n, device=self.device)  # s, the current spell's minimum
         self.frames = torch.zeros((), dtype=torch.long, device=self.device)
@@ -80,8 +87,7 @@ class RemoteDropout:
 
     def reset(self, mask: torch.Tensor):
         """New episode for the masked worlds: connected (disconnected in "full" mode), timer cleared."""
-        start = torch.full_like(self.connected, self.cfg.mode != "full")
-        self.connected = torch.where(mask, start, self.connected)
+        self.connected = torch.where(mask, ~self._full, self.connected)
         self.spell_len = torch.where(mask, torch.zeros_like(self.spell_len), self.spell_len)
         self.min_duration = torch.where(mask, self._sample_min_duration(), self.min_duration)
 
@@ -90,17 +96,15 @@ class RemoteDropout:
         c = self.cfg
         u = torch.rand(self.num_worlds, generator=self.gen, device=self.device)
         elapsed_ok = self.spell_len.float() * c.frame_dt >= self.min_duration
-        if c.mode == "full":
-            toggle = torch.zeros_like(self.connected)
-        elif c.mode == "off":
-            toggle = ~self.connected  # only reachable if someone forced the state
-        elif c.law == "paper":
+        if c.law == "paper":
             drop = self.connected & (u < c.p_drop)
             reconnect = ~self.connected & elapsed_ok & (u < c.p_reconnect)
             toggle = drop | reconnect
         else:  # reference: the same minimum for both states
             p = torch.where(self.connected, torch.full_like(u, c.p_drop), torch.full_like(u, c.p_reconnect))
             toggle = elapsed_ok & (u <= p)
+        # "full" never toggles; "off" only back to connected (reachable only if someone forced the state)
+        toggle = torch.where(self._full, False, torch.where(self._off, ~self.connected, toggle))
 
         # Completed spells: the spell of the old state ends with `spell_len` frames.
         bins = self.spell_len.clamp(max=c.hist_bins - 1)

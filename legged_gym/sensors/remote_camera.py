@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import torch
 
+from legged_gym.sensors.world_blocks import block_of_world, block_values
 from legged_gym.utils.math import quat_from_euler_xyz, quat_to_mat
 
 
@@ -44,12 +45,11 @@ def sample_sphere_offsets(n: int, radius, law: str = "paper", generator=None, de
 
 
 def world_radii(sphere_radius, num_worlds: int, device) -> torch.Tensor:
-    """(num_worlds, 1) R_s per world: one radius for all, or G radii over G equal consecutive blocks."""
-    radii = sphere_radius if isinstance(sphere_radius, (list, tuple)) else (sphere_radius,)
-    if not radii or num_worlds % len(radii) or min(radii) < 0:
-        raise ValueError(f"sphere_radius: {sphere_radius!r} must be ≥ 0 m, one value or one per equal block "
-                         f"of the {num_worlds} worlds")
-    block = torch.arange(num_worlds, device=device) // (num_worlds // len(radii))
+    """(num_worlds, 1) R_s per world: one radius for all, or G radii over G equal blocks (world_blocks)."""
+    radii = block_values(sphere_radius, num_worlds, "sphere_radius")
+    if min(radii) < 0:
+        raise ValueError(f"sphere_radius: {sphere_radius!r} must be ≥ 0 m")
+    block = block_of_world(len(radii), num_worlds, device)
     return torch.tensor([float(r) for r in radii], device=device)[block].unsqueeze(1)
 
 
