@@ -114,21 +114,23 @@ def apply_eval_mode(env_cfg, rd_mode="off", rs=None):
     Raises ValueError for a condition the model cannot have: RD or R_s^e without a remote camera
     (the teacher, the onboard-only baseline).
     """
-    modes = tuple(rd_mode) if isinstance(rd_mode, (list, tuple)) else (rd_mode,)
-    unknown = [m for m in modes if m not in RD_MODES]
-    if unknown or not modes:
+    per_block_modes = isinstance(rd_mode, (list, tuple))
+    modes = tuple(rd_mode) if per_block_modes else (rd_mode,)
+    if not modes or any(m not in RD_MODES for m in modes):
         raise ValueError(f"unknown RD mode {rd_mode!r}; choose from {list(RD_MODES)}")
     if not has_remote_camera(env_cfg):
         if set(modes) != {"off"} or rs is not None:
             raise ValueError(f"RD mode {rd_mode!r} and R_s^e need a remote camera; this model has none")
         return env_cfg
     depth = env_cfg.depth
-    depth.dropout_mode = tuple(RD_MODES[m] for m in modes) if isinstance(rd_mode, (list, tuple)) else RD_MODES[rd_mode]
+    dropout_modes = tuple(RD_MODES[m] for m in modes)
+    depth.dropout_mode = dropout_modes if per_block_modes else dropout_modes[0]
     if rs is not None:
-        radii = tuple(rs) if isinstance(rs, (list, tuple)) else (rs,)
+        per_block_radii = isinstance(rs, (list, tuple))
+        radii = tuple(map(float, rs)) if per_block_radii else (float(rs),)
         if not radii or min(radii) < 0:
             raise ValueError(f"R_s^e must be >= 0 m, got {rs}")
-        depth.sphere_radius = tuple(map(float, radii)) if isinstance(rs, (list, tuple)) else float(rs)
+        depth.sphere_radius = radii if per_block_radii else radii[0]
     depth.exo_resample = "frame"  # position and angles drawn anew at every depth frame
     return env_cfg
 

@@ -86,12 +86,12 @@ def play_cfgs(args):
     """(env_cfg, train_cfg, checkpoint path): the run's training configs, then play's settings (1 env
     by default, a fixed 5 × 5 tile set, no randomisation or pushes) and the command line."""
     env_cfg, train_cfg = task_registry.get_cfgs(args.task)
-    cli.apply_overrides(args, env_cfg, train_cfg)
+    cli.apply_overrides(args, env_cfg, train_cfg)  # here only to find the checkpoint (--load_run ...)
     r = train_cfg.runner
     path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint)
     _take_training_settings(path, args.task, env_cfg, train_cfg)
     env_cfg.env.num_envs = 1
-    cli.apply_overrides(args, env_cfg, train_cfg)
+    cli.apply_overrides(args, env_cfg, train_cfg)  # the command line over the run's configs
     t = env_cfg.terrain
     t.preset, t.curriculum = "eval", False  # env i stays on tile i of the 5 × 5 set
     t.only_type, t.difficulty = args.terrain, args.difficulty
