@@ -180,3 +180,34 @@ def test_student_flags_on_the_teacher_task_are_an_error(runs):
     with pytest.raises(SystemExit) as err:
         play.main(play_argv(runs[0], "--rd", "on", task="go2_parkour_teacher"))
     assert "--rd" in str(err.value) and "student tasks only" in str(err.value)
+
+
+def test_versus_plays_both_models_in_the_same_worlds_and_stacks_them(runs, tmp_path):
+    """--versus: the student, then the teacher with the same flags; one video and strip, student on top,
+    the narrower teacher frames padded black on the right, each half labelled."""
+    teacher, student = runs
+    video, strip = str(tmp_path / "versus.mp4"), str(tmp_path / "versus.png")
+    result = play.main(play_argv(student, "--steps", "12", "--no_export", "--video", video, "--strip", strip,
+                                 "--strip_frames", "2", "--versus", f"go2_parkour_teacher={teacher}"))
+    assert result.first.checkpoint.startswith(student) and result.second.checkpoint.startswith(teacher)
+    assert result.first.video != result.second.video != video
+    width = VIEW_W + PANEL_W
+    cap = cv2.VideoCapture(video)
+    assert cap.get(cv2.CAP_PROP_FRAME_COUNT) == 12 // play.FRAME_EVERY
+    ok, frame = cap.read()
+    cap.release()
+    assert ok and frame.shape == (2 * VIEW_H, width, 3)
+    assert frame[: VIEW_H, VIEW_W:].std() > 5.0  # the student's depth panels, on top
+    assert frame[VIEW_H + 40 :, VIEW_W + 8 :].max() < 40  # the teacher has none: black padding (mp4 noise)
+    for top in (0, VIEW_H):  # each half's label: a black box with white text in its top-left corner
+        corner = frame[top : top + 30, :200]
+        assert corner.min() < 20 and corner.max() > 200
+    assert cv2.imread(strip).shape == (2 * VIEW_H, 2 * width, 3)
+
+
+@pytest.mark.parametrize("value, message", [("go2_multiview", "expected TASK=RUN"),
+                                            ("go2_nope=some_run", "unknown task 'go2_nope'")])
+def test_a_bad_versus_value_is_a_usage_error(value, message, capsys):
+    with pytest.raises(SystemExit):
+        play.play_parser().parse_args(["--versus", value])
+    assert message in capsys.readouterr().err

@@ -12,6 +12,11 @@ view, labelled with the remote link's state, and take the rollout's vision setti
     --drop_at S        world 0's remote camera is cut from S seconds into each of its episodes
     --rs R             exo camera position noise: uniform in a sphere of radius R_s = R m
 `--strip PATH` also writes --strip_frames evenly spaced frames of the video side by side as one PNG.
+
+`--versus TASK=RUN` makes a comparison, as the paper's qualitative figures: after the first model, the
+run's model plays the same worlds with the same flags, and --video / --strip get both, first over second:
+    play.py --task go2_multiview_ego --load_run A --versus go2_multiview=B --terrain gap --difficulty 0.5 \
+        --steps 300 --headless --video gap.mp4 --strip gap.png
 """
 
 import os
@@ -38,7 +43,8 @@ from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.policy_io import load_policy
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.video import WorldMirror, WorldRecorder, panel_column, strip_indices, write_strip
+from legged_gym.utils.video import (WorldMirror, WorldRecorder, panel_column, stack_videos, strip_indices,
+                                    write_strip)
 from terrain import TerrainType
 
 FRAME_EVERY = 2  # control steps per video frame: 50 Hz control → 25 fps, real time
@@ -60,6 +66,17 @@ def _non_negative(text: str) -> float:
     return value
 
 
+def _task_and_run(text: str) -> tuple:
+    task, sep, run = text.partition("=")
+    if not sep or not run:
+        raise argparse.ArgumentTypeError(f"expected TASK=RUN, got {text!r}")
+    try:
+        task_registry.get_task_class(task)
+    except KeyError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return task, run
+
+
 def play_parser() -> argparse.ArgumentParser:
     p = cli.base_parser("Roll out a trained policy, record world 0 and export the deployable policy.",
                         "go2_parkour_teacher")
@@ -71,6 +88,9 @@ def play_parser() -> argparse.ArgumentParser:
     p.add_argument("--no_export", action="store_true", help="skip the TorchScript/ONNX export")
     p.add_argument("--strip", help="also write evenly spaced video frames side by side to this PNG")
     p.add_argument("--strip_frames", type=cli._positive_int, default=6, help="frames in the --strip PNG")
+    p.add_argument("--versus", type=_task_and_run, metavar="TASK=RUN",
+                   help="then play this run's model in the same worlds; --video and --strip show both, "
+                        "this one below (default video: <run>/videos/versus_<TASK>.mp4)")
     student = p.add_argument_group("student tasks")
     student.add_argument("--rd", choices=sorted(RD_MODES),
                          help="remote dropout: off, on (random, as RD training) or full (never connected); "
@@ -408,11 +428,36 @@ def play(args) -> PlayResult:
     return PlayResult(path, video, exported, episodes, args.strip, trace, seconds)
 
 
+@dataclass
+class VersusResult:
+    first: PlayResult
+    second: PlayResult
+    video: str  # both rollouts, first over second
+    strip: str | None = None
+
+
+def versus(args) -> VersusResult:
+    """Play the --task model, then the --versus model with the same flags (seed, terrain, vision), and
+    stack their videos. Each model's own video and export go to its run folder, as a single play's."""
+    task, run = args.versus
+    solo = dict(video=None, strip=None, versus=None)
+    first = play(argparse.Namespace(**{**vars(args), **solo}))
+    second = play(argparse.Namespace(**{**vars(args), **solo, "task": task, "load_run": run, "checkpoint": None}))
+    video = args.video or os.path.join(os.path.dirname(first.checkpoint), "videos", f"versus_{task}.mp4")
+    labels = [f"{name}: {os.path.basename(os.path.dirname(r.checkpoint))}"
+              for name, r in ((args.task, first), (task, second))]
+    frames = stack_videos([first.video, second.video], labels, video, args.strip, args.strip_frames)
+    print(f"[play] versus video: {video} ({frames} frames, {args.task} over {task})")
+    if args.strip:
+        print(f"[play] versus strip: {args.strip}")
+    return VersusResult(first, second, video, args.strip)
+
+
 def main(argv=None):
     args = play_parser().parse_args(argv)
     wp.config.log_level = wp.LOG_WARNING  # no Warp banner or per-module load lines
     try:
-        return play(args)
+        return versus(args) if args.versus else play(args)
     except (checkpoints.CheckpointError, KeyError, ValueError) as err:
         sys.exit(f"error: {err}")
 

@@ -156,3 +156,40 @@ def write_strip(frames, path: str):
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     if not cv2.imwrite(path, cv2.cvtColor(np.concatenate(frames, axis=1), cv2.COLOR_RGB2BGR)):
         raise RuntimeError(f"OpenCV cannot write {path}")
+
+
+def stack_videos(paths, labels, out: str, strip: str | None = None, strip_frames: int = 6) -> int:
+    """MP4s of one rollout length stacked top to bottom, each labelled, into `out` (and a strip PNG).
+
+    For side-by-side comparisons of models played in the same worlds: frame k of every input becomes
+    frame k of `out`, narrower inputs padded black on the right; the output stops with the shortest
+    input. `strip` gets `strip_frames` evenly spaced stacked frames. Returns the frames written.
+    """
+    caps = [cv2.VideoCapture(p) for p in paths]
+    try:
+        for path, cap in zip(paths, caps):
+            if not cap.isOpened():
+                raise RuntimeError(f"OpenCV cannot read {path}")
+        count = min(int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) for cap in caps)
+        width = max(int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)) for cap in caps)
+        keep = set(strip_indices(count, strip_frames)) if strip else set()
+        writer, kept = Mp4Writer(out, caps[0].get(cv2.CAP_PROP_FPS)), []
+        for k in range(count):
+            rows = []
+            for cap, text in zip(caps, labels):
+                ok, bgr = cap.read()
+                if not ok:
+                    raise RuntimeError(f"{paths[len(rows)]} ended at frame {k} of {count}")
+                rgb = np.pad(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), ((0, 0), (0, width - bgr.shape[1]), (0, 0)))
+                rows.append(labelled(rgb, text))
+            frame = np.concatenate(rows, axis=0)
+            writer.write(frame)
+            if k in keep:
+                kept.append(frame)
+        writer.close()
+    finally:
+        for cap in caps:
+            cap.release()
+    if strip:
+        write_strip(kept, strip)
+    return count
