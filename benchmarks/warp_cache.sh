@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Carry the GPU host's Warp kernel cache between sessions, so a fresh machine skips its ~150 s compile.
+#   on the GPU host, at the end of a session's last call:  bash benchmarks/warp_cache.sh save
+#     → $OUT/warpcache.tar.xz (≤ 16 MiB, what the device tool brings back); here, copy it to .devsite/wc/
+#   in the first call of a later session, carrying .devsite/wc:  bash benchmarks/warp_cache.sh load
+# Warp keys each cached module by a hash of its source and options and the GPU's architecture, so a
+# cache from an H100 serves an H200 (both sm_90) and a stale entry is only ignored, never misused.
+set -euo pipefail
+cache=$HOME/warpcache  # WARP_CACHE_PATH in gpu_host_env.sh
+case ${1:-} in
+  save)
+    tar cf - -C "$HOME" warpcache | xz -T0 -6 > "$OUT/warpcache.tar.xz"
+    size=$(stat -c %s "$OUT/warpcache.tar.xz")
+    if [ "$size" -gt $((16 * 1024 * 1024)) ]; then rm "$OUT/warpcache.tar.xz"; echo "kernel cache too big to bring back ($size B)"
+    else echo "kernel cache: $OUT/warpcache.tar.xz ($size B, $(du -sh "$cache" | cut -f1) unpacked)"; fi ;;
+  load)
+    mkdir -p "$cache" && xz -d < .devsite/wc/warpcache.tar.xz | tar xf - -C "$HOME"
+    echo "kernel cache: $(du -sh "$cache" | cut -f1) in $cache" ;;
+  *) echo "usage: $0 save|load" >&2; exit 2 ;;
+esac
