@@ -3,8 +3,9 @@
 #   on the GPU host, at the end of a session's last call:  bash benchmarks/warp_cache.sh save
 #     → $OUT/warpcache.tar.xz (≤ 16 MiB, what the device tool brings back); here, copy it to .devsite/wc/
 #   in the first call of a later session, carrying .devsite/wc:  bash benchmarks/warp_cache.sh load
-# Warp keys each cached module by a hash of its source and options and the GPU's architecture, so a
-# cache from an H100 serves an H200 (both sm_90) and a stale entry is only ignored, never misused.
+# Warp names each cached module by a hash of its source and options, and its binary by the GPU's
+# architecture, so an entry from older code is never looked up; an H100's cache should serve an H200
+# (both sm_90), which is not yet checked here.
 set -euo pipefail
 cache=$HOME/warpcache  # WARP_CACHE_PATH in gpu_host_env.sh
 case ${1:-} in

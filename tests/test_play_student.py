@@ -190,7 +190,7 @@ def test_versus_plays_both_models_in_the_same_worlds_and_stacks_them(runs, tmp_p
     result = play.main(play_argv(student, "--steps", "12", "--no_export", "--video", video, "--strip", strip,
                                  "--strip_frames", "2", "--versus", f"go2_parkour_teacher={teacher}"))
     assert result.first.checkpoint.startswith(student) and result.second.checkpoint.startswith(teacher)
-    assert result.first.video != result.second.video != video
+    assert len({result.first.video, result.second.video, video}) == 3
     width = VIEW_W + PANEL_W
     cap = cv2.VideoCapture(video)
     assert cap.get(cv2.CAP_PROP_FRAME_COUNT) == 12 // play.FRAME_EVERY

@@ -440,7 +440,7 @@ def versus(args) -> VersusResult:
     """Play the --task model, then the --versus model with the same flags (seed, terrain, vision), and
     stack their videos. Each model's own video and export go to its run folder, as a single play's."""
     task, run = args.versus
-    solo = dict(video=None, strip=None, versus=None)
+    solo = dict(video=None, strip=None)
     first = play(argparse.Namespace(**{**vars(args), **solo}))
     second = play(argparse.Namespace(**{**vars(args), **solo, "task": task, "load_run": run, "checkpoint": None}))
     video = args.video or os.path.join(os.path.dirname(first.checkpoint), "videos", f"versus_{task}.mp4")
