@@ -15,7 +15,7 @@ view, labelled with the remote link's state, and take the rollout's vision setti
 
 `--versus TASK=RUN` makes a comparison, as the paper's qualitative figures: after the first model, the
 run's model plays the same worlds with the same flags, and --video / --strip get both, first over second:
-    play.py --task go2_multiview_ego --load_run A --versus go2_multiview=B --terrain gap --difficulty 0.5 \
+    play.py --task go2_multiview_ego --load_run A --versus go2_multiview_nord=B --terrain gap --difficulty 0.5 \
         --steps 300 --headless --video gap.mp4 --strip gap.png
 """
 
