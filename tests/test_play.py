@@ -18,7 +18,7 @@ import torch
 from legged_gym.scripts import play, train
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.policy_io import load_policy
-from legged_gym.utils.video import WorldMirror, compose
+from legged_gym.utils.video import WorldMirror, compose, write_strip
 
 PLAY_STEPS = 30
 
@@ -87,6 +87,27 @@ def test_compose_puts_panels_beside_the_view():
     out = compose(rgb, [depth, exo])
     assert out.shape == (48, 64 + 64 + 20, 3) and out.dtype == np.uint8
     assert out[:, 64:128].max() == 255 and (out[:, 128:] == 200).all()
+
+
+@pytest.mark.parametrize("name, tolerance", [("strip.png", 0), ("strip.jpg", 12)])
+def test_write_strip_puts_frames_left_to_right_in_the_paths_format(tmp_path, name, tolerance):
+    """PNG is lossless; a .jpg path gives a JPEG (the committed qualitative strips), close to the frames."""
+    frames = [np.full((32, 40, 3), value, np.uint8) for value in (30, 120, 220)]
+    path = str(tmp_path / name)
+    write_strip(frames, path)
+    image = cv2.cvtColor(cv2.imread(path), cv2.COLOR_BGR2RGB)
+    assert image.shape == (32, 120, 3)
+    assert np.abs(image.astype(int) - np.concatenate(frames, axis=1)).max() <= tolerance
+    with open(path, "rb") as f:
+        assert f.read(4) == (b"\x89PNG" if name.endswith(".png") else b"\xff\xd8\xff\xe0")
+
+
+def test_a_strip_that_is_not_an_image_is_an_error(tmp_path, capsys):
+    with pytest.raises(ValueError, match="a strip is written as .png, .jpg, .jpeg"):
+        write_strip([np.zeros((4, 4, 3), np.uint8)], str(tmp_path / "strip.txt"))
+    with pytest.raises(SystemExit):  # refused before any rollout
+        play.play_parser().parse_args(["--strip", "strip.mp4"])
+    assert "the strip is an image" in capsys.readouterr().err
 
 
 def test_export_matches_the_checkpoint_actor(played, env_and_policy):

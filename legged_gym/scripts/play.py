@@ -11,7 +11,7 @@ view, labelled with the remote link's state, and take the rollout's vision setti
     --rd off|on|full   remote dropout (RD) process off, random (as in RD training) or never connected
     --drop_at S        world 0's remote camera is cut from S seconds into each of its episodes
     --rs R             exo camera position noise: uniform in a sphere of radius R_s = R m
-`--strip PATH` also writes --strip_frames evenly spaced frames of the video side by side as one PNG.
+`--strip PATH` also writes --strip_frames evenly spaced frames of the video side by side as one image (PNG, or JPEG for a .jpg path).
 
 `--versus TASK=RUN` makes a comparison, as the paper's qualitative figures: after the first model, the
 run's model plays the same worlds with the same flags, and --video / --strip get both, first over second:
@@ -43,8 +43,8 @@ from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.policy_io import load_policy
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.video import (WorldMirror, WorldRecorder, panel_column, stack_videos, strip_indices,
-                                    write_strip)
+from legged_gym.utils.video import (STRIP_FORMATS, WorldMirror, WorldRecorder, panel_column, stack_videos,
+                                    strip_indices, write_strip)
 from terrain import TerrainType
 
 FRAME_EVERY = 2  # control steps per video frame: 50 Hz control → 25 fps, real time
@@ -64,6 +64,12 @@ def _non_negative(text: str) -> float:
     if not value >= 0.0:
         raise argparse.ArgumentTypeError(f"must be a number ≥ 0, got {text}")
     return value
+
+
+def _strip_path(text: str) -> str:
+    if not text.lower().endswith(STRIP_FORMATS):
+        raise argparse.ArgumentTypeError(f"the strip is an image: {', '.join(STRIP_FORMATS)}, got {text!r}")
+    return text
 
 
 def _task_and_run(text: str) -> tuple:
@@ -86,8 +92,8 @@ def play_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=cli._positive_int, default=500, help="control steps to run (50 Hz)")
     p.add_argument("--video", help="MP4 path (default: <run>/videos/play_<checkpoint>.mp4)")
     p.add_argument("--no_export", action="store_true", help="skip the TorchScript/ONNX export")
-    p.add_argument("--strip", help="also write evenly spaced video frames side by side to this PNG")
-    p.add_argument("--strip_frames", type=cli._positive_int, default=6, help="frames in the --strip PNG")
+    p.add_argument("--strip", type=_strip_path, help="also write evenly spaced video frames side by side to this image (.png or .jpg)")
+    p.add_argument("--strip_frames", type=cli._positive_int, default=6, help="frames in the --strip image")
     p.add_argument("--versus", type=_task_and_run, metavar="TASK=RUN",
                    help="then play this run's model in the same worlds; --video and --strip show both, "
                         "this one below (default video: <run>/videos/versus_<TASK>.mp4)")
@@ -349,7 +355,7 @@ class PlayResult:
     video: str
     exported: dict  # the export's paths, empty with --no_export
     episodes: list
-    strip: str | None = None  # the --strip PNG
+    strip: str | None = None  # the --strip image
     trace: list = field(default_factory=list)  # WorldZeroStep per control step (student tasks)
     seconds: float = 0.0  # wall time of the rollout loop
 

@@ -5,7 +5,7 @@ MuJoCo Warp has no renderer, so world w is copied into a C `MjModel`/`MjData` th
 osmesa) set before mujoco is first imported; play.py sets egl by default.
 
 Extra panels beside the robot view show what a student policy receives (its depth images, labelled),
-as the paper's qualitative figures; `write_strip` puts evenly spaced frames of a rollout into one PNG.
+as the paper's qualitative figures; `write_strip` puts evenly spaced frames of a rollout into one image (PNG or JPEG, by the path's extension).
 """
 
 import copy
@@ -149,8 +149,13 @@ def strip_indices(num_frames: int, count: int) -> list:
     return sorted({int(i) for i in np.linspace(0, num_frames - 1, min(count, num_frames)).round()})
 
 
+STRIP_FORMATS = (".png", ".jpg", ".jpeg")  # lossless, or a tenth of the size for the committed strips
+
+
 def write_strip(frames, path: str):
-    """Frames (equal-sized uint8 RGB) side by side, left to right, as one PNG."""
+    """Frames (equal-sized uint8 RGB) side by side, left to right, as one image (PNG or JPEG, by extension)."""
+    if not path.lower().endswith(STRIP_FORMATS):
+        raise ValueError(f"a strip is written as {', '.join(STRIP_FORMATS)}, got {path}")
     if not frames:
         raise ValueError(f"no frames for the strip {path}")
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
@@ -159,7 +164,7 @@ def write_strip(frames, path: str):
 
 
 def stack_videos(paths, labels, out: str, strip: str | None = None, strip_frames: int = 6) -> int:
-    """MP4s of one rollout length stacked top to bottom, each labelled, into `out` (and a strip PNG).
+    """MP4s of one rollout length stacked top to bottom, each labelled, into `out` (and a strip image).
 
     For side-by-side comparisons of models played in the same worlds: frame k of every input becomes
     frame k of `out`, narrower inputs padded black on the right; the output stops with the shortest
