@@ -1,0 +1,77 @@
+"""Which difference between the paper and the reference evaluation protocols moves a model's score?
+
+Evaluates one checkpoint under the paper protocol, under the paper protocol with one group of the
+reference protocol's settings swapped in (the onboard camera's pitch noise; the terrain raster and
+obstacle band; pushes and mass/CoM randomisation), and under the reference protocol, in one RD mode.
+Prints a line per variant and writes ablation.json and ablation.md to --out.
+
+    python benchmarks/protocol_ablation.py pretrained/go2_multiview --rd full --device cpu \
+        --num_envs 48 --out results/preliminary/protocol_ablation_cpu
+"""
+
+import argparse
+import dataclasses
+import json
+import os
+import shlex
+import sys
+
+from legged_gym.eval import protocols
+from legged_gym.eval.runner import device_card, evaluate_conditions
+
+PAPER, REFERENCE = protocols.PROTOCOLS["paper"], protocols.PROTOCOLS["reference"]
+# variant → (what it swaps in, the paper protocol with those reference settings)
+VARIANTS = {
+    "paper": ("nothing", PAPER),
+    "ego_pitch": ("onboard camera pitch U(0, 1)° instead of U(−5, 5)°",
+                  dataclasses.replace(PAPER, ego_pitch_range_deg=REFERENCE.ego_pitch_range_deg)),
+    "terrain": ("10 cm raster, goals and obstacle bands within y ±0.1 m",
+                dataclasses.replace(PAPER, horizontal_scale=REFERENCE.horizontal_scale, y_range=REFERENCE.y_range)),
+    "randomisation": ("pushes every 6 s, mass and CoM randomisation off",
+                      dataclasses.replace(PAPER, randomization=REFERENCE.randomization)),
+    "reference": ("all of the reference protocol (also its camera-angle, dropout and sphere laws)", REFERENCE),
+}
+METRICS = ("AER", "TSR", "TSR_goal", "MXD", "MEV")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("checkpoint", help="run folder or model_N.pt")
+    p.add_argument("--rd", choices=sorted(protocols.RD_MODES), default="off", help="RD mode of every variant")
+    p.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS))
+    p.add_argument("--device", default="cpu")
+    p.add_argument("--num_envs", type=int, default=256)
+    p.add_argument("--steps", type=int, default=1500)
+    p.add_argument("--out", required=True)
+    args = p.parse_args(argv)
+    results = {}
+    for name in args.variants:
+        swapped, protocol = VARIANTS[name]
+        key = f"ablation_{name}"
+        protocols.PROTOCOLS[key] = dataclasses.replace(protocol, name=key)  # evaluate_conditions looks it up by name
+        summary = evaluate_conditions(args.checkpoint, [(args.rd, None)], key, args.num_envs, args.steps,
+                                      args.device, progress=False)[0]
+        overall = summary["overall"]
+        results[name] = {"swapped_in": swapped, "num_episodes": overall["num_episodes"],
+                         **{m: overall[m] for m in METRICS},
+                         "TSR_per_terrain": {t: b["TSR"]["mean"] for t, b in summary["per_terrain"].items()}}
+        print(f"[ablation] {name:14s} TSR {overall['TSR']['mean']:5.1f} %  MXD {overall['MXD']['mean']:.2f}  "
+              f"over {overall['num_episodes']} episodes  ({swapped})", flush=True)
+    header = {"card": device_card(args.device), "checkpoint": args.checkpoint, "rd": args.rd,
+              "num_envs": args.num_envs, "steps": args.steps,
+              "command": shlex.join(["python", "benchmarks/protocol_ablation.py", *(argv or sys.argv[1:])])}
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "ablation.json"), "w") as f:
+        json.dump({"header": header, "variants": results}, f, indent=1)
+    lines = [f"# Protocol ablation: {args.checkpoint}, RD {args.rd}", "",
+             *(f"- {k}: {v}" for k, v in header.items()), "",
+             "| variant | swapped into the paper protocol | episodes | TSR (%) | MXD |", "|---|---|---|---|---|"]
+    lines += [f"| {n} | {r['swapped_in']} | {r['num_episodes']} | {r['TSR']['mean']:.1f} | {r['MXD']['mean']:.2f} |"
+              for n, r in results.items()]
+    with open(os.path.join(args.out, "ablation.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print(f"[ablation] {args.out}/ablation.json, ablation.md")
+
+
+if __name__ == "__main__":
+    main()
