@@ -205,6 +205,13 @@ def test_versus_plays_both_models_in_the_same_worlds_and_stacks_them(runs, tmp_p
     assert cv2.imread(strip).shape == (2 * VIEW_H, 2 * width, 3)
 
 
+@pytest.mark.parametrize("task, checkpoint, label", [
+    ("go2_multiview", "pretrained/go2_multiview/model_234.pt", "go2_multiview, model_234"),
+    ("go2_multiview", "logs/go2_multiview/Dec14_rd/model_7.pt", "go2_multiview: Dec14_rd/model_7")])
+def test_versus_labels_name_the_task_and_the_model(task, checkpoint, label):
+    assert play._versus_label(task, checkpoint) == label
+
+
 @pytest.mark.parametrize("value, message", [("go2_multiview", "expected TASK=RUN"),
                                             ("go2_nope=some_run", "unknown task 'go2_nope'")])
 def test_a_bad_versus_value_is_a_usage_error(value, message, capsys):

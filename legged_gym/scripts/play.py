@@ -442,6 +442,12 @@ class VersusResult:
     strip: str | None = None
 
 
+def _versus_label(task: str, checkpoint: str) -> str:
+    """A half's label: `task, model_N` for a pretrained/<task> folder, else `task: <run folder>/model_N`."""
+    folder, model = os.path.basename(os.path.dirname(checkpoint)), os.path.splitext(os.path.basename(checkpoint))[0]
+    return f"{task}, {model}" if folder == task else f"{task}: {folder}/{model}"
+
+
 def versus(args) -> VersusResult:
     """Play the --task model, then the --versus model with the same flags (seed, terrain, vision), and
     stack their videos. Each model's own video and export go to its run folder, as a single play's."""
@@ -450,8 +456,7 @@ def versus(args) -> VersusResult:
     first = play(argparse.Namespace(**{**vars(args), **solo}))
     second = play(argparse.Namespace(**{**vars(args), **solo, "task": task, "load_run": run, "checkpoint": None}))
     video = args.video or os.path.join(os.path.dirname(first.checkpoint), "videos", f"versus_{task}.mp4")
-    labels = [f"{name}: {os.path.basename(os.path.dirname(r.checkpoint))}"
-              for name, r in ((args.task, first), (task, second))]
+    labels = [_versus_label(name, r.checkpoint) for name, r in ((args.task, first), (task, second))]
     frames = stack_videos([first.video, second.video], labels, video, args.strip, args.strip_frames)
     print(f"[play] versus video: {video} ({frames} frames, {args.task} over {task})")
     if args.strip:
