@@ -19,16 +19,17 @@ import sys
 from legged_gym.eval import protocols
 from legged_gym.eval.runner import device_card, evaluate_conditions
 
-PAPER, REFERENCE = protocols.PROTOCOLS["paper"], protocols.PROTOCOLS["reference"]
+PAPER, REFERENCE = protocols.get_protocol("paper"), protocols.get_protocol("reference")
 # variant → (what it swaps in, the paper protocol with those reference settings)
 VARIANTS = {
     "paper": ("nothing", PAPER),
     "ego_pitch": ("onboard camera pitch U(0, 1)° instead of U(−5, 5)°",
-                  dataclasses.replace(PAPER, ego_pitch_range_deg=REFERENCE.ego_pitch_range_deg)),
+                  dataclasses.replace(PAPER, name="paper+ego_pitch", ego_pitch_range_deg=REFERENCE.ego_pitch_range_deg)),
     "terrain": ("10 cm raster, goals and obstacle bands within y ±0.1 m",
-                dataclasses.replace(PAPER, horizontal_scale=REFERENCE.horizontal_scale, y_range=REFERENCE.y_range)),
+                dataclasses.replace(PAPER, name="paper+terrain", horizontal_scale=REFERENCE.horizontal_scale,
+                                    y_range=REFERENCE.y_range)),
     "randomisation": ("pushes every 6 s, mass and CoM randomisation off",
-                      dataclasses.replace(PAPER, randomization=REFERENCE.randomization)),
+                      dataclasses.replace(PAPER, name="paper+randomisation", randomization=REFERENCE.randomization)),
     "reference": ("all of the reference protocol (also its camera-angle, dropout and sphere laws)", REFERENCE),
 }
 METRICS = ("AER", "TSR", "TSR_goal", "MXD", "MEV")
@@ -47,9 +48,7 @@ def main(argv=None):
     results = {}
     for name in args.variants:
         swapped, protocol = VARIANTS[name]
-        key = f"ablation_{name}"
-        protocols.PROTOCOLS[key] = dataclasses.replace(protocol, name=key)  # evaluate_conditions looks it up by name
-        summary = evaluate_conditions(args.checkpoint, [(args.rd, None)], key, args.num_envs, args.steps,
+        summary = evaluate_conditions(args.checkpoint, [(args.rd, None)], protocol, args.num_envs, args.steps,
                                       args.device, progress=False)[0]
         overall = summary["overall"]
         results[name] = {"swapped_in": swapped, "num_episodes": overall["num_episodes"],

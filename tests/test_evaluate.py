@@ -7,6 +7,7 @@ train.py, and one student per task saved by its StudentRunner right after the di
 """
 
 import csv
+import dataclasses
 import functools
 import json
 import os
@@ -18,7 +19,7 @@ import torch
 
 from legged_gym.envs.base.legged_robot import make_terrain_cfg
 from legged_gym.eval.episodes import EpisodeRecorder
-from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, apply_protocol
+from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, apply_protocol, get_protocol
 from legged_gym.eval.runner import StepProbe, build, eval_cfgs, rollout
 from legged_gym.eval.tables import COMPARISON_ROWS, R_S_VALUES
 from legged_gym.scripts import evaluate, train
@@ -81,6 +82,13 @@ def test_paper_protocol_is_the_training_randomisation():
     terrain = make_terrain_cfg(t, env_cfg.seed)
     assert (terrain.num_rows, terrain.num_cols, terrain.curriculum) == (5, 5, False)
     assert terrain.proportions == {"parkour": 0.25, "hurdle": 0.25, "step": 0.25, "gap": 0.25}
+
+
+def test_get_protocol_takes_a_name_or_a_protocol():
+    variant = dataclasses.replace(PROTOCOLS["paper"], name="paper+terrain", y_range=(-0.1, 0.1))
+    assert get_protocol("reference") is PROTOCOLS["reference"] and get_protocol(variant) is variant
+    with pytest.raises(ValueError, match="unknown protocol 'nope'"):
+        get_protocol("nope")
 
 
 def test_reference_protocol_settings_and_ego_pitch():

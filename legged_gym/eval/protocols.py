@@ -75,7 +75,10 @@ PROTOCOLS = {
 QUICK = {"num_envs": 8, "steps": 60}
 
 
-def get_protocol(name: str) -> Protocol:
+def get_protocol(name) -> Protocol:
+    """The named protocol; a Protocol passes through (a variant built by the caller, e.g. an ablation)."""
+    if isinstance(name, Protocol):
+        return name
     if name not in PROTOCOLS:
         raise ValueError(f"unknown protocol '{name}'; choose from {sorted(PROTOCOLS)}")
     return PROTOCOLS[name]

@@ -256,7 +256,7 @@ def evaluate_checkpoint(task: str | None, checkpoint: str, protocol: str = "pape
     """metrics.summarize() of one evaluation, plus "meta": what was evaluated and how.
 
     task: the task to evaluate the checkpoint as (None: the run's, from its config.json; given, it must
-    be the run's). protocol: "paper" | "reference"; rd_mode: "off" | "rd" | "full"; rs: R_s^e in m
+    be the run's). protocol: "paper" | "reference" or a Protocol; rd_mode: "off" | "rd" | "full"; rs: R_s^e in m
     (None: the run's training radius); num_envs / steps / seed: None for the protocol's 256 / 1500 /
     fixed seed. expected_tasks: the tasks the caller accepts (e.g. a table row's); progress: a progress
     bar over the steps; quiet: see `build`; tiles: see `eval_cfgs`. Raises CheckpointError for a missing, unreadable or
