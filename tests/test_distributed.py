@@ -29,6 +29,7 @@ def _rank_worker(rank, world, port, out_dir, task_args):
     runner, _, _ = train.setup(train.cli.train_parser().parse_args(task_args))
     first_obs = runner.env.get_observations()["policy"].clone()
     runner.learn(2)
+    train.distributed.leave_process_group()
     torch.save({"first_obs": first_obs, "weights": runner.alg.get_policy().state_dict()},
                os.path.join(out_dir, f"rank{rank}.pt"))
 

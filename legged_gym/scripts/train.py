@@ -79,6 +79,8 @@ def train(args):
             runner.logger.stop_logging_writer()
             print(f"[train] {stop}: saved {path}", flush=True)
         sys.exit(128 + stop.signum)
+    finally:
+        distributed.leave_process_group()
     return log_dir
 
 
