@@ -3,8 +3,8 @@
 # device call: the wheels that ../shared/device/stage_wheels.sh stages, unpacked, without Warp's CPU
 # compiler (warp-clang.so; the GPU run never builds CPU kernels), examples and tests, and
 # xz-compressed (~100 MB against ~185 MB of wheels). A call carries the working tree and one part
-# within 64 MiB, so the parts are as many as the tracked tree's size leaves room for (two while it
-# stays under ~16 MB).
+# within 64 MiB, so the parts are as many as the tracked tree's size (and the saved Warp kernel cache,
+# which the first call also carries) leave room for.
 #   bash benchmarks/stage_gpu_site.sh      # in the project root; prints the commands of the calls
 set -euo pipefail
 [ -d .devwheels ] || bash ../shared/device/stage_wheels.sh
@@ -17,11 +17,12 @@ touch "$tmp/site/.staged"
 tar cf - -C "$tmp" site | xz -T0 -6 > "$tmp/site.tar.xz"
 sum=$(sha256sum "$tmp/site.tar.xz" | cut -d' ' -f1)
 tree=$(git ls-files -z | xargs -0 du -cb | tail -1 | cut -f1)
-room=$((64 * 1024 * 1024 - tree - 2 * 1024 * 1024))  # 2 MiB for files not yet committed
+cache=$(stat -c %s .devsite/wc/warpcache.tar.xz 2>/dev/null || echo 0)  # benchmarks/warp_cache.sh, carried by call 1
+room=$((64 * 1024 * 1024 - tree - cache - 2 * 1024 * 1024))  # 2 MiB for files not yet committed
 [ "$room" -gt $((8 * 1024 * 1024)) ] || { echo "the tracked tree ($tree B) leaves too little room per call"; exit 1; }
 size=$(stat -c %s "$tmp/site.tar.xz")
 parts=$(( (size + room - 1) / room ))
-rm -rf .devsite && mkdir -p .devsite
+rm -rf .devsite/p* && mkdir -p .devsite  # the kernel cache in .devsite/wc stays
 split -n "$parts" -d -a 1 "$tmp/site.tar.xz" .devsite/part.
 for ((i = 0; i < parts; i++)); do mkdir -p ".devsite/p$i" && mv ".devsite/part.$i" ".devsite/p$i/"; done
 rm -rf "$tmp"

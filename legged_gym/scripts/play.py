@@ -414,9 +414,9 @@ def play(args) -> PlayResult:
     if args.strip:
         write_strip(strip_frames, args.strip)
         print(f"[play] strip: {args.strip} ({len(strip_frames)} frames)")
-    if trace:
-        dropped = sum(s.remote_flag == 0 for s in trace)
-        print(f"[play] world 0: remote camera dropped at {dropped} of {len(trace)} steps")
+    if trace and "exo" in policy.cameras:  # a new episode has no remote frame (b_t = 0) until its first one
+        missing = sum(s.remote_flag == 0 for s in trace)
+        print(f"[play] world 0: remote view missing (b_t = 0) at {missing} of {len(trace)} steps")
 
     episodes = tracker.finish()
     print("[play] episodes:")
