@@ -18,6 +18,7 @@ import sys
 
 from legged_gym.eval import protocols
 from legged_gym.eval.runner import device_card, evaluate_conditions
+from legged_gym.utils import cli
 
 PAPER, REFERENCE = protocols.get_protocol("paper"), protocols.get_protocol("reference")
 # variant → (what it swaps in, the paper protocol with those reference settings)
@@ -40,9 +41,9 @@ def main(argv=None):
     p.add_argument("checkpoint", help="run folder or model_N.pt")
     p.add_argument("--rd", choices=sorted(protocols.RD_MODES), default="off", help="RD mode of every variant")
     p.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS))
-    p.add_argument("--device", default="cpu")
-    p.add_argument("--num_envs", type=int, default=256)
-    p.add_argument("--steps", type=int, default=1500)
+    p.add_argument("--device", type=cli._device, default="cpu", help="cpu or cuda[:N]")
+    p.add_argument("--num_envs", type=cli._positive_int, default=256)
+    p.add_argument("--steps", type=cli._positive_int, default=1500)
     p.add_argument("--out", required=True)
     args = p.parse_args(argv)
     results = {}
