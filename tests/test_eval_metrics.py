@@ -11,8 +11,8 @@ import torch
 from legged_gym.eval import metrics
 from legged_gym.eval.episodes import EpisodeRecorder
 from legged_gym.eval.tables import (
-    COMPARISON_COLUMNS, COMPARISON_ROWS, PAPER_COMPARISON, R_S_VALUES, comparison_markdown, write_comparison,
-    write_rs_grid,
+    COMPARISON_COLUMNS, COMPARISON_ROWS, PAPER_COMPARISON, R_S_VALUES, comparison_markdown, merge_comparisons,
+    write_comparison, write_rs_grid,
 )
 from terrain import TerrainType
 
@@ -191,14 +191,18 @@ def test_comparison_table_matches_paper_layout(tmp_path):
     md = open(paths["md"]).read().splitlines()
     table = [line for line in md if line.startswith("| ")]
     assert table[0] == "| Model | RD (val.) | AER (↑) | TSR (% ↑) | MXD (↑) | MEV (↓) | ADT (s) |"
-    assert len(table) == 2 * (1 + 9)  # ours, then the paper's
-    ours, paper = table[1:10], table[11:]
+    assert len(table) == 3 * (1 + 9)  # ours, the paper's, then side by side
+    ours, paper, versus = table[1:10], table[11:20], table[21:]
     assert [line.split(" | ")[0][2:] for line in ours] == [r.model for r in COMPARISON_ROWS]
     assert ours[5].count("—") == 5  # not evaluated
     assert ours[0].endswith("| N/A |") and not ours[2].endswith("| N/A |")  # ADT only under random dropout
     assert paper[0] == ("| Baseline (Onboard-only vision) |  | 13.66 ± 6.24 | 61.02 % | 0.73 ± 0.31 | 0.03 ± 0.16 "
                         "| N/A |")
     assert any(line == "- card: CPU (test)" for line in md)
+    tsr = results["baseline"]["overall"]["TSR"]["mean"]
+    assert versus[0].split(" | ")[3] == f"{tsr:.1f} / 61.0"
+    assert versus[0].endswith(f"| N/A | {results['baseline']['overall']['num_episodes']} |")
+    assert versus[5].count("—") == 6  # not evaluated: the five metrics and the episodes
 
     with open(paths["csv"]) as f:
         lines = [line for line in f if not line.startswith("#")]
@@ -214,6 +218,38 @@ def test_comparison_table_matches_paper_layout(tmp_path):
     with pytest.raises(ValueError):
         write_comparison(results, str(tmp_path), {"card": "x"})
     assert "Paper" in comparison_markdown({}, HEADER)
+
+
+def _table_run(tmp_path, name, flag, rows, **settings):
+    """The parsed comparison.json of a `--table` run that evaluated `rows` with checkpoint `flag`."""
+    header = {"card": "cpu", "command": f"evaluate.py --table --{flag} {name}", "protocol": "paper",
+              "num_envs": 256, "steps": 1500, "seed": 1, "quick": False, **settings,
+              "checkpoints": {flag: {"path": f"/runs/{name}/model_9.pt", "task": name}}}
+    results = {key: _summary(i) for i, key in enumerate(rows)}
+    return json.load(open(write_comparison(results, str(tmp_path / name), header)["json"]))
+
+
+def test_merged_tables_are_one_comparison(tmp_path):
+    combined = _table_run(tmp_path, "nord", "combined", ["combined", "combined_rd", "combined_full"])
+    baseline = _table_run(tmp_path, "ego", "baseline", ["baseline"])
+    results, header = merge_comparisons({"a.json": combined, "b.json": baseline}, "evaluate.py --merge a b")
+    assert sorted(results) == ["baseline", "combined", "combined_full", "combined_rd"]
+    assert results["baseline"] == baseline["rows"][0]["summary"]
+    assert header["command"] == "evaluate.py --merge a b" and header["num_envs"] == 256
+    assert [s["command"] for s in header["merged_from"]] == ["evaluate.py --table --combined nord",
+                                                            "evaluate.py --table --baseline ego"]
+    assert sorted(header["checkpoints"]) == ["baseline", "combined"]
+    md = open(write_comparison(results, str(tmp_path / "merged"), header)["md"]).read()
+    assert f"| {results['baseline']['overall']['TSR']['mean']:.1f} / 61.0 |" in md and "merged_from" in md
+
+    with pytest.raises(ValueError, match="row combined is in both a.json and c.json"):
+        merge_comparisons({"a.json": combined, "c.json": combined}, "")
+    other_seed = _table_run(tmp_path, "ego2", "baseline", ["baseline"], seed=2)
+    with pytest.raises(ValueError, match="seed = 2 but a.json has 1"):
+        merge_comparisons({"a.json": combined, "d.json": other_seed}, "")
+    other_rows = _table_run(tmp_path, "nord2", "combined", [])
+    with pytest.raises(ValueError, match="--combined is /runs/nord/model_9.pt in one table and /runs/nord2"):
+        merge_comparisons({"a.json": combined, "e.json": other_rows}, "")
 
 
 def test_rs_grid_shape(tmp_path):

@@ -336,6 +336,20 @@ def test_bad_flags_are_clear_errors(runs):
         evaluate.main(["--rs_grid", "--rs_models", runs["go2_multiview"]])
 
 
+def test_merge_inputs_are_clear_errors(tmp_path):
+    with pytest.raises(SystemExit, match="--merge runs alone"):
+        evaluate.main(["--merge", "results/x", "--table", "--baseline", "pretrained/go2_multiview_ego"])
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(SystemExit, match="cannot read .*empty/comparison.json"):
+        evaluate.main(["--merge", str(tmp_path / "empty")])
+    (tmp_path / "grid.json").write_text('{"rs_train": []}')
+    with pytest.raises(SystemExit, match="not a comparison table"):
+        evaluate.main(["--merge", str(tmp_path / "grid.json")])
+    (tmp_path / "cut.json").write_text('{"header": {')
+    with pytest.raises(SystemExit, match="cut.json is not valid JSON"):
+        evaluate.main(["--merge", str(tmp_path / "cut.json")])
+
+
 @pytest.mark.parametrize("task", ["go2_parkour_teacher", "go2_multiview"])
 def test_slim_checkpoint_keeps_the_deployable_weights_in_float16(runs, tmp_path, task):
     """The finished model holds only the played network (float16: its actions match float32 within

@@ -161,12 +161,37 @@ def _write_csv(path: str, header: dict, columns: list[str], rows: list[list]):
 
 
 # ---- comparison table ------------------------------------------------------------------------
+def _versus(metric: str, ours, paper) -> str:
+    """"ours / paper" of two means (TSR to one decimal, the rest to two); N/A where neither has one."""
+    if ours is None and paper is None:
+        return "N/A"
+    digits = 1 if metric == "TSR" else 2
+    return " / ".join(f"{v[0]:.{digits}f}" if v is not None and _finite(v[0]) else MISSING for v in (ours, paper))
+
+
+def _md_versus(results: dict) -> list[str]:
+    """Each row's means beside the paper's, and its number of finished episodes."""
+    labels = ["Model", "RD (val.)"] + [f"{label} ours / paper" for _, label in COMPARISON_COLUMNS] + ["episodes"]
+    lines = ["| " + " | ".join(labels) + " |", "|" + "---|" * len(labels)]
+    for row in COMPARISON_ROWS:
+        summary, cells = results.get(row.key), [row.model, row.rd_val]
+        if summary is None:
+            cells += [MISSING] * (len(COMPARISON_COLUMNS) + 1)
+        else:
+            ours = _ours(row, summary)
+            cells += [_versus(m, ours[m], PAPER_COMPARISON[row.key][m]) for m, _ in COMPARISON_COLUMNS]
+            cells.append(str(summary["overall"]["num_episodes"]))
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
 def comparison_markdown(results: dict, header: dict) -> str:
-    """Our table (rows and columns of the paper's), then the paper's own numbers for reference."""
+    """Our table (rows and columns of the paper's), the paper's own numbers, then the two side by side."""
     ours = [(row, _ours(row, results.get(row.key))) for row in COMPARISON_ROWS]
     paper = [(row, PAPER_COMPARISON[row.key]) for row in COMPARISON_ROWS]
     lines = _md_header("Comparison of vision configurations", header) + _md_table(ours)
     lines += ["", "Paper (Table \"Comparison of vision configurations\"):", ""] + _md_table(paper)
+    lines += ["", "Side by side (means):", ""] + _md_versus(results)
     lines += ["", "RD (val.): remote-camera dropout during evaluation; ✓* full disconnect. "
               "Mean ± std over episodes (AER, MXD), env-steps (MEV), disconnection spells (ADT)."]
     return "\n".join(lines) + "\n"
@@ -196,6 +221,43 @@ def write_comparison(results: dict, out_dir: str, header: dict, stem: str = "com
                   "summary": results.get(r.key), "paper": PAPER_COMPARISON[r.key]} for r in COMPARISON_ROWS],
     })
     return paths
+
+
+# Settings that make tables written by separate runs one comparison.
+MERGE_KEYS = ("card", "protocol", "num_envs", "steps", "seed", "quick")
+
+
+def merge_comparisons(tables: dict, command: str) -> tuple[dict, dict]:
+    """One comparison from the comparison.json files of separate `--table` runs (e.g. one model group
+    per CPU core, as MuJoCo Warp's CPU path uses one): `tables` maps a file name → its parsed JSON.
+    Returns (results, header) for `write_comparison`; the header keeps each source's command. A
+    ValueError when two sources differ in a MERGE_KEYS setting, both hold a row, or name different
+    checkpoints for one model."""
+    if not tables:
+        raise ValueError("no tables to merge")
+    (first_name, first), *_ = tables.items()
+    results, owner, checkpoints, sources = {}, {}, {}, []
+    for name, table in tables.items():
+        header = table["header"]
+        for key in MERGE_KEYS:
+            if header.get(key) != first["header"].get(key):
+                raise ValueError(f"{name} has {key} = {header.get(key)!r} but {first_name} has "
+                                 f"{first['header'].get(key)!r}: not one comparison")
+        for row in table["rows"]:
+            if row["summary"] is None:
+                continue
+            if row["key"] in results:
+                raise ValueError(f"row {row['key']} is in both {owner[row['key']]} and {name}")
+            results[row["key"]], owner[row["key"]] = row["summary"], name
+        for flag, info in header["checkpoints"].items():
+            if flag in checkpoints and checkpoints[flag]["path"] != info["path"]:
+                raise ValueError(f"--{flag} is {checkpoints[flag]['path']} in one table and {info['path']} in {name}")
+            checkpoints[flag] = info
+        sources.append({"file": name, "command": header["command"]})
+    merged = {"card": first["header"]["card"], "command": command,
+              **{k: first["header"].get(k) for k in MERGE_KEYS[1:]}, "device": first["header"].get("device"),
+              "merged_from": sources, "checkpoints": checkpoints}
+    return results, merged
 
 
 # ---- R_s cross-evaluation grid ---------------------------------------------------------------

@@ -10,6 +10,8 @@
     python legged_gym/scripts/evaluate.py --curves RUN [RUN ...]   (or LABEL=RUN)
     # is the teacher ready to distil? gap and step tiles at difficulty 0.5: MXD >= 0.8, TSR >= 70%
     python legged_gym/scripts/evaluate.py --teacher_check TEACHER_RUN
+    # one table from --table runs made apart (e.g. a model group per CPU core): their comparison.json
+    python legged_gym/scripts/evaluate.py --merge OUT_A OUT_B [...] --out DIR
 
 Each evaluation builds the checkpoint's own task (read from the run's config.json) under the protocol
 (`--protocol paper`: 256 envs, 1500 steps, training randomisation; `reference`: the released code's
@@ -22,6 +24,7 @@ RD; evaluated without RD, with RD and fully disconnected), --combined_rd (traine
 """
 
 import argparse
+import json
 import os
 import shlex
 import sys
@@ -33,8 +36,8 @@ from legged_gym.eval.plots import export_scalars, plot_rs, plot_training_curves
 from legged_gym.eval.protocols import QUICK, get_protocol
 from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line, resume_chain,
                                    run_config)
-from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, write_comparison,
-                                   write_rs_grid, write_teacher_check)
+from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
+                                   write_comparison, write_rs_grid, write_teacher_check)
 from legged_gym.utils import checkpoints, cli
 
 SCRIPT = "legged_gym/scripts/evaluate.py"
@@ -71,6 +74,8 @@ def evaluate_parser() -> argparse.ArgumentParser:
     p.add_argument("--curves", nargs="+", metavar="[LABEL=]RUN", help="training-reward curves of these runs")
     p.add_argument("--teacher_check", metavar="RUN_OR_PT",
                    help="the teacher on gap and on step tiles at difficulty 0.5 against MXD >= 0.8, TSR >= 70%%")
+    p.add_argument("--merge", nargs="+", metavar="TABLE",
+                   help="one table from separate --table runs' comparison.json (or their folders), to --out")
     return p
 
 
@@ -97,8 +102,11 @@ def _validate(args):
     models = {f: getattr(args, f) for f in ROW_MODELS if getattr(args, f) is not None}
     if models and not args.table:
         raise ValueError(f"--{', --'.join(models)} belong to --table")
-    if not (args.table or args.rs_grid or args.curves or args.teacher_check):
-        raise ValueError("nothing to do: pass --table, --rs_grid, --curves and/or --teacher_check")
+    actions = args.table or args.rs_grid or args.curves or args.teacher_check
+    if args.merge and (actions or models):
+        raise ValueError("--merge runs alone: it evaluates nothing")
+    if not (actions or args.merge):
+        raise ValueError("nothing to do: pass --table, --rs_grid, --curves, --teacher_check or --merge")
     if args.table and not models:
         raise ValueError(f"--table needs at least one of --{', --'.join(ROW_MODELS)}")
     if args.rs_grid != bool(args.rs_models):
@@ -215,6 +223,27 @@ def run_curves(ev: Evaluation, items) -> dict:
     return {"png": png, "csv": csv, "per_run": per_run}
 
 
+def run_merge(ev: Evaluation, items) -> dict:
+    """The comparison tables of separate --table runs as one (tables.merge_comparisons), with the
+    card, settings and commands of theirs, not of this machine."""
+    tables = {}
+    for item in items:
+        path = os.path.join(item, "comparison.json") if os.path.isdir(item) else item
+        try:
+            with open(path) as f:
+                tables[path] = json.load(f)
+        except OSError as err:
+            raise ValueError(f"--merge: cannot read {path} ({err.strerror})") from err
+        except json.JSONDecodeError as err:
+            raise ValueError(f"--merge: {path} is not valid JSON ({err})") from err
+        if not isinstance(tables[path], dict) or not {"header", "rows"} <= tables[path].keys():
+            raise ValueError(f"--merge: {path} is not a comparison table written by --table")
+    results, header = merge_comparisons(tables, ev.header["command"])
+    paths = write_comparison(results, ev.out, header)
+    print(f"[evaluate] merged table ({len(results)} rows from {len(tables)} files): {', '.join(paths.values())}")
+    return paths
+
+
 def run_teacher_check(ev: Evaluation, spec: str) -> dict:
     """The teacher on every tile type of TEACHER_CHECK_TILES at its difficulty, under the protocol's
     randomisation, horizon and env count; the check's files and whether it passed."""
@@ -242,6 +271,8 @@ def main(argv=None) -> dict:
             written["curves"] = run_curves(ev, args.curves)
         if args.teacher_check:
             written["teacher_check"] = run_teacher_check(ev, args.teacher_check)
+        if args.merge:
+            written["table"] = run_merge(ev, args.merge)
         return written
     except (checkpoints.CheckpointError, KeyError, ValueError) as err:
         sys.exit(f"error: {err}")
