@@ -217,7 +217,7 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     assert by_key["remote_only_rd"]["meta"]["task"] == "go2_multiview_exo_rd"
     assert by_key["baseline"]["meta"]["steps"] == 60 and by_key["baseline"]["meta"]["settings"]["num_envs"] == 8
     md = (out / "comparison.md").read_text()
-    assert md.count("| Combined vision (RD during learning) |") == 2 * 3  # ours and the paper's
+    assert md.count("| Combined vision (RD during learning) |") == 3 * 3  # ours, the paper's, side by side
 
 
 def test_radii_in_blocks_split_one_rollout_by_world(runs):
