@@ -20,13 +20,13 @@ import tempfile
 import time
 
 GPU_ARCH = 90  # sm_90: H100, H200
-STUDENT_TASKS = ("go2_parkour_teacher", "go2_multiview", "go2_multiview_nord", "go2_multiview_ego",
-                 "go2_multiview_exo")
+GPU_TASKS = ("go2_parkour_teacher", "go2_multiview", "go2_multiview_nord", "go2_multiview_ego",
+             "go2_multiview_exo")  # what the GPU sessions train and evaluate
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--tasks", nargs="+", default=list(STUDENT_TASKS))
+    p.add_argument("--tasks", nargs="+", default=list(GPU_TASKS))
     p.add_argument("--steps", type=int, default=12, help="env steps per task (a depth frame every 5)")
     p.add_argument("--out", default=".devsite/wc/warpcache.tar.xz")
     args = p.parse_args()
