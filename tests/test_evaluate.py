@@ -220,6 +220,16 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     assert md.count("| Combined vision (RD during learning) |") == 3 * 3  # ours, the paper's, side by side
 
 
+def test_table_groups_one_env_per_checkpoint():
+    groups = evaluate.table_groups({"remote_only": "exo.pt", "remote_only_rd": "exo.pt", "combined": "nord.pt"})
+    assert {path: (flag, [r.key for r in rows]) for path, (flag, rows) in groups.items()} == {
+        "exo.pt": ("remote_only", ["remote_only", "remote_only_rd"]),
+        "nord.pt": ("combined", ["combined", "combined_rd", "combined_full"])}
+    apart = evaluate.table_groups({"remote_only": "exo.pt", "remote_only_rd": "exo_rd.pt"})
+    assert [(flag, [r.key for r in rows]) for flag, rows in apart.values()] == [
+        ("remote_only", ["remote_only"]), ("remote_only_rd", ["remote_only_rd"])]
+
+
 def test_radii_in_blocks_split_one_rollout_by_world(runs):
     """evaluate_radii's env: one block of worlds per R_s^e, each with its radius; recorded per block, the
     rollout's episodes are exactly those of the same rollout recorded as one block."""

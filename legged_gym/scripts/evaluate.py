@@ -154,20 +154,27 @@ class Evaluation:
             raise checkpoints.CheckpointError(f"{flag}: {err}") from err
 
 
+def table_groups(paths: dict) -> dict:
+    """Checkpoint path → (the first flag naming it, its table rows in order), from row flag → path:
+    every row of one checkpoint is evaluated in one env (the remote-only model's two rows, without
+    --remote_only_rd, are one group)."""
+    groups = {}
+    for row in COMPARISON_ROWS:
+        flag = "remote_only_rd" if row.key == "remote_only_rd" else row.policy
+        if flag in paths:
+            groups.setdefault(paths[flag], (flag, []))[1].append(row)
+    return groups
+
+
 def run_table(ev: Evaluation, models: dict) -> dict:
     """The comparison table's rows whose model was given; the writer's paths."""
     if "remote_only" in models:
         models.setdefault("remote_only_rd", models["remote_only"])
     described = {flag: ev.check(f"--{flag}", spec, ROW_MODELS[flag][1]) for flag, spec in models.items()}
-    rows_of = {}  # flag → its rows: each model's rows are evaluated in one env
-    for row in COMPARISON_ROWS:
-        flag = "remote_only_rd" if row.key == "remote_only_rd" else row.policy
-        if flag in described:
-            rows_of.setdefault(flag, []).append(row)
     results = {}
-    for flag, rows in rows_of.items():
+    for path, (flag, rows) in table_groups({flag: info["path"] for flag, info in described.items()}).items():
         conditions = [(ROW_RD[row.dropout], None) for row in rows]
-        summaries = ev.run_conditions(described[flag]["path"], ROW_MODELS[flag][1], [r.key for r in rows], conditions)
+        summaries = ev.run_conditions(path, ROW_MODELS[flag][1], [r.key for r in rows], conditions)
         results.update({row.key: summary for row, summary in zip(rows, summaries, strict=True)})
     paths = write_comparison(results, ev.out, {**ev.header, "checkpoints": described})
     print(f"[evaluate] table: {', '.join(paths.values())}")
