@@ -230,7 +230,8 @@ MERGE_KEYS = ("card", "protocol", "num_envs", "steps", "seed", "quick")
 def merge_comparisons(tables: dict, command: str) -> tuple[dict, dict]:
     """One comparison from the comparison.json files of separate `--table` runs (e.g. one model group
     per CPU core, as MuJoCo Warp's CPU path uses one): `tables` maps a file name → its parsed JSON.
-    Returns (results, header) for `write_comparison`; the header keeps each source's command. A
+    Returns (results, header) for `write_comparison`; the header keeps each source's command (a merged
+    source's own sources, so a table can grow by merging new rows into it). A
     ValueError when two sources differ in a MERGE_KEYS setting, both hold a row, or name different
     checkpoints for one model."""
     if not tables:
@@ -253,7 +254,7 @@ def merge_comparisons(tables: dict, command: str) -> tuple[dict, dict]:
             if flag in checkpoints and checkpoints[flag]["path"] != info["path"]:
                 raise ValueError(f"--{flag} is {checkpoints[flag]['path']} in one table and {info['path']} in {name}")
             checkpoints[flag] = info
-        sources.append({"file": name, "command": header["command"]})
+        sources.extend(header.get("merged_from") or [{"file": name, "command": header["command"]}])
     merged = {"card": first["header"]["card"], "command": command,
               **{k: first["header"].get(k) for k in MERGE_KEYS[1:]}, "device": first["header"].get("device"),
               "merged_from": sources, "checkpoints": checkpoints}

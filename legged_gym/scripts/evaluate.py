@@ -10,7 +10,7 @@
     python legged_gym/scripts/evaluate.py --curves RUN [RUN ...]   (or LABEL=RUN)
     # is the teacher ready to distil? gap and step tiles at difficulty 0.5: MXD >= 0.8, TSR >= 70%
     python legged_gym/scripts/evaluate.py --teacher_check TEACHER_RUN
-    # one table from --table runs made apart (e.g. a model group per CPU core): their comparison.json
+    # one table from --table runs made apart (e.g. a model group per CPU core), or rows added to a merged one
     python legged_gym/scripts/evaluate.py --merge OUT_A OUT_B [...] --out DIR
 
 Each evaluation builds the checkpoint's own task (read from the run's config.json) under the protocol
@@ -75,7 +75,7 @@ def evaluate_parser() -> argparse.ArgumentParser:
     p.add_argument("--teacher_check", metavar="RUN_OR_PT",
                    help="the teacher on gap and on step tiles at difficulty 0.5 against MXD >= 0.8, TSR >= 70%%")
     p.add_argument("--merge", nargs="+", metavar="TABLE",
-                   help="one table from separate --table runs' comparison.json (or their folders), to --out")
+                   help="one table from separate --table runs' comparison.json (or their folders; a merged one too), to --out")
     return p
 
 
