@@ -239,10 +239,11 @@ def test_merged_tables_are_one_comparison(tmp_path):
     assert [s["command"] for s in header["merged_from"]] == ["evaluate.py --table --combined nord",
                                                             "evaluate.py --table --baseline ego"]
     assert sorted(header["checkpoints"]) == ["baseline", "combined"]
-    md = open(write_comparison(results, str(tmp_path / "merged"), header)["md"]).read()
+    written = write_comparison(results, str(tmp_path / "merged"), header)
+    md = open(written["md"]).read()
     assert f"| {results['baseline']['overall']['TSR']['mean']:.1f} / 61.0 |" in md and "merged_from" in md
     # a merged table grows by merging new rows into it, and keeps the commands that evaluated them
-    merged = json.load(open(write_comparison(results, str(tmp_path / "merged"), header)["json"]))
+    merged = json.load(open(written["json"]))
     remote = _table_run(tmp_path, "exo", "remote_only", ["remote_only", "remote_only_rd"])
     grown, grown_header = merge_comparisons({"merged.json": merged, "f.json": remote}, "evaluate.py --merge m f")
     assert sorted(grown) == ["baseline", "combined", "combined_full", "combined_rd", "remote_only", "remote_only_rd"]

@@ -100,7 +100,14 @@ def _ours(row: ComparisonRow, summary: dict | None) -> dict | None:
     return out
 
 
-def _md_row(row: ComparisonRow, values: dict | None) -> str:
+def _md_grid(labels: list[str], rows) -> list[str]:
+    """A markdown table: the header line of `labels`, its rule, then a line per row of cells."""
+    def line(cells):
+        return "| " + " | ".join(cells) + " |"
+    return [line(labels), "|" + "---|" * len(labels)] + [line(cells) for cells in rows]
+
+
+def _row_cells(row: ComparisonRow, values: dict | None) -> list[str]:
     cells = [row.model, row.rd_val]
     for metric, _ in COMPARISON_COLUMNS:
         if values is None:
@@ -109,13 +116,12 @@ def _md_row(row: ComparisonRow, values: dict | None) -> str:
             cells.append("N/A")
         else:
             cells.append(_cell(metric, *values[metric]))
-    return "| " + " | ".join(cells) + " |"
+    return cells
 
 
 def _md_table(rows_values) -> list[str]:
     labels = ["Model", "RD (val.)"] + [label for _, label in COMPARISON_COLUMNS]
-    lines = ["| " + " | ".join(labels) + " |", "|" + "---|" * len(labels)]
-    return lines + [_md_row(row, values) for row, values in rows_values]
+    return _md_grid(labels, [_row_cells(row, values) for row, values in rows_values])
 
 
 def _md_header(title: str, header: dict) -> list[str]:
@@ -172,7 +178,7 @@ def _versus(metric: str, ours, paper) -> str:
 def _md_versus(results: dict) -> list[str]:
     """Each row's means beside the paper's, and its number of finished episodes."""
     labels = ["Model", "RD (val.)"] + [f"{label} ours / paper" for _, label in COMPARISON_COLUMNS] + ["episodes"]
-    lines = ["| " + " | ".join(labels) + " |", "|" + "---|" * len(labels)]
+    rows = []
     for row in COMPARISON_ROWS:
         summary, cells = results.get(row.key), [row.model, row.rd_val]
         if summary is None:
@@ -181,8 +187,8 @@ def _md_versus(results: dict) -> list[str]:
             ours = _ours(row, summary)
             cells += [_versus(m, ours[m], PAPER_COMPARISON[row.key][m]) for m, _ in COMPARISON_COLUMNS]
             cells.append(str(summary["overall"]["num_episodes"]))
-        lines.append("| " + " | ".join(cells) + " |")
-    return lines
+        rows.append(cells)
+    return _md_grid(labels, rows)
 
 
 def comparison_markdown(results: dict, header: dict) -> str:
@@ -285,16 +291,15 @@ def rs_grid_markdown(results: dict, header: dict) -> str:
     lines = _md_header("Remote-camera displacement cross-evaluation (R_s)", header)
     for metric in GRID_METRICS:
         unit = " (%)" if metric == "TSR" else ""
-        lines += [f"## {metric}{unit}, mean ± std: rows R_s^t (training), columns R_s^e (evaluation), radii in m", "",
-                  "| R_s^t \\ R_s^e | " + " | ".join(f"{e:.1f}" for e in R_S_VALUES) + " |",
-                  "|" + "---|" * (len(R_S_VALUES) + 1)]
+        lines += [f"## {metric}{unit}, mean ± std: rows R_s^t (training), columns R_s^e (evaluation), radii in m", ""]
+        rows = []
         for i, t in enumerate(R_S_VALUES):
-            cells = []
+            cells = [f"{t:.1f}"]
             for j in range(len(R_S_VALUES)):
                 m, s = grid[metric]["mean"][i][j], grid[metric]["std"][i][j]
                 cells.append(f"{m:.2f} ± {s:.2f}" if _finite(m) else MISSING)
-            lines.append(f"| {t:.1f} | " + " | ".join(cells) + " |")
-        lines.append("")
+            rows.append(cells)
+        lines += _md_grid(["R_s^t \\ R_s^e"] + [f"{e:.1f}" for e in R_S_VALUES], rows) + [""]
     return "\n".join(lines)
 
 
@@ -345,10 +350,10 @@ def write_teacher_check(results: dict, out_dir: str, header: dict, stem: str = "
     passed = all(row[f"{m}_met"] for row in rows for m in TEACHER_TARGETS)
     targets = ", ".join(f"{m} ≥ {t:g}{' %' if m == 'TSR' else ''}" for m, t in TEACHER_TARGETS.items())
     lines = _md_header("Teacher check", header)
-    lines += ["| terrain | difficulty | episodes | MXD | TSR |", "|---|---|---|---|---|"]
-    for row in rows:
-        cells = [f"{_cell(m, row[m], None)}{'' if row[f'{m}_met'] else ' ✗'}" for m in TEACHER_TARGETS]
-        lines.append(f"| {row['terrain']} | {row['difficulty']} | {row['episodes']} | " + " | ".join(cells) + " |")
+    lines += _md_grid(["terrain", "difficulty", "episodes", *TEACHER_TARGETS],
+                      [[row["terrain"], str(row["difficulty"]), str(row["episodes"])]
+                       + [f"{_cell(m, row[m], None)}{'' if row[f'{m}_met'] else ' ✗'}" for m in TEACHER_TARGETS]
+                       for row in rows])
     lines += ["", f"Targets: {targets} on each terrain: {'met' if passed else 'not met'} (✗ marks a miss)."]
     paths = {ext: os.path.join(out_dir, f"{stem}.{ext}") for ext in ("md", "json")}
     with open(paths["md"], "w") as f:
