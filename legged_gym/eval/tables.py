@@ -261,7 +261,8 @@ def merge_comparisons(tables: dict, command: str) -> tuple[dict, dict]:
                 raise ValueError(f"--{flag} is {checkpoints[flag]['path']} in one table and {info['path']} in {name}")
             checkpoints[flag] = info
         sources.extend(header.get("merged_from") or [{"file": name, "command": header["command"]}])
-    merged = {**{k: first["header"].get(k) for k in MERGE_KEYS}, "command": command, "device": first["header"].get("device"),
+    merged = {"card": first["header"]["card"], "command": command,
+              **{k: first["header"].get(k) for k in MERGE_KEYS[1:]}, "device": first["header"].get("device"),
               "merged_from": sources, "checkpoints": checkpoints}
     return results, merged
 
