@@ -34,8 +34,10 @@ if [ "$size" -gt "$first" ]; then
 fi
 rm -rf "$tmp"
 last=$((parts - 1))
-for ((i = 0; i < last; i++)); do
-  echo "call $((i + 1)), carry .devsite/p$i:  mkdir -p \$HOME/ds && cp .devsite/p$i/part.$i \$HOME/ds/"
+for ((i = 0; i < parts; i++)); do
+  carry=".devsite/p$i" cmd="mkdir -p \$HOME/ds && cp .devsite/p$i/part.$i \$HOME/ds/"
+  if [ "$i" -eq 0 ] && [ "$cache" -gt 0 ]; then carry+=" .devsite/wc" cmd+=" && bash benchmarks/warp_cache.sh load"; fi
+  [ "$i" -eq "$last" ] && cmd+=" && cat \$HOME/ds/part.* | sha256sum | grep -q $sum && cat \$HOME/ds/part.* | xz -d | tar xf - -C \$HOME && touch \$HOME/site/.staged"
+  echo "call $((i + 1)), carry $carry:  $cmd"
 done
-echo "call $parts, carry .devsite/p$last:  mkdir -p \$HOME/ds && cp .devsite/p$last/part.$last \$HOME/ds/ && cat \$HOME/ds/part.* | sha256sum | grep -q $sum && cat \$HOME/ds/part.* | xz -d | tar xf - -C \$HOME && touch \$HOME/site/.staged"
 echo "every command after:        source benchmarks/gpu_host_env.sh"
