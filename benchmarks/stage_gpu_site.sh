@@ -16,7 +16,6 @@ for wheel in "$tmp"/wheels/*.whl; do unzip -q -o "$wheel" -d "$tmp/site"; done
 rm -rf "$tmp/site/warp/bin/warp-clang.so" "$tmp/site/warp/examples" "$tmp/site/warp/tests" \
   "$tmp/site/mujoco/experimental" "$tmp/site/mujoco/"_render_filament.*.so "$tmp/site/mujoco/testdata" \
   "$tmp/site/mujoco/"*_test.py
-touch "$tmp/site/.staged"
 tar cf - -C "$tmp" site | xz -T0 -9e > "$tmp/site.tar.xz"
 sum=$(sha256sum "$tmp/site.tar.xz" | cut -d' ' -f1)
 tree=$(git ls-files -z | xargs -0 du -cb | tail -1 | cut -f1)
