@@ -1,12 +1,14 @@
 """Which difference between the paper and the reference evaluation protocols moves a model's score?
 
 Evaluates one checkpoint under the paper protocol, under the paper protocol with one group of the
-reference protocol's settings swapped in (the onboard camera's pitch noise; the terrain raster and
-obstacle band; pushes and mass/CoM randomisation), and under the reference protocol, in one RD mode.
-Prints a line per variant and writes ablation.json and ablation.md to --out.
+reference protocol's settings swapped in (the terrain layout: 10 × 20 tiles of six types by column,
+envs by column; the randomisation: pushes that set the velocity every 6 s, mass and CoM off; the
+camera laws: the exo pose held for the run, the released angle, dropout and sphere laws), and under
+the reference protocol, in one RD mode. Prints a line per variant and writes ablation.json and
+ablation.md to --out.
 
     python benchmarks/protocol_ablation.py pretrained/go2_multiview --rd full --device cpu \
-        --num_envs 48 --out results/preliminary/protocol_ablation_cpu
+        --num_envs 48 --out results/protocol_ablation_cpu
 """
 
 import argparse
@@ -21,17 +23,18 @@ from legged_gym.eval.runner import device_card, evaluate_conditions
 from legged_gym.utils import cli
 
 PAPER, REFERENCE = protocols.get_protocol("paper"), protocols.get_protocol("reference")
-# variant → (what it swaps in, the paper protocol with those reference settings)
+GROUPS = {  # variant → (what it swaps in, the reference's fields it takes)
+    "terrain": ("10 × 20 tiles of six types by column, envs by column",
+                ("grid", "proportions", "types_by_column", "env_assignment")),
+    "randomisation": ("pushes that set the velocity every 6 s, mass and CoM randomisation off", ("randomization",)),
+    "camera_laws": ("the exo pose held for the run, the released angle, dropout and sphere laws",
+                    ("exo_angle_law", "exo_resample", "dropout_law", "sphere_law")),
+}
 VARIANTS = {
     "paper": ("nothing", PAPER),
-    "ego_pitch": ("onboard camera pitch U(0, 1)° instead of U(−5, 5)°",
-                  dataclasses.replace(PAPER, name="paper+ego_pitch", ego_pitch_range_deg=REFERENCE.ego_pitch_range_deg)),
-    "terrain": ("10 cm raster, goals and obstacle bands within y ±0.1 m",
-                dataclasses.replace(PAPER, name="paper+terrain", horizontal_scale=REFERENCE.horizontal_scale,
-                                    y_range=REFERENCE.y_range)),
-    "randomisation": ("pushes every 6 s, mass and CoM randomisation off",
-                      dataclasses.replace(PAPER, name="paper+randomisation", randomization=REFERENCE.randomization)),
-    "reference": ("all of the reference protocol (also its camera-angle, dropout and sphere laws)", REFERENCE),
+    **{name: (swapped, dataclasses.replace(PAPER, name=f"paper+{name}", **{f: getattr(REFERENCE, f) for f in fields}))
+       for name, (swapped, fields) in GROUPS.items()},
+    "reference": ("all of the reference protocol (also its env count)", REFERENCE),
 }
 METRICS = ("AER", "TSR", "TSR_goal", "MXD", "MEV")
 
@@ -42,7 +45,7 @@ def main(argv=None):
     p.add_argument("--rd", choices=sorted(protocols.RD_MODES), default="off", help="RD mode of every variant")
     p.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS))
     p.add_argument("--device", type=cli._device, default="cpu", help="cpu or cuda[:N]")
-    p.add_argument("--num_envs", type=cli._positive_int, default=256)
+    p.add_argument("--num_envs", type=cli._positive_int, help="parallel runs (default: each protocol's)")
     p.add_argument("--steps", type=cli._positive_int, default=1500)
     p.add_argument("--out", required=True)
     args = p.parse_args(argv)

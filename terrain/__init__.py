@@ -12,7 +12,7 @@ from terrain.config import (
 )
 from terrain.generators import GENERATORS, generate
 from terrain.grid import TerrainSet, build_terrain, choose_tile, tile_grid
-from terrain.raster import Grid, box_tops, edge_mask, raster_heights, surface_heights
+from terrain.raster import Grid, box_tops, edge_mask, raster_heights, reference_edge_mask, surface_heights
 
 __all__ = [
     "BOX_DIM",
@@ -29,6 +29,7 @@ __all__ = [
     "camera_terrain_cfg",
     "choose_tile",
     "edge_mask",
+    "reference_edge_mask",
     "eval_terrain_cfg",
     "fixed_terrain_cfg",
     "generate",

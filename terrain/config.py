@@ -39,8 +39,10 @@ class TerrainCfg:
     num_cols: int = 40  # type axis
     # Type share per name (keys: TerrainType names in lower case; missing = 0; normalised).
     proportions: dict = field(default_factory=_teacher_proportions)
-    # True: difficulty = row/(num_rows-1), type from the column. False: both drawn per tile.
+    # True: difficulty = row/(num_rows-1), type from the column. False: both drawn per tile, unless
+    # type_by_column (the released evaluation: type from the column, difficulty drawn per tile).
     curriculum: bool = True
+    type_by_column: bool = False
     difficulty_range: tuple = (0.0, 1.0)  # non-curriculum difficulty U(lo, hi)
     fixed_type: str | None = None  # every tile of this type (overrides proportions)
     fixed_difficulty: float | None = None  # every tile at this difficulty

@@ -11,7 +11,7 @@ import numpy as np
 from terrain.boxes import BOX_DIM, static_boxes
 from terrain.config import NUM_GOALS, TerrainCfg, TerrainType
 from terrain.generators import generate
-from terrain.raster import Grid, edge_mask, raster_heights, surface_heights
+from terrain.raster import Grid, edge_mask, raster_heights, reference_edge_mask, surface_heights
 
 
 @dataclass
@@ -25,6 +25,7 @@ class TerrainSet:
     static_boxes: np.ndarray  # (S, 10) float32, the border, same for every tile
     heights: np.ndarray  # (R, C, NX, NY) float32, top z at cell centres (tile + static boxes)
     edge_mask: np.ndarray  # (R, C, NX, NY) bool
+    reference_edge_mask: np.ndarray  # (R, C, NX, NY) bool, the released code's x-edges (its MEV only)
     goals: np.ndarray  # (R, C, 8, 3) float32, tile-local x, y and the surface z there
     spawn: np.ndarray  # (R, C, 3) float32, tile-local spawn x, y and the ground z there
     grid: Grid  # cell geometry of `heights` / `edge_mask`
@@ -56,18 +57,21 @@ def choose_tile(cfg: TerrainCfg, row: int, col: int, rng: np.random.Generator) -
     """(TerrainType, difficulty) of tile (row, col).
 
     Curriculum: difficulty = row/(num_rows−1); the type is the first whose cumulative share
-    exceeds col/num_cols + 0.001 (the baseline's column split). Otherwise both are drawn from
-    `rng`: difficulty U(difficulty_range), type by proportions. `fixed_type` / `fixed_difficulty`
+    exceeds col/num_cols + 0.001 (the baseline's column split). Otherwise the difficulty is drawn
+    from `rng`, U(difficulty_range), and so is the type, by proportions, unless `type_by_column`
+    keeps the column split (the released evaluation's terrain). `fixed_type` / `fixed_difficulty`
     override either.
     """
     probs = cfg.type_probabilities()
     types = list(TerrainType)
     if cfg.curriculum:
         difficulty = row / (cfg.num_rows - 1) if cfg.num_rows > 1 else 0.0
+    else:
+        difficulty = float(rng.uniform(*cfg.difficulty_range))
+    if cfg.curriculum or cfg.type_by_column:
         k = int(np.searchsorted(np.cumsum(probs), col / cfg.num_cols + 0.001, side="right"))
         terrain_type = types[min(k, len(types) - 1)]
     else:
-        difficulty = float(rng.uniform(*cfg.difficulty_range))
         terrain_type = types[int(rng.choice(len(types), p=probs))]
     if cfg.fixed_type is not None:
         terrain_type = TerrainType.from_name(cfg.fixed_type)
@@ -89,6 +93,7 @@ def build_terrain(cfg: TerrainCfg) -> TerrainSet:
         num_boxes=np.zeros((R, C), np.int32),
         heights=np.zeros((R, C, *grid.shape), np.float32),
         edge_mask=np.zeros((R, C, *grid.shape), bool),
+        reference_edge_mask=np.zeros((R, C, *grid.shape), bool),
         goals=np.zeros((R, C, NUM_GOALS, 3), np.float32),
         spawn=np.zeros((R, C, 3), np.float32),
     )
@@ -108,6 +113,7 @@ def build_terrain(cfg: TerrainCfg) -> TerrainSet:
             out["num_boxes"][r, c] = len(spec.boxes)
             out["heights"][r, c] = heights
             out["edge_mask"][r, c] = edge_mask(heights, grid.hs, cfg.edge_width, cfg.edge_rise)
+            out["reference_edge_mask"][r, c] = reference_edge_mask(heights, grid.hs)
             out["goals"][r, c] = np.column_stack([spec.goals_xy, goal_z])
             out["spawn"][r, c] = (*cfg.spawn_xy, spawn_z[0])
             params[r][c] = {"type": terrain_type.name.lower(), "difficulty": difficulty, **spec.params}

@@ -124,3 +124,21 @@ def edge_mask(heights: np.ndarray, hs: float, edge_width: float, edge_rise: floa
             marked[: n - k] |= step[k:]  # cell i−k on the low side of step i
             marked[1 + k :] |= step[: n - k]  # cell i+1+k on the high side
     return mask
+
+
+def reference_edge_mask(heights: np.ndarray, hs: float, slope_threshold: float = 1.5,
+                        edge_width: float = 0.05) -> np.ndarray:
+    """The released code's edge cells (its `x_edge_mask`, which its MEV counts): the lower cell of
+    every step along x whose rise exceeds slope_threshold·hs (0.15 m at 10 cm), dilated by
+    ⌊edge_width/hs⌋ cells along x (none at 10 cm). Steps along y are not edges there.
+    Source: Remy-Rahem-UdeS/multiview-parkour, legged_gym/legged_gym/utils/terrain.py
+    (convert_heightfield_to_trimesh's `move_x != 0`, and the binary dilation after its call)."""
+    rise = np.diff(heights, axis=0)
+    lower = np.zeros(heights.shape, dtype=bool)
+    lower[:-1] |= rise > slope_threshold * hs  # cell i below cell i+1
+    lower[1:] |= -rise > slope_threshold * hs  # cell i+1 below cell i
+    mask = lower.copy()
+    for k in range(1, int(edge_width / hs + 1e-9) + 1):
+        mask[k:] |= lower[:-k]
+        mask[:-k] |= lower[k:]
+    return mask

@@ -75,8 +75,8 @@ def test_pushes_come_every_push_interval():
     cfg.domain_rand.push_interval_s = 0.1  # 5 control steps
     env = make_env(cfg)
     calls = []
-    real = env.scene.randomizer.push_velocity
-    env.scene.randomizer.push_velocity = lambda: calls.append(env.common_step_counter) or real()
+    real = env.scene.randomizer.pushed_velocity
+    env.scene.randomizer.pushed_velocity = lambda v: calls.append(env.common_step_counter) or real(v)
     for _ in range(12):
         env.step(torch.zeros(2, 12))
     assert calls == [5, 10]

@@ -26,7 +26,8 @@ def script(T, N, **overrides):
     tile, reward 0, no goal, no edge contact, never done."""
     s = dict(reward=np.zeros((T, N)), done=np.zeros((T, N), bool), failed=np.zeros((T, N), bool),
              goal_index=np.zeros((T, N), int), feet_on_edge_contact=np.zeros((T, N), int),
-             connected=np.ones((T, N), bool), terrain_type=np.full((T, N), int(TerrainType.HURDLE)))
+             feet_on_reference_edge=np.zeros((T, N), int), connected=np.ones((T, N), bool),
+             terrain_type=np.full((T, N), int(TerrainType.HURDLE)), tile=np.zeros((T, N), int))
     s.update(overrides)
     return s
 
@@ -372,3 +373,63 @@ def test_teacher_check_marks_each_target():
         written = write_teacher_check({"gap": summary(0.9, 80.0), "step": summary(0.85, 65.0)}, out, header)
         md = open(written["md"]).read()
         assert not written["passed"] and "65.00 % ✗" in md and "not met" in md
+
+
+# ---- the released code's quantities and the intervals ---------------------------------------------
+def test_reference_mev_is_the_last_thousand_env_steps_of_the_run():
+    """Its deque keeps the last 1000 per-env values appended every step: with 300 envs the last 3⅓ steps,
+    finished episode or not."""
+    T, N = 10, 300
+    s = script(T, N)
+    s["feet_on_reference_edge"][:, :] = np.arange(T)[:, None]  # step t: every env has t feet on an x-edge
+    s["feet_on_reference_edge"][9, :150] = 4  # the last step's first half of the envs: 4 feet
+    s["done"][T - 1, :] = True
+    ep = record(s)
+    window = ep.reference_edge_window
+    assert window.shape == (1000,)
+    # oldest first: the last 100 envs of step 6, then steps 7, 8 and 9 in env order
+    expected = np.concatenate([np.full(100, 6), np.full(300, 7), np.full(300, 8), np.full(150, 4), np.full(150, 9)])
+    np.testing.assert_array_equal(window, expected)
+    assert metrics.mev_reference(ep)[0] == pytest.approx(expected.mean())
+    assert math.isnan(metrics.mev_reference(ep.subset(TerrainType.GAP))[0])  # a whole-run quantity
+    short = record(script(3, 4))  # fewer values than the window: all of them
+    assert short.reference_edge_window.shape == (12,)
+
+
+def test_reference_tsr_equals_ours_up_to_a_thousand_episodes():
+    s = script(2, 600)
+    s["done"][:, :] = True
+    s["failed"][:, :200] = True  # 400 of 1200 episodes fail
+    ep = record(s)
+    assert metrics.tsr(ep)[0] == pytest.approx(200 / 3)
+    small = record(script(2, 600) | {"done": np.array([[True] * 600, [False] * 600]),
+                                     "failed": np.array([[True] * 200 + [False] * 400, [False] * 600])})
+    assert metrics.tsr_reference(small)[0] == pytest.approx(metrics.tsr(small)[0])  # 600 episodes
+    # 1200 ended: the deques keep 1000 ended and all 400 falls → 60 %, not 66.7 %
+    assert metrics.tsr_reference(ep)[0] == pytest.approx(60.0)
+
+
+def _coverage_benchmark():
+    """benchmarks/bootstrap_coverage.py, which builds the synthetic evaluations."""
+    import importlib.util
+    import os
+
+    path = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "bootstrap_coverage.py")
+    spec = importlib.util.spec_from_file_location("bootstrap_coverage", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("tile_sd", [0.0, 0.15])
+def test_tile_bootstrap_covers_a_known_success_rate(tile_sd):
+    """Coverage of the 95% TSR interval over 200 synthetic evaluations of 25 tiles × 10 episodes with a
+    known success rate p = 0.7 (with and without a tile effect): near the nominal 95%."""
+    synthetic = _coverage_benchmark().synthetic
+    rng = np.random.default_rng(7)
+    hits = 0
+    for trial in range(200):
+        ep = synthetic(rng, 25, 10, 0.7, tile_sd)
+        low, high = metrics.bootstrap_intervals(ep, resamples=500, seed=trial)["TSR"]
+        hits += low <= 70.0 <= high
+    assert 0.89 <= hits / 200 <= 0.98

@@ -3,7 +3,7 @@
 Module fixtures make tiny checkpoints in a tmp log root: a teacher trained for one iteration by
 train.py, and one student per task saved by its StudentRunner right after the distillation's start
 (teacher loaded, student seeded from it) with the config.json train.py writes. The CLI runs use
---quick (8 envs, 60 steps): the same code path as the GPU runs with smaller numbers.
+--quick (8 envs, 100 steps, 1 s episodes): the same code path as the GPU runs with smaller numbers.
 """
 
 import csv
@@ -91,28 +91,6 @@ def test_get_protocol_takes_a_name_or_a_protocol():
         get_protocol("nope")
 
 
-def test_reference_protocol_settings_and_ego_pitch():
-    proto = PROTOCOLS["reference"]
-    env_cfg, _ = task_registry.get_cfgs("go2_multiview_ego")
-    apply_protocol(env_cfg, proto, num_envs=30, seed=5)
-    dr = env_cfg.domain_rand
-    assert dr.push_interval_s == 6.0 and dr.push_robots
-    assert not dr.randomize_base_mass and not dr.randomize_base_com
-    assert dr.randomize_friction and dr.randomize_motor
-    terrain = make_terrain_cfg(env_cfg.terrain, env_cfg.seed)
-    assert terrain.horizontal_scale == 0.1 and terrain.y_range == (-0.1, 0.1)
-    assert (terrain.num_rows, terrain.num_cols) == (5, 5)
-
-    env, _ = task_registry.make_env("go2_multiview_ego", env_cfg, device="cpu")
-    pitch_deg = torch.rad2deg(env.depth.ego_pitch.pitch)
-    assert pitch_deg.min() >= 0.0 and pitch_deg.max() <= 1.0 and pitch_deg.std() > 0
-    torch.testing.assert_close(env.tile_ids, torch.arange(30) % 25)  # env i on tile i mod 25
-    env.sim.qpos[:, 3:7] = UPSIDE_DOWN  # every env falls and resets: new pitches, same range
-    env.step(torch.zeros(30, 12))
-    assert torch.rad2deg(env.depth.ego_pitch.pitch).max() <= 1.0
-    assert torch.rad2deg(env.depth.ego_pitch.pitch).min() >= 0.0
-
-
 def test_eval_modes():
     env_cfg, _ = task_registry.get_cfgs("go2_multiview")
     assert apply_eval_mode(env_cfg, "rd", 0.3).depth.dropout_mode == "random"
@@ -195,7 +173,7 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     written = evaluate.main(argv)["table"]
     assert sorted(os.listdir(out)) == ["comparison.csv", "comparison.json", "comparison.md"]
     assert written["csv"] == str(out / "comparison.csv")
-    assert capsys.readouterr().out.count("[evaluate] ") == 9 + 1  # a line per row, then the files
+    assert capsys.readouterr().out.count("[evaluate] ") == 1 + 9 + 1  # the quick notice, a line per row, the files
 
     rows = _csv_rows(out / "comparison.csv")
     assert [r["key"] for r in rows] == [r.key for r in COMPARISON_ROWS]
@@ -215,9 +193,30 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     assert by_key["combined"]["meta"]["evaluated_with"] == [["off", 0.0], ["rd", 0.0], ["full", 0.0]]
     assert by_key["combined_full"]["meta"]["settings"]["depth"]["dropout_mode"] == ["off", "random", "full"]
     assert by_key["remote_only_rd"]["meta"]["task"] == "go2_multiview_exo_rd"
-    assert by_key["baseline"]["meta"]["steps"] == 60 and by_key["baseline"]["meta"]["settings"]["num_envs"] == 8
+    assert by_key["baseline"]["meta"]["steps"] == 100 and by_key["baseline"]["meta"]["settings"]["num_envs"] == 8
+    assert by_key["baseline"]["meta"]["settings"]["episode_length_s"] == 1.0
     md = (out / "comparison.md").read_text()
     assert md.count("| Combined vision (RD during learning) |") == 3 * 3  # ours, the paper's, side by side
+
+
+def test_quick_table_of_the_pretrained_models_has_numbers_in_every_row(tmp_path, capsys):
+    """A user's first evaluation: --quick on the shipped students ends episodes (1 s), so every row shows
+    a TSR and an MXD, each with its bootstrap interval."""
+    pretrained = os.path.join(os.path.dirname(__file__), "..", "pretrained")
+    models = {"baseline": "go2_multiview_ego", "remote_only": "go2_multiview_exo", "combined": "go2_multiview_nord",
+              "combined_rd": "go2_multiview"}
+    argv = ["--quick", "--table", "--device", "cpu", "--out", str(tmp_path)]
+    for flag, model in models.items():
+        argv += [f"--{flag}", os.path.join(pretrained, model)]
+    evaluate.main(argv)
+    assert "--quick: 8 envs, 100 steps, 1 s episodes" in capsys.readouterr().out
+    rows = json.loads((tmp_path / "comparison.json").read_text())["rows"]
+    for row in rows:
+        overall = row["summary"]["overall"]
+        assert overall["num_episodes"] >= 8, row["key"]
+        for metric in ("TSR", "MXD"):
+            low, high = overall[metric]["ci95"]
+            assert np.isfinite(overall[metric]["mean"]) and low <= overall[metric]["mean"] <= high, (row["key"], metric)
 
 
 def test_table_groups_one_env_per_checkpoint():
@@ -302,7 +301,7 @@ def test_quick_teacher_check_evaluates_gap_and_step_tiles(runs, tmp_path):
     for terrain in ("gap", "step"):
         settings = data["summaries"][terrain]["meta"]["settings"]
         assert (settings["only_type"], settings["difficulty"], settings["num_envs"]) == (terrain, 0.5, 8)
-        assert data["summaries"][terrain]["meta"]["steps"] == 60
+        assert data["summaries"][terrain]["meta"]["steps"] == 100
     assert "| gap | 0.5 |" in (out / "teacher_check.md").read_text()
     with pytest.raises(SystemExit, match="go2_parkour_teacher"):
         evaluate.main(["--quick", "--teacher_check", runs["go2_multiview"], "--device", "cpu", "--out", str(out)])

@@ -213,6 +213,15 @@ def test_exo_pose_perturbation_reaches_the_camera(scene):
     before = fixed.offset.clone()
     fixed.on_frame()
     assert torch.equal(fixed.offset, before)
+    # "run" mode draws one pose per world at creation and holds it through frames and episode starts.
+    held = ExoCameraPose(scene.sim, scene.exo_camera, dataclasses.replace(cfg, resample="run"),
+                         torch.Generator().manual_seed(3))
+    drawn = held.offset.clone()
+    assert not torch.equal(drawn, torch.tensor(EXO_OFFSET).expand(NUM_WORLDS, 3))
+    assert torch.equal(scene.sim.cam_pos0[:, scene.exo_camera], drawn)
+    held.on_frame()
+    held.reset(everyone)
+    assert torch.equal(held.offset, drawn)
     # Without noise the pose is the model's nominal one, whatever was written before.
     ExoCameraPose(scene.sim, scene.exo_camera, ExoCameraCfg(angle_range_deg=(0, 0, 0)), torch.Generator()).on_frame()
     nominal = torch.as_tensor(scene.mjm.cam_mat0[scene.exo_camera], dtype=torch.float32).view(3, 3)

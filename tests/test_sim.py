@@ -237,14 +237,30 @@ def test_box_slides_at_low_friction_and_holds_at_high(tmp_path):
     assert moved[0] == pytest.approx(0.40, abs=0.1) and moved[1] < 0.02
 
 
-def test_push_velocity_distribution():
+def _push_randomizer(mode: str) -> DomainRandomizer:
     sim = WarpSim(mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='0.1'/>"
                                                    "</body></worldbody></mujoco>"), 4000, "cpu", SimCfg())
-    r = DomainRandomizer(sim, DomainRandCfg(max_push_vel_xy=0.5), [], 1, torch.Generator().manual_seed(1))
-    v = r.push_velocity()
+    return DomainRandomizer(sim, DomainRandCfg(max_push_vel_xy=0.5, push_mode=mode), [], 1,
+                            torch.Generator().manual_seed(1))
+
+
+def test_added_push_is_a_kick_of_uniform_direction_and_speed():
+    before = torch.full((4000, 2), 0.3)
+    v = _push_randomizer("add").pushed_velocity(before) - before
     speed, angle = v.norm(dim=1).numpy(), torch.atan2(v[:, 1], v[:, 0]).numpy()
     assert stats.kstest(speed, stats.uniform(0, 0.5).cdf).pvalue > 0.01
     assert stats.kstest(angle, stats.uniform(-math.pi, 2 * math.pi).cdf).pvalue > 0.01
+
+
+def test_set_push_replaces_the_velocity_with_uniform_axes():
+    v = _push_randomizer("set").pushed_velocity(torch.full((4000, 2), 3.0))  # the old velocity is gone
+    for axis in (0, 1):
+        assert stats.kstest(v[:, axis].numpy(), stats.uniform(-0.5, 1.0).cdf).pvalue > 0.01
+
+
+def test_unknown_push_mode_is_refused():
+    with pytest.raises(ValueError, match="push_mode"):
+        DomainRandCfg(push_mode="kick")
 
 
 def test_scandots_agree_with_rays_cast_in_mujoco():

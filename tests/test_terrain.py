@@ -360,3 +360,20 @@ def test_determinism():
     c = build_terrain(camera_terrain_cfg(num_rows=2, num_cols=4, seed=12))
     assert not np.array_equal(a.boxes, c.boxes)
     assert a.heights.shape == (2, 4, 220, 80)
+
+
+def test_reference_edge_mask_marks_the_lower_cell_of_x_steps_only():
+    """The released code's x_edge_mask: a rise along x above 1.5 cells' width marks the lower cell,
+    dilated by ⌊0.05 m / raster⌋ cells along x; a step along y or a low rise marks nothing."""
+    from terrain import reference_edge_mask
+
+    h = np.zeros((8, 6))
+    h[5:, :] = 0.2  # a 0.2 m step up along x between cells 4 and 5
+    h[:, 4:] += 0.3  # and one along y, which is not an edge there
+    at_10cm = reference_edge_mask(h, 0.1)
+    assert at_10cm[4].all() and at_10cm.sum() == 6  # the lower cell in every column, nothing else
+    at_5cm = reference_edge_mask(h, 0.05)  # ⌊0.05/0.05⌋ = 1 cell of dilation along x
+    assert at_5cm[3:6].all() and at_5cm.sum() == 18
+    low = np.zeros((8, 6))
+    low[5:, :] = 0.12  # below 0.15 m at 10 cm
+    assert not reference_edge_mask(low, 0.1).any()

@@ -101,6 +101,7 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
         train_script.main(student_args + ["--resume"])
     resumed = train_script.train(parse(student_args + ["--resume", "--sphere_radius", "0.3"]))
     assert checkpoints.checkpoint_iterations(resumed) == [1]
+    _resumable_copy_resumes(resumed, student_args + ["--sphere_radius", "0.3"])
     with pytest.raises(SystemExit, match="pass --teacher"):
         train_script.main(student_args)
     with pytest.raises(SystemExit, match="--sphere_radius is for student tasks"):
@@ -108,6 +109,24 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
     for bad in ("-1", "inf", "nan"):
         with pytest.raises(SystemExit):
             train_script.main(student_args + ["--sphere_radius", bad])
+
+
+def _resumable_copy_resumes(run: str, args: list):
+    """slim_checkpoint.py --resumable: weights kept in float32, Adam's moments stored in bfloat16, and
+    a resume from the copy continues the count with the moments back in float32 (to bfloat16 precision)."""
+    from legged_gym.scripts import slim_checkpoint
+
+    out = slim_checkpoint.main([run, os.path.join(run, "resumable"), "--resumable"])
+    full, compact = (torch.load(p, weights_only=False) for p in (os.path.join(run, "model_1.pt"), out))
+    moments = compact["optimizer_state_dict"]["state"][0]
+    assert moments["exp_avg"].dtype == torch.bfloat16 and moments["step"] == full["optimizer_state_dict"]["state"][0]["step"]
+    assert all(torch.equal(v, full["student_state_dict"][k]) for k, v in compact["student_state_dict"].items())
+    runner, _, _ = train_script.setup(train_script.cli.train_parser().parse_args(
+        args + ["--resume", "--load_run", os.path.dirname(out)]))
+    loaded = runner.alg.optimizer.state_dict()["state"][0]
+    assert loaded["exp_avg"].dtype == torch.float32 and runner.current_learning_iteration == 2
+    torch.testing.assert_close(loaded["exp_avg"], full["optimizer_state_dict"]["state"][0]["exp_avg"],
+                               rtol=1e-2, atol=1e-8)
 
 
 def test_sigterm_stops_after_the_iteration_in_progress_and_saves_it(log_root, monkeypatch):

@@ -23,6 +23,8 @@ import torch
 from terrain import NUM_GOALS, TerrainType
 
 NUM_FEET = 4
+# The released evaluate.py keeps its per-env edge counts in a deque(maxlen=1000), appended every step.
+REFERENCE_EDGE_WINDOW = 1000
 # Terrain types are stored by value (TerrainType.PARKOUR = 15, ...), so tables are indexed by value.
 _TYPE_SLOTS = max(int(t) for t in TerrainType) + 1
 
@@ -40,6 +42,10 @@ class EpisodeSet:
       time_since_change    seconds since the remote stream's last connection change (or since the
                            episode's start if it never changed), read at the episode's last step:
                            the reference code's ADT quantity
+      tile                 flat index of the episode's tile (row·cols + col): the bootstrap's cluster
+      edge_contacts        summed feet in contact on an edge cell over the episode's steps
+      spell_sum            seconds of the episode's disconnection spells, summed
+      spell_count          number of the episode's disconnection spells
     Per completed disconnection spell of a finished episode (length S):
       spell_duration       seconds the remote stream stayed disconnected; a spell still open at the
                            episode's end is cut there and counts up to that end
@@ -48,6 +54,9 @@ class EpisodeSet:
       edge_step_hist       (type slots, NUM_FEET + 1): edge_step_hist[t, k] = number of env-steps on
                            terrain type value t with k feet in contact on an edge cell
     num_unfinished         episodes still running at the end (left out of all the above)
+    reference_edge_window  the released evaluate.py's MEV buffer: feet in contact on one of its
+                           x-edge cells, one value per env and step in env order, the last 1,000
+                           of the run (every env, finished episode or not)
     """
 
     reward_sum: np.ndarray
@@ -56,19 +65,25 @@ class EpisodeSet:
     terrain_type: np.ndarray
     length_steps: np.ndarray
     time_since_change: np.ndarray
+    tile: np.ndarray
+    edge_contacts: np.ndarray
+    spell_sum: np.ndarray
+    spell_count: np.ndarray
     spell_duration: np.ndarray
     spell_terrain: np.ndarray
     edge_step_hist: np.ndarray
     num_unfinished: int
     dt: float
     num_goals: int = NUM_GOALS
+    reference_edge_window: np.ndarray | None = None
 
     @property
     def num_episodes(self) -> int:
         return int(self.reward_sum.shape[0])
 
     def subset(self, terrain_type: int) -> "EpisodeSet":
-        """The episodes, spells and env-steps of one terrain type (`num_unfinished` is not split: 0)."""
+        """The episodes, spells and env-steps of one terrain type (`num_unfinished` is not split: 0;
+        the reference's edge window, a whole-run quantity, is left out)."""
         t = int(terrain_type)
         ep, sp = self.terrain_type == t, self.spell_terrain == t
         hist = np.zeros_like(self.edge_step_hist)
@@ -76,9 +91,10 @@ class EpisodeSet:
         return EpisodeSet(
             reward_sum=self.reward_sum[ep], failed=self.failed[ep], goal_index=self.goal_index[ep],
             terrain_type=self.terrain_type[ep], length_steps=self.length_steps[ep],
-            time_since_change=self.time_since_change[ep], spell_duration=self.spell_duration[sp],
-            spell_terrain=self.spell_terrain[sp], edge_step_hist=hist, num_unfinished=0,
-            dt=self.dt, num_goals=self.num_goals,
+            time_since_change=self.time_since_change[ep], tile=self.tile[ep],
+            edge_contacts=self.edge_contacts[ep], spell_sum=self.spell_sum[ep], spell_count=self.spell_count[ep],
+            spell_duration=self.spell_duration[sp], spell_terrain=self.spell_terrain[sp], edge_step_hist=hist,
+            num_unfinished=0, dt=self.dt, num_goals=self.num_goals,
         )
 
 
@@ -122,35 +138,45 @@ class EpisodeRecorder:
         n, dev = num_envs, self.device
         zl = lambda: torch.zeros(n, dtype=torch.long, device=dev)  # noqa: E731
         self._reward = torch.zeros(n, dtype=torch.float64, device=dev)
-        self._length, self._terrain, self._serial = zl(), zl(), zl()
+        self._length, self._terrain, self._tile, self._serial, self._edge_sum = zl(), zl(), zl(), zl(), zl()
         self._spell_len, self._since_change = zl(), zl()
         self._prev_connected = torch.ones(n, dtype=torch.bool, device=dev)
         self._fresh = torch.ones(n, dtype=torch.bool, device=dev)  # next step starts an episode
         self._edge_hist = torch.zeros(n, NUM_FEET + 1, dtype=torch.long, device=dev)
         self._type_hist = torch.zeros(_TYPE_SLOTS, NUM_FEET + 1, dtype=torch.long, device=dev)
         self._env_ids = torch.arange(n, device=dev)
+        # The reference's MEV window: the last ⌈1000 / n⌉ steps' per-env counts, a ring of rows.
+        self._reference_edges = torch.zeros(-(-REFERENCE_EDGE_WINDOW // n), n, dtype=torch.long, device=dev)
+        self._steps = 0
         self._episodes = _Buffer(capacity, dev, reward_sum=torch.float64, failed=torch.bool,
                                  goal_index=torch.long, terrain_type=torch.long, length_steps=torch.long,
-                                 since_change=torch.long)
+                                 since_change=torch.long, tile=torch.long, edge_contacts=torch.long,
+                                 env=torch.long, serial=torch.long)
         self._spells = _Buffer(capacity, dev, steps=torch.long, terrain=torch.long, env=torch.long,
                                serial=torch.long)
 
     @torch.no_grad()
-    def step(self, reward, done, failed, goal_index, feet_on_edge_contact, connected, terrain_type):
+    def step(self, reward, done, failed, goal_index, feet_on_edge_contact, feet_on_reference_edge, connected,
+             terrain_type, tile):
         """Feed one control step; all arguments are (num_envs,) tensors on the recorder's device.
 
         reward: float, the step's reward; done: bool, the episode ends at this step; failed: bool,
         fall/flip termination (read only where done); goal_index: long, current goal index before
         the reset; feet_on_edge_contact: int, feet in contact on an edge cell (clamped to 0..4);
+        feet_on_reference_edge: int, the same on the released code's x-edge cells (its MEV);
         connected: bool, remote stream available (all True without a remote camera);
-        terrain_type: int, TerrainType value of the env's tile.
+        terrain_type: int, TerrainType value of the env's tile; tile: long, the tile's flat index.
         """
         done, connected, fresh = done.bool(), connected.bool(), self._fresh
         self._terrain = torch.where(fresh, terrain_type.long(), self._terrain)
+        self._tile = torch.where(fresh, tile.long(), self._tile)
         self._reward += reward.double()
         self._length += 1
         edge = feet_on_edge_contact.long().clamp(0, NUM_FEET)
         self._edge_hist[self._env_ids, edge] += 1
+        self._edge_sum += edge
+        self._reference_edges[self._steps % len(self._reference_edges)] = feet_on_reference_edge.long()
+        self._steps += 1
 
         # Time since the last connection change, counted in steps including this one.
         changed = (connected != self._prev_connected) & ~fresh
@@ -168,7 +194,8 @@ class EpisodeRecorder:
         self._episodes.append(done, reward_sum=self._reward, failed=failed.bool() & done,
                               goal_index=goal_index.long().clamp(0, self.num_goals),
                               terrain_type=self._terrain, length_steps=self._length,
-                              since_change=self._since_change)
+                              since_change=self._since_change, tile=self._tile, edge_contacts=self._edge_sum,
+                              env=self._env_ids, serial=self._serial)
         self._type_hist.index_add_(0, self._terrain, self._edge_hist * done.long().unsqueeze(1))
         self._close(done)
 
@@ -179,6 +206,7 @@ class EpisodeRecorder:
         self._length = self._length * keep
         self._spell_len = self._spell_len * keep
         self._edge_hist = self._edge_hist * keep.long().unsqueeze(1)
+        self._edge_sum = self._edge_sum * keep
         self._serial = self._serial + done.long()
         self._fresh = done.clone()
 
@@ -189,12 +217,32 @@ class EpisodeRecorder:
         # A spell belongs to a finished episode iff that env's episode counter moved past it.
         serial_now = self._serial.cpu().numpy()
         kept = sp["serial"] < serial_now[sp["env"]]
+        spell_sum, spell_count = _per_episode_spells(ep, {k: v[kept] for k, v in sp.items()}, self.num_envs)
         return EpisodeSet(
             reward_sum=ep["reward_sum"], failed=ep["failed"], goal_index=ep["goal_index"],
             terrain_type=ep["terrain_type"], length_steps=ep["length_steps"],
-            time_since_change=ep["since_change"] * self.dt,
+            time_since_change=ep["since_change"] * self.dt, tile=ep["tile"], edge_contacts=ep["edge_contacts"],
+            spell_sum=spell_sum * self.dt, spell_count=spell_count,
             spell_duration=sp["steps"][kept] * self.dt, spell_terrain=sp["terrain"][kept],
             edge_step_hist=self._type_hist.cpu().numpy(),
             num_unfinished=int((self._length > 0).sum()), dt=self.dt, num_goals=self.num_goals,
+            reference_edge_window=self._reference_window(),
         )
+
+    def _reference_window(self) -> np.ndarray:
+        """The last 1000 per-env values of the run, oldest first, in the order the released code appends."""
+        rows = self._reference_edges.cpu().numpy()
+        kept = min(self._steps, len(rows))
+        order = [(self._steps - kept + i) % len(rows) for i in range(kept)]
+        return rows[order].reshape(-1)[-REFERENCE_EDGE_WINDOW:]
+
+
+def _per_episode_spells(ep: dict, sp: dict, num_envs: int) -> tuple[np.ndarray, np.ndarray]:
+    """Summed steps and count of the disconnection spells of each finished episode (matched by env and
+    the env's episode serial)."""
+    episode_key = ep["serial"] * num_envs + ep["env"]
+    slot = {int(k): i for i, k in enumerate(episode_key)}
+    index = np.array([slot[int(k)] for k in sp["serial"] * num_envs + sp["env"]], dtype=np.int64)
+    total = np.bincount(index, weights=sp["steps"].astype(np.float64), minlength=len(episode_key))
+    return total, np.bincount(index, minlength=len(episode_key))
 

@@ -16,7 +16,9 @@ from terrain import TerrainType
 
 # The four evaluation terrains (the paper's hurdles, steps, gaps and parkours), in the paper's order.
 EVAL_TERRAINS = (TerrainType.HURDLE, TerrainType.STEP, TerrainType.GAP, TerrainType.PARKOUR)
-METRICS = ("AER", "TSR", "TSR_goal", "MXD", "MEV", "ADT", "ADT_reference")
+METRICS = ("AER", "TSR", "TSR_goal", "MXD", "MEV", "ADT", "ADT_reference", "MEV_reference", "TSR_reference")
+# The released evaluate.py's deques of ended episodes and of falls (maxlen).
+REFERENCE_EPISODE_WINDOW = 1000
 
 
 def _mean_std(x: np.ndarray) -> tuple[float, float]:
@@ -104,14 +106,81 @@ def adt_reference(ep: EpisodeSet) -> tuple[float, float]:
     return _mean_std(ep.time_since_change)
 
 
+def mev_reference(ep: EpisodeSet) -> tuple[float, float]:
+    """The released code's "MEV" quantity (labelled as such): the mean of its deque(maxlen=1000) of
+    per-env counts of feet in contact on its x-edge cells, appended for every env at every step, i.e.
+    the last 1000 env-steps of the run (about 4 steps of 256 envs, 10 of 96), finished episode or not.
+    No window (a per-terrain subset) → NaN."""
+    window = ep.reference_edge_window
+    return _mean_std(np.array([]) if window is None else window)
+
+
+def tsr_reference(ep: EpisodeSet) -> tuple[float, float]:
+    """TSR as the released evaluate.py counts it: 100 − 100·len(falls)/len(ended), both deques of
+    maxlen 1000 (the falls deque keeps the last 1000 falls, the other the last 1000 ended episodes).
+    Equal to `tsr` while at most 1000 episodes end; biased beyond. The std is of the 0/100 indicator
+    over the ended window, as ours. No finished episode → NaN."""
+    ended = min(ep.num_episodes, REFERENCE_EPISODE_WINDOW)
+    if ended == 0:
+        return float("nan"), float("nan")
+    falls = min(int(ep.failed.sum()), REFERENCE_EPISODE_WINDOW)
+    p = min(falls / ended, 1.0)
+    return 100.0 - 100.0 * p, 100.0 * float(np.sqrt(p * (1.0 - p)))
+
+
 _FUNCTIONS = {"AER": aer, "TSR": tsr, "TSR_goal": tsr_goal, "MXD": mxd, "MEV": mev, "ADT": adt,
-              "ADT_reference": adt_reference}
+              "ADT_reference": adt_reference, "MEV_reference": mev_reference, "TSR_reference": tsr_reference}
+
+
+# ---- intervals -----------------------------------------------------------------------------------
+def episode_ratios(ep: EpisodeSet) -> dict:
+    """metric → (numerator, denominator) per finished episode, so that the metric over any multiset of
+    episodes is Σ numerator / Σ denominator: what the bootstrap resamples."""
+    one = np.ones(ep.num_episodes)
+    top = ep.num_goals - 1
+    return {
+        "AER": (ep.reward_sum.astype(np.float64), one),
+        "TSR": (100.0 * ~ep.failed, one),
+        "TSR_goal": (100.0 * ((ep.goal_index >= ep.num_goals) & ~ep.failed), one),
+        "MXD": (np.minimum(ep.goal_index, top) / top, one),
+        "MEV": (ep.edge_contacts.astype(np.float64), ep.length_steps.astype(np.float64)),
+        "ADT": (ep.spell_sum.astype(np.float64), ep.spell_count.astype(np.float64)),
+        "ADT_reference": (ep.time_since_change.astype(np.float64), one),
+    }
+
+
+def bootstrap_intervals(ep: EpisodeSet, resamples: int = 1000, level: float = 0.95, seed: int = 0) -> dict:
+    """metric → [low, high]: the percentile interval of a cluster bootstrap that draws the tiles with
+    replacement, each drawn tile bringing all of its episodes. The tiles (which obstacles a terrain
+    seed draws) are the largest source of variance between evaluations, which a bootstrap over
+    episodes alone leaves out; the episodes' own spread is carried by the tiles' means. Resampling the
+    episodes within the drawn tiles as well would count that spread twice: on a binomial with no tile
+    effect such a two-stage interval covers 99% for a nominal 95%, this one 94%
+    (benchmarks/bootstrap_coverage.py; tests/test_eval_metrics.py checks this one's coverage). Metrics with no value, or not a per-episode ratio (the released code's windowed
+    MEV and deque TSR), are absent."""
+    if ep.num_episodes == 0:
+        return {}
+    _, tile_of = np.unique(ep.tile, return_inverse=True)
+    num_tiles = int(tile_of.max()) + 1
+    rng = np.random.default_rng(seed)
+    drawn = rng.multinomial(num_tiles, np.full(num_tiles, 1.0 / num_tiles), size=resamples)  # (B, tiles)
+    weights = drawn[:, tile_of].astype(np.float64)  # (B, episodes): times each episode is drawn
+    tail = 100.0 * (1.0 - level) / 2.0
+    out = {}
+    for name, (num, den) in episode_ratios(ep).items():
+        total = weights @ den
+        values = (weights @ num)[total > 0] / total[total > 0]
+        if values.size:
+            out[name] = [float(np.percentile(values, tail)), float(np.percentile(values, 100.0 - tail))]
+    return out
 
 
 def _block(ep: EpisodeSet) -> dict:
     block = {name: dict(zip(("mean", "std"), fn(ep))) for name, fn in _FUNCTIONS.items()}
-    block.update(num_episodes=ep.num_episodes, num_spells=int(ep.spell_duration.size),
-                 num_env_steps=int(ep.edge_step_hist.sum()))
+    for name, interval in bootstrap_intervals(ep).items():
+        block[name]["ci95"] = interval
+    block.update(num_episodes=ep.num_episodes, num_tiles=int(np.unique(ep.tile).size),
+                 num_spells=int(ep.spell_duration.size), num_env_steps=int(ep.edge_step_hist.sum()))
     return block
 
 

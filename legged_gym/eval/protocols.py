@@ -1,40 +1,52 @@
 """Evaluation protocols and modes, as edits of a task's env config.
 
 A protocol fixes everything that must be the same for every model of a comparison: the terrain
-(the 5 × 5 evaluation grid, curriculum off so env i sits on tile i mod 25 for the whole run), the
-domain randomisation, the camera perturbation laws, the number of parallel runs, the horizon and
-the seed. It is applied over the run's own config, so a checkpoint is evaluated with its training
-settings wherever the protocol says nothing (observation layout, action delay, backbone, ...).
+(the evaluation grid, curriculum off so every env keeps its tile for the whole run), the domain
+randomisation, the camera perturbation laws, the number of parallel runs, the horizon and the seed.
+It is applied over the run's own config, so a checkpoint is evaluated with its training settings
+wherever the protocol says nothing (observation layout, action delay, backbone, ...). Each setting
+and its source (the paper's sentence, the released code's file and line, or why we chose it where
+neither says) is tabled in docs/protocols.md; tests/test_protocols.py checks the table against the
+configs these protocols build.
 
-- "paper" (default): the paper's Results section: 256 runs over 25 procedural tiles of hurdles,
-  steps, gaps and parkours (0.25 each, difficulty U(0, 1) per tile), 1500 control steps, "trained
-  and tested under the same domain-randomized conditions": pushes U(0, 0.5) m/s every 8 s, friction,
-  added mass, CoM offset and motor strength on with the training ranges, ego pitch U(−5, 5)°, exo
-  roll/pitch/yaw U(−5, 5)°, the paper's dropout and sphere laws.
-- "reference": the released code's scripts/evaluate.py (extreme_parkour_facts.md §9–10): the same
-  grid with the camera-mode tile settings that apply to it (10 cm raster, goals and obstacle bands
-  within y ±0.1 m), pushes every 6 s, mass and CoM randomisation off, friction and motor strength on,
-  ego pitch U(0, 1)°, and the reference's dropout toggle law and sphere law. The reference's terrain
-  roughness has no counterpart here (the tiles are exact boxes).
+- "paper": the paper's Results section (256 runs, 25 tiles of hurdles, steps, gaps and parkours,
+  1,500 steps, "trained and tested under the same domain-randomized conditions"). Where the text
+  is silent, each model keeps the conditions it was trained in: its terrain raster and obstacle band
+  (a depth student's 10 cm and y ±0.1 m, the teacher's 5 cm and ±0.4 m) and its exo pose law.
+- "reference": what the released README's evaluate command runs (Remy-Rahem-UdeS/multiview-parkour,
+  `scripts/evaluate.py` with the overrides of `utils/helpers.py: update_cfg_from_args` for a headless
+  camera run): 96 envs with both cameras (192 with one), 10 × 20 tiles at 10 cm with six types
+  assigned by column, obstacle bands y ±0.1 m, pushes every 6 s that set the base velocity, mass and
+  CoM randomisation off, the exo pose held per env for the run (`--third_person_fixed`), and the
+  released dropout and sphere laws. Its 2 cm terrain roughness has no counterpart here (the tiles
+  are exact boxes).
 
-Counting: as the reference's evaluate.py, every episode that finishes within the horizon counts and
+Counting: as the released evaluate.py, every episode that finishes within the horizon counts and
 the ones still running at its end are left out. With 20 s episodes and 1500 steps (30 s) the
 second episodes that finish in time are mostly early falls, which lowers TSR and MXD against a
-first-episode-only count; the numbers are comparable with the reference's, not with a
+first-episode-only count; the numbers are comparable with the released code's, not with a
 first-episode protocol.
 
 An evaluation mode then picks the remote-camera condition of one table cell: RD mode ("off",
 "rd" = random dropout, "full" = never connected; remote-camera students only) and R_s^e, the radius
-of the exo camera's displacement sphere, with position and angles resampled at every depth frame.
+of the exo camera's displacement sphere. An R_s^e evaluation (the grid) redraws the exo pose at
+every depth frame under both protocols, as the released code's R_s models are run.
 """
 
+import dataclasses
 from dataclasses import asdict, dataclass, field
 
+from legged_gym.envs.base.legged_robot import make_terrain_cfg
 from legged_gym.sim.randomization import DomainRandCfg
 
 # RD mode of the CLI and tables → `depth.dropout_mode` of the student env.
 RD_MODES = {"off": "off", "rd": "random", "full": "full"}
 DOMAIN_RAND_KEYS = tuple(DomainRandCfg.__dataclass_fields__)
+TRAINED = "trained"  # a setting the protocol leaves to each model's training conditions
+FOUR_TYPES = {"parkour": 0.25, "hurdle": 0.25, "step": 0.25, "gap": 0.25}
+# The released evaluate.py's four 0.25 weights after update_cfg_from_args sets hurdle, flat, gap,
+# step and demo to the camera terrain's (parkour keeps 0.25; TerrainCfg normalises the sum 1.05).
+REFERENCE_TYPES = {"parkour": 0.25, "hurdle": 0.2, "flat": 0.05, "step": 0.2, "gap": 0.2, "demo": 0.15}
 
 
 @dataclass(frozen=True)
@@ -42,18 +54,25 @@ class Protocol:
     """What one protocol fixes for every model it evaluates (defaults: the paper's)."""
 
     name: str
-    num_envs: int = 256
+    # Parallel runs: a number, or one per camera set of the model ("both", "one", "none").
+    num_envs: int | dict = 256
     steps: int = 1500  # control steps (50 Hz): 30 s, 1.5 episodes of 20 s
     seed: int = 1
-    terrain_preset: str = "eval"
-    horizontal_scale: float | None = None  # None: the preset's (5 cm)
-    y_range: tuple | None = None  # None: the preset's
+    episode_length_s: float = 20.0
+    # Terrain: curriculum off, a (rows, cols) grid of tiles of these types at difficulty U(0, 1).
+    grid: tuple = (5, 5)
+    proportions: dict = field(default_factory=lambda: dict(FOUR_TYPES))
+    types_by_column: bool = False  # False: a type drawn per tile by the proportions
+    env_assignment: str = "in_turn"  # see the `terrain` config of legged_robot_config.py
+    horizontal_scale: float | str = TRAINED
+    y_range: tuple | str = TRAINED
     # Domain randomisation: the training's (the paper's) unless a protocol says otherwise.
     randomization: DomainRandCfg = field(default_factory=DomainRandCfg)
     # Cameras (students only).
     ego_pitch_range_deg: tuple = (-5.0, 5.0)
     exo_angle_noise_deg: float = 5.0
     exo_angle_law: str = "paper"
+    exo_resample: str = TRAINED  # table evaluations; R_s^e evaluations redraw at every frame
     dropout_law: str = "paper"
     sphere_law: str = "paper"
 
@@ -61,18 +80,31 @@ class Protocol:
         """The `domain_rand` config values this protocol sets."""
         return asdict(self.randomization)
 
+    def envs_for(self, env_cfg) -> int:
+        """The number of parallel runs for a model of this env config (by its cameras)."""
+        if isinstance(self.num_envs, int):
+            return self.num_envs
+        return self.num_envs[camera_set(env_cfg)]
+
 
 PROTOCOLS = {
     "paper": Protocol("paper"),
     "reference": Protocol(
-        "reference", horizontal_scale=0.1, y_range=(-0.1, 0.1),
-        randomization=DomainRandCfg(push_interval_s=6.0, randomize_base_mass=False, randomize_base_com=False),
-        ego_pitch_range_deg=(0.0, 1.0),
-        exo_angle_law="reference", dropout_law="reference", sphere_law="reference",
+        "reference", num_envs={"both": 96, "one": 192, "none": 256}, grid=(10, 20),
+        proportions=dict(REFERENCE_TYPES), types_by_column=True, env_assignment="by_column",
+        horizontal_scale=0.1, y_range=(-0.1, 0.1),
+        randomization=DomainRandCfg(push_interval_s=6.0, push_mode="set", randomize_base_mass=False,
+                                    randomize_base_com=False),
+        exo_angle_law="reference", exo_resample="run", dropout_law="reference", sphere_law="reference",
     ),
 }
-# --quick: the same code path with CPU-sized numbers.
-QUICK = {"num_envs": 8, "steps": 60}
+# --quick: the same code path with CPU-sized numbers, and episodes short enough to end in the run.
+QUICK = {"num_envs": 8, "steps": 100, "episode_length_s": 1.0}
+
+
+def quick(protocol: "Protocol") -> "Protocol":
+    """The protocol at --quick size: 8 envs, 100 steps, 1 s episodes (two per env)."""
+    return dataclasses.replace(protocol, name=f"{protocol.name} (quick)", **QUICK)
 
 
 def get_protocol(name) -> Protocol:
@@ -90,14 +122,27 @@ def has_remote_camera(env_cfg) -> bool:
     return depth is not None and depth.cameras in ("both", "exo")
 
 
+def camera_set(env_cfg) -> str:
+    """"both", "one" (onboard or remote only) or "none" (the scandot teacher)."""
+    depth = getattr(env_cfg, "depth", None)
+    return "none" if depth is None else ("both" if depth.cameras == "both" else "one")
+
+
 def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, seed: int | None = None):
-    """Set the protocol's terrain, randomisation, camera laws, env count and seed on env_cfg (in place)."""
-    env_cfg.env.num_envs = protocol.num_envs if num_envs is None else num_envs
+    """Set the protocol's terrain, randomisation, camera laws, env count and seed on env_cfg (in place).
+    env_cfg holds the run's training config, whose terrain gives the raster and band the protocol
+    leaves to training (TRAINED)."""
+    trained = make_terrain_cfg(env_cfg.terrain, env_cfg.seed)
+    env_cfg.env.num_envs = protocol.envs_for(env_cfg) if num_envs is None else num_envs
+    env_cfg.env.episode_length_s = protocol.episode_length_s
     env_cfg.seed = protocol.seed if seed is None else seed
     t = env_cfg.terrain
-    t.preset, t.curriculum = protocol.terrain_preset, False
-    t.horizontal_scale, t.y_range = protocol.horizontal_scale, protocol.y_range
-    t.num_rows = t.num_cols = None  # the preset's 5 × 5
+    t.preset, t.curriculum = "eval", False
+    t.num_rows, t.num_cols = protocol.grid
+    t.proportions = dict(protocol.proportions)
+    t.types_by_column, t.env_assignment = protocol.types_by_column, protocol.env_assignment
+    t.horizontal_scale = trained.horizontal_scale if protocol.horizontal_scale == TRAINED else protocol.horizontal_scale
+    t.y_range = tuple(trained.y_range) if protocol.y_range == TRAINED else protocol.y_range
     t.only_type = t.difficulty = None  # the evaluation's type mix at random difficulty
     for key, value in protocol.domain_rand().items():
         setattr(env_cfg.domain_rand, key, value)
@@ -106,6 +151,8 @@ def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, see
         depth.ego_pitch_range_deg = protocol.ego_pitch_range_deg
         depth.exo_angle_noise_deg, depth.exo_angle_law = protocol.exo_angle_noise_deg, protocol.exo_angle_law
         depth.dropout_law, depth.sphere_law = protocol.dropout_law, protocol.sphere_law
+        if protocol.exo_resample != TRAINED:
+            depth.exo_resample = protocol.exo_resample
     return env_cfg
 
 
@@ -134,14 +181,16 @@ def apply_eval_mode(env_cfg, rd_mode="off", rs=None):
         if not radii or min(radii) < 0:
             raise ValueError(f"R_s^e must be >= 0 m, got {rs}")
         depth.sphere_radius = radii if per_block_radii else radii[0]
-    depth.exo_resample = "frame"  # position and angles drawn anew at every depth frame
+        depth.exo_resample = "frame"  # position and angles drawn anew at every depth frame
     return env_cfg
 
 
 def eval_settings(env_cfg) -> dict:
     """The settings an evaluation ran with, as recorded in its results."""
     t, dr = env_cfg.terrain, env_cfg.domain_rand
-    out = {"terrain_preset": t.preset, "horizontal_scale": t.horizontal_scale, "y_range": t.y_range,
+    out = {"terrain_preset": t.preset, "grid": [t.num_rows, t.num_cols], "proportions": t.proportions,
+           "types_by_column": t.types_by_column, "env_assignment": t.env_assignment,
+           "horizontal_scale": t.horizontal_scale, "y_range": t.y_range,
            "curriculum": t.curriculum, "only_type": t.only_type, "difficulty": t.difficulty,
            "num_envs": env_cfg.env.num_envs,
            "seed": env_cfg.seed, "episode_length_s": env_cfg.env.episode_length_s,

@@ -6,7 +6,8 @@ model's three table rows one.
 
 The env resets finished envs inside `step()`; what the recorder needs about the step itself it
 keeps across that reset: reward `rew_buf`, done `reset_buf`, failure `fell_buf`, the goal index the
-step reached `goal_idx_at_step` and the feet in contact on an edge cell `feet_on_edge_count`. b_t is
+step reached `goal_idx_at_step` and the feet in contact on an edge cell `feet_on_edge_count` (and on
+one of the released code's x-edge cells, `feet_on_reference_edge_count`). b_t is
 read before the step (its frame decision comes after the reset, so a done env's value read
 afterwards would belong to the next episode); the terrain type is the env's fixed tile (curriculum
 off). All of it is tensor work on the env's device: no per-env Python loop and no host sync per step
@@ -170,7 +171,8 @@ class StepProbe:
         self.env = env
         self.remote = has_remote_camera(env.cfg)
         self.always_connected = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
-        self.terrain_type = env.scene.tile_types[env.tile_ids].clone()  # curriculum off: tiles never change
+        self.tile = env.tile_ids.clone()  # curriculum off: tiles never change
+        self.terrain_type = env.scene.tile_types[self.tile]
 
     def connected(self) -> torch.Tensor:
         """b_t now: the remote stream's state (all True without a remote camera)."""
@@ -183,8 +185,8 @@ class StepProbe:
         e = self.env
         done = dones.bool()
         return dict(reward=e.rew_buf, done=done, failed=e.fell_buf & done, goal_index=e.goal_idx_at_step,
-                    feet_on_edge_contact=e.feet_on_edge_count, connected=self._connected,
-                    terrain_type=self.terrain_type)
+                    feet_on_edge_contact=e.feet_on_edge_count, feet_on_reference_edge=e.feet_on_reference_edge_count,
+                    connected=self._connected, terrain_type=self.terrain_type, tile=self.tile)
 
 
 def _progress(steps: int, label: str, enabled: bool):

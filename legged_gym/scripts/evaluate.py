@@ -17,8 +17,8 @@ Each evaluation builds the checkpoint's own task (read from the run's config.jso
 (`--protocol paper`: 256 envs, 1500 steps, training randomisation; `reference`: the released code's
 evaluate.py settings; see legged_gym/eval/protocols.py), drives it with the deployable policy and
 writes Markdown, CSV and JSON (with the card, the checkpoints' training budgets and this command) to
---out (default results/, results/quick/ with --quick). `--quick` keeps the code path with 8 envs and
-60 steps for CPU smoke runs. The row models: --baseline (onboard-only), --remote_only (its RD row uses
+--out (default results/, results/quick/ with --quick). `--quick` keeps the code path with 8 envs,
+100 steps and 1 s episodes (so that episodes end and every metric has a value) for CPU smoke runs. The row models: --baseline (onboard-only), --remote_only (its RD row uses
 --remote_only_rd if given, e.g. a remote-only policy trained with RD), --combined (trained without
 RD; evaluated without RD, with RD and fully disconnected), --combined_rd (trained with RD; same three).
 """
@@ -33,7 +33,7 @@ import warp as wp
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.plots import export_scalars, plot_rs, plot_training_curves
-from legged_gym.eval.protocols import QUICK, get_protocol
+from legged_gym.eval.protocols import QUICK, get_protocol, quick
 from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line, resume_chain,
                                    run_config)
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
@@ -60,11 +60,15 @@ def evaluate_parser() -> argparse.ArgumentParser:
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     p.add_argument("--device", type=cli._device, default=cli.default_device(), help="cpu or cuda[:N]")
     p.add_argument("--seed", type=int, help="env seed (default: the protocol's fixed seed)")
-    p.add_argument("--num_envs", type=cli._positive_int, help="parallel runs (default: 256, 8 with --quick)")
-    p.add_argument("--steps", type=cli._positive_int, help="control steps (default: 1500, 60 with --quick)")
+    p.add_argument("--num_envs", type=cli._positive_int,
+                   help="parallel runs (default: the protocol's, 8 with --quick)")
+    p.add_argument("--steps", type=cli._positive_int,
+                   help=f"control steps (default: 1500, {QUICK['steps']} with --quick)")
     p.add_argument("--headless", action="store_true", help="accepted; evaluation never opens a viewer")
     p.add_argument("--protocol", choices=("paper", "reference"), default="paper")
-    p.add_argument("--quick", action="store_true", help="CPU smoke run: 8 envs, 60 steps, results/quick/")
+    p.add_argument("--quick", action="store_true",
+                   help=f"CPU smoke run: {QUICK['num_envs']} envs, {QUICK['steps']} steps, "
+                        f"{QUICK['episode_length_s']:g} s episodes, results/quick/")
     p.add_argument("--out", help="output folder (default: results/)")
     p.add_argument("--table", action="store_true", help="the comparison of vision configurations (9 rows)")
     for flag, (text, tasks) in ROW_MODELS.items():
@@ -119,16 +123,19 @@ class Evaluation:
 
     def __init__(self, args, argv):
         proto = get_protocol(args.protocol)
-        quick = QUICK if args.quick else {}
-        self.protocol, self.device = args.protocol, args.device
-        self.num_envs = args.num_envs or quick.get("num_envs", proto.num_envs)
-        self.steps = args.steps or quick.get("steps", proto.steps)
+        if args.quick:
+            proto = quick(proto)
+            print(f"[evaluate] --quick: {proto.num_envs} envs, {proto.steps} steps, {proto.episode_length_s:g} s "
+                  "episodes (a smoke run: its numbers say nothing of the protocol's)", flush=True)
+        self.protocol, self.device = proto, args.device
+        self.num_envs = args.num_envs  # None: the protocol's (by the model's cameras)
+        self.steps = args.steps or proto.steps
         self.seed = proto.seed if args.seed is None else args.seed
         self.progress = sys.stderr.isatty()
         default_out = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "quick" if args.quick else "")
         self.out = os.path.normpath(args.out or default_out)
         self.header = {"card": device_card(args.device), "command": shlex.join(["python", SCRIPT, *argv]),
-                       "protocol": args.protocol, "num_envs": self.num_envs, "steps": self.steps,
+                       "protocol": args.protocol, "num_envs": self.num_envs or proto.num_envs, "steps": self.steps,
                        "seed": self.seed, "device": args.device, "quick": args.quick}
 
     def run(self, spec: str, tasks, label: str, rd_mode: str = "off", rs=None, tiles=None) -> dict:

@@ -1,4 +1,4 @@
-"""Keep a finished model small for pretrained/: `python legged_gym/scripts/slim_checkpoint.py RUN_OR_PT OUT_DIR`.
+"""Keep a model small for pretrained/: `python legged_gym/scripts/slim_checkpoint.py RUN_OR_PT OUT_DIR`.
 
 A training checkpoint carries optimiser states (the teacher's three Adams; the student's Adam and a
 copy of its teacher) beside float32 weights. A finished model needs only what play, evaluation and
@@ -7,6 +7,10 @@ the float16 policy's actions stay within --atol of the float32 policy's on a sho
 model's own task (driven by the float32 policy, 4 envs on the CPU); otherwise in float32.
 OUT_DIR receives model_N.pt, marked `weights_only` (train.py refuses to resume from it), and the
 run's config.json.
+
+`--resumable` is for a model still training: everything is kept, weights in float32, and only the
+optimisers' moment estimates are stored in bfloat16 (a third smaller); `train.py --resume` continues
+from it, PyTorch's optimiser load casting the moments back to the parameters' float32.
 """
 
 import argparse
@@ -30,6 +34,16 @@ def slim(saved: dict, key: str, half: bool) -> dict:
     """The weights-only checkpoint of `saved`'s model under `key`, floats in float16 if `half`."""
     weights = {k: v.half() if half and v.is_floating_point() else v for k, v in saved[key].items()}
     return {key: weights, "iter": saved.get("iter", 0), "infos": None, "weights_only": True}
+
+
+def resumable(saved: dict) -> dict:
+    """`saved` with every optimiser's floating-point state (Adam's moments; not its step count) in bfloat16."""
+    def compact(state: dict) -> dict:
+        return {**state, "state": {i: {k: v.bfloat16() if torch.is_tensor(v) and v.is_floating_point() and k != "step"
+                                       else v for k, v in per_param.items()}
+                                   for i, per_param in state["state"].items()}}
+    return {k: compact(v) if k.startswith("optimizer") and isinstance(v, dict) and "state" in v else v
+            for k, v in saved.items()}
 
 
 def action_gap(checkpoint: str, candidate: str, steps: int) -> float:
@@ -56,6 +70,8 @@ def main(argv=None) -> str:
     p.add_argument("--atol", type=float, default=0.01, help="largest float16 action error accepted (action units)")
     p.add_argument("--steps", type=int, default=100, help="control steps of the float16 check")
     p.add_argument("--fp32", action="store_true", help="keep float32 without checking float16")
+    p.add_argument("--resumable", action="store_true",
+                   help="a model still training: keep everything, optimiser moments in bfloat16")
     args = p.parse_args(argv)
     wp.set_device("cpu")
     try:
@@ -68,6 +84,10 @@ def main(argv=None) -> str:
             raise CheckpointError(f"{source} holds no {key} (task {config['task']})")
     except (CheckpointError, KeyError, ValueError) as err:
         sys.exit(f"error: {err}")
+    if args.resumable:
+        if saved.get("weights_only"):
+            sys.exit(f"error: {source} is already weights only: nothing to resume")
+        return _write(resumable(saved), source, args.out_dir, "resumable, optimiser moments in bfloat16")
     half = not args.fp32
     if half:
         with tempfile.TemporaryDirectory() as tmp:
@@ -78,12 +98,17 @@ def main(argv=None) -> str:
         half = gap <= args.atol
         print(f"[slim] float16 actions within {gap:.2e} of float32 over {args.steps} steps: "
               f"{'float16' if half else f'float32 (above --atol {args.atol})'}")
-    os.makedirs(args.out_dir, exist_ok=True)
-    out = os.path.join(args.out_dir, os.path.basename(source))
-    save_atomically(slim(saved, key, half), out)
-    shutil.copy(os.path.join(os.path.dirname(source), "config.json"), args.out_dir)
+    return _write(slim(saved, key, half), source, args.out_dir, "weights only")
+
+
+def _write(checkpoint: dict, source: str, out_dir: str, what: str) -> str:
+    """checkpoint as OUT_DIR/<the source's name>, with the run's config.json beside it."""
+    os.makedirs(out_dir, exist_ok=True)
+    out = os.path.join(out_dir, os.path.basename(source))
+    save_atomically(checkpoint, out)
+    shutil.copy(os.path.join(os.path.dirname(source), "config.json"), out_dir)
     print(f"[slim] {source} ({os.path.getsize(source) / 2**20:.1f} MiB) → {out} "
-          f"({os.path.getsize(out) / 2**20:.1f} MiB, weights only)")
+          f"({os.path.getsize(out) / 2**20:.1f} MiB, {what})")
     return out
 
 

@@ -97,7 +97,9 @@ class ExoCameraCfg:
     # equal consecutive blocks, block g at radii[g]: one env evaluates a model at G radii at once.
     sphere_radius: float | tuple = 0.0
     sphere_law: str = "paper"  # "paper" | "reference", see sample_sphere_offsets
-    resample: str = "frame"  # "frame": new pose at every depth frame; "episode": fixed per episode
+    # "frame": a new pose at every depth frame; "episode": one per episode; "run": one per world for the
+    # whole run, drawn at creation (the released code's --third_person_fixed).
+    resample: str = "frame"
 
 
 class ExoCameraPose:
@@ -108,8 +110,8 @@ class ExoCameraPose:
     """
 
     def __init__(self, sim, camera_id: int, cfg: ExoCameraCfg, generator: torch.Generator):
-        if cfg.resample not in ("frame", "episode"):
-            raise ValueError(f"resample must be 'frame' or 'episode', got {cfg.resample!r}")
+        if cfg.resample not in ("frame", "episode", "run"):
+            raise ValueError(f"resample must be 'frame', 'episode' or 'run', got {cfg.resample!r}")
         self.sim, self.cam, self.cfg, self.gen = sim, camera_id, cfg, generator
         n, dev = sim.num_worlds, sim.device
         self.radius = world_radii(cfg.sphere_radius, n, dev)
@@ -122,7 +124,10 @@ class ExoCameraPose:
         self.rotation = self.nominal_rotation.expand(n, 3, 3).clone()
         self._limits = torch.tensor([math.radians(a) for a in cfg.angle_range_deg], device=dev)
         self._everyone = torch.ones(n, dtype=torch.bool, device=dev)
-        self.write()
+        if cfg.resample == "run":
+            self.resample(self._everyone)
+        else:
+            self.write()
 
     def resample(self, mask: torch.Tensor):
         """New offset and angles for the masked worlds, then write every world's pose to the model."""

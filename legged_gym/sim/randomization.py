@@ -8,7 +8,9 @@ that really governs it in the physics, so the randomisation cannot be a label on
   `body_subtreemass` of the base and the world updated to match (the CoM computation uses it).
   `body_invweight0`, which only scales constraint softness, keeps the nominal value.
 - motor strength s_p, s_d per joint: the position actuators' gains, kp·s_p and kd·s_d.
-- pushes: a horizontal velocity kick of uniform direction and magnitude U(0, max).
+- pushes: "add" (the paper's "external velocity perturbations"): a horizontal kick of uniform
+  direction and magnitude U(0, max) added to the base velocity; "set" (the released code): the base's
+  horizontal velocity replaced by U(−max, max) per axis.
 """
 
 import math
@@ -32,6 +34,11 @@ class DomainRandCfg:
     push_robots: bool = True
     push_interval_s: float = 8.0
     max_push_vel_xy: float = 0.5
+    push_mode: str = "add"  # "add" | "set", see the module docstring
+
+    def __post_init__(self):
+        if self.push_mode not in ("add", "set"):
+            raise ValueError(f"push_mode must be 'add' or 'set', got {self.push_mode!r}")
 
 
 def _uniform(shape, low, high, generator, device):
@@ -88,12 +95,14 @@ class DomainRandomizer:
         sim.actuator_biasprm[:, :, 1] = -kp
         sim.actuator_biasprm[:, :, 2] = -self.nominal_kd * self.kd_scale
 
-    def push_velocity(self) -> torch.Tensor:
-        """Horizontal kick per world: uniform direction, magnitude U(0, max_push_vel_xy)."""
-        n, dev = self.sim.num_worlds, self.sim.device
+    def pushed_velocity(self, velocity_xy: torch.Tensor) -> torch.Tensor:
+        """(N, 2) base velocity after a push of every world, by `push_mode` (module docstring)."""
+        n, dev, top = self.sim.num_worlds, self.sim.device, self.cfg.max_push_vel_xy
+        if self.cfg.push_mode == "set":
+            return _uniform((n, 2), -top, top, self.gen, dev)
         angle = _uniform(n, 0.0, 2 * math.pi, self.gen, dev)
-        speed = _uniform(n, 0.0, self.cfg.max_push_vel_xy, self.gen, dev)
-        return torch.stack([speed * torch.cos(angle), speed * torch.sin(angle)], dim=1)
+        speed = _uniform(n, 0.0, top, self.gen, dev)
+        return velocity_xy + torch.stack([speed * torch.cos(angle), speed * torch.sin(angle)], dim=1)
 
     def privileged_params(self) -> torch.Tensor:
         """(N, 29): added mass, CoM offset (3), friction, s_p − 1 (12), s_d − 1 (12), as the baseline."""

@@ -33,13 +33,15 @@ def make_terrain_cfg(cfg_terrain, seed: int):
     if cfg_terrain.preset not in TERRAIN_PRESETS:
         raise ValueError(f"unknown terrain preset '{cfg_terrain.preset}'; choose from {sorted(TERRAIN_PRESETS)}")
     overrides = {"seed": seed}
-    for key in ("num_rows", "num_cols", "horizontal_scale", "y_range"):
+    for key in ("num_rows", "num_cols", "horizontal_scale", "y_range", "proportions"):
         if getattr(cfg_terrain, key) is not None:
             overrides[key] = getattr(cfg_terrain, key)
     if cfg_terrain.only_type is not None:
         overrides["fixed_type"] = cfg_terrain.only_type
     if cfg_terrain.difficulty is not None:
         overrides["fixed_difficulty"] = cfg_terrain.difficulty
+    if cfg_terrain.types_by_column:
+        overrides["type_by_column"] = True
     return TERRAIN_PRESETS[cfg_terrain.preset](**overrides)
 
 
@@ -90,9 +92,14 @@ class LeggedRobot(VecEnv):
         if self.cfg.terrain.curriculum:
             max_init = min(self.cfg.terrain.max_init_terrain_level, rows - 1)
             self.level = torch.randint(0, max_init + 1, (n,), generator=self.gen, device=dev)
-        else:  # evaluation: every tile gets envs in turn, levels stay fixed
+        elif self.cfg.terrain.env_assignment == "by_column":  # the released evaluation's: rows drawn
+            self.level = torch.randint(0, rows, (n,), generator=self.gen, device=dev)
+        elif self.cfg.terrain.env_assignment == "in_turn":  # evaluation: every tile gets envs in turn
             flat = torch.arange(n, device=dev) % (rows * cols)
             self.level, self.column = flat // cols, flat % cols
+        else:
+            raise ValueError(f"terrain.env_assignment must be 'in_turn' or 'by_column', "
+                             f"got {self.cfg.terrain.env_assignment!r}")
         self.episode_length_buf = z(n, dtype=torch.long)
         self.common_step_counter = 0
         self.reset_buf = z(n, dtype=torch.bool)
@@ -193,7 +200,7 @@ class LeggedRobot(VecEnv):
         # A reset world's contacts are those of its last step until the next physics step: drop them.
         self.contact_filt = self.contact_filt & ~self.reset_buf.unsqueeze(1)
         if push:
-            self.sim.qvel[:, 0:2] += self.scene.randomizer.push_velocity()
+            self.sim.qvel[:, 0:2] = self.scene.randomizer.pushed_velocity(self.sim.qvel[:, 0:2])
         resample = (self.episode_length_buf % self.command_interval) == 0  # also every env just reset
         self.commands = torch.where(resample, self._sample_commands(), self.commands)
         self._refresh_state()
@@ -251,9 +258,7 @@ class LeggedRobot(VecEnv):
         self.reset_buf = self.fell_buf | self.time_out_buf
         self.bad_world_count += bad.sum()
 
-    def _reward_state(self) -> RewardState:
-        ix, iy = self.scene.cell_index(self.foot_pos[..., :2])
-        on_edge = self.scene.edge_mask[self.tile_ids.unsqueeze(1).expand_as(ix), ix, iy]
+    def _reward_state(self, on_edge: torch.Tensor) -> RewardState:
         return RewardState(
             base_lin_vel_world=self.base_lin_vel_world, base_lin_vel_body=self.base_lin_vel,
             base_ang_vel_body=self.base_ang_vel, goal_dir_xy=self.goal_dir, command_vel=self.commands,
@@ -266,8 +271,12 @@ class LeggedRobot(VecEnv):
         )
 
     def _compute_reward(self, bad: torch.Tensor):
-        state = self._reward_state()
-        self.feet_on_edge_count = (state.foot_contact & state.foot_on_edge).sum(dim=1)  # for the MEV metric
+        ix, iy = self.scene.cell_index(self.foot_pos[..., :2])
+        tiles = self.tile_ids.unsqueeze(1).expand_as(ix)
+        state = self._reward_state(self.scene.edge_mask[tiles, ix, iy])
+        # Feet in contact on an edge cell: ours (the MEV metric) and the released code's x-edges (its MEV).
+        self.feet_on_edge_count = (state.foot_contact & state.foot_on_edge).sum(dim=1)
+        self.feet_on_reference_edge_count = (self.contact_filt & self.scene.reference_edge_mask[tiles, ix, iy]).sum(dim=1)
         reward, terms = total_reward(state, self.reward_scales, self.cfg.rewards.only_positive_rewards)
         self.rew_buf = reward.masked_fill(bad, 0.0)
         self.episode_sums += terms.masked_fill(bad.unsqueeze(1), 0.0)

@@ -23,6 +23,7 @@ class LeggedRobotCfg(BaseConfig):
         num_rows = None  # None: the preset's value
         num_cols = None
         horizontal_scale = None  # height-grid cell (m)
+        proportions = None  # tile type shares, e.g. {"gap": 0.5, "step": 0.5} (None: the preset's)
         y_range = None  # lateral band of the obstacles' goals (m)
         max_init_terrain_level = 5
         curriculum = True
@@ -31,6 +32,11 @@ class LeggedRobotCfg(BaseConfig):
         move_down_ratio = 0.4
         only_type = None  # e.g. "gap": every tile of this type (play / evaluation)
         difficulty = None  # fixed difficulty with only_type
+        # Curriculum off (evaluation): tile types drawn per tile, or by column as the released
+        # evaluation; envs take the tiles in turn (env i on tile i mod rows·cols), or by column as the
+        # released code (column ⌊i·cols/N⌋, row drawn U{0..rows−1}).
+        types_by_column = False
+        env_assignment = "in_turn"  # in_turn | by_column
 
     class commands:
         lin_vel_x = (0.3, 0.8)  # m/s
@@ -68,6 +74,7 @@ class LeggedRobotCfg(BaseConfig):
         push_robots = True
         push_interval_s = 8.0
         max_push_vel_xy = 0.5
+        push_mode = "add"  # add | set (see legged_gym/sim/randomization.py)
 
     class rewards:
         only_positive_rewards = True

@@ -34,7 +34,7 @@ class Go2MultiviewCfg(Go2ParkourCfg):
         exo_angle_law = "paper"  # paper: world-axis rpy; reference: the reference's euler ZYX
         sphere_radius = 0.0  # R_s (m)
         sphere_law = "paper"  # paper: R·cbrt(U)·X/|X| ; reference: cbrt(U(0, R))·X/|X|
-        exo_resample = "frame"  # frame | episode
+        exo_resample = "frame"  # frame | episode | run
         ego_pitch_range_deg = (-5.0, 5.0)  # U(lo, hi) per episode, positive looks down
         dropout_mode = "random"  # random | off | full
         dropout_law = "paper"  # paper | reference

@@ -1,0 +1,87 @@
+"""The evaluation protocols against their specification, docs/protocols.md: every setting of both
+tables, applied over the shipped runs' configs of a student with both cameras, one with one camera
+and the teacher."""
+
+import ast
+import os
+import re
+
+import pytest
+import torch
+
+from legged_gym import LEGGED_GYM_ROOT_DIR
+from legged_gym.envs.base.legged_robot import make_terrain_cfg
+from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, get_protocol
+from legged_gym.eval.runner import eval_cfgs, run_config
+from legged_gym.utils.task_registry import task_registry
+
+MODEL_KINDS = {"both": "go2_multiview", "one": "go2_multiview_exo", "none": "go2_parkour_teacher"}  # pretrained/
+CAMERA_SETTINGS = ("depth_latency_steps", "ego_pitch_deg", "exo_angles_deg", "exo_pose_table", "exo_pose_grid",
+                   "dropout_law", "sphere_law")
+ROW = re.compile(r"^\| (\w+) \| `(.+?)` \|")
+
+
+def documented(protocol: str) -> dict:
+    """setting → value of the protocol's table in docs/protocols.md (the backticked literal)."""
+    with open(os.path.join(LEGGED_GYM_ROOT_DIR, "docs", "protocols.md")) as f:
+        text = f.read()
+    section = text.split(f"## `{protocol}`\n", 1)[1].split("\n## ", 1)[0]
+    return {m.group(1): ast.literal_eval(m.group(2)) for m in map(ROW.match, section.splitlines()) if m}
+
+
+def built(protocol: str, model: str) -> dict:
+    """The same settings, read off the env config the protocol builds for a pretrained model."""
+    proto = get_protocol(protocol)
+    config = run_config(os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", model))
+    env_cfg, _ = eval_cfgs(config, proto, "off", None, None, None)
+    t, dr = make_terrain_cfg(env_cfg.terrain, env_cfg.seed), env_cfg.domain_rand
+    out = {
+        "env_count": env_cfg.env.num_envs, "steps": proto.steps, "seed": env_cfg.seed,
+        "episode_length_s": env_cfg.env.episode_length_s, "grid": (t.num_rows, t.num_cols),
+        "tile_types": t.proportions, "type_assignment": "per column" if t.type_by_column else "per tile",
+        "env_assignment": env_cfg.terrain.env_assignment.replace("_", " "), "difficulty": tuple(t.difficulty_range),
+        "raster_m": t.horizontal_scale, "obstacle_band_m": tuple(t.y_range),
+        "friction": tuple(dr.friction_range) if dr.randomize_friction else None,
+        "added_mass_kg": tuple(dr.added_mass_range) if dr.randomize_base_mass else None,
+        "com_offset_m": tuple(dr.com_displacement_range) if dr.randomize_base_com else None,
+        "motor_strength": tuple(dr.motor_strength_range) if dr.randomize_motor else None,
+        "push": {"interval_s": dr.push_interval_s, "max_m_s": dr.max_push_vel_xy, "mode": dr.push_mode}
+        if dr.push_robots else None,
+        "observation_noise": "none" if not hasattr(env_cfg, "noise") else "on",
+        "action_delay_steps": env_cfg.control.action_delay,
+    }
+    depth = getattr(env_cfg, "depth", None)
+    if depth is not None:
+        out.update(depth_latency_steps=depth.latency_steps, ego_pitch_deg=tuple(depth.ego_pitch_range_deg),
+                   exo_angles_deg=depth.exo_angle_noise_deg, exo_pose_table=depth.exo_resample,
+                   dropout_law=depth.dropout_law, sphere_law=depth.sphere_law,
+                   exo_pose_grid=apply_eval_mode(env_cfg, "off", 0.1).depth.exo_resample)
+    return out
+
+
+@pytest.mark.parametrize("protocol", sorted(PROTOCOLS))
+@pytest.mark.parametrize("kind", sorted(MODEL_KINDS))
+def test_protocol_builds_what_its_table_says(protocol, kind):
+    table, actual = documented(protocol), built(protocol, MODEL_KINDS[kind])
+    expected_keys = set(table) - (set(CAMERA_SETTINGS) if kind == "none" else set())
+    assert set(actual) == expected_keys, "a setting is in the table but not checked, or the reverse"
+    for setting in sorted(expected_keys):
+        value = table[setting]
+        if isinstance(value, dict) and set(value) <= set(MODEL_KINDS):
+            value = value[kind]
+        assert actual[setting] == value, f"{protocol} / {kind}: {setting}"
+
+
+def test_reference_terrain_and_envs_go_by_column():
+    """The released evaluation's layout: tile types by column (5 parkour, 4 hurdle, 1 flat, 4 step,
+    4 gap, 2 demo of 20), envs in column ⌊i·20/N⌋ on a drawn row, pushes that set the velocity."""
+    env_cfg, _ = eval_cfgs({"task": "go2_multiview_ego"}, PROTOCOLS["reference"], "off", None, 40, 3)
+    env, _ = task_registry.make_env("go2_multiview_ego", env_cfg, device="cpu")
+    types = env.scene.tile_types.view(10, 20)
+    assert (types == types[0]).all(), "every row repeats the column types"
+    names = [int(v) for v in types[0]]
+    counts = {n: names.count(n) for n in set(names)}
+    assert sorted(counts.values()) == [1, 2, 4, 4, 4, 5]
+    torch.testing.assert_close(env.column, torch.arange(40) // 2)
+    assert env.level.min() >= 0 and env.level.max() < 10 and len(set(env.level.tolist())) > 1
+    assert env.cfg.domain_rand.push_mode == "set" and env.push_interval == 300
