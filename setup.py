@@ -26,5 +26,5 @@ setup(
         "scipy",
         "tqdm",
     ],
-    extras_require={"test": ["pytest"]},
+    extras_require={"test": ["pytest", "ruff"]},
 )

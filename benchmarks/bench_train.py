@@ -161,7 +161,8 @@ def collection_breakdown(runner, env, cuda: bool) -> dict:
 
     def timed(name, fn):
         def call(*args, **kwargs):
-            events = (torch.cuda.Event(enable_timing=True), torch.cuda.Event(enable_timing=True)) if cuda else (None, None)
+            events = ((torch.cuda.Event(enable_timing=True), torch.cuda.Event(enable_timing=True)) if cuda
+                      else (None, None))
             if cuda:
                 events[0].record()
             t0 = time.perf_counter()

@@ -73,7 +73,8 @@ def main(argv=None) -> int:
         print(f"[coverage] tile effect sd {tile_sd:.2f}: cluster {row['coverage_cluster']:.3f}, "
               f"two-stage {row['coverage_two_stage']:.3f} (nominal 0.95, {args.trials} trials)")
     with open(args.out, "w") as f:
-        json.dump({"benchmark": "bootstrap_coverage", "device": "cpu", "nominal": 0.95, **vars(args), "rows": rows,
+        settings = {k: v for k, v in vars(args).items() if k != "out"}
+        json.dump({"benchmark": "bootstrap_coverage", "device": "cpu", "nominal": 0.95, **settings, "rows": rows,
                    "command": "python benchmarks/bootstrap_coverage.py"}, f, indent=1)
     print(f"wrote {args.out}")
     return 0

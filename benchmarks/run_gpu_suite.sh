@@ -9,7 +9,8 @@ part=${1:-all}
 teacher=${2:-}
 dev=cuda:0
 : "${BENCH_COMMIT:?set BENCH_COMMIT to the commit under test (the tree on the GPU host has no .git)}"
-source "$(dirname "$0")/gpu_host_env.sh"
+source "$(dirname "$0")/../tools/offline_gpu/gpu_host_env.sh"
+step_log=$(mktemp)  # each step's output, shown in part
 started=$(mktemp)  # only results written by this run go back (a step that times out leaves none)
 # One archive, rewritten after each step: the device tool brings back at most 8 files per call.
 keep() {
@@ -17,9 +18,9 @@ keep() {
   find benchmarks/results -name '*NVIDIA*' -newer "$started" -print0 | tar cf "$OUT/bench_results.tar" --null -T -
 }
 run() {
-  echo "+ $*"; timeout "$@" >/tmp/bench_step.log 2>&1; local rc=$?
-  grep -E '"(device|num_envs|env_steps_per_s|env_steps_per_s_eager|worst_slot|host_syncs_per_iteration|collection_env_steps_per_s|render_ms_per_frame|gpu_peak_memory_gb|layout|control|host_syncs_per_step|torch_ops_per_step|speedup|agree|max_abs_diff)"' /tmp/bench_step.log
-  [ $rc -eq 0 ] || { echo "exit $rc:"; grep -v '^Module' /tmp/bench_step.log | tail -25; }
+  echo "+ $*"; timeout "$@" >"$step_log" 2>&1; local rc=$?
+  grep -E '"(device|num_envs|env_steps_per_s|env_steps_per_s_eager|worst_slot|host_syncs_per_iteration|collection_env_steps_per_s|render_ms_per_frame|gpu_peak_memory_gb|layout|control|host_syncs_per_step|torch_ops_per_step|speedup|agree|max_abs_diff)"' "$step_log"
+  [ $rc -eq 0 ] || { echo "exit $rc:"; grep -v '^Module' "$step_log" | tail -25; }
   keep
 }
 # Most important first (a lease can end mid-suite): the 4096-env ceiling, then training, then the rest.

@@ -1,5 +1,5 @@
 """Aggregate training throughput of trainings side by side on one card, from the stamped logs of
-`benchmarks/gpu_side_by_side.sh`: does a second or third train.py process on the same GPU add env-steps/s?
+`tools/offline_gpu/gpu_side_by_side.sh`: does a second or third train.py process on the same GPU add env-steps/s?
 
 Each log line starts with the wall time; each rsl-rl iteration block prints its process's "Total
 steps". A process counts from its second iteration on (the first holds the CUDA-graph capture). The
@@ -114,7 +114,7 @@ def main(argv=None) -> int:
         summary[str(n)] = {"seconds": round(seconds, 1),
                            "env_steps_per_s": round(sum(s["env_steps_per_s"] * s["seconds"] for s in group) / seconds)}
     single = summary.get("1", {}).get("env_steps_per_s")
-    for n, row in summary.items():
+    for row in summary.values():
         row["vs_one"] = round(row["env_steps_per_s"] / single, 2) if single else None
     result = {"benchmark": "side_by_side_training", "device": args.card, "task": "go2_multiview",
               "num_envs_each": sorted(num_envs), "calls": calls, "by_processes": summary,

@@ -107,7 +107,8 @@ def iteration_split(run: dict, ceiling: float) -> str:
     physics = 1e3 * run["num_envs"] / ceiling
     collection = 1e3 * run["num_envs"] / run["collection_env_steps_per_s"]
     parts = {"physics": physics, "the rest of collection": collection - physics, "learning": step - collection}
-    return f"per control step of the {run['num_envs']} envs: " + ", ".join(f"{name} {ms:.2f} ms ({ms / step:.0%})" for name, ms in parts.items())
+    shares = ", ".join(f"{name} {ms:.2f} ms ({ms / step:.0%})" for name, ms in parts.items())
+    return f"per control step of the {run['num_envs']} envs: " + shares
 
 
 def bounds(runs: list[dict], ceilings: dict) -> str:
@@ -167,13 +168,15 @@ def env_step_split(runs: list[dict], ceilings: dict) -> str:
 def op_profile(device: str) -> str:
     """The env step's torch ops by phase, per task: this card's profile_step runs, else the CPU's."""
     for card in (device, "cpu"):
-        latest = {(r["task"], r.get("graph_env_step", False)): r for r in load(card) if r["benchmark"] == "profile_step"}
+        latest = {(r["task"], r.get("graph_env_step", False)): r
+                  for r in load(card) if r["benchmark"] == "profile_step"}
         if latest:
             return "\n".join(
                 f"- {task}{', post-physics step as a CUDA graph' if graphed else ''}: "
                 f"{p['torch_ops_per_step']:.0f} torch ops per env step ("
                 + ", ".join(f"{k} {v:.0f}" for k, v in p["torch_ops_per_step_by_phase"].items())
-                + f") issued by the host, a CUDA graph replay counting as none (`{p['file']}`, commit {p.get('commit', '?')})"
+                + ") issued by the host, a CUDA graph replay counting as none "
+                + f"(`{p['file']}`, commit {p.get('commit', '?')})"
                 for (task, graphed), p in sorted(latest.items()))
     return ""
 

@@ -1,7 +1,7 @@
 """One generator per tile type: `(difficulty, rng, cfg) -> TileSpec`, difficulty d ∈ [0, 1].
 
 Sizes and ranges follow the baseline (Extreme Parkour's terrain.py, see
-shared/reference/extreme_parkour_facts.md §2). Positions and lengths are drawn in whole cells
+docs/references.md, T1-T4). Positions and lengths are drawn in whole cells
 of the baseline's 5 cm lattice (`cfg.lattice`) the way it draws them (randint with an exclusive
 upper bound, `n // 2` half widths), so box edges sit on cell boundaries of a 5 cm grid. Heights
 are drawn continuously (no 5 mm vertical quantisation). Everything is boxes: see terrain/README.md.

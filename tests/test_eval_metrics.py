@@ -192,8 +192,8 @@ def test_comparison_table_matches_paper_layout(tmp_path):
     md = open(paths["md"]).read().splitlines()
     table = [line for line in md if line.startswith("| ")]
     assert table[0] == "| Model | RD (val.) | AER (↑) | TSR (% ↑) | MXD (↑) | MEV (↓) | ADT (s) |"
-    assert len(table) == 3 * (1 + 9)  # ours, the paper's, then side by side
-    ours, paper, versus = table[1:10], table[11:20], table[21:]
+    assert len(table) == 4 * (1 + 9)  # ours, the paper's, side by side, then with intervals
+    ours, paper, versus, intervals = table[1:10], table[11:20], table[21:30], table[31:]
     assert [line.split(" | ")[0][2:] for line in ours] == [r.model for r in COMPARISON_ROWS]
     assert ours[5].count("—") == 5  # not evaluated
     assert ours[0].endswith("| N/A |") and not ours[2].endswith("| N/A |")  # ADT only under random dropout
@@ -204,6 +204,10 @@ def test_comparison_table_matches_paper_layout(tmp_path):
     assert versus[0].split(" | ")[3] == f"{tsr:.1f} / 61.0"
     assert versus[0].endswith(f"| N/A | {results['baseline']['overall']['num_episodes']} |")
     assert versus[5].count("—") == 6  # not evaluated: the five metrics and the episodes
+    low, high = results["baseline"]["overall"]["TSR"]["ci95"]
+    paper_tsr = "**61.0**" if not low <= 61.02 <= high else "61.0"
+    assert intervals[0].split(" | ")[3] == f"{tsr:.1f} [{low:.1f}, {high:.1f}] / {paper_tsr}"
+    assert intervals[0].endswith("| N/A |") and intervals[5].count("—") == 5
 
     with open(paths["csv"]) as f:
         lines = [line for line in f if not line.startswith("#")]
@@ -249,7 +253,8 @@ def test_merged_tables_are_one_comparison(tmp_path):
     grown, grown_header = merge_comparisons({"merged.json": merged, "f.json": remote}, "evaluate.py --merge m f")
     assert sorted(grown) == ["baseline", "combined", "combined_full", "combined_rd", "remote_only", "remote_only_rd"]
     assert [s["command"] for s in grown_header["merged_from"]] == [
-        "evaluate.py --table --combined nord", "evaluate.py --table --baseline ego", "evaluate.py --table --remote_only exo"]
+        "evaluate.py --table --combined nord", "evaluate.py --table --baseline ego",
+        "evaluate.py --table --remote_only exo"]
 
     with pytest.raises(ValueError, match="row combined is in both a.json and c.json"):
         merge_comparisons({"a.json": combined, "c.json": combined}, "")

@@ -196,7 +196,7 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     assert by_key["baseline"]["meta"]["steps"] == 100 and by_key["baseline"]["meta"]["settings"]["num_envs"] == 8
     assert by_key["baseline"]["meta"]["settings"]["episode_length_s"] == 1.0
     md = (out / "comparison.md").read_text()
-    assert md.count("| Combined vision (RD during learning) |") == 3 * 3  # ours, the paper's, side by side
+    assert md.count("| Combined vision (RD during learning) |") == 4 * 3  # ours, the paper's, side by side, intervals
 
 
 def test_quick_table_of_the_pretrained_models_has_numbers_in_every_row(tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""Checks of resources/robots/go2/go2.xml against /work/shared/go2/FACTS.md.
+"""Checks of resources/robots/go2/go2.xml against the facts in docs/references.md (G1–G10).
 
 Fast tests use C MuJoCo only; one small test runs the model through MuJoCo Warp on the CPU.
 """
@@ -17,13 +17,13 @@ JOINTS = [f"{leg}_{p}_joint" for leg in LEGS for p in PARTS]
 ACTUATORS = [f"{leg}_{p}" for leg in LEGS for p in PARTS]
 DEFAULT_Q = np.array([0.1, 0.8, -1.5, -0.1, 0.8, -1.5, 0.1, 1.0, -1.5, -0.1, 1.0, -1.5])
 
-# FACTS §1
+# docs/references.md, G1
 HIP_RANGE = (-1.0472, 1.0472)
 FRONT_THIGH_RANGE = (-1.5708, 3.4907)
 REAR_THIGH_RANGE = (-0.5236, 4.5379)
 KNEE_RANGE = (-2.7227, -0.83776)
 
-# FACTS §2, left-front link, (mass, com, (Ixx, Iyy, Izz, Ixy, Ixz, Iyz))
+# docs/references.md, G2, left-front link, (mass, com, (Ixx, Iyy, Izz, Ixy, Ixz, Iyz))
 FL_INERTIALS = {
     "hip": (0.678, (-0.0054, 0.00194, -0.000105), (0.00048, 0.000884, 0.000596, -3.01e-6, 1.11e-6, -1.42e-6)),
     "thigh": (1.152, (-0.00374, -0.0223, -0.0327), (0.00584, 0.0058, 0.00103, 8.72e-5, -0.000289, 0.000808)),
@@ -34,7 +34,7 @@ BASE_INERTIAL = (6.921, (0.021112, 0.0, -0.005366), (0.02448, 0.098077, 0.107, 0
 
 
 def mirrored(part, leg):
-    """Apply the FACTS §3 mirroring rules to the FL values."""
+    """Apply the mirroring rules (docs/references.md, G3) to the FL values."""
     mass, com, (ixx, iyy, izz, ixy, ixz, iyz) = FL_INERTIALS[part]
     cx, cy, cz = com
     if leg[1] == "R":  # left -> right: negate COM y, Ixy, Iyz
@@ -243,7 +243,7 @@ def test_no_self_collision(model, home):
 
 
 def test_foot_fk_default_pose(model, home):
-    """FACTS §7 'GYM default' foot-sphere centres (base frame), mirrored to the right side."""
+    """Default-pose foot-sphere centres (docs/references.md, G7) (base frame), mirrored to the right side."""
     expected = {"FL": (0.1763, 0.1727, -0.3015), "RL": (-0.2723, 0.1718, -0.2919)}
     expected["FR"] = (expected["FL"][0], -expected["FL"][1], expected["FL"][2])
     expected["RR"] = (expected["RL"][0], -expected["RL"][1], expected["RL"][2])

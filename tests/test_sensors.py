@@ -4,7 +4,6 @@ import dataclasses
 import math
 import time
 
-import numpy as np
 import pytest
 import torch
 import warp as wp

@@ -125,7 +125,8 @@ def test_rsl_rl_stores_the_observation_each_action_was_taken_on(tmp_path):
         torch.manual_seed(0)  # the same initial weights and action noise for both
         runner = make_runner(env, train_cfg, str(tmp_path / name), "cpu")
         alg, update = runner.alg, runner.alg.update
-        alg.update = lambda: (stored.append(alg.storage.observations["policy"].clone()), update())[1]
+        alg.update = lambda alg=alg, update=update: (stored.append(alg.storage.observations["policy"].clone()),
+                                                     update())[1]
         runner.learn(2)
     plain, homed = stored[:2], stored[2:]
     assert not torch.equal(plain[0][0], plain[0][1])

@@ -97,18 +97,27 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
     assert {"student_state_dict", "teacher_state_dict", "optimizer_state_dict"} <= set(saved)
     with open(os.path.join(run, "config.json")) as f:
         assert json.load(f)["env_cfg"]["depth"]["sphere_radius"] == 0.3  # R_s^t, read by the R_s grid
-    with pytest.raises(SystemExit, match=r"trained with R_s = 0.3 m, this resume would use 0.0 m: pass --sphere_radius 0.3"):
+    with pytest.raises(SystemExit,
+                       match=r"trained with R_s = 0.3 m, this resume would use 0.0 m: pass --sphere_radius 0.3"):
         train_script.main(student_args + ["--resume"])
     resumed = train_script.train(parse(student_args + ["--resume", "--sphere_radius", "0.3"]))
     assert checkpoints.checkpoint_iterations(resumed) == [1]
     _resumable_copy_resumes(resumed, student_args + ["--sphere_radius", "0.3"])
-    with pytest.raises(SystemExit, match="pass --teacher"):
-        train_script.main(student_args)
     with pytest.raises(SystemExit, match="--sphere_radius is for student tasks"):
         train_script.main(ARGS + ["--sphere_radius", "0.1"])
     for bad in ("-1", "inf", "nan"):
         with pytest.raises(SystemExit):
             train_script.main(student_args + ["--sphere_radius", bad])
+
+
+def test_a_student_task_without_teacher_distils_from_the_shipped_one(log_root, capsys):
+    """The design card's command as written: no --teacher takes pretrained/go2_parkour_teacher and says so."""
+    run = train_script.train(train_script.cli.train_parser().parse_args(
+        ["--task", "go2_multiview", "--num_envs", "2", "--device", "cpu", "--max_iterations", "1",
+         "--experiment_name", "shipped"]))
+    assert "no --teacher: distilling from the shipped teacher pretrained/go2_parkour_teacher" in capsys.readouterr().out
+    with open(os.path.join(run, "config.json")) as f:
+        assert json.load(f)["teacher"].endswith(os.path.join("pretrained", "go2_parkour_teacher", "model_3296.pt"))
 
 
 def _resumable_copy_resumes(run: str, args: list):
@@ -119,7 +128,8 @@ def _resumable_copy_resumes(run: str, args: list):
     out = slim_checkpoint.main([run, os.path.join(run, "resumable"), "--resumable"])
     full, compact = (torch.load(p, weights_only=False) for p in (os.path.join(run, "model_1.pt"), out))
     moments = compact["optimizer_state_dict"]["state"][0]
-    assert moments["exp_avg"].dtype == torch.bfloat16 and moments["step"] == full["optimizer_state_dict"]["state"][0]["step"]
+    assert moments["exp_avg"].dtype == torch.bfloat16
+    assert moments["step"] == full["optimizer_state_dict"]["state"][0]["step"]
     assert all(torch.equal(v, full["student_state_dict"][k]) for k, v in compact["student_state_dict"].items())
     runner, _, _ = train_script.setup(train_script.cli.train_parser().parse_args(
         args + ["--resume", "--load_run", os.path.dirname(out)]))

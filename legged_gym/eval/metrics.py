@@ -156,8 +156,9 @@ def bootstrap_intervals(ep: EpisodeSet, resamples: int = 1000, level: float = 0.
     episodes alone leaves out; the episodes' own spread is carried by the tiles' means. Resampling the
     episodes within the drawn tiles as well would count that spread twice: on a binomial with no tile
     effect such a two-stage interval covers 99% for a nominal 95%, this one 94%
-    (benchmarks/bootstrap_coverage.py; tests/test_eval_metrics.py checks this one's coverage). Metrics with no value, or not a per-episode ratio (the released code's windowed
-    MEV and deque TSR), are absent."""
+    (benchmarks/bootstrap_coverage.py; tests/test_eval_metrics.py checks this one's coverage).
+    Metrics with no value, or not a per-episode ratio (the released code's windowed MEV and deque
+    TSR), are absent."""
     if ep.num_episodes == 0:
         return {}
     _, tile_of = np.unique(ep.tile, return_inverse=True)

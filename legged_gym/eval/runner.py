@@ -28,7 +28,7 @@ from legged_gym.eval.episodes import EpisodeRecorder, EpisodeSet
 from legged_gym.eval.metrics import summarize
 from legged_gym.eval.protocols import (apply_eval_mode, apply_protocol, eval_settings, get_protocol,
                                       has_remote_camera)
-from legged_gym.utils.checkpoints import CheckpointError, resolve_checkpoint
+from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, recorded_path, resolve_checkpoint
 from legged_gym.utils.config import update_from_dict
 from legged_gym.utils.task_registry import task_registry
 
@@ -105,10 +105,7 @@ def training_budget(checkpoint: str, config: dict) -> dict:
     `iter` is the checkpoint's last completed iteration (0-based); env steps assume the run's
     config.json env count and rollout length held for all of them (a resumed run keeps its last).
     """
-    try:
-        it = int(torch.load(checkpoint, map_location="cpu", weights_only=False, mmap=True)["iter"])
-    except Exception as err:  # noqa: BLE001  (any unreadable file is the same error for the user)
-        raise CheckpointError(f"cannot read checkpoint {checkpoint}: {type(err).__name__}: {err}") from err
+    it = int(read_checkpoint(checkpoint, mmap=True).get("iter", 0))
     steps = config.get("train_cfg", {}).get("runner", {}).get("num_steps_per_env")
     envs = config.get("env_cfg", {}).get("env", {}).get("num_envs")
     budget = {"iteration": it, "iterations": it + 1, "num_steps_per_env": steps, "num_envs": envs}
@@ -301,7 +298,8 @@ def _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, 
     for mode, radius, episodes in zip(modes, radii, block_episodes, strict=True):
         summary = summarize(episodes)
         summary["meta"] = {
-            "task": config["task"], "checkpoint": info["path"], "policy_kind": getattr(policy, "kind", None),
+            "task": config["task"], "checkpoint": recorded_path(info["path"]),
+            "policy_kind": getattr(policy, "kind", None),
             "training_budget": info["training_budget"], "protocol": proto.name, "rd_mode": mode,
             "rs_eval": radius, "rs_train": config.get("env_cfg", {}).get("depth", {}).get("sphere_radius"),
             "ego_pitch_range_deg": list(proto.ego_pitch_range_deg) if hasattr(env_cfg, "depth") else None,

@@ -46,8 +46,10 @@ COMPARISON_ROWS = (
 # (metric, the paper's column label); preceded by "Model" and "RD (val.)".
 COMPARISON_COLUMNS = (("AER", "AER (↑)"), ("TSR", "TSR (% ↑)"), ("MXD", "MXD (↑)"), ("MEV", "MEV (↓)"),
                       ("ADT", "ADT (s)"))
-# Written to CSV (mean and std each): the paper's columns, then the extra TSR_goal and ADT_reference.
-_EXPORTED = tuple(m for m, _ in COMPARISON_COLUMNS) + ("TSR_goal", "ADT_reference")
+# Written to CSV (mean and std each): the paper's columns, then the extra TSR_goal, the released code's
+# quantities, and the 95% intervals of the metrics that have one.
+_EXPORTED = tuple(m for m, _ in COMPARISON_COLUMNS) + ("TSR_goal", "ADT_reference", "MEV_reference", "TSR_reference")
+_WITH_INTERVALS = ("AER", "TSR", "TSR_goal", "MXD", "MEV", "ADT", "ADT_reference")
 
 # The paper's Table "Comparison of vision configurations" (tables/Table_comparison.tex): (mean, std);
 # TSR has no std in the paper; ADT is N/A except under random dropout.
@@ -94,7 +96,9 @@ def _ours(row: ComparisonRow, summary: dict | None) -> dict | None:
     disconnect its one spell per episode is the episode (the JSON keeps the measured value)."""
     if summary is None:
         return None
-    out = {m: (summary["overall"][m]["mean"], summary["overall"][m]["std"]) for m in _EXPORTED}
+    missing = {"mean": math.nan, "std": math.nan}  # a table written before the metric existed
+    out = {m: (summary["overall"].get(m, missing)["mean"], summary["overall"].get(m, missing)["std"])
+           for m in _EXPORTED}
     if row.dropout != "random":
         out["ADT"] = None
     return out
@@ -191,6 +195,43 @@ def _md_versus(results: dict) -> list[str]:
     return _md_grid(labels, rows)
 
 
+# (metric of ours, the paper's column it is read against): the paper printed the released code's MEV
+# and ADT quantities (docs/protocols.md), so those columns hold ours of the same definition.
+INTERVAL_COLUMNS = (("AER", "AER"), ("TSR", "TSR"), ("MXD", "MXD"), ("MEV_reference", "MEV"),
+                    ("ADT_reference", "ADT"))
+
+
+def _interval_cell(metric: str, block: dict, paper) -> str:
+    """"ours [low, high] / paper", the paper's figure in bold where it lies outside our 95% interval."""
+    mean, interval = block.get(metric, {}).get("mean"), block.get(metric, {}).get("ci95")
+    if not _finite(mean):
+        return MISSING
+    digits = 1 if metric.startswith("TSR") else 2
+    ours = f"{mean:.{digits}f}" + (f" [{interval[0]:.{digits}f}, {interval[1]:.{digits}f}]" if interval else "")
+    if paper is None:
+        return ours
+    outside = interval is not None and not interval[0] <= paper[0] <= interval[1]
+    figure = f"{paper[0]:.{digits}f}"
+    return f"{ours} / " + (f"**{figure}**" if outside else figure)
+
+
+def _md_intervals(results: dict) -> list[str]:
+    """Each row's means with their 95% tile-bootstrap intervals beside the paper's figures."""
+    labels = ["Model", "RD (val.)"] + [f"{paper} ours [95%] / paper" for _, paper in INTERVAL_COLUMNS]
+    rows = []
+    for row in COMPARISON_ROWS:
+        summary, cells = results.get(row.key), [row.model, row.rd_val]
+        if summary is None:
+            cells += [MISSING] * len(INTERVAL_COLUMNS)
+        else:
+            for metric, paper_key in INTERVAL_COLUMNS:
+                paper = PAPER_COMPARISON[row.key][paper_key]
+                adt_not_applicable = paper_key == "ADT" and row.dropout != "random"
+                cells.append("N/A" if adt_not_applicable else _interval_cell(metric, summary["overall"], paper))
+        rows.append(cells)
+    return _md_grid(labels, rows)
+
+
 def comparison_markdown(results: dict, header: dict) -> str:
     """Our table (rows and columns of the paper's), the paper's own numbers, then the two side by side."""
     ours = [(row, _ours(row, results.get(row.key))) for row in COMPARISON_ROWS]
@@ -198,6 +239,9 @@ def comparison_markdown(results: dict, header: dict) -> str:
     lines = _md_header("Comparison of vision configurations", header) + _md_table(ours)
     lines += ["", "Paper (Table \"Comparison of vision configurations\"):", ""] + _md_table(paper)
     lines += ["", "Side by side (means):", ""] + _md_versus(results)
+    lines += ["", "With 95% intervals (a bootstrap over tiles), the paper's figure in bold where it lies outside "
+              "ours; MEV and ADT are the released code's quantities, which the paper printed "
+              "(docs/protocols.md):", ""] + _md_intervals(results)
     lines += ["", "RD (val.): remote-camera dropout during evaluation; ✓* full disconnect. "
               "Mean ± std over episodes (AER, MXD), env-steps (MEV), disconnection spells (ADT)."]
     return "\n".join(lines) + "\n"
@@ -213,11 +257,14 @@ def write_comparison(results: dict, out_dir: str, header: dict, stem: str = "com
         f.write(comparison_markdown(results, header))
 
     columns = ["key", "model", "rd_val"] + [f"{m}_{s}" for m in _EXPORTED for s in ("mean", "std")]
+    columns += [f"{m}_{s}" for m in _WITH_INTERVALS for s in ("ci95_low", "ci95_high")]
     csv_rows = []
     for row in COMPARISON_ROWS:
         values = _ours(row, results.get(row.key)) or {}
+        overall = (results.get(row.key) or {}).get("overall", {})
         csv_rows.append([row.key, row.model, row.rd_val]
-                        + [x for m in _EXPORTED for x in (values.get(m) or (None, None))])
+                        + [x for m in _EXPORTED for x in (values.get(m) or (None, None))]
+                        + [x for m in _WITH_INTERVALS for x in (overall.get(m, {}).get("ci95") or (None, None))])
     _write_csv(paths["csv"], header, columns, csv_rows)
 
     _write_json(paths["json"], {

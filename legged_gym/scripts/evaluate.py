@@ -18,9 +18,10 @@ Each evaluation builds the checkpoint's own task (read from the run's config.jso
 evaluate.py settings; see legged_gym/eval/protocols.py), drives it with the deployable policy and
 writes Markdown, CSV and JSON (with the card, the checkpoints' training budgets and this command) to
 --out (default results/, results/quick/ with --quick). `--quick` keeps the code path with 8 envs,
-100 steps and 1 s episodes (so that episodes end and every metric has a value) for CPU smoke runs. The row models: --baseline (onboard-only), --remote_only (its RD row uses
---remote_only_rd if given, e.g. a remote-only policy trained with RD), --combined (trained without
-RD; evaluated without RD, with RD and fully disconnected), --combined_rd (trained with RD; same three).
+100 steps and 1 s episodes (so that episodes end and every metric has a value) for CPU smoke runs.
+The row models: --baseline (onboard-only), --remote_only (its RD row uses --remote_only_rd if given,
+e.g. a remote-only policy trained with RD), --combined (trained without RD; evaluated without RD, with
+RD and fully disconnected), --combined_rd (trained with RD; same three).
 """
 
 import argparse
@@ -34,7 +35,8 @@ import warp as wp
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.plots import export_scalars, plot_rs, plot_training_curves
 from legged_gym.eval.protocols import QUICK, get_protocol, quick
-from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line, resume_chain,
+from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line,
+                                   resume_chain,
                                    run_config)
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
                                    write_comparison, write_rs_grid, write_teacher_check)
@@ -79,7 +81,8 @@ def evaluate_parser() -> argparse.ArgumentParser:
     p.add_argument("--teacher_check", metavar="RUN_OR_PT",
                    help="the teacher on gap and on step tiles at difficulty 0.5 against MXD >= 0.8, TSR >= 70%%")
     p.add_argument("--merge", nargs="+", metavar="TABLE",
-                   help="one table from separate --table runs' comparison.json (or their folders; a merged one too), to --out")
+                   help="one table from separate --table runs' comparison.json (or their folders; a merged one "
+                        "too), to --out")
     return p
 
 
@@ -134,6 +137,7 @@ class Evaluation:
         self.progress = sys.stderr.isatty()
         default_out = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "quick" if args.quick else "")
         self.out = os.path.normpath(args.out or default_out)
+        argv = [checkpoints.recorded_path(a) if os.path.exists(a) else a for a in argv]  # repository paths
         self.header = {"card": device_card(args.device), "command": shlex.join(["python", SCRIPT, *argv]),
                        "protocol": args.protocol, "num_envs": self.num_envs or proto.num_envs, "steps": self.steps,
                        "seed": self.seed, "device": args.device, "quick": args.quick}
@@ -161,6 +165,11 @@ class Evaluation:
             raise checkpoints.CheckpointError(f"{flag}: {err}") from err
 
 
+def recorded(described: dict) -> dict:
+    """The header's checkpoints with their paths as results record them (repository-relative)."""
+    return {key: {**info, "path": checkpoints.recorded_path(info["path"])} for key, info in described.items()}
+
+
 def table_groups(paths: dict) -> dict:
     """Checkpoint path → (the first flag naming it, its table rows in order), from row flag → path:
     every row of one checkpoint is evaluated in one env (the remote-only model's two rows, without
@@ -183,7 +192,7 @@ def run_table(ev: Evaluation, models: dict) -> dict:
         conditions = [(ROW_RD[row.dropout], None) for row in rows]
         summaries = ev.run_conditions(path, ROW_MODELS[flag][1], [r.key for r in rows], conditions)
         results.update({row.key: summary for row, summary in zip(rows, summaries, strict=True)})
-    paths = write_comparison(results, ev.out, {**ev.header, "checkpoints": described})
+    paths = write_comparison(results, ev.out, {**ev.header, "checkpoints": recorded(described)})
     print(f"[evaluate] table: {', '.join(paths.values())}")
     return paths
 
@@ -201,7 +210,7 @@ def run_rs_grid(ev: Evaluation, items) -> dict:
         row = ev.run_conditions(info["path"], RS_TASKS, [f"R_s^t {rs_t:.1f}"] * len(R_S_VALUES),
                                 [("off", rs_e) for rs_e in R_S_VALUES])
         results.update({(rs_t, rs_e): summary for rs_e, summary in zip(R_S_VALUES, row, strict=True)})
-    header = {**ev.header, "checkpoints": {f"R_s^t={rs_t:.1f}": info for rs_t, info in described.items()}}
+    header = {**ev.header, "checkpoints": recorded({f"R_s^t={rs_t:.1f}": info for rs_t, info in described.items()})}
     paths = {**write_rs_grid(results, ev.out, header), **{f"png_{k}": v for k, v in plot_rs(results, ev.out).items()}}
     print(f"[evaluate] R_s grid: {', '.join(paths.values())}")
     return paths
@@ -264,7 +273,7 @@ def run_teacher_check(ev: Evaluation, spec: str) -> dict:
     info = ev.check("--teacher_check", spec, TEACHER_TASKS)
     results = {terrain: ev.run(info["path"], TEACHER_TASKS, f"teacher {terrain} {difficulty}",
                                tiles=(terrain, difficulty)) for terrain, difficulty in TEACHER_CHECK_TILES}
-    written = write_teacher_check(results, ev.out, {**ev.header, "checkpoints": {"teacher": info}})
+    written = write_teacher_check(results, ev.out, {**ev.header, "checkpoints": recorded({"teacher": info})})
     print(f"[evaluate] teacher check {'passed' if written['passed'] else 'failed'}: {written['md']}, {written['json']}")
     return written
 

@@ -11,7 +11,8 @@ view, labelled with the remote link's state, and take the rollout's vision setti
     --rd off|on|full   remote dropout (RD) process off, random (as in RD training) or never connected
     --drop_at S        world 0's remote camera is cut from S seconds into each of its episodes
     --rs R             exo camera position noise: uniform in a sphere of radius R_s = R m
-`--strip PATH` also writes --strip_frames evenly spaced frames of the video side by side as one image (PNG, or JPEG for a .jpg path).
+`--strip PATH` also writes --strip_frames evenly spaced frames of the video side by side as one image
+(PNG, or JPEG for a .jpg path).
 
 `--versus TASK=RUN` makes a comparison, as the paper's qualitative figures: after the first model, the
 run's model plays the same worlds with the same flags, and --video / --strip get both, first over second:
@@ -32,7 +33,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 
-import mujoco
+import mujoco  # noqa: F401  (imported first here, after MUJOCO_GL is set)
 import torch
 import warp as wp
 
@@ -92,7 +93,8 @@ def play_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=cli._positive_int, default=500, help="control steps to run (50 Hz)")
     p.add_argument("--video", help="MP4 path (default: <run>/videos/play_<checkpoint>.mp4)")
     p.add_argument("--no_export", action="store_true", help="skip the TorchScript/ONNX export")
-    p.add_argument("--strip", type=_strip_path, help="also write evenly spaced video frames side by side to this image (.png or .jpg)")
+    p.add_argument("--strip", type=_strip_path,
+                   help="also write evenly spaced video frames side by side to this image (.png or .jpg)")
     p.add_argument("--strip_frames", type=cli._positive_int, default=6, help="frames in the --strip image")
     p.add_argument("--versus", type=_task_and_run, metavar="TASK=RUN",
                    help="then play this run's model in the same worlds; --video and --strip show both, "
@@ -252,7 +254,7 @@ def export_metadata(env, env_cfg, task: str, checkpoint_path: str) -> dict:
     c, lay = env_cfg.control, env.layout
     return {
         "task": task,
-        "checkpoint": os.path.abspath(checkpoint_path),
+        "checkpoint": checkpoints.recorded_path(checkpoint_path),
         "joint_order": list(JOINTS),
         "default_joint_angles": env.default_dof_pos.tolist(),
         "kp": c.stiffness,

@@ -25,7 +25,7 @@ import warp as wp
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.eval.protocols import get_protocol
 from legged_gym.eval.runner import eval_cfgs, resolve_model, run_config
-from legged_gym.utils.checkpoints import CheckpointError, save_atomically
+from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, save_atomically
 from legged_gym.utils.policy_io import KINDS, load_policy, policy_kind
 from legged_gym.utils.task_registry import task_registry
 
@@ -79,7 +79,7 @@ def main(argv=None) -> str:
         config = run_config(source)
         _, train_cfg = task_registry.get_cfgs(config["task"])
         key = KINDS[policy_kind(train_cfg)][1]
-        saved = torch.load(source, map_location="cpu", weights_only=False)
+        saved = read_checkpoint(source)
         if key not in saved:
             raise CheckpointError(f"{source} holds no {key} (task {config['task']})")
     except (CheckpointError, KeyError, ValueError) as err:

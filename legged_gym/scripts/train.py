@@ -13,6 +13,7 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
+from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.runner import run_config
 from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.task_registry import task_registry
@@ -20,6 +21,7 @@ from legged_gym.utils.training import make_runner, save_configs
 from rsl_rl_ext.runners.graceful_stop import TrainingStopped
 
 TEACHER_EXPERIMENT = "go2_parkour_teacher"
+SHIPPED_TEACHER = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_parkour_teacher")  # students' default
 
 
 def setup(args):
@@ -37,7 +39,7 @@ def setup(args):
         torch.cuda.set_device(device)  # each rank's streams, graphs and allocations on its own GPU
     r = train_cfg.runner
     resume_path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint) if r.resume else None
-    resumed = torch.load(resume_path, map_location="cpu", weights_only=False) if resume_path else None
+    resumed = checkpoints.read_checkpoint(resume_path) if resume_path else None
     if resumed is not None and resumed.get("weights_only"):
         raise checkpoints.CheckpointError(
             f"{resume_path} is a finished model (weights only, from slim_checkpoint.py): it plays, evaluates and "
@@ -111,8 +113,14 @@ def _teacher_checkpoint(args, runner_cfg):
         return None
     teacher = args.teacher if args.teacher is not None else runner_cfg.teacher_checkpoint
     if teacher is None:
-        raise ValueError(f"task '{args.task}' distils a teacher: pass --teacher <run folder or model_N.pt>")
-    return checkpoints.resolve_checkpoint(TEACHER_EXPERIMENT, teacher)
+        teacher = SHIPPED_TEACHER
+        print(f"[train] no --teacher: distilling from the shipped teacher {os.path.relpath(teacher)}")
+    path = checkpoints.resolve_checkpoint(TEACHER_EXPERIMENT, teacher)
+    if checkpoints.checkpoint_kind(checkpoints.read_checkpoint(path)) != "teacher":
+        raise checkpoints.CheckpointError(
+            f"--teacher {teacher}: {path} is a student checkpoint (student_state_dict); a student distils from a "
+            f"teacher run, e.g. {os.path.relpath(SHIPPED_TEACHER)}")
+    return path
 
 
 def main(argv=None):

@@ -107,6 +107,7 @@ class DomainRandomizer:
     def privileged_params(self) -> torch.Tensor:
         """(N, 29): added mass, CoM offset (3), friction, s_p − 1 (12), s_d − 1 (12), as the baseline."""
         return torch.cat(
-            [self.added_mass.unsqueeze(1), self.com_offset, self.friction.unsqueeze(1), self.kp_scale - 1, self.kd_scale - 1],
+            [self.added_mass.unsqueeze(1), self.com_offset, self.friction.unsqueeze(1), self.kp_scale - 1,
+             self.kd_scale - 1],
             dim=1,
         )

@@ -52,7 +52,8 @@ class Go2Scene:
         rows, cols = terrain.tile_types.shape
         self.num_cols = cols
         self.heights = torch.as_tensor(terrain.heights.reshape(rows * cols, *terrain.heights.shape[2:]), device=dev)
-        self.edge_mask = torch.as_tensor(terrain.edge_mask.reshape(rows * cols, *terrain.edge_mask.shape[2:]), device=dev)
+        self.edge_mask = torch.as_tensor(terrain.edge_mask.reshape(rows * cols, *terrain.edge_mask.shape[2:]),
+                                         device=dev)
         self.reference_edge_mask = torch.as_tensor(
             terrain.reference_edge_mask.reshape(rows * cols, *terrain.reference_edge_mask.shape[2:]), device=dev)
         self.goals = torch.as_tensor(terrain.goals.reshape(rows * cols, *terrain.goals.shape[2:]), device=dev)

@@ -1,6 +1,7 @@
 """Log folders and checkpoints: logs/<experiment>/<date_run>/model_N.pt, as legged_gym."""
 
 import os
+import pickle
 import re
 from datetime import datetime
 
@@ -14,6 +15,34 @@ _MODEL_RE = re.compile(r"^model_(\d+)\.pt$")
 
 class CheckpointError(FileNotFoundError):
     pass
+
+
+def recorded_path(path: str) -> str:
+    """A path as results, exports and logs record it: relative to the repository root when it lies inside
+    it (the same on every machine), otherwise as the user gave it."""
+    inside = os.path.relpath(os.path.abspath(path), LEGGED_GYM_ROOT_DIR)
+    return path if inside.startswith(os.pardir) else inside
+
+
+def read_checkpoint(path: str, map_location="cpu", mmap: bool = False) -> dict:
+    """torch.load of a model_N.pt; CheckpointError for a missing, truncated or foreign file, so every
+    script reports it in one line."""
+    if not os.path.isfile(path):
+        raise CheckpointError(f"checkpoint {path} does not exist")
+    try:
+        saved = torch.load(path, map_location=map_location, weights_only=False, mmap=mmap)
+    except (OSError, RuntimeError, EOFError, ValueError, pickle.UnpicklingError, AttributeError, ImportError) as err:
+        raise CheckpointError(f"cannot read checkpoint {path} (truncated, or not a torch checkpoint): "
+                              f"{type(err).__name__}: {err}") from err
+    if not isinstance(saved, dict) or not {"actor_state_dict", "student_state_dict"} & set(saved):
+        raise CheckpointError(f"{path} is neither a teacher (actor_state_dict) nor a student "
+                              "(student_state_dict) checkpoint")
+    return saved
+
+
+def checkpoint_kind(saved: dict) -> str:
+    """"student" (a DAgger checkpoint) or "teacher" (a PPO one) of a read checkpoint."""
+    return "student" if "student_state_dict" in saved else "teacher"
 
 
 def save_atomically(obj, path: str) -> None:

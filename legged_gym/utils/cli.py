@@ -40,7 +40,8 @@ def base_parser(description: str, default_task: str) -> argparse.ArgumentParser:
     p.add_argument("--task", default=default_task, help="registered task name")
     p.add_argument("--num_envs", type=_positive_int, help="override env.num_envs")
     p.add_argument("--seed", type=int, help="override the seed")
-    p.add_argument("--device", type=_device, default=default_device(), help="cpu or cuda[:N] (default: cuda if present)")
+    p.add_argument("--device", type=_device, default=default_device(),
+                   help="cpu or cuda[:N] (default: cuda if present)")
     p.add_argument("--headless", action="store_true", help="no viewer window")
     p.add_argument("--experiment_name", help="log folder under logs/ (default: the task's)")
     p.add_argument("--run_name", help="suffix of the run folder")

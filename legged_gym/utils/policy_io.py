@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import json
 import os
-import pickle
 from pathlib import Path
 
 import torch
 from rsl_rl.utils import resolve_class, resolve_obs_groups
 from tensordict import TensorDict
 
-from legged_gym.utils.checkpoints import CheckpointError
+from legged_gym.utils.checkpoints import CheckpointError, checkpoint_kind, read_checkpoint
 from legged_gym.utils.training import runner_cfg
 from rsl_rl_ext import export_student, export_teacher
 
@@ -125,23 +124,6 @@ def trained_task(checkpoint_path: str) -> str:
         return "unknown"
 
 
-def _read_checkpoint(path: str, device) -> dict:
-    if not os.path.isfile(path):
-        raise CheckpointError(f"checkpoint {path} does not exist")
-    try:
-        saved = torch.load(path, weights_only=False, map_location=device)
-    except (RuntimeError, EOFError, ValueError, pickle.UnpicklingError) as err:
-        raise CheckpointError(f"cannot read checkpoint {path}: {type(err).__name__}: {err}") from err
-    if not isinstance(saved, dict) or not any(key in saved for _, key in KINDS.values()):
-        raise CheckpointError(f"{path} is neither a teacher (actor_state_dict) nor a student "
-                              f"(student_state_dict) checkpoint")
-    return saved
-
-
-def _checkpoint_kind(saved: dict) -> str:
-    return "student" if "student_state_dict" in saved else "teacher"
-
-
 def _describe(kind: str, train_cfg) -> str:
     if kind == "teacher":
         return f"a teacher ({train_cfg.actor.class_name.rsplit(':', 1)[-1]})"
@@ -167,8 +149,8 @@ def load_policy(checkpoint_path: str, env, train_cfg) -> DeployedPolicy:
     this env and train config build (another task's cameras, observation size, ...).
     """
     kind = policy_kind(train_cfg)
-    saved = _read_checkpoint(checkpoint_path, env.device)
-    found = _checkpoint_kind(saved)
+    saved = read_checkpoint(checkpoint_path, env.device)
+    found = checkpoint_kind(saved)
     if found != kind:
         hint = ("train a student from it: train.py --task <student task> --teacher <its run>" if found == "teacher"
                 else "play it with the student task it was trained for")

@@ -5,7 +5,8 @@ MuJoCo Warp has no renderer, so world w is copied into a C `MjModel`/`MjData` th
 osmesa) set before mujoco is first imported; play.py sets egl by default.
 
 Extra panels beside the robot view show what a student policy receives (its depth images, labelled),
-as the paper's qualitative figures; `write_strip` puts evenly spaced frames of a rollout into one image (PNG or JPEG, by the path's extension).
+as the paper's qualitative figures; `write_strip` puts evenly spaced frames of a rollout into one image
+(PNG or JPEG, by the path's extension).
 """
 
 import copy

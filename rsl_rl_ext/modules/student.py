@@ -160,7 +160,8 @@ class MultiViewDepthEncoder(nn.Module):
         out, hidden = self.gru(self.fuse(ego, exo, proprio, remote_flag).unsqueeze(0), hidden)
         return (*self.readout(out.squeeze(0)), hidden)
 
-    def fuse(self, ego: torch.Tensor, exo: torch.Tensor, proprio: torch.Tensor, remote_flag: torch.Tensor) -> torch.Tensor:
+    def fuse(self, ego: torch.Tensor, exo: torch.Tensor, proprio: torch.Tensor,
+             remote_flag: torch.Tensor) -> torch.Tensor:
         """u = fusion([f_ego | f_exo | p₀ | b_t]) (B, 32): everything before the GRU, batched over frames."""
         images = {"ego": ego, "exo": exo}
         features = [backbone(images[camera]) for camera, backbone in self.backbones.items()]

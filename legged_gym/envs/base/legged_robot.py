@@ -276,7 +276,8 @@ class LeggedRobot(VecEnv):
         state = self._reward_state(self.scene.edge_mask[tiles, ix, iy])
         # Feet in contact on an edge cell: ours (the MEV metric) and the released code's x-edges (its MEV).
         self.feet_on_edge_count = (state.foot_contact & state.foot_on_edge).sum(dim=1)
-        self.feet_on_reference_edge_count = (self.contact_filt & self.scene.reference_edge_mask[tiles, ix, iy]).sum(dim=1)
+        on_reference_edge = self.scene.reference_edge_mask[tiles, ix, iy]
+        self.feet_on_reference_edge_count = (self.contact_filt & on_reference_edge).sum(dim=1)
         reward, terms = total_reward(state, self.reward_scales, self.cfg.rewards.only_positive_rewards)
         self.rew_buf = reward.masked_fill(bad, 0.0)
         self.episode_sums += terms.masked_fill(bad.unsqueeze(1), 0.0)
@@ -297,7 +298,8 @@ class LeggedRobot(VecEnv):
             return
         saved = torch.as_tensor(state["terrain_level"], device=self.device).long()
         if saved.ndim != 1 or saved.numel() == 0:
-            raise ValueError(f"checkpoint terrain levels must be a non-empty 1-D tensor, got shape {tuple(saved.shape)}")
+            raise ValueError("checkpoint terrain levels must be a non-empty 1-D tensor, "
+                             f"got shape {tuple(saved.shape)}")
         if int(saved.min()) < 0 or int(saved.max()) >= self.num_levels:
             raise ValueError(f"checkpoint terrain levels span {int(saved.min())}…{int(saved.max())}, but this "
                              f"terrain has levels 0…{self.num_levels - 1} (terrain config changed?)")

@@ -1,6 +1,6 @@
 """Defaults of the parkour env and its PPO training, legged_gym style (subclass to override).
 
-Numbers follow the paper, then the extreme-parkour baseline (shared/reference/extreme_parkour_facts.md).
+Numbers follow the paper, then the extreme-parkour baseline (docs/references.md, T5).
 """
 
 from legged_gym.utils.config import BaseConfig
@@ -141,7 +141,8 @@ class LeggedRobotCfgPPO(BaseConfig):
         class_name = "rsl_rl_ext.modules.teacher:ParkourTeacher"
         hidden_dims = [512, 256, 128]
         activation = "elu"
-        distribution_cfg = {"class_name": "rsl_rl_ext.modules.distribution:SyncFreeGaussianDistribution", "init_std": 1.0}
+        distribution_cfg = {"class_name": "rsl_rl_ext.modules.distribution:SyncFreeGaussianDistribution",
+                            "init_std": 1.0}
         use_history_latent = False
 
     class critic:

@@ -69,7 +69,8 @@ class Go2MultiviewCfgDAgger(BaseConfig):
         class_name = "rsl_rl_ext.modules.teacher:ParkourTeacher"
         hidden_dims = [512, 256, 128]
         activation = "elu"
-        distribution_cfg = {"class_name": "rsl_rl_ext.modules.distribution:SyncFreeGaussianDistribution", "init_std": 1.0}
+        distribution_cfg = {"class_name": "rsl_rl_ext.modules.distribution:SyncFreeGaussianDistribution",
+                            "init_std": 1.0}
         use_history_latent = True  # the teacher labels from its deployable path
 
     class runner(Go2ParkourCfgPPO.runner):

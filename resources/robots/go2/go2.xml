@@ -1,7 +1,7 @@
 <!--
   Unitree Go2, primitive-geometry MJCF for MuJoCo / MuJoCo Warp.
 
-  Written from the numbers in /work/shared/go2/FACTS.md (see README.md next to this file for
+  Written from the numbers in docs/references.md, G1-G10 (see README.md next to this file for
   the source of every number). Inertials follow the CURRENT unitree_ros URDF
   (robots/go2_description/urdf/go2_description.urdf at HEAD): base, hips, thighs, calf 0.154 kg
   plus a separate 0.04 kg foot body, Head_upper/Head_lower 0.001 kg each, and the twelve 0.089 kg

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Carry the GPU host's Warp kernel cache between sessions, so a fresh machine skips its ~150 s compile.
-#   on the GPU host, at the end of a session's last call:  bash benchmarks/warp_cache.sh save
+#   on the GPU host, at the end of a session's last call:  bash tools/offline_gpu/warp_cache.sh save
 #     → $OUT/warpcache.tar.xz (≤ 16 MiB, what the device tool brings back); here, copy it to .devsite/wc/
-#   in the first call of a later session, carrying .devsite/wc:  bash benchmarks/warp_cache.sh load
+#   in the first call of a later session, carrying .devsite/wc:  bash tools/offline_gpu/warp_cache.sh load
 # Warp names each cached module by a hash of its source and options, and its binary by the GPU's
 # architecture, so an entry from older code is never looked up; an H100's cache should serve an H200
 # (both sm_90), which is not yet checked here.

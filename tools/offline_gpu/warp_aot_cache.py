@@ -1,8 +1,8 @@
 """Build the GPU host's Warp kernel cache here, on a machine without a GPU, so that a fresh lent machine
 skips its ~150 s compile even when no earlier session brought a cache back (`warp_cache.sh save`).
 
-    python benchmarks/warp_aot_cache.py [--tasks go2_multiview ...] [--out .devsite/wc/warpcache.tar.xz]
-    # then, in the GPU session's first call, carrying .devsite/wc:  bash benchmarks/warp_cache.sh load
+    python tools/offline_gpu/warp_aot_cache.py [--tasks go2_multiview ...] [--out .devsite/wc/warpcache.tar.xz]
+    # then, in the GPU session's first call, carrying .devsite/wc:  bash tools/offline_gpu/warp_cache.sh load
 
 Steps each task's env a few times on the CPU, so every Warp module its step uses exists, then compiles
 each module ahead of time (`wp.compile_aot_module`) for sm_90 (H100 and H200) in both forms the host

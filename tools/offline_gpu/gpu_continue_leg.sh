@@ -3,7 +3,7 @@
 # in _FROM_RUN, read how many iterations its last model_N.pt holds (N + 1), and train exactly the ones
 # left to TOTAL_ITERATIONS through gpu_train_leg.sh, so a model's budget is the same however many legs
 # it took.
-#   bash benchmarks/gpu_continue_leg.sh TASK FROM_RUN NEW_RUN TOTAL_ITERATIONS SECONDS [train.py flags...]
+#   bash tools/offline_gpu/gpu_continue_leg.sh TASK FROM_RUN NEW_RUN TOTAL_ITERATIONS SECONDS [train.py flags...]
 set -uo pipefail
 task=$1 from=$2 run=$3 total=$4 seconds=$5
 shift 5

@@ -3,8 +3,8 @@
 # train for at most SECONDS (SIGTERM makes train.py save the iteration in progress), then copy the
 # run's last checkpoint, its TensorBoard events, config.json and the log to $OUT/RUN_NAME/, which the
 # device tool brings back (one folder per leg, so legs chained in one call keep their files apart). The next leg, issued at once, resumes it with `--resume --load_run <the run folder>`.
-#   bash benchmarks/gpu_train_leg.sh TASK RUN_NAME SECONDS [train.py flags...]
-# e.g. bash benchmarks/gpu_train_leg.sh go2_multiview paper 540 --teacher pretrained/go2_parkour_teacher --max_iterations 235
+#   bash tools/offline_gpu/gpu_train_leg.sh TASK RUN_NAME SECONDS [train.py flags...]
+# e.g. bash tools/offline_gpu/gpu_train_leg.sh go2_multiview paper 540 --teacher pretrained/go2_parkour_teacher --max_iterations 235
 set -uo pipefail
 task=$1 run=$2 seconds=$3
 shift 3

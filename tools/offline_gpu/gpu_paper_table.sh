@@ -4,7 +4,7 @@
 # The parts and their logs are tarred to $OUT/table_parts.tar as each model ends (the device tool
 # brings back at most 8 files); merge them here, after `tar xf table_parts.tar -C <dir>`, with
 #   python legged_gym/scripts/evaluate.py --merge <dir>/baseline <dir>/remote_only <dir>/combined <dir>/combined_rd --out results/table_gpu_paper
-#   bash benchmarks/gpu_paper_table.sh [LIMIT seconds, default 540]
+#   bash tools/offline_gpu/gpu_paper_table.sh [LIMIT seconds, default 540]
 set -u
 source "$(dirname "$0")/gpu_host_env.sh"
 limit=${1:-540}

@@ -13,9 +13,9 @@
 # Back in $OUT: NAME.pt (its last checkpoint, resumable) and NAME.tar (log, events, config.json) per
 # model, and gpu.tar (nvidia-smi samples); at most three models, so at most 7 files. NUM_ENVS
 # (default 4,096) and TOTAL shrink a try-out on the CPU.
-#   bash benchmarks/gpu_side_by_side.sh DEADLINE_S NAME:RADIUS:DELAY_S [NAME:RADIUS:DELAY_S ...]
-# e.g. bash benchmarks/gpu_side_by_side.sh 540 rs0.1:0.1:0 rs0.2:0.2:+100 rs0.3:0.3:+100   (the measurement)
-#      bash benchmarks/gpu_side_by_side.sh 540 rs0.1:0.1:0 rs0.2:0.2:after rs0.3:0.3:after
+#   bash tools/offline_gpu/gpu_side_by_side.sh DEADLINE_S NAME:RADIUS:DELAY_S [NAME:RADIUS:DELAY_S ...]
+# e.g. bash tools/offline_gpu/gpu_side_by_side.sh 540 rs0.1:0.1:0 rs0.2:0.2:+100 rs0.3:0.3:+100   (the measurement)
+#      bash tools/offline_gpu/gpu_side_by_side.sh 540 rs0.1:0.1:0 rs0.2:0.2:after rs0.3:0.3:after
 set -u
 source "$(dirname "$0")/gpu_host_env.sh"
 deadline=$1

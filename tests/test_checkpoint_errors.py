@@ -1,0 +1,50 @@
+"""Bad checkpoints give one line and a non-zero exit in every script: a truncated file, and a file of
+the wrong kind (a student where a teacher is asked for, a teacher where a student is)."""
+
+import os
+import shutil
+
+import pytest
+
+from legged_gym import LEGGED_GYM_ROOT_DIR
+from legged_gym.scripts import evaluate, play, slim_checkpoint, train
+
+PRETRAINED = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained")
+
+
+@pytest.fixture(scope="module")
+def truncated(tmp_path_factory):
+    """The onboard-only student's run folder with its model_234.pt cut to its first 4 kB."""
+    run = tmp_path_factory.mktemp("truncated")
+    source = os.path.join(PRETRAINED, "go2_multiview_ego")
+    shutil.copy(os.path.join(source, "config.json"), run / "config.json")
+    with open(os.path.join(source, "model_234.pt"), "rb") as f:
+        (run / "model_234.pt").write_bytes(f.read(4096))
+    return str(run)
+
+
+def _one_line_error(call, match: str):
+    with pytest.raises(SystemExit) as exit_info:
+        call()
+    message = str(exit_info.value.code)
+    assert message.startswith("error: ") and match in message and "\n" not in message, message
+
+
+def test_a_truncated_checkpoint_is_one_line_in_every_script(truncated, tmp_path):
+    match = "(truncated, or not a torch checkpoint)"
+    _one_line_error(lambda: play.main(["--task", "go2_multiview_ego", "--load_run", truncated, "--device", "cpu",
+                                       "--headless", "--num_envs", "1", "--steps", "1"]), match)
+    _one_line_error(lambda: evaluate.main(["--quick", "--table", "--baseline", truncated, "--device", "cpu",
+                                           "--out", str(tmp_path)]), match)
+    _one_line_error(lambda: slim_checkpoint.main([truncated, str(tmp_path / "slim")]), match)
+    _one_line_error(lambda: train.main(["--task", "go2_multiview_ego", "--resume", "--load_run", truncated,
+                                        "--device", "cpu", "--num_envs", "2"]), match)
+
+
+def test_a_student_as_teacher_and_a_teacher_as_student_are_named():
+    student = os.path.join(PRETRAINED, "go2_multiview")
+    _one_line_error(lambda: train.main(["--task", "go2_multiview", "--teacher", student, "--device", "cpu",
+                                        "--num_envs", "2"]), "is a student checkpoint")
+    _one_line_error(lambda: play.main(["--task", "go2_multiview", "--load_run",
+                                       os.path.join(PRETRAINED, "go2_parkour_teacher"), "--device", "cpu", "--headless",
+                                       "--num_envs", "1", "--steps", "1"]), "is a teacher checkpoint")
