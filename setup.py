@@ -1,6 +1,24 @@
 """multiview-parkour: Go2 parkour from ego + exo depth on MuJoCo Warp."""
 
+import os
+import shutil
+
 from setuptools import find_packages, setup
+from setuptools.command.build_py import build_py
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+class BuildWithRobotModel(build_py):
+    """Ship the top-level resources/robots/ (the Go2 MJCF) inside the package, as legged_gym/resources/,
+    so that a wheel or a git-URL install finds it (legged_gym/sim/model_builder.py looks there first)."""
+
+    def run(self):
+        super().run()
+        if not self.editable_mode:
+            target = os.path.join(self.build_lib, "legged_gym", "resources", "robots")
+            shutil.copytree(os.path.join(HERE, "resources", "robots"), target, dirs_exist_ok=True)
+
 
 setup(
     name="multiview-parkour",
@@ -27,4 +45,5 @@ setup(
         "tqdm",
     ],
     extras_require={"test": ["pytest", "ruff"]},
+    cmdclass={"build_py": BuildWithRobotModel},
 )

@@ -113,6 +113,9 @@ def _teacher_checkpoint(args, runner_cfg):
         return None
     teacher = args.teacher if args.teacher is not None else runner_cfg.teacher_checkpoint
     if teacher is None:
+        if not os.path.isdir(SHIPPED_TEACHER):  # an install from a wheel carries no pretrained/
+            raise ValueError(f"task '{args.task}' distils a teacher and this install ships none: "
+                             "pass --teacher <run folder or model_N.pt>")
         teacher = SHIPPED_TEACHER
         print(f"[train] no --teacher: distilling from the shipped teacher {os.path.relpath(teacher)}")
     path = checkpoints.resolve_checkpoint(TEACHER_EXPERIMENT, teacher)

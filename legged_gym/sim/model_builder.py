@@ -10,7 +10,11 @@ import os
 import mujoco
 import numpy as np
 
-GO2_XML = os.path.join(os.path.dirname(__file__), "..", "..", "resources", "robots", "go2", "go2.xml")
+# The robot model: inside the package when installed from a wheel (setup.py copies resources/robots/
+# there), else in the checkout's top-level resources/.
+_INSTALLED_XML = os.path.join(os.path.dirname(__file__), "..", "resources", "robots", "go2", "go2.xml")
+_CHECKOUT_XML = os.path.join(os.path.dirname(__file__), "..", "..", "resources", "robots", "go2", "go2.xml")
+GO2_XML = os.path.normpath(_INSTALLED_XML if os.path.isfile(_INSTALLED_XML) else _CHECKOUT_XML)
 
 TERRAIN_SLOT_PREFIX = "terrain_slot_"
 TERRAIN_BORDER_PREFIX = "terrain_border_"
