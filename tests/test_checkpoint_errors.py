@@ -48,3 +48,19 @@ def test_a_student_as_teacher_and_a_teacher_as_student_are_named():
     _one_line_error(lambda: play.main(["--task", "go2_multiview", "--load_run",
                                        os.path.join(PRETRAINED, "go2_parkour_teacher"), "--device", "cpu", "--headless",
                                        "--num_envs", "1", "--steps", "1"]), "is a teacher checkpoint")
+
+
+def test_a_run_of_an_unknown_task_is_named(tmp_path):
+    """A run whose config.json names a task this install does not register (another fork's, a typo)."""
+    import json
+
+    run = tmp_path / "unknown"
+    run.mkdir()
+    source = os.path.join(PRETRAINED, "go2_multiview_ego")
+    shutil.copy(os.path.join(source, "model_234.pt"), run / "model_234.pt")
+    with open(os.path.join(source, "config.json")) as f:
+        config = json.load(f)
+    (run / "config.json").write_text(json.dumps({**config, "task": "go2_elsewhere"}))
+    _one_line_error(lambda: slim_checkpoint.main([str(run), str(tmp_path / "slim")]), "unknown task 'go2_elsewhere'")
+    _one_line_error(lambda: evaluate.main(["--quick", "--table", "--baseline", str(run), "--device", "cpu",
+                                           "--out", str(tmp_path)]), "trained for task 'go2_elsewhere'")

@@ -41,3 +41,22 @@ def test_an_evaluation_from_another_directory_records_repository_paths(tmp_path,
     header = json.loads((tmp_path / "check" / "teacher_check.json").read_text())["header"]
     shipped = os.path.join("pretrained", "go2_parkour_teacher", "model_3296.pt")
     assert header["checkpoints"]["teacher"]["path"] == shipped
+
+
+def test_an_export_from_another_directory_records_no_machine_path(tmp_path, monkeypatch):
+    import shutil
+
+    from legged_gym.scripts import play
+
+    run = tmp_path / "teacher_run"
+    shutil.copytree(os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_parkour_teacher"), run)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    play.main(["--task", "go2_parkour_teacher", "--load_run", str(run), "--device", "cpu", "--headless",
+               "--num_envs", "1", "--steps", "2", "--video", "play.mp4"])
+    metadata = [p for p in (run / "exported").iterdir() if p.suffix == ".json"]
+    assert metadata
+    for path in metadata:
+        text = path.read_text()
+        assert LEGGED_GYM_ROOT_DIR not in text and str(tmp_path) not in text, path.name

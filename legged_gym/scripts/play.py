@@ -250,11 +250,12 @@ class EpisodeTracker:
 
 
 def export_metadata(env, env_cfg, task: str, checkpoint_path: str) -> dict:
-    """What a deployment needs beside the network: joint order, PD, action mapping, observation layout."""
+    """What a deployment needs beside the network: joint order, PD, action mapping, observation layout.
+    The checkpoint is named within its run folder, which holds the export (<run>/exported/)."""
     c, lay = env_cfg.control, env.layout
     return {
         "task": task,
-        "checkpoint": checkpoints.recorded_path(checkpoint_path),
+        "checkpoint": os.path.basename(checkpoint_path),
         "joint_order": list(JOINTS),
         "default_joint_angles": env.default_dof_pos.tolist(),
         "kp": c.stiffness,
