@@ -138,11 +138,12 @@ class EpisodeRecorder:
         n, dev = num_envs, self.device
         zl = lambda: torch.zeros(n, dtype=torch.long, device=dev)  # noqa: E731
         self._reward = torch.zeros(n, dtype=torch.float64, device=dev)
-        self._length, self._terrain, self._tile, self._serial, self._edge_sum = zl(), zl(), zl(), zl(), zl()
+        self._length, self._terrain, self._tile, self._serial = zl(), zl(), zl(), zl()
         self._spell_len, self._since_change = zl(), zl()
         self._prev_connected = torch.ones(n, dtype=torch.bool, device=dev)
         self._fresh = torch.ones(n, dtype=torch.bool, device=dev)  # next step starts an episode
         self._edge_hist = torch.zeros(n, NUM_FEET + 1, dtype=torch.long, device=dev)
+        self._feet = torch.arange(NUM_FEET + 1, device=dev)  # the histogram's bins: 0..4 feet on an edge
         self._type_hist = torch.zeros(_TYPE_SLOTS, NUM_FEET + 1, dtype=torch.long, device=dev)
         self._env_ids = torch.arange(n, device=dev)
         # The reference's MEV window: the last ⌈1000 / n⌉ steps' per-env counts, a ring of rows.
@@ -174,7 +175,6 @@ class EpisodeRecorder:
         self._length += 1
         edge = feet_on_edge_contact.long().clamp(0, NUM_FEET)
         self._edge_hist[self._env_ids, edge] += 1
-        self._edge_sum += edge
         self._reference_edges[self._steps % len(self._reference_edges)] = feet_on_reference_edge.long()
         self._steps += 1
 
@@ -194,7 +194,8 @@ class EpisodeRecorder:
         self._episodes.append(done, reward_sum=self._reward, failed=failed.bool() & done,
                               goal_index=goal_index.long().clamp(0, self.num_goals),
                               terrain_type=self._terrain, length_steps=self._length,
-                              since_change=self._since_change, tile=self._tile, edge_contacts=self._edge_sum,
+                              since_change=self._since_change, tile=self._tile,
+                              edge_contacts=(self._edge_hist * self._feet).sum(dim=1),
                               env=self._env_ids, serial=self._serial)
         self._type_hist.index_add_(0, self._terrain, self._edge_hist * done.long().unsqueeze(1))
         self._close(done)
@@ -206,7 +207,6 @@ class EpisodeRecorder:
         self._length = self._length * keep
         self._spell_len = self._spell_len * keep
         self._edge_hist = self._edge_hist * keep.long().unsqueeze(1)
-        self._edge_sum = self._edge_sum * keep
         self._serial = self._serial + done.long()
         self._fresh = done.clone()
 

@@ -44,7 +44,11 @@ def tsr(ep: EpisodeSet) -> tuple[float, float]:
     it) or by reaching the last goal is a success; std is that of the 0/100 success indicator.
     No finished episode → NaN.
     """
-    return _mean_std(100.0 * ~ep.failed)
+    return _mean_std(_success(ep))
+
+
+def _success(ep: EpisodeSet) -> np.ndarray:
+    return 100.0 * ~ep.failed
 
 
 def tsr_goal(ep: EpisodeSet) -> tuple[float, float]:
@@ -54,7 +58,11 @@ def tsr_goal(ep: EpisodeSet) -> tuple[float, float]:
     A robot that times out before the last goal is a TSR success but not a TSR_goal one.
     No finished episode → NaN.
     """
-    return _mean_std(100.0 * ((ep.goal_index >= ep.num_goals) & ~ep.failed))
+    return _mean_std(_goal_success(ep))
+
+
+def _goal_success(ep: EpisodeSet) -> np.ndarray:
+    return 100.0 * ((ep.goal_index >= ep.num_goals) & ~ep.failed)
 
 
 def mxd(ep: EpisodeSet) -> tuple[float, float]:
@@ -66,8 +74,12 @@ def mxd(ep: EpisodeSet) -> tuple[float, float]:
     gives 1: MXD = 1 once goals 0..6 are reached. A fall after 3 goals gives 3/7, whatever the
     termination. No finished episode → NaN.
     """
+    return _mean_std(_waypoint_share(ep))
+
+
+def _waypoint_share(ep: EpisodeSet) -> np.ndarray:
     top = ep.num_goals - 1
-    return _mean_std(np.minimum(ep.goal_index, top) / top)
+    return np.minimum(ep.goal_index, top) / top
 
 
 def mev(ep: EpisodeSet) -> tuple[float, float]:
@@ -137,12 +149,11 @@ def episode_ratios(ep: EpisodeSet) -> dict:
     """metric → (numerator, denominator) per finished episode, so that the metric over any multiset of
     episodes is Σ numerator / Σ denominator: what the bootstrap resamples."""
     one = np.ones(ep.num_episodes)
-    top = ep.num_goals - 1
     return {
         "AER": (ep.reward_sum.astype(np.float64), one),
-        "TSR": (100.0 * ~ep.failed, one),
-        "TSR_goal": (100.0 * ((ep.goal_index >= ep.num_goals) & ~ep.failed), one),
-        "MXD": (np.minimum(ep.goal_index, top) / top, one),
+        "TSR": (_success(ep), one),
+        "TSR_goal": (_goal_success(ep), one),
+        "MXD": (_waypoint_share(ep), one),
         "MEV": (ep.edge_contacts.astype(np.float64), ep.length_steps.astype(np.float64)),
         "ADT": (ep.spell_sum.astype(np.float64), ep.spell_count.astype(np.float64)),
         "ADT_reference": (ep.time_since_change.astype(np.float64), one),
