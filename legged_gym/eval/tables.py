@@ -363,7 +363,9 @@ def write_rs_grid(results: dict, out_dir: str, header: dict, stem: str = "rs_gri
     rows = [[t, e] + [grid[m][s][i][j] for m in GRID_METRICS for s in ("mean", "std")]
             for i, t in enumerate(R_S_VALUES) for j, e in enumerate(R_S_VALUES)]
     _write_csv(paths["csv"], header, columns, rows)
-    _write_json(paths["json"], {"header": header, "rs_train": R_S_VALUES, "rs_eval": R_S_VALUES, **grid})
+    cells = [{"rs_train": t, "rs_eval": e, "summary": s} for (t, e), s in sorted(results.items())]
+    _write_json(paths["json"], {"header": header, "rs_train": R_S_VALUES, "rs_eval": R_S_VALUES, **grid,
+                                "cells": cells})
     return paths
 
 

@@ -41,7 +41,7 @@ after_two_iterations() {  # until the log of the model before shows two iteratio
 }
 
 train_model() {
-  local name=$1 radius=$2 delay=$3 from last flags
+  local name=$1 radius=$2 delay=$3 from last flags left
   if [ "$delay" = after ]; then
     while kill -0 "$previous_pid" 2>/dev/null; do sleep 2; done
     delay=0
@@ -57,8 +57,10 @@ train_model() {
   else
     flags=(--teacher pretrained/go2_parkour_teacher --max_iterations "$total")
   fi
+  left=$((deadline - ($(date +%s) - started)))
+  [ "$left" -gt 30 ] || { echo "$name: not started, ${left} s left before the deadline"; return; }
   echo "$name: R_s^t = $radius m, ${flags[*]}, started $(($(date +%s) - started)) s into the call"
-  timeout -k 60 -s TERM $((deadline - ($(date +%s) - started))) python legged_gym/scripts/train.py \
+  timeout -k 60 -s TERM "$left" python legged_gym/scripts/train.py \
     --task go2_multiview --headless --num_envs "${NUM_ENVS:-4096}" --sphere_radius "$radius" --run_name "$name" "${flags[@]}" \
     2>&1 | stamp > "$work/$name.log"
   echo "$name: train.py exit ${PIPESTATUS[0]} (124: stopped by the deadline, the iteration saved)"
