@@ -3,6 +3,7 @@
 import csv
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -11,8 +12,8 @@ import torch
 from legged_gym.eval import metrics
 from legged_gym.eval.episodes import EpisodeRecorder
 from legged_gym.eval.tables import (
-    COMPARISON_COLUMNS, COMPARISON_ROWS, PAPER_COMPARISON, R_S_VALUES, comparison_markdown, merge_comparisons,
-    write_comparison, write_rs_grid,
+    COMPARISON_COLUMNS, COMPARISON_ROWS, GRID_STATS, PAPER_COMPARISON, R_S_VALUES, comparison_markdown,
+    merge_comparisons, merge_rs_grids, write_comparison, write_rs_grid,
 )
 from terrain import TerrainType
 
@@ -262,7 +263,7 @@ def test_merged_tables_are_one_comparison(tmp_path):
     with pytest.raises(ValueError, match="seed = 2 but a.json has 1"):
         merge_comparisons({"a.json": combined, "d.json": other_seed}, "")
     other_rows = _table_run(tmp_path, "nord2", "combined", [])
-    with pytest.raises(ValueError, match="--combined is /runs/nord/model_9.pt in one table and /runs/nord2"):
+    with pytest.raises(ValueError, match="combined is /runs/nord/model_9.pt in one comparison and /runs/nord2"):
         merge_comparisons({"a.json": combined, "e.json": other_rows}, "")
 
 
@@ -272,18 +273,71 @@ def test_rs_grid_shape(tmp_path):
     paths = write_rs_grid(results, str(tmp_path), HEADER)
     data = json.load(open(paths["json"]))
     for metric in ("TSR", "MXD"):
-        for stat in ("mean", "std"):
+        for stat in GRID_STATS:
             grid = np.array(data[metric][stat], dtype=float)  # None → nan
             assert grid.shape == (6, 6)
             assert np.isnan(grid[5, 5]) and np.isfinite(grid[:5]).all()
+        low, mean, high = (np.array(data[metric][s], dtype=float)[:5] for s in ("ci_low", "mean", "ci_high"))
+        assert (low <= mean + 1e-9).all() and (mean <= high + 1e-9).all()
+        assert data[metric]["ci_low"][1][2] == results[(0.1, 0.2)]["overall"][metric]["ci95"][0]
     assert data["rs_train"] == list(R_S_VALUES)
+    assert len(data["cells"]) == 35 and data["cells"][0]["summary"]["overall"]["TSR"] == \
+        results[(0.0, 0.0)]["overall"]["TSR"]
     with open(paths["csv"]) as f:
-        assert len([line for line in f if not line.startswith("#")]) == 1 + 36
+        lines = [line for line in f if not line.startswith("#")]
+    assert len(lines) == 1 + 36 and "TSR_ci_low" in lines[0].split(",")
     md = open(paths["md"]).read().splitlines()
-    assert sum(line.startswith("## ") for line in md) == 2
+    assert [line.startswith("## ") and "mean [95% interval]" in line for line in md].count(True) == 2
     body = [line for line in md if line[:3] == "| 0"]  # one line per R_s^t, in each of the two tables
     assert [line[2:5] for line in body] == [f"{t:.1f}" for t in R_S_VALUES] * 2
     assert all(line.count(" | ") == 6 for line in body) and body[-1].endswith("| — |")
+    tsr = results[(0.0, 0.1)]["overall"]["TSR"]
+    assert f"| {tsr['mean']:.1f} [{tsr['ci95'][0]:.1f}, {tsr['ci95'][1]:.1f}] |" in body[0]
+
+
+def _grid_run(tmp_path, name, rows, **settings):
+    """The parsed rs_grid.json of an `--rs_grid` run of the models at the R_s^t of `rows`."""
+    header = {"card": "cpu", "command": f"evaluate.py --rs_grid {name}", "protocol": "reference", "num_envs": 96,
+              "steps": 1500, "seed": 1, "quick": False, "sphere_law": "reference", **settings,
+              "checkpoints": {f"R_s^t={t:.1f}": {"path": f"/runs/{name}{t}/model_9.pt"} for t in rows}}
+    results = {cell: summary for cell, summary in _grid_results().items() if cell[0] in rows}
+    return json.load(open(write_rs_grid(results, str(tmp_path / name), header)["json"]))
+
+
+def test_merged_grids_are_one_grid(tmp_path):
+    first, second = _grid_run(tmp_path, "a", [0.0, 0.3]), _grid_run(tmp_path, "b", [0.1])
+    results, header = merge_rs_grids({"a.json": first, "b.json": second}, "evaluate.py --merge a b")
+    assert sorted(results) == [(t, e) for t in (0.0, 0.1, 0.3) for e in R_S_VALUES]
+    assert results[(0.1, 0.2)] == second["cells"][2]["summary"]
+    assert results[(0.1, 0.2)]["overall"]["TSR"] == _grid_results()[(0.1, 0.2)]["overall"]["TSR"]
+    assert sorted(header["checkpoints"]) == ["R_s^t=0.0", "R_s^t=0.1", "R_s^t=0.3"]
+    assert header["protocol"] == "reference" and len(header["merged_from"]) == 2
+    with pytest.raises(ValueError, match=r"cell R_s\^t = 0.1, R_s\^e = 0.0 is in both b.json and c.json"):
+        merge_rs_grids({"b.json": second, "c.json": second}, "")
+    with pytest.raises(ValueError, match="protocol = 'paper' but a.json has 'reference': not one grid"):
+        merge_rs_grids({"a.json": first, "d.json": _grid_run(tmp_path, "d", [0.2], protocol="paper")}, "")
+    old = {k: v for k, v in second.items() if k != "cells"}
+    with pytest.raises(ValueError, match="old.json keeps no per-cell summaries"):
+        merge_rs_grids({"a.json": first, "old.json": old}, "")
+
+
+def test_cli_merges_grids_and_plots_them_against_the_displacement(tmp_path, capsys):
+    from legged_gym.scripts import evaluate
+
+    _grid_run(tmp_path, "a", [0.0, 0.3]), _grid_run(tmp_path, "b", [0.1])
+    written = evaluate.main(["--merge", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "ab")])
+    merged = json.load(open(written["merged"]["json"]))
+    assert len(merged["cells"]) == 18 and merged["header"]["protocol"] == "reference"
+    assert os.path.getsize(written["merged"]["png_displacement"]) > 1000
+    _grid_run(tmp_path, "p", [0.0], protocol="paper", sphere_law="paper")
+    path = evaluate.main(["--rs_displacement", str(tmp_path / "ab"), str(tmp_path / "p" / "rs_grid.json"),
+                          "--out", str(tmp_path / "both")])["rs_displacement"]
+    assert os.path.getsize(path) > 1000 and "against the mean displacement" in capsys.readouterr().out
+    _table_run(tmp_path, "nord", "combined", ["combined"])
+    with pytest.raises(SystemExit, match="tables and grids given together"):
+        evaluate.main(["--merge", str(tmp_path / "ab"), str(tmp_path / "nord")])
+    with pytest.raises(SystemExit, match="nord/comparison.json is not an R_s grid"):
+        evaluate.main(["--rs_displacement", str(tmp_path / "nord" / "comparison.json")])
 
 
 def test_plots_write_png(tmp_path):
@@ -294,6 +348,9 @@ def test_plots_write_png(tmp_path):
     results = _grid_results()
     for path in plots.plot_rs(results, str(tmp_path / "rs")).values():
         assert path.endswith(".png") and (tmp_path / "rs" / path.split("/")[-1]).stat().st_size > 1000
+    both_laws = {"paper": (results, "paper"), "reference": (results, "reference")}
+    path = plots.plot_rs_displacement(both_laws, str(tmp_path / "rs" / "rs_displacement.png"))
+    assert os.path.getsize(path) > 1000
 
     runs = {}
     for name in ("a", "b"):

@@ -252,7 +252,8 @@ def test_quick_rs_grid_writes_tables_and_plots(runs, tmp_path, capsys):
     run = runs["go2_multiview"]
     evaluate.main(["--quick", "--rs_grid", "--rs_models", f"0.0={run}", f"0.3={run}", "--device", "cpu",
                    "--out", str(out)])
-    assert {"rs_grid.md", "rs_grid.csv", "rs_grid.json", "rs_tsr.png", "rs_mxd.png"} <= set(os.listdir(out))
+    assert {"rs_grid.md", "rs_grid.csv", "rs_grid.json", "rs_tsr.png", "rs_mxd.png", "rs_displacement.png"} <= set(
+        os.listdir(out))
     assert all((out / f).stat().st_size > 1000 for f in ("rs_tsr.png", "rs_mxd.png"))
     lines = [line for line in capsys.readouterr().out.splitlines() if "R_s^e" in line]
     assert len(lines) == 2 * len(R_S_VALUES)
@@ -351,9 +352,14 @@ def test_merge_inputs_are_clear_errors(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(SystemExit, match="cannot read .*empty/comparison.json"):
         evaluate.main(["--merge", str(tmp_path / "empty")])
-    (tmp_path / "grid.json").write_text('{"rs_train": []}')
-    with pytest.raises(SystemExit, match="not a comparison table"):
-        evaluate.main(["--merge", str(tmp_path / "grid.json")])
+    (tmp_path / "other.json").write_text('{"header": {}, "columns": []}')
+    with pytest.raises(SystemExit, match="neither a comparison table .* nor an R_s grid"):
+        evaluate.main(["--merge", str(tmp_path / "other.json")])
+    (tmp_path / "list.json").write_text('[1]')
+    with pytest.raises(SystemExit, match="list.json is not a result file of evaluate.py"):
+        evaluate.main(["--merge", str(tmp_path / "list.json")])
+    with pytest.raises(SystemExit, match="--rs_displacement runs alone"):
+        evaluate.main(["--rs_displacement", "results/x", "--rs_grid", "--rs_models", "0.1=pretrained/go2_multiview"])
     (tmp_path / "cut.json").write_text('{"header": {')
     with pytest.raises(SystemExit, match="cut.json is not valid JSON"):
         evaluate.main(["--merge", str(tmp_path / "cut.json")])

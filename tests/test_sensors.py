@@ -25,6 +25,7 @@ from legged_gym.sensors.remote_camera import (
     ExoCameraCfg,
     ExoCameraPose,
     exo_rotation,
+    mean_offset_norm,
     sample_sphere_offsets,
     world_radii,
 )
@@ -308,6 +309,16 @@ def test_reference_sphere_law_reaches_the_cube_root_of_r():
     assert stats.kstest((r ** 3 / radius).numpy(), "uniform").pvalue > 1e-3  # CDF r³/R on [0, R^(1/3)]
     unit = z / r.unsqueeze(1)
     assert stats.kstest(((unit[:, 0] + 1) / 2).numpy(), "uniform").pvalue > 1e-3
+
+
+@pytest.mark.parametrize("law", ["paper", "reference"])
+@pytest.mark.parametrize("radius", [0.1, 0.3, 0.5])
+def test_mean_offset_norm_is_the_samplers_mean_displacement(law, radius):
+    g = torch.Generator().manual_seed(3)
+    drawn = sample_sphere_offsets(40000, radius, law, g).double().norm(dim=1).mean().item()
+    assert mean_offset_norm(radius, law) == pytest.approx(drawn, rel=0.01)
+    with pytest.raises(ValueError, match="sphere law"):
+        mean_offset_norm(radius, "uniform")
 
 
 def test_zero_radius_is_exactly_zero():

@@ -10,33 +10,47 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
 import numpy as np  # noqa: E402
 from tensorboard.backend.event_processing import event_accumulator  # noqa: E402
 
 from legged_gym.eval.tables import R_S_VALUES, rs_grid  # noqa: E402
+from legged_gym.sensors.remote_camera import mean_offset_norm  # noqa: E402
 
 REWARD_TAG = "Train/mean_reward"
 EXPORT_TAGS = (REWARD_TAG, "Episode/terrain_level", "Episode/goals_reached", "Loss/adaptation")
 
 
 # ---- R_s cross-evaluation ----------------------------------------------------------------------
+RS_LABELS = {"TSR": "traversal success rate (%)", "MXD": "mean normalised x-displacement"}
+
+
+def _rs_lines(ax, grid: dict, metric: str, x: np.ndarray, linestyle: str = "-", labelled: bool = True):
+    """One line per evaluated R_s^t over x (a colour per R_s^t), with its cells' 95% tile-bootstrap band."""
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, rs_t in enumerate(R_S_VALUES):
+        mean = np.array(grid[metric]["mean"][i], dtype=float)
+        if np.isnan(mean).all():
+            continue
+        color = colors[i % len(colors)]
+        ax.plot(x, mean, marker="o", markersize=3, linestyle=linestyle, color=color,
+                label=f"$R_s^t$ = {rs_t:.1f} m" if labelled else None)
+        low, high = (np.array(grid[metric][s][i], dtype=float) for s in ("ci_low", "ci_high"))
+        ax.fill_between(x, low, high, color=color, alpha=0.12, linewidth=0)
+
+
 def plot_rs(results: dict, out_dir: str) -> dict:
     """The paper's two figures from the R_s grid results ((R_s^t, R_s^e) → summarize() dict):
-    TSR (%) and MXD against R_s^e, one line per R_s^t, MXD with a ±std band. Cells not evaluated
-    are gaps. Returns {"TSR": path, "MXD": path} (`rs_tsr.png`, `rs_mxd.png`)."""
+    TSR (%) and MXD against R_s^e, one line per R_s^t with its 95% interval band. Cells not
+    evaluated are gaps; rows not evaluated are left out. Returns {"TSR": path, "MXD": path}
+    (`rs_tsr.png`, `rs_mxd.png`)."""
     os.makedirs(out_dir, exist_ok=True)
     grid = rs_grid(results)
     x = np.array(R_S_VALUES)
-    labels = {"TSR": "traversal success rate (%)", "MXD": "mean normalised x-displacement"}
     paths = {}
-    for metric, ylabel in labels.items():
+    for metric, ylabel in RS_LABELS.items():
         fig, ax = plt.subplots(figsize=(5, 3.6))
-        for i, rs_t in enumerate(R_S_VALUES):
-            mean = np.array(grid[metric]["mean"][i])
-            (line,) = ax.plot(x, mean, marker="o", label=f"$R_s^t$ = {rs_t:.1f} m")
-            if metric == "MXD":
-                std = np.array(grid[metric]["std"][i])
-                ax.fill_between(x, mean - std, mean + std, color=line.get_color(), alpha=0.15)
+        _rs_lines(ax, grid, metric, x)
         ax.set(xlabel="$R_s^e$ (m)", ylabel=ylabel, xticks=x)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
@@ -45,6 +59,31 @@ def plot_rs(results: dict, out_dir: str) -> dict:
         fig.savefig(paths[metric], dpi=150)
         plt.close(fig)
     return paths
+
+
+def plot_rs_displacement(grids: dict, path: str) -> str:
+    """TSR and MXD against the exo camera's mean actual displacement (m) instead of the law's R, so
+    grids evaluated under different sphere laws read on one scale: `grids` maps a label → (results,
+    sphere law); a colour per R_s^t, a line style per grid (solid, dashed, dotted in the order given),
+    95% interval bands."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    styles = ("-", "--", ":", "-.")
+    for k, (results, law) in enumerate(grids.values()):
+        grid = rs_grid(results)
+        x = np.array([mean_offset_norm(r, law) for r in R_S_VALUES])
+        for ax, metric in zip(axes, RS_LABELS, strict=True):
+            _rs_lines(ax, grid, metric, x, styles[k % len(styles)], labelled=k == 0)
+    for ax, ylabel in zip(axes, RS_LABELS.values(), strict=True):
+        ax.set(xlabel="mean displacement of the remote camera at $R_s^e$ (m)", ylabel=ylabel)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, title="colour", title_fontsize=7)
+    axes[1].legend([Line2D([], [], color="black", linestyle=styles[k % len(styles)]) for k in range(len(grids))],
+                   list(grids), fontsize=7, title="line", title_fontsize=7)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return path
 
 
 # ---- TensorBoard scalars -----------------------------------------------------------------------

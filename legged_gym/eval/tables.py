@@ -280,38 +280,45 @@ def write_comparison(results: dict, out_dir: str, header: dict, stem: str = "com
 MERGE_KEYS = ("card", "protocol", "num_envs", "steps", "seed", "quick")
 
 
-def merge_comparisons(tables: dict, command: str) -> tuple[dict, dict]:
-    """One comparison from the comparison.json files of separate `--table` runs (e.g. one model group
-    per CPU core, as MuJoCo Warp's CPU path uses one): `tables` maps a file name → its parsed JSON.
-    Returns (results, header) for `write_comparison`; the header keeps each source's command (a merged
-    source's own sources, so a table can grow by merging new rows into it). A
-    ValueError when two sources differ in a MERGE_KEYS setting, both hold a row, or name different
-    checkpoints for one model."""
-    if not tables:
-        raise ValueError("no tables to merge")
-    (first_name, first), *_ = tables.items()
-    results, owner, checkpoints, sources = {}, {}, {}, []
-    for name, table in tables.items():
-        header = table["header"]
+def merge_results(sources: dict, command: str, what: str = "comparison") -> tuple[dict, dict]:
+    """One result from separate runs (e.g. one model per CPU core, as MuJoCo Warp's CPU path uses
+    one): `sources` maps a file name → (its header, {cell key: summary}). Returns (results, header);
+    the header keeps each source's command (a merged source's own sources, so a result can grow by
+    merging new cells into it). A ValueError when two sources differ in a MERGE_KEYS setting, both
+    hold a cell, or name different checkpoints for one model."""
+    if not sources:
+        raise ValueError(f"no {what} to merge")
+    (first_name, (first, _)), *_ = sources.items()
+    results, owner, checkpoints, merged_from = {}, {}, {}, []
+    for name, (header, cells) in sources.items():
         for key in MERGE_KEYS:
-            if header.get(key) != first["header"].get(key):
+            if header.get(key) != first.get(key):
                 raise ValueError(f"{name} has {key} = {header.get(key)!r} but {first_name} has "
-                                 f"{first['header'].get(key)!r}: not one comparison")
-        for row in table["rows"]:
-            if row["summary"] is None:
-                continue
-            if row["key"] in results:
-                raise ValueError(f"row {row['key']} is in both {owner[row['key']]} and {name}")
-            results[row["key"]], owner[row["key"]] = row["summary"], name
-        for flag, info in header["checkpoints"].items():
-            if flag in checkpoints and checkpoints[flag]["path"] != info["path"]:
-                raise ValueError(f"--{flag} is {checkpoints[flag]['path']} in one table and {info['path']} in {name}")
-            checkpoints[flag] = info
-        sources.extend(header.get("merged_from") or [{"file": name, "command": header["command"]}])
-    merged = {"card": first["header"]["card"], "command": command,
-              **{k: first["header"].get(k) for k in MERGE_KEYS[1:]}, "device": first["header"].get("device"),
-              "merged_from": sources, "checkpoints": checkpoints}
+                                 f"{first.get(key)!r}: not one {what}")
+        for key, summary in cells.items():
+            if key in results:
+                raise ValueError(f"{_key_label(key)} is in both {owner[key]} and {name}")
+            results[key], owner[key] = summary, name
+        for model, info in header["checkpoints"].items():
+            if model in checkpoints and checkpoints[model]["path"] != info["path"]:
+                raise ValueError(f"{model} is {checkpoints[model]['path']} in one {what} and {info['path']} in {name}")
+            checkpoints[model] = info
+        merged_from.extend(header.get("merged_from") or [{"file": name, "command": header["command"]}])
+    merged = {"card": first["card"], "command": command, **{k: first.get(k) for k in MERGE_KEYS[1:]},
+              "device": first.get("device"), "merged_from": merged_from, "checkpoints": checkpoints}
     return results, merged
+
+
+def _key_label(key) -> str:
+    return f"cell R_s^t = {key[0]}, R_s^e = {key[1]}" if isinstance(key, tuple) else f"row {key}"
+
+
+def merge_comparisons(tables: dict, command: str) -> tuple[dict, dict]:
+    """merge_results over comparison.json files of `--table` runs (`tables`: file name → parsed JSON);
+    (results, header) for `write_comparison`."""
+    return merge_results({name: (t["header"], {row["key"]: row["summary"] for row in t["rows"]
+                                               if row["summary"] is not None})
+                          for name, t in tables.items()}, command)
 
 
 # ---- R_s cross-evaluation grid ---------------------------------------------------------------
@@ -319,17 +326,25 @@ def _rs_key(x: float) -> float:
     return round(float(x), 3)
 
 
+GRID_STATS = ("mean", "std", "ci_low", "ci_high")  # ci_*: the cell's 95% tile-bootstrap interval
+
+
 def rs_grid(results: dict) -> dict:
-    """results maps (R_s^t, R_s^e) → summarize() dict; returns {metric: {"mean": 6×6, "std": 6×6}}
+    """results maps (R_s^t, R_s^e) → summarize() dict; returns {metric: {stat: 6×6}} for GRID_STATS
     as nested lists (rows R_s^t, columns R_s^e, in R_S_VALUES order), NaN where not evaluated."""
     by_key = {(_rs_key(t), _rs_key(e)): s for (t, e), s in results.items()}
-    nan = {"mean": float("nan"), "std": float("nan")}
 
     def stat(metric, stat_name, t, e):
         summary = by_key.get((_rs_key(t), _rs_key(e)))
-        return (summary["overall"][metric] if summary else nan)[stat_name]
+        if summary is None:
+            return float("nan")
+        value = summary["overall"][metric]
+        if stat_name.startswith("ci_"):
+            interval = value.get("ci95")
+            return float("nan") if interval is None else interval[stat_name == "ci_high"]
+        return value[stat_name]
 
-    return {metric: {s: [[stat(metric, s, t, e) for e in R_S_VALUES] for t in R_S_VALUES] for s in ("mean", "std")}
+    return {metric: {s: [[stat(metric, s, t, e) for e in R_S_VALUES] for t in R_S_VALUES] for s in GRID_STATS}
             for metric in GRID_METRICS}
 
 
@@ -338,35 +353,49 @@ def rs_grid_markdown(results: dict, header: dict) -> str:
     lines = _md_header("Remote-camera displacement cross-evaluation (R_s)", header)
     for metric in GRID_METRICS:
         unit = " (%)" if metric == "TSR" else ""
-        lines += [f"## {metric}{unit}, mean ± std: rows R_s^t (training), columns R_s^e (evaluation), radii in m", ""]
+        digits = 1 if metric == "TSR" else 2
+        lines += [f"## {metric}{unit}, mean [95% interval]: rows R_s^t (training), columns R_s^e (evaluation), "
+                  "radii in m", ""]
         rows = []
         for i, t in enumerate(R_S_VALUES):
             cells = [f"{t:.1f}"]
             for j in range(len(R_S_VALUES)):
-                m, s = grid[metric]["mean"][i][j], grid[metric]["std"][i][j]
-                cells.append(f"{m:.2f} ± {s:.2f}" if _finite(m) else MISSING)
+                m, lo, hi = (grid[metric][s][i][j] for s in ("mean", "ci_low", "ci_high"))
+                interval = f" [{lo:.{digits}f}, {hi:.{digits}f}]" if _finite(lo) else ""
+                cells.append(f"{m:.{digits}f}{interval}" if _finite(m) else MISSING)
             rows.append(cells)
         lines += _md_grid(["R_s^t \\ R_s^e"] + [f"{e:.1f}" for e in R_S_VALUES], rows) + [""]
     return "\n".join(lines)
 
 
 def write_rs_grid(results: dict, out_dir: str, header: dict, stem: str = "rs_grid") -> dict:
-    """Write `<stem>.md` (the 6×6 TSR and MXD tables), `<stem>.csv` (one line per cell) and
-    `<stem>.json` (the matrices); returns {"md", "csv", "json"} → path."""
+    """Write `<stem>.md` (the 6×6 TSR and MXD tables with intervals), `<stem>.csv` (one line per cell)
+    and `<stem>.json` (the matrices, and every evaluated cell's whole summary, which `merge_rs_grids`
+    reads); returns {"md", "csv", "json"} → path."""
     _check_header(header)
     os.makedirs(out_dir, exist_ok=True)
     paths = {ext: os.path.join(out_dir, f"{stem}.{ext}") for ext in ("md", "csv", "json")}
     grid = rs_grid(results)
     with open(paths["md"], "w") as f:
         f.write(rs_grid_markdown(results, header))
-    columns = ["rs_train", "rs_eval"] + [f"{m}_{s}" for m in GRID_METRICS for s in ("mean", "std")]
-    rows = [[t, e] + [grid[m][s][i][j] for m in GRID_METRICS for s in ("mean", "std")]
+    columns = ["rs_train", "rs_eval"] + [f"{m}_{s}" for m in GRID_METRICS for s in GRID_STATS]
+    rows = [[t, e] + [grid[m][s][i][j] for m in GRID_METRICS for s in GRID_STATS]
             for i, t in enumerate(R_S_VALUES) for j, e in enumerate(R_S_VALUES)]
     _write_csv(paths["csv"], header, columns, rows)
     cells = [{"rs_train": t, "rs_eval": e, "summary": s} for (t, e), s in sorted(results.items())]
     _write_json(paths["json"], {"header": header, "rs_train": R_S_VALUES, "rs_eval": R_S_VALUES, **grid,
                                 "cells": cells})
     return paths
+
+
+def merge_rs_grids(grids: dict, command: str) -> tuple[dict, dict]:
+    """merge_results over rs_grid.json files of `--rs_grid` runs (`grids`: file name → parsed JSON),
+    e.g. one R_s^t model per CPU core; (results, header) for `write_rs_grid`."""
+    for name, grid in grids.items():
+        if "cells" not in grid:
+            raise ValueError(f"{name} keeps no per-cell summaries (written before they were kept): rerun its --rs_grid")
+    return merge_results({name: (g["header"], {(c["rs_train"], c["rs_eval"]): c["summary"] for c in g["cells"]})
+                          for name, g in grids.items()}, command, "grid")
 
 
 # ---- teacher check -------------------------------------------------------------------------------

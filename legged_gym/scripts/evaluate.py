@@ -10,8 +10,11 @@
     python legged_gym/scripts/evaluate.py --curves RUN [RUN ...]   (or LABEL=RUN)
     # is the teacher ready to distil? gap and step tiles at difficulty 0.5: MXD >= 0.8, TSR >= 70%
     python legged_gym/scripts/evaluate.py --teacher_check TEACHER_RUN
-    # one table from --table runs made apart (e.g. a model group per CPU core), or rows added to a merged one
+    # one table (or one grid) from --table (--rs_grid) runs made apart, e.g. a model per CPU core,
+    # or rows added to a merged one
     python legged_gym/scripts/evaluate.py --merge OUT_A OUT_B [...] --out DIR
+    # grids made under different sphere laws against the remote camera's mean actual displacement (m)
+    python legged_gym/scripts/evaluate.py --rs_displacement GRID_A GRID_B --out DIR
 
 Each evaluation builds the checkpoint's own task (read from the run's config.json) under the protocol
 (`--protocol paper`: 256 envs, 1500 steps, training randomisation; `reference`: the released code's
@@ -33,13 +36,13 @@ import sys
 import warp as wp
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.plots import export_scalars, plot_rs, plot_training_curves
+from legged_gym.eval.plots import export_scalars, plot_rs, plot_rs_displacement, plot_training_curves
 from legged_gym.eval.protocols import QUICK, get_protocol, quick
 from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line,
                                    resume_chain,
                                    run_config)
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
-                                   write_comparison, write_rs_grid, write_teacher_check)
+                                   merge_rs_grids, write_comparison, write_rs_grid, write_teacher_check)
 from legged_gym.utils import checkpoints, cli
 
 SCRIPT = "legged_gym/scripts/evaluate.py"
@@ -80,9 +83,12 @@ def evaluate_parser() -> argparse.ArgumentParser:
     p.add_argument("--curves", nargs="+", metavar="[LABEL=]RUN", help="training-reward curves of these runs")
     p.add_argument("--teacher_check", metavar="RUN_OR_PT",
                    help="the teacher on gap and on step tiles at difficulty 0.5 against MXD >= 0.8, TSR >= 70%%")
-    p.add_argument("--merge", nargs="+", metavar="TABLE",
-                   help="one table from separate --table runs' comparison.json (or their folders; a merged one "
-                        "too), to --out")
+    p.add_argument("--merge", nargs="+", metavar="TABLE_OR_GRID",
+                   help="one table from separate --table runs' comparison.json, or one grid from --rs_grid runs' "
+                        "rs_grid.json (or their folders; a merged one too), to --out")
+    p.add_argument("--rs_displacement", nargs="+", metavar="GRID",
+                   help="TSR and MXD of these grids (rs_grid.json or folders) against the remote camera's mean "
+                        "actual displacement, so grids of both sphere laws read on one scale; to --out")
     return p
 
 
@@ -110,10 +116,12 @@ def _validate(args):
     if models and not args.table:
         raise ValueError(f"--{', --'.join(models)} belong to --table")
     actions = args.table or args.rs_grid or args.curves or args.teacher_check
-    if args.merge and (actions or models):
-        raise ValueError("--merge runs alone: it evaluates nothing")
-    if not (actions or args.merge):
-        raise ValueError("nothing to do: pass --table, --rs_grid, --curves, --teacher_check or --merge")
+    for flag in ("merge", "rs_displacement"):
+        if getattr(args, flag) and (actions or models or (args.merge and args.rs_displacement)):
+            raise ValueError(f"--{flag} runs alone: it evaluates nothing")
+    if not (actions or args.merge or args.rs_displacement):
+        raise ValueError("nothing to do: pass --table, --rs_grid, --curves, --teacher_check, --merge or "
+                         "--rs_displacement")
     if args.table and not models:
         raise ValueError(f"--table needs at least one of --{', --'.join(ROW_MODELS)}")
     if args.rs_grid != bool(args.rs_models):
@@ -140,7 +148,8 @@ class Evaluation:
         argv = [checkpoints.recorded_path(a) if os.path.exists(a) else a for a in argv]  # repository paths
         self.header = {"card": device_card(args.device), "command": shlex.join(["python", SCRIPT, *argv]),
                        "protocol": args.protocol, "num_envs": self.num_envs or proto.num_envs, "steps": self.steps,
-                       "seed": self.seed, "device": args.device, "quick": args.quick}
+                       "seed": self.seed, "device": args.device, "quick": args.quick,
+                       "sphere_law": proto.sphere_law}
 
     def run(self, spec: str, tasks, label: str, rd_mode: str = "off", rs=None, tiles=None) -> dict:
         summary = evaluate_checkpoint(None, spec, self.protocol, rd_mode, rs, self.num_envs, self.steps,
@@ -211,8 +220,16 @@ def run_rs_grid(ev: Evaluation, items) -> dict:
                                 [("off", rs_e) for rs_e in R_S_VALUES])
         results.update({(rs_t, rs_e): summary for rs_e, summary in zip(R_S_VALUES, row, strict=True)})
     header = {**ev.header, "checkpoints": recorded({f"R_s^t={rs_t:.1f}": info for rs_t, info in described.items()})}
-    paths = {**write_rs_grid(results, ev.out, header), **{f"png_{k}": v for k, v in plot_rs(results, ev.out).items()}}
-    print(f"[evaluate] R_s grid: {', '.join(paths.values())}")
+    return write_grid(results, header, ev.out, "R_s grid")
+
+
+def write_grid(results: dict, header: dict, out: str, what: str) -> dict:
+    """The grid's tables, its two figures and the figure against the mean actual displacement."""
+    law = header.get("sphere_law") or get_protocol(header["protocol"]).sphere_law
+    paths = {**write_rs_grid(results, out, header), **{f"png_{k}": v for k, v in plot_rs(results, out).items()},
+             "png_displacement": plot_rs_displacement({header["protocol"]: (results, law)},
+                                                      os.path.join(out, "rs_displacement.png"))}
+    print(f"[evaluate] {what}: {', '.join(paths.values())}")
     return paths
 
 
@@ -246,25 +263,64 @@ def run_curves(ev: Evaluation, items) -> dict:
     return {"png": png, "csv": csv, "per_run": per_run}
 
 
-def run_merge(ev: Evaluation, items) -> dict:
-    """The comparison tables of separate --table runs as one (tables.merge_comparisons), with the
-    card, settings and commands of theirs, not of this machine."""
-    tables = {}
+def read_results(items, flag: str, file_name: str) -> dict:
+    """{path: parsed JSON} of result files given as files or their folders (`file_name` inside)."""
+    loaded = {}
     for item in items:
-        path = os.path.join(item, "comparison.json") if os.path.isdir(item) else item
+        path = os.path.join(item, file_name) if os.path.isdir(item) else item
         try:
             with open(path) as f:
-                tables[path] = json.load(f)
+                loaded[path] = json.load(f)
         except OSError as err:
-            raise ValueError(f"--merge: cannot read {path} ({err.strerror})") from err
+            raise ValueError(f"--{flag}: cannot read {path} ({err.strerror})") from err
         except json.JSONDecodeError as err:
-            raise ValueError(f"--merge: {path} is not valid JSON ({err})") from err
-        if not isinstance(tables[path], dict) or not {"header", "rows"} <= tables[path].keys():
-            raise ValueError(f"--merge: {path} is not a comparison table written by --table")
-    results, header = merge_comparisons(tables, ev.header["command"])
+            raise ValueError(f"--{flag}: {path} is not valid JSON ({err})") from err
+        if not isinstance(loaded[path], dict) or "header" not in loaded[path]:
+            raise ValueError(f"--{flag}: {path} is not a result file of evaluate.py")
+    return loaded
+
+
+def result_kind(path: str, result: dict) -> str:
+    if "rows" in result:
+        return "table"
+    if "rs_train" in result:
+        return "grid"
+    raise ValueError(f"{path} is neither a comparison table (--table) nor an R_s grid (--rs_grid)")
+
+
+def run_merge(ev: Evaluation, items) -> dict:
+    """One comparison table from separate --table runs (tables.merge_comparisons), or one R_s grid from
+    separate --rs_grid runs (tables.merge_rs_grids), with the card, settings and commands of theirs,
+    not of this machine. A folder stands for the comparison.json or rs_grid.json inside it."""
+    loaded = {}
+    for item in items:
+        name = "rs_grid.json" if os.path.isfile(os.path.join(item, "rs_grid.json")) else "comparison.json"
+        loaded.update(read_results([item], "merge", name))
+    kinds = {result_kind(path, result) for path, result in loaded.items()}
+    if len(kinds) > 1:
+        raise ValueError("--merge: tables and grids given together; merge each kind on its own")
+    if kinds == {"grid"}:
+        results, header = merge_rs_grids(loaded, ev.header["command"])
+        return write_grid(results, header, ev.out, f"merged R_s grid ({len(results)} cells from {len(loaded)} files)")
+    results, header = merge_comparisons(loaded, ev.header["command"])
     paths = write_comparison(results, ev.out, header)
-    print(f"[evaluate] merged table ({len(results)} rows from {len(tables)} files): {', '.join(paths.values())}")
+    print(f"[evaluate] merged table ({len(results)} rows from {len(loaded)} files): {', '.join(paths.values())}")
     return paths
+
+
+def run_rs_displacement(ev: Evaluation, items) -> str:
+    """The grids' TSR and MXD against the remote camera's mean actual displacement, one figure."""
+    grids = {}
+    for path, grid in read_results(items, "rs_displacement", "rs_grid.json").items():
+        if result_kind(path, grid) != "grid" or "cells" not in grid:
+            raise ValueError(f"--rs_displacement: {path} is not an R_s grid with per-cell summaries")
+        header = grid["header"]
+        law = header.get("sphere_law") or get_protocol(header["protocol"]).sphere_law
+        results = {(c["rs_train"], c["rs_eval"]): c["summary"] for c in grid["cells"]}
+        grids[f"{header['protocol']} protocol, {law} law"] = (results, law)
+    path = plot_rs_displacement(grids, os.path.join(ev.out, "rs_displacement.png"))
+    print(f"[evaluate] R_s grids against the mean displacement: {path}")
+    return path
 
 
 def run_teacher_check(ev: Evaluation, spec: str) -> dict:
@@ -295,7 +351,9 @@ def main(argv=None) -> dict:
         if args.teacher_check:
             written["teacher_check"] = run_teacher_check(ev, args.teacher_check)
         if args.merge:
-            written["table"] = run_merge(ev, args.merge)
+            written["merged"] = run_merge(ev, args.merge)
+        if args.rs_displacement:
+            written["rs_displacement"] = run_rs_displacement(ev, args.rs_displacement)
         return written
     except (checkpoints.CheckpointError, KeyError, ValueError) as err:
         sys.exit(f"error: {err}")

@@ -44,6 +44,17 @@ def sample_sphere_offsets(n: int, radius, law: str = "paper", generator=None, de
     return r * direction
 
 
+def mean_offset_norm(radius: float, law: str = "paper") -> float:
+    """E‖z‖ of sample_sphere_offsets, in m: the camera's mean actual displacement, which puts the two
+    laws on one scale. Both draw the radius as cbrt of a uniform (E[cbrt(U)] = 3/4): 3R/4 under
+    "paper", 3·R^(1/3)/4 under "reference" (0.35 m for R = 0.1)."""
+    if law == "paper":
+        return 0.75 * radius
+    if law == "reference":
+        return 0.75 * radius ** (1.0 / 3.0)
+    raise ValueError(f"sphere law must be 'paper' or 'reference', got {law!r}")
+
+
 def world_radii(sphere_radius, num_worlds: int, device) -> torch.Tensor:
     """(num_worlds, 1) R_s per world: one radius for all, or G radii over G equal blocks (world_blocks)."""
     radii = block_values(sphere_radius, num_worlds, "sphere_radius")
