@@ -68,7 +68,7 @@ def main():
         syncs = host_syncs(runner) if args.device.startswith("cuda") else None
         breakdown = collection_breakdown(runner, env, args.device.startswith("cuda"))
     steps = args.iterations * train_cfg.runner.num_steps_per_env * args.num_envs
-    student = hasattr(env, "depth")
+    student = env.cfg.env.kind == "student"
     render = render_ms(env, sync) if student else None
     peak_gb = torch.cuda.max_memory_allocated() / 1e9 if args.device.startswith("cuda") else None  # render included
     result = {

@@ -20,6 +20,7 @@ import sys
 
 from legged_gym.eval import protocols
 from legged_gym.eval.runner import device_card, evaluate_conditions
+from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.utils import cli
 
 PAPER, REFERENCE = protocols.get_protocol("paper"), protocols.get_protocol("reference")
@@ -42,7 +43,7 @@ METRICS = ("AER", "TSR", "TSR_goal", "MXD", "MEV")
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("checkpoint", help="run folder or model_N.pt")
-    p.add_argument("--rd", choices=sorted(protocols.RD_MODES), default="off", help="RD mode of every variant")
+    p.add_argument("--rd", choices=[m.value for m in DropoutMode], default="off", help="RD mode of every variant")
     p.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS))
     p.add_argument("--device", type=cli._device, default="cpu", help="cpu or cuda[:N]")
     p.add_argument("--num_envs", type=cli._positive_int, help="parallel runs (default: each protocol's)")

@@ -3,8 +3,9 @@
     python benchmarks/rollout_fingerprint.py --out before.pt          # at the old commit
     python benchmarks/rollout_fingerprint.py --compare before.pt      # at the new one: max differences
 
-The rollout: the teacher task on 8 CPU worlds, seed 1, 100 control steps of a fixed sinusoidal
-action pattern (so that joints move, feet touch and some episodes end).
+The rollout: a task (default the teacher; `--task go2_multiview` for a student, whose depth images,
+b_t and frame flags are compared too) on 8 CPU worlds, seed 1, 100 control steps of a fixed
+sinusoidal action pattern (so that joints move, feet touch and some episodes end).
 """
 
 import argparse
@@ -24,14 +25,16 @@ def rollout(task: str, num_envs: int, steps: int) -> dict:
     env_cfg.seed = 1
     env, _ = task_registry.make_env(task, env_cfg, device="cpu")
     phase = torch.arange(env.num_actions, dtype=torch.float) / env.num_actions
-    obs, rewards, dones = [], [], []
+    obs, rewards, dones = {}, [], []
     for k in range(steps):
         action = 0.5 * torch.sin(2 * math.pi * (k / 25 + phase)).expand(num_envs, -1)
         o, r, d, _ = env.step(action)
-        obs.append(o["policy"].clone())
+        for group, value in o.items():
+            obs.setdefault(group, []).append(value.clone())
         rewards.append(r.clone())
         dones.append(d.clone())
-    return {"obs": torch.stack(obs), "rewards": torch.stack(rewards), "dones": torch.stack(dones)}
+    return {**{f"obs/{g}": torch.stack(v) for g, v in obs.items()}, "rewards": torch.stack(rewards),
+            "dones": torch.stack(dones)}
 
 
 def main():
@@ -49,7 +52,9 @@ def main():
         print(f"wrote {args.out}: {int(now['dones'].sum())} episode ends in {args.steps} steps")
         return
     before = torch.load(args.compare)
-    for key in now:
+    if set(before) != set(now):
+        print(f"different observation groups: {sorted(before)} before, {sorted(now)} now")
+    for key in sorted(set(now) & set(before)):
         diff = (now[key].float() - before[key].float()).abs().max().item()
         print(f"{key}: max |difference| {diff:.3g}")
 

@@ -4,8 +4,10 @@ import pytest
 import torch
 
 import legged_gym.envs  # noqa: F401
-from legged_gym.envs.go2.obs_layout import ObsLayout
+from legged_gym.envs.base.legged_robot import LeggedRobot
+from legged_gym.envs.go2.multiview import MultiViewParkour
 from legged_gym.utils.task_registry import UnknownTaskError, task_registry
+from rsl_rl_ext.modules.obs_layout import ObsLayout
 
 
 def small_cfg(num_envs=3, **terrain):
@@ -19,6 +21,18 @@ def small_cfg(num_envs=3, **terrain):
 def make_env(cfg):
     env, _ = task_registry.make_env("go2_parkour_teacher", cfg, device="cpu")
     return env
+
+
+def test_every_task_states_its_kind_and_an_env_refuses_the_other():
+    for name in task_registry.task_classes:
+        env_cfg, train_cfg = task_registry.get_cfgs(name)
+        student = hasattr(train_cfg, "student")
+        assert env_cfg.env.kind == ("student" if student else "teacher"), name
+        assert task_registry.task_classes[name].KIND == env_cfg.env.kind, name
+    with pytest.raises(ValueError, match="LeggedRobot runs teacher tasks; this config's env.kind is 'student'"):
+        LeggedRobot(task_registry.get_cfgs("go2_multiview")[0])
+    with pytest.raises(ValueError, match="MultiViewParkour runs student tasks"):
+        MultiViewParkour(task_registry.get_cfgs("go2_parkour_teacher")[0])
 
 
 def test_unknown_task_names_the_registered_ones():

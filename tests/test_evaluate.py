@@ -93,7 +93,7 @@ def test_get_protocol_takes_a_name_or_a_protocol():
 
 def test_eval_modes():
     env_cfg, _ = task_registry.get_cfgs("go2_multiview")
-    assert apply_eval_mode(env_cfg, "rd", 0.3).depth.dropout_mode == "random"
+    assert apply_eval_mode(env_cfg, "random", 0.3).depth.dropout_mode == "random"
     assert (env_cfg.depth.sphere_radius, env_cfg.depth.exo_resample) == (0.3, "frame")
     assert apply_eval_mode(env_cfg, "full").depth.dropout_mode == "full"
     assert apply_eval_mode(env_cfg, "off").depth.sphere_radius == 0.3  # None keeps the radius
@@ -101,9 +101,9 @@ def test_eval_modes():
         cfg, _ = task_registry.get_cfgs(task)
         apply_eval_mode(cfg, "off")
         with pytest.raises(ValueError, match="remote camera"):
-            apply_eval_mode(cfg, "rd")
-    with pytest.raises(ValueError, match="unknown RD mode"):
-        apply_eval_mode(env_cfg, "random")
+            apply_eval_mode(cfg, "random")
+    with pytest.raises(ValueError, match=r"unknown remote-dropout mode 'rd'; choose from \['random', 'full', 'off'\]"):
+        apply_eval_mode(env_cfg, "rd")
 
 
 # ---- what the recorder is fed ---------------------------------------------------------------------
@@ -188,9 +188,10 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     assert header["checkpoints"]["baseline"]["task"] == "go2_multiview_ego"
     by_key = {r["key"]: r["summary"] for r in table["rows"]}
     assert all(s is not None for s in by_key.values())
-    assert [by_key[k]["meta"]["rd_mode"] for k in ("combined", "combined_rd", "combined_full")] == ["off", "rd", "full"]
+    modes = [by_key[k]["meta"]["rd_mode"] for k in ("combined", "combined_rd", "combined_full")]
+    assert modes == ["off", "random", "full"]
     # a model's rows share one env, a block of worlds per row
-    assert by_key["combined"]["meta"]["evaluated_with"] == [["off", 0.0], ["rd", 0.0], ["full", 0.0]]
+    assert by_key["combined"]["meta"]["evaluated_with"] == [["off", 0.0], ["random", 0.0], ["full", 0.0]]
     assert by_key["combined_full"]["meta"]["settings"]["depth"]["dropout_mode"] == ["off", "random", "full"]
     assert by_key["remote_only_rd"]["meta"]["task"] == "go2_multiview_exo_rd"
     assert by_key["baseline"]["meta"]["steps"] == 100 and by_key["baseline"]["meta"]["settings"]["num_envs"] == 8

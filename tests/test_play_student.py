@@ -178,7 +178,7 @@ def test_a_checkpoint_of_another_student_variant_names_its_task(runs):
 
 def test_student_flags_on_the_teacher_task_are_an_error(runs):
     with pytest.raises(SystemExit) as err:
-        play.main(play_argv(runs[0], "--rd", "on", task="go2_parkour_teacher"))
+        play.main(play_argv(runs[0], "--rd", "random", task="go2_parkour_teacher"))
     assert "--rd" in str(err.value) and "student tasks only" in str(err.value)
 
 

@@ -8,8 +8,7 @@ import pytest
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.runner import resolve_model, run_config
-from legged_gym.utils.checkpoints import checkpoint_kind, read_checkpoint
+from legged_gym.utils.checkpoints import checkpoint_kind, read_checkpoint, resolve_model, run_config
 from legged_gym.utils.task_registry import task_registry
 
 PRETRAINED = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained")
@@ -40,7 +39,16 @@ def test_model_folder_holds_its_task_checkpoint(model):
         assert iteration + 1 == TRAINING_ITERATIONS.get(model, 235)
     else:  # still training: resumable, with its optimiser
         assert any(k.startswith("optimizer") for k in saved), model
-    assert "/root/" not in str(config) and "/tmp/" not in str(config)
+    assert not [v for v in _strings(config) if os.path.isabs(v)], "a path of the training machine"
+
+
+def _strings(value):
+    """Every string inside a parsed JSON value."""
+    if isinstance(value, str):
+        yield value
+    elif isinstance(value, dict | list):
+        for item in value.values() if isinstance(value, dict) else value:
+            yield from _strings(item)
 
 
 @pytest.mark.parametrize("model", [m for m in MODELS if re.fullmatch(r"go2_multiview_rs0\.\d", m)])

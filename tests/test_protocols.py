@@ -12,7 +12,8 @@ import torch
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.envs.base.legged_robot import make_terrain_cfg
 from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, get_protocol
-from legged_gym.eval.runner import eval_cfgs, run_config
+from legged_gym.eval.runner import eval_cfgs
+from legged_gym.utils.checkpoints import run_config
 from legged_gym.utils.task_registry import task_registry
 
 MODEL_KINDS = {"both": "go2_multiview", "one": "go2_multiview_exo", "none": "go2_parkour_teacher"}  # pretrained/

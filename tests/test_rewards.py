@@ -5,8 +5,8 @@ import math
 import pytest
 import torch
 
-from legged_gym.envs.go2 import parkour
-from legged_gym.envs.go2 import rewards as R
+from legged_gym.envs.base import parkour
+from legged_gym.envs.base import rewards as R
 
 
 def state(**over):

@@ -410,7 +410,7 @@ def test_dropout_modes_per_block_of_worlds():
     assert blocks.connected.tolist() == [True] * 8 + [False] * 4
     with pytest.raises(ValueError, match="dropout mode"):
         RemoteDropout(8, RemoteDropoutCfg(mode=("off", "random", "full")), torch.Generator())
-    with pytest.raises(ValueError, match="mode must be one of"):
+    with pytest.raises(ValueError, match="unknown remote-dropout mode .sometimes."):
         RemoteDropout(8, RemoteDropoutCfg(mode=("off", "sometimes")), torch.Generator())
 
 

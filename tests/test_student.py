@@ -14,7 +14,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from legged_gym.envs.go2.obs_layout import ObsLayout
+from rsl_rl_ext.modules.obs_layout import ObsLayout
 from rsl_rl.env import VecEnv
 from rsl_rl_ext import (
     DAgger,

@@ -27,20 +27,20 @@ second episodes that finish in time are mostly early falls, which lowers TSR and
 first-episode-only count; the numbers are comparable with the released code's, not with a
 first-episode protocol.
 
-An evaluation mode then picks the remote-camera condition of one table cell: RD mode ("off",
-"rd" = random dropout, "full" = never connected; remote-camera students only) and R_s^e, the radius
-of the exo camera's displacement sphere. An R_s^e evaluation (the grid) redraws the exo pose at
-every depth frame under both protocols, as the released code's R_s models are run.
+An evaluation mode then picks the remote-camera condition of one table cell: the remote-dropout
+mode (sensors.dropout.DropoutMode: "off", "random", "full" = never connected; remote-camera
+students only) and R_s^e, the radius of the exo camera's displacement sphere. An R_s^e evaluation
+(the grid) redraws the exo pose at every depth frame under both protocols, as the released code's
+R_s models are run.
 """
 
 import dataclasses
 from dataclasses import asdict, dataclass, field
 
 from legged_gym.envs.base.legged_robot import make_terrain_cfg
+from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.sim.randomization import DomainRandCfg
 
-# RD mode of the CLI and tables → `depth.dropout_mode` of the student env.
-RD_MODES = {"off": "off", "rd": "random", "full": "full"}
 DOMAIN_RAND_KEYS = tuple(DomainRandCfg.__dataclass_fields__)
 TRAINED = "trained"  # a setting the protocol leaves to each model's training conditions
 FOUR_TYPES = {"parkour": 0.25, "hurdle": 0.25, "step": 0.25, "gap": 0.25}
@@ -118,14 +118,14 @@ def get_protocol(name) -> Protocol:
 
 def has_remote_camera(env_cfg) -> bool:
     """A student env whose policy sees the exo camera (combined or remote-only vision)."""
-    depth = getattr(env_cfg, "depth", None)
-    return depth is not None and depth.cameras in ("both", "exo")
+    return env_cfg.env.kind == "student" and env_cfg.depth.cameras in ("both", "exo")
 
 
 def camera_set(env_cfg) -> str:
     """"both", "one" (onboard or remote only) or "none" (the scandot teacher)."""
-    depth = getattr(env_cfg, "depth", None)
-    return "none" if depth is None else ("both" if depth.cameras == "both" else "one")
+    if env_cfg.env.kind != "student":
+        return "none"
+    return "both" if env_cfg.depth.cameras == "both" else "one"
 
 
 def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, seed: int | None = None):
@@ -146,8 +146,8 @@ def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, see
     t.only_type = t.difficulty = None  # the evaluation's type mix at random difficulty
     for key, value in protocol.domain_rand().items():
         setattr(env_cfg.domain_rand, key, value)
-    depth = getattr(env_cfg, "depth", None)
-    if depth is not None:
+    if env_cfg.env.kind == "student":
+        depth = env_cfg.depth
         depth.ego_pitch_range_deg = protocol.ego_pitch_range_deg
         depth.exo_angle_noise_deg, depth.exo_angle_law = protocol.exo_angle_noise_deg, protocol.exo_angle_law
         depth.dropout_law, depth.sphere_law = protocol.dropout_law, protocol.sphere_law
@@ -165,16 +165,15 @@ def apply_eval_mode(env_cfg, rd_mode="off", rs=None):
     (the teacher, the onboard-only baseline).
     """
     per_block_modes = isinstance(rd_mode, (list, tuple))
-    modes = tuple(rd_mode) if per_block_modes else (rd_mode,)
-    if not modes or any(m not in RD_MODES for m in modes):
-        raise ValueError(f"unknown RD mode {rd_mode!r}; choose from {list(RD_MODES)}")
+    modes = tuple(DropoutMode.parse(m).value for m in (rd_mode if per_block_modes else (rd_mode,)))
+    if not modes:
+        raise ValueError("no remote-dropout mode given")
     if not has_remote_camera(env_cfg):
-        if set(modes) != {"off"} or rs is not None:
-            raise ValueError(f"RD mode {rd_mode!r} and R_s^e need a remote camera; this model has none")
+        if set(modes) != {DropoutMode.OFF.value} or rs is not None:
+            raise ValueError(f"remote dropout {rd_mode!r} and R_s^e need a remote camera; this model has none")
         return env_cfg
     depth = env_cfg.depth
-    dropout_modes = tuple(RD_MODES[m] for m in modes)
-    depth.dropout_mode = dropout_modes if per_block_modes else dropout_modes[0]
+    depth.dropout_mode = modes if per_block_modes else modes[0]
     if rs is not None:
         per_block_radii = isinstance(rs, (list, tuple))
         radii = tuple(map(float, rs)) if per_block_radii else (float(rs),)
@@ -195,9 +194,8 @@ def eval_settings(env_cfg) -> dict:
            "num_envs": env_cfg.env.num_envs,
            "seed": env_cfg.seed, "episode_length_s": env_cfg.env.episode_length_s,
            "domain_rand": {k: getattr(dr, k) for k in DOMAIN_RAND_KEYS}}
-    depth = getattr(env_cfg, "depth", None)
-    if depth is not None:
-        out["depth"] = {k: getattr(depth, k) for k in (
+    if env_cfg.env.kind == "student":
+        out["depth"] = {k: getattr(env_cfg.depth, k) for k in (
             "cameras", "dropout_mode", "dropout_law", "sphere_radius", "sphere_law", "exo_resample",
             "ego_pitch_range_deg", "exo_angle_noise_deg", "exo_angle_law", "use_remote_flag")}
     return out

@@ -16,7 +16,6 @@ off). All of it is tensor work on the env's device: no per-env Python loop and n
 
 import contextlib
 import io
-import json
 import os
 import time
 
@@ -28,39 +27,14 @@ from legged_gym.eval.episodes import EpisodeRecorder, EpisodeSet
 from legged_gym.eval.metrics import summarize
 from legged_gym.eval.protocols import (apply_eval_mode, apply_protocol, eval_settings, get_protocol,
                                       has_remote_camera)
-from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, recorded_path, resolve_checkpoint
+from legged_gym.sensors.dropout import DropoutMode
+from legged_gym.utils.checkpoints import (CheckpointError, read_checkpoint, recorded_path, resolve_model,
+                                          run_config)
 from legged_gym.utils.config import update_from_dict
 from legged_gym.utils.task_registry import task_registry
 
 
 # ---- checkpoints and their runs ------------------------------------------------------------------
-def resolve_model(spec: str) -> str:
-    """model_N.pt of a checkpoint file, or the last one of a run folder; CheckpointError otherwise."""
-    if os.path.isfile(spec):
-        return spec
-    if os.path.isdir(spec):
-        return resolve_checkpoint("", spec)
-    raise CheckpointError(f"checkpoint {spec} does not exist (pass a run folder or a model_N.pt)")
-
-
-def run_config(checkpoint: str) -> dict:
-    """The run's config.json (written by train.py next to its checkpoints): task, env and train configs.
-    `checkpoint` is a model_N.pt or the run folder itself."""
-    run_dir = checkpoint if os.path.isdir(checkpoint) else os.path.dirname(os.path.abspath(checkpoint))
-    path = os.path.join(run_dir, "config.json")
-    try:
-        with open(path) as f:
-            config = json.load(f)
-    except OSError as err:
-        raise CheckpointError(f"checkpoint {checkpoint}: no readable config.json beside it ({err.strerror}), "
-                              "so its task is unknown") from err
-    except ValueError as err:
-        raise CheckpointError(f"checkpoint {checkpoint}: its config.json is not valid JSON ({err})") from err
-    if "task" not in config:
-        raise CheckpointError(f"checkpoint {checkpoint}: its config.json names no task")
-    return config
-
-
 def resume_chain(run_dir: str) -> list:
     """The run folders of a training that was resumed from checkpoints, oldest first, ending with
     `run_dir`: each run's config.json names the checkpoint it resumed from (`resumed_from`). That
@@ -255,11 +229,12 @@ def evaluate_checkpoint(task: str | None, checkpoint: str, protocol: str = "pape
     """metrics.summarize() of one evaluation, plus "meta": what was evaluated and how.
 
     task: the task to evaluate the checkpoint as (None: the run's, from its config.json; given, it must
-    be the run's). protocol: "paper" | "reference" or a Protocol; rd_mode: "off" | "rd" | "full"; rs: R_s^e in m
-    (None: the run's training radius); num_envs / steps / seed: None for the protocol's 256 / 1500 /
-    fixed seed. expected_tasks: the tasks the caller accepts (e.g. a table row's); progress: a progress
-    bar over the steps; quiet: see `build`; tiles: see `eval_cfgs`. Raises CheckpointError for a missing, unreadable or
-    incompatible checkpoint, ValueError for a mode the model cannot have.
+    be the run's). protocol: "paper" | "reference" or a Protocol; rd_mode: a DropoutMode ("off" |
+    "random" | "full"); rs: R_s^e in m (None: the run's training radius); num_envs / steps / seed:
+    None for the protocol's 256 / 1500 / fixed seed. expected_tasks: the tasks the caller accepts (e.g.
+    a table row's); progress: a progress bar over the steps; quiet: see `build`; tiles: see
+    `eval_cfgs`. Raises CheckpointError for a missing, unreadable or incompatible checkpoint,
+    ValueError for a mode the model cannot have.
     """
     return _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, seed, expected_tasks,
                      label, progress, quiet, tiles)[0]
@@ -288,7 +263,7 @@ def _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, 
     check_task(info["path"], info["task"], expected_tasks)
     env, policy, env_cfg, config = build(info["path"], proto, rd_mode, rs, num_envs, seed, device, quiet, tiles)
     steps = proto.steps if steps is None else steps
-    modes = rd_mode if isinstance(rd_mode, tuple) else (rd_mode,)
+    modes = tuple(DropoutMode.parse(m).value for m in (rd_mode if isinstance(rd_mode, tuple) else (rd_mode,)))
     radius = env_cfg.depth.sphere_radius if has_remote_camera(env_cfg) else None
     radii = radius if isinstance(radius, tuple) else (radius,) * len(modes)
     start = time.perf_counter()
@@ -302,7 +277,7 @@ def _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, 
             "policy_kind": getattr(policy, "kind", None),
             "training_budget": info["training_budget"], "protocol": proto.name, "rd_mode": mode,
             "rs_eval": radius, "rs_train": config.get("env_cfg", {}).get("depth", {}).get("sphere_radius"),
-            "ego_pitch_range_deg": list(proto.ego_pitch_range_deg) if hasattr(env_cfg, "depth") else None,
+            "ego_pitch_range_deg": list(proto.ego_pitch_range_deg) if env_cfg.env.kind == "student" else None,
             "steps": steps, "num_envs": env.num_envs // len(modes), "device": str(device),
             "card": device_card(device), "wall_s": wall,
             "env_steps_per_s": steps * env.num_envs / wall if wall > 0 else None,

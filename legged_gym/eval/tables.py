@@ -14,6 +14,8 @@ import math
 import os
 from dataclasses import dataclass
 
+from legged_gym.sensors.dropout import DropoutMode
+
 REQUIRED_HEADER_KEYS = ("card", "checkpoints", "command")
 MISSING = "—"
 
@@ -24,7 +26,7 @@ class ComparisonRow:
     model: str  # the paper's "Model" label
     rd_val: str  # the paper's "RD (val.)" mark: "" (no dropout), "✓" (random dropout), "✓*" (full)
     policy: str  # which trained policy: baseline, remote_only, combined, combined_rd
-    dropout: str  # evaluation dropout mode of legged_gym.sensors.dropout: off, random, full
+    dropout: DropoutMode  # the evaluation's remote-dropout mode
 
 
 _BASELINE = "Baseline (Onboard-only vision)"
@@ -33,15 +35,15 @@ _COMBINED = "Combined vision"
 _COMBINED_RD = "Combined vision (RD during learning)"
 
 COMPARISON_ROWS = (
-    ComparisonRow("baseline", _BASELINE, "", "baseline", "off"),
-    ComparisonRow("remote_only", _REMOTE, "", "remote_only", "off"),
-    ComparisonRow("remote_only_rd", _REMOTE, "✓", "remote_only", "random"),
-    ComparisonRow("combined", _COMBINED, "", "combined", "off"),
-    ComparisonRow("combined_rd", _COMBINED, "✓", "combined", "random"),
-    ComparisonRow("combined_full", _COMBINED, "✓*", "combined", "full"),
-    ComparisonRow("combined_rdtrain", _COMBINED_RD, "", "combined_rd", "off"),
-    ComparisonRow("combined_rdtrain_rd", _COMBINED_RD, "✓", "combined_rd", "random"),
-    ComparisonRow("combined_rdtrain_full", _COMBINED_RD, "✓*", "combined_rd", "full"),
+    ComparisonRow("baseline", _BASELINE, "", "baseline", DropoutMode.OFF),
+    ComparisonRow("remote_only", _REMOTE, "", "remote_only", DropoutMode.OFF),
+    ComparisonRow("remote_only_rd", _REMOTE, "✓", "remote_only", DropoutMode.RANDOM),
+    ComparisonRow("combined", _COMBINED, "", "combined", DropoutMode.OFF),
+    ComparisonRow("combined_rd", _COMBINED, "✓", "combined", DropoutMode.RANDOM),
+    ComparisonRow("combined_full", _COMBINED, "✓*", "combined", DropoutMode.FULL),
+    ComparisonRow("combined_rdtrain", _COMBINED_RD, "", "combined_rd", DropoutMode.OFF),
+    ComparisonRow("combined_rdtrain_rd", _COMBINED_RD, "✓", "combined_rd", DropoutMode.RANDOM),
+    ComparisonRow("combined_rdtrain_full", _COMBINED_RD, "✓*", "combined_rd", DropoutMode.FULL),
 )
 # (metric, the paper's column label); preceded by "Model" and "RD (val.)".
 COMPARISON_COLUMNS = (("AER", "AER (↑)"), ("TSR", "TSR (% ↑)"), ("MXD", "MXD (↑)"), ("MEV", "MEV (↓)"),
@@ -99,7 +101,7 @@ def _ours(row: ComparisonRow, summary: dict | None) -> dict | None:
     missing = {"mean": math.nan, "std": math.nan}  # a table written before the metric existed
     out = {m: (summary["overall"].get(m, missing)["mean"], summary["overall"].get(m, missing)["std"])
            for m in _EXPORTED}
-    if row.dropout != "random":
+    if row.dropout != DropoutMode.RANDOM:
         out["ADT"] = None
     return out
 
@@ -226,7 +228,7 @@ def _md_intervals(results: dict) -> list[str]:
         else:
             for metric, paper_key in INTERVAL_COLUMNS:
                 paper = PAPER_COMPARISON[row.key][paper_key]
-                adt_not_applicable = paper_key == "ADT" and row.dropout != "random"
+                adt_not_applicable = paper_key == "ADT" and row.dropout != DropoutMode.RANDOM
                 cells.append("N/A" if adt_not_applicable else _interval_cell(metric, summary["overall"], paper))
         rows.append(cells)
     return _md_grid(labels, rows)

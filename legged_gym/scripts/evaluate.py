@@ -39,8 +39,7 @@ from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.plots import export_scalars, plot_rs, plot_rs_displacement, plot_training_curves
 from legged_gym.eval.protocols import QUICK, get_protocol, quick
 from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line,
-                                   resume_chain,
-                                   run_config)
+                                   resume_chain)
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
                                    merge_rs_grids, write_comparison, write_rs_grid, write_teacher_check)
 from legged_gym.utils import checkpoints, cli
@@ -57,7 +56,6 @@ ROW_MODELS = {
 }
 RS_TASKS = ("go2_multiview", "go2_multiview_nord")  # the R_s models are combined-vision policies
 TEACHER_TASKS = ("go2_parkour_teacher",)
-ROW_RD = {"off": "off", "random": "rd", "full": "full"}  # tables.ComparisonRow.dropout → RD mode
 
 
 def evaluate_parser() -> argparse.ArgumentParser:
@@ -198,7 +196,7 @@ def run_table(ev: Evaluation, models: dict) -> dict:
     described = {flag: ev.check(f"--{flag}", spec, ROW_MODELS[flag][1]) for flag, spec in models.items()}
     results = {}
     for path, (flag, rows) in table_groups({flag: info["path"] for flag, info in described.items()}).items():
-        conditions = [(ROW_RD[row.dropout], None) for row in rows]
+        conditions = [(row.dropout, None) for row in rows]
         summaries = ev.run_conditions(path, ROW_MODELS[flag][1], [r.key for r in rows], conditions)
         results.update({row.key: summary for row, summary in zip(rows, summaries, strict=True)})
     paths = write_comparison(results, ev.out, {**ev.header, "checkpoints": recorded(described)})
@@ -211,7 +209,7 @@ def run_rs_grid(ev: Evaluation, items) -> dict:
     models = parse_rs_models(items)
     described = {rs_t: ev.check(f"--rs_models {rs_t}", spec, RS_TASKS) for rs_t, spec in models.items()}
     for rs_t, info in described.items():
-        trained = run_config(info["path"]).get("env_cfg", {}).get("depth", {}).get("sphere_radius")
+        trained = checkpoints.run_config(info["path"]).get("env_cfg", {}).get("depth", {}).get("sphere_radius")
         if trained is not None and round(trained, 3) != rs_t:
             print(f"[evaluate] warning: {info['path']} was trained with R_s = {trained} m, listed as R_s^t = {rs_t}")
     results = {}
@@ -246,7 +244,7 @@ def run_curves(ev: Evaluation, items) -> dict:
             raise checkpoints.CheckpointError(f"--curves: run folder {run_dir} does not exist")
         if not label:
             try:
-                label = run_config(run_dir)["task"]
+                label = checkpoints.run_config(run_dir)["task"]
             except checkpoints.CheckpointError:
                 label = os.path.basename(os.path.normpath(run_dir))
             if label in runs:

@@ -38,7 +38,8 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
-from legged_gym.eval.runner import run_config, take_run_configs
+from legged_gym.eval.runner import take_run_configs
+from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.sim.scene import JOINTS
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.config import class_to_dict
@@ -49,7 +50,6 @@ from legged_gym.utils.video import (STRIP_FORMATS, WorldMirror, WorldRecorder, p
 from terrain import TerrainType
 
 FRAME_EVERY = 2  # control steps per video frame: 50 Hz control → 25 fps, real time
-RD_MODES = {"off": "off", "on": "random", "full": "full"}  # --rd → env depth.dropout_mode
 STUDENT_FLAGS = ("rd", "drop_at", "rs")
 
 
@@ -100,9 +100,9 @@ def play_parser() -> argparse.ArgumentParser:
                    help="then play this run's model in the same worlds; --video and --strip show both, "
                         "this one below (default video: <run>/videos/versus_<TASK>.mp4)")
     student = p.add_argument_group("student tasks")
-    student.add_argument("--rd", choices=sorted(RD_MODES),
-                         help="remote dropout: off, on (random, as RD training) or full (never connected); "
-                              "default: the task's training setting")
+    student.add_argument("--rd", choices=[m.value for m in DropoutMode],
+                         help="remote dropout: random (the dropout law, as RD training), full (never connected) "
+                              "or off; default: the task's training setting")
     student.add_argument("--drop_at", type=_non_negative, metavar="SECONDS",
                          help="cut world 0's remote camera from this time into each of its episodes on")
     student.add_argument("--rs", type=_non_negative, metavar="R",
@@ -136,7 +136,7 @@ def _take_training_settings(path: str, task: str, env_cfg, train_cfg):
     configs stay. A run of another task keeps them too: `load_policy` then refuses its weights and
     names the task they were trained for."""
     try:
-        saved = run_config(path)
+        saved = checkpoints.run_config(path)
     except checkpoints.CheckpointError as err:
         print(f"[play] {err}: playing with the registered configs of {task}")
         return
@@ -148,12 +148,12 @@ def _take_training_settings(path: str, task: str, env_cfg, train_cfg):
 def _apply_vision_flags(args, env_cfg):
     """--rd and --rs onto a student task's depth config (--drop_at acts on the built env)."""
     given = [f"--{f}" for f in STUDENT_FLAGS if getattr(args, f, None) is not None]
-    if not hasattr(env_cfg, "depth"):
+    if env_cfg.env.kind != "student":
         if given:
             raise ValueError(f"{', '.join(given)}: for student tasks only; '{args.task}' has no cameras")
         return
     if args.rd is not None:
-        env_cfg.depth.dropout_mode = RD_MODES[args.rd]
+        env_cfg.depth.dropout_mode = args.rd
     if args.rs is not None:
         env_cfg.depth.sphere_radius = args.rs
 

@@ -24,10 +24,11 @@ import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.eval.protocols import get_protocol
-from legged_gym.eval.runner import eval_cfgs, resolve_model, run_config
-from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, save_atomically
+from legged_gym.eval.runner import eval_cfgs
+from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, resolve_model, run_config
 from legged_gym.utils.policy_io import KINDS, load_policy, policy_kind
 from legged_gym.utils.task_registry import task_registry
+from rsl_rl_ext.runners.atomic_save import save_atomically
 
 
 def slim(saved: dict, key: str, half: bool) -> dict:

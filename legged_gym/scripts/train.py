@@ -14,7 +14,6 @@ import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.runner import run_config
 from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, save_configs
@@ -90,10 +89,10 @@ def _check_resume_keeps_the_run(resume_path: str, env_cfg):
     """A resume keeps what the flags set: the student's R_s^t (--sphere_radius) and the action delay
     (--delay) must repeat the run's (its config.json beside the checkpoint; unchecked without one)."""
     try:
-        saved = run_config(resume_path).get("env_cfg", {})
+        saved = checkpoints.run_config(resume_path).get("env_cfg", {})
     except checkpoints.CheckpointError:
         return
-    if hasattr(env_cfg, "depth"):
+    if env_cfg.env.kind == "student":
         trained = saved.get("depth", {}).get("sphere_radius")
         if trained is not None and float(trained) != float(env_cfg.depth.sphere_radius):
             raise ValueError(f"{resume_path} was trained with R_s = {trained} m, this resume would use "

@@ -26,6 +26,7 @@ Episode resets (masked) put the world back to connected with a cleared timer (di
 "full"); the spell cut by a reset is not counted as completed.
 """
 
+import enum
 from dataclasses import dataclass
 
 import torch
@@ -33,10 +34,27 @@ import torch
 from legged_gym.sensors.world_blocks import block_of_world, block_values
 
 
+class DropoutMode(str, enum.Enum):
+    """The remote-dropout modes, the one vocabulary of configs, CLIs (play --rd), evaluation and tables."""
+
+    RANDOM = "random"  # the dropout law: what RD training and "RD (val.) ✓" use
+    FULL = "full"  # never connected ("RD (val.) ✓*")
+    OFF = "off"  # always connected
+
+    @classmethod
+    def parse(cls, value) -> "DropoutMode":
+        """The mode named by `value` (a mode or its string); ValueError naming the choices otherwise."""
+        try:
+            return cls(value)
+        except ValueError:
+            raise ValueError(f"unknown remote-dropout mode {value!r}; choose from "
+                             f"{[m.value for m in cls]}") from None
+
+
 @dataclass
 class RemoteDropoutCfg:
     law: str = "paper"  # "paper" | "reference"
-    mode: str | tuple = "random"  # "random" | "full" | "off", or one per equal block of worlds
+    mode: str | tuple = DropoutMode.RANDOM  # a DropoutMode, or one per equal block of worlds
     p_drop: float = 0.1  # per frame, connected → disconnected
     p_reconnect: float = 0.1  # per frame once the minimum has elapsed, disconnected → connected
     min_duration_mean: float = 2.0  # s, T_d ~ N(mean, std)
@@ -55,20 +73,18 @@ class RemoteDropout:
     """
 
     LAWS = ("paper", "reference")
-    MODES = ("random", "full", "off")
 
     def __init__(self, num_worlds: int, cfg: RemoteDropoutCfg, generator: torch.Generator, device="cpu"):
         if cfg.law not in self.LAWS:
             raise ValueError(f"law must be one of {self.LAWS}, got {cfg.law!r}")
-        modes = block_values(cfg.mode, num_worlds, "dropout mode")
-        if not set(modes) <= set(self.MODES):
-            raise ValueError(f"mode must be one of {self.MODES} (or a tuple of them), got {cfg.mode!r}")
+        modes = [DropoutMode.parse(m) for m in block_values(cfg.mode, num_worlds, "dropout mode")]
         self.cfg, self.gen, self.device = cfg, generator, torch.device(device)
         n = num_worlds
         self.num_worlds = n
-        mode = torch.tensor([self.MODES.index(m) for m in modes], device=self.device)[
-            block_of_world(len(modes), n, self.device)]
-        self._full, self._off = mode == self.MODES.index("full"), mode == self.MODES.index("off")
+        per_world = block_of_world(len(modes), n, self.device)
+        full, off = (torch.tensor([m == mode for m in modes], device=self.device)[per_world]
+                     for mode in (DropoutMode.FULL, DropoutMode.OFF))
+        self._full, self._off = full, off
         self.connected = ~self._full
         self.spell_len = torch.zeros(n, dtype=torch.long, device=self.device)
         self.min_duration = torch.zeros(n, device=self.device)  # s, the current spell's minimum

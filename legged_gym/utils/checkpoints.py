@@ -1,5 +1,6 @@
 """Log folders and checkpoints: logs/<experiment>/<date_run>/model_N.pt, as legged_gym."""
 
+import json
 import os
 import pickle
 import re
@@ -45,13 +46,6 @@ def checkpoint_kind(saved: dict) -> str:
     return "student" if "student_state_dict" in saved else "teacher"
 
 
-def save_atomically(obj, path: str) -> None:
-    """torch.save to ``path + ".tmp"``, then rename: an interrupted save never leaves a torn file."""
-    tmp = path + ".tmp"
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
-
-
 def new_run_dir(experiment: str, run_name: str = "", root: str | None = None) -> str:
     root = LOG_ROOT if root is None else root
     stamp = datetime.now().strftime("%b%d_%H-%M-%S")
@@ -95,3 +89,30 @@ def resolve_checkpoint(experiment: str, load_run=None, checkpoint=None, root: st
     if it not in its:
         raise CheckpointError(f"model_{it}.pt not in {run_dir}; available: {its}")
     return os.path.join(run_dir, f"model_{it}.pt")
+
+
+def resolve_model(spec: str) -> str:
+    """model_N.pt of a checkpoint file, or the last one of a run folder; CheckpointError otherwise."""
+    if os.path.isfile(spec):
+        return spec
+    if os.path.isdir(spec):
+        return resolve_checkpoint("", spec)
+    raise CheckpointError(f"checkpoint {spec} does not exist (pass a run folder or a model_N.pt)")
+
+
+def run_config(checkpoint: str) -> dict:
+    """The run's config.json (written by train.py next to its checkpoints): task, env and train configs.
+    `checkpoint` is a model_N.pt or the run folder itself."""
+    run_dir = checkpoint if os.path.isdir(checkpoint) else os.path.dirname(os.path.abspath(checkpoint))
+    path = os.path.join(run_dir, "config.json")
+    try:
+        with open(path) as f:
+            config = json.load(f)
+    except OSError as err:
+        raise CheckpointError(f"checkpoint {checkpoint}: no readable config.json beside it ({err.strerror}), "
+                              "so its task is unknown") from err
+    except ValueError as err:
+        raise CheckpointError(f"checkpoint {checkpoint}: its config.json is not valid JSON ({err})") from err
+    if "task" not in config:
+        raise CheckpointError(f"checkpoint {checkpoint}: its config.json names no task")
+    return config

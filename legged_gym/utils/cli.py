@@ -84,6 +84,6 @@ def apply_overrides(args, env_cfg, train_cfg):
         env_cfg.control.action_delay = 1
         env_cfg.control.delay_switch_env_steps = None
     if getattr(args, "sphere_radius", None) is not None:
-        if not hasattr(env_cfg, "depth"):
+        if env_cfg.env.kind != "student":
             raise ValueError(f"--sphere_radius is for student tasks; '{args.task}' has no remote camera")
         env_cfg.depth.sphere_radius = args.sphere_radius

@@ -15,15 +15,13 @@ storage (the student's is 2.65 MiB per env), which evaluation over thousands of 
 
 from __future__ import annotations
 
-import json
-import os
 from pathlib import Path
 
 import torch
 from rsl_rl.utils import resolve_class, resolve_obs_groups
 from tensordict import TensorDict
 
-from legged_gym.utils.checkpoints import CheckpointError, checkpoint_kind, read_checkpoint
+from legged_gym.utils.checkpoints import CheckpointError, checkpoint_kind, read_checkpoint, run_config
 from legged_gym.utils.training import runner_cfg
 from rsl_rl_ext import export_student, export_teacher
 
@@ -115,12 +113,10 @@ def policy_kind(train_cfg) -> str:
 
 
 def trained_task(checkpoint_path: str) -> str:
-    """Task named in the run's config.json (written by train.py), or 'unknown' without one."""
-    config = os.path.join(os.path.dirname(checkpoint_path), "config.json")
+    """Task named in the run's config.json (written by train.py), or 'unknown' without a readable one."""
     try:
-        with open(config) as f:
-            return json.load(f).get("task", "unknown")
-    except (OSError, ValueError):
+        return run_config(checkpoint_path)["task"]
+    except CheckpointError:
         return "unknown"
 
 

@@ -54,7 +54,7 @@ import torch
 import torch.nn as nn
 from tensordict import TensorDict
 
-from legged_gym.envs.go2.obs_layout import ObsLayout
+from rsl_rl_ext.modules.obs_layout import ObsLayout
 from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 from rsl_rl.utils import resolve_nn_activation

@@ -1,6 +1,6 @@
 """Extreme-Parkour teacher actor as an rsl-rl model (``class_name: rsl_rl_ext.modules.teacher:ParkourTeacher``).
 
-The flat 714-d observation (layout in ``legged_gym.envs.go2.obs_layout``) is split into its parts and
+The flat 714-d observation (layout in ``rsl_rl_ext.modules.obs_layout``) is split into its parts and
 the actor head sees
 
     a = head([ proprio 50 | E_scan(scan) 32 | sg(v̂(proprio)) 3 | z 20 ]),   z = E_priv(priv_latent)  or  φ(history)
@@ -18,7 +18,7 @@ import torch
 import torch.nn as nn
 from tensordict import TensorDict
 
-from legged_gym.envs.go2.obs_layout import ObsLayout
+from rsl_rl_ext.modules.obs_layout import ObsLayout
 from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 from rsl_rl.utils import resolve_nn_activation

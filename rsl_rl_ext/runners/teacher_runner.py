@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from rsl_rl.runners import OnPolicyRunner
 
-from legged_gym.utils.checkpoints import save_atomically
+from rsl_rl_ext.runners.atomic_save import save_atomically
 from rsl_rl_ext.algorithms.ppo_roa import PPOROA
 from rsl_rl_ext.runners.distributed import CpuCapableDistributed
 from rsl_rl_ext.runners.episode_logger import DeviceLogging

@@ -11,9 +11,9 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 import terrain as terrain_pkg
-from legged_gym.envs.go2 import parkour
-from legged_gym.envs.go2.obs_layout import ObsLayout
-from legged_gym.envs.go2.rewards import RewardState, total_reward
+from legged_gym.envs.base import parkour
+from rsl_rl_ext.modules.obs_layout import ObsLayout
+from legged_gym.envs.base.rewards import RewardState, total_reward
 from legged_gym.sensors.scandots import ScandotCfg, ScandotSensor
 from legged_gym.sim.backend import SimCfg
 from legged_gym.sim.randomization import DomainRandCfg
@@ -46,7 +46,12 @@ def make_terrain_cfg(cfg_terrain, seed: int):
 
 
 class LeggedRobot(VecEnv):
+    KIND = "teacher"  # the `env.kind` of the configs this env class runs
+
     def __init__(self, cfg, device: str = "cpu"):
+        if cfg.env.kind != self.KIND:
+            raise ValueError(f"{type(self).__name__} runs {self.KIND} tasks; this config's env.kind is "
+                             f"{cfg.env.kind!r}")
         self.cfg = cfg
         self.device = torch.device(device)
         self.num_envs = cfg.env.num_envs

@@ -10,6 +10,9 @@ class LeggedRobotCfg(BaseConfig):
     seed = 1
 
     class env:
+        # What the task trains and plays: "teacher" (scandots and privileged state, PPO) or "student"
+        # (depth cameras, `depth.cameras`, DAgger); checked against the env class when it is built.
+        kind = "teacher"
         num_envs = 6144  # the baseline teacher's (24 steps → 147,456 samples per PPO iteration)
         episode_length_s = 20.0
         num_actions = 12

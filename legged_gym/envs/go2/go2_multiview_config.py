@@ -16,6 +16,7 @@ from legged_gym.utils.config import BaseConfig
 
 class Go2MultiviewCfg(Go2ParkourCfg):
     class env(Go2ParkourCfg.env):
+        kind = "student"
         num_envs = 4096
 
     class terrain(Go2ParkourCfg.terrain):

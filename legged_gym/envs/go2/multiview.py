@@ -17,6 +17,8 @@ from legged_gym.sensors.remote_camera import EgoCameraCfg, EgoCameraPitch, ExoCa
 
 
 class MultiViewParkour(LeggedRobot):
+    KIND = "student"
+
     def _init_sensors(self):
         cfg, c, scene = self.cfg, self.cfg.depth, self.scene
         exo = ExoCameraPose(self.sim, scene.exo_camera, ExoCameraCfg(

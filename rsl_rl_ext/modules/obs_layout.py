@@ -1,4 +1,9 @@
-"""Where each quantity sits in the teacher's flat observation vector.
+"""Where each quantity sits in the flat observation vector the parkour policies read.
+
+The policies (teacher.py, student.py) split the vector by this layout; the env that writes it
+(legged_gym/envs/base/legged_robot.py) builds its buffers from the same class, so the two cannot
+disagree. The learning side owns it: it is the policies' input contract, and rsl_rl_ext depends on
+nothing of legged_gym.
 
 Layout (the multi-view reference's Go2 layout, 714 values):
     [ proprio 50 | scandots 132 | priv_explicit 3 | priv_latent 29 | history 10 × 50 ]
