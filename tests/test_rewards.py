@@ -108,3 +108,15 @@ def test_curriculum_rule():
                                 torch.Generator().manual_seed(0))
     assert new[:4].tolist() == [4, 3, 2, 0]
     assert 0 <= new[4] < 10  # passed the top: sent to a random level
+
+
+def test_scales_must_weigh_exactly_the_registered_terms():
+    from legged_gym.utils.task_registry import task_registry
+
+    env_cfg, _ = task_registry.get_cfgs("go2_parkour_teacher")
+    R.check_scales({name: 0.0 for name in R.REWARD_TERMS})
+    env_cfg.rewards.scales.traking_yaw = 0.5  # misspelt
+    with pytest.raises(ValueError, match=r"unknown term\(s\) \['traking_yaw'\]"):
+        task_registry.make_env("go2_parkour_teacher", env_cfg, device="cpu")
+    with pytest.raises(ValueError, match=r"no weight for \['torques'\] \(0 switches a term off\)"):
+        R.check_scales({name: 1.0 for name in R.REWARD_TERMS if name != "torques"})

@@ -13,7 +13,7 @@ from tensordict import TensorDict
 import terrain as terrain_pkg
 from legged_gym.envs.base import parkour
 from rsl_rl_ext.modules.obs_layout import ObsLayout
-from legged_gym.envs.base.rewards import RewardState, total_reward
+from legged_gym.envs.base.rewards import RewardState, check_scales, total_reward
 from legged_gym.sensors.scandots import ScandotCfg, ScandotSensor
 from legged_gym.sim.backend import SimCfg
 from legged_gym.sim.randomization import DomainRandCfg
@@ -52,6 +52,7 @@ class LeggedRobot(VecEnv):
         if cfg.env.kind != self.KIND:
             raise ValueError(f"{type(self).__name__} runs {self.KIND} tasks; this config's env.kind is "
                              f"{cfg.env.kind!r}")
+        check_scales(class_to_dict(cfg.rewards.scales))  # before anything is built
         self.cfg = cfg
         self.device = torch.device(device)
         self.num_envs = cfg.env.num_envs
@@ -122,8 +123,9 @@ class LeggedRobot(VecEnv):
         self.obs_buf = z(n, self.layout.num_obs)
         self.rew_buf = z(n)
         self.bad_world_count = z((), dtype=torch.long)
-        names = [k for k, w in class_to_dict(self.cfg.rewards.scales).items() if w != 0]
-        self.reward_scales = {k: getattr(self.cfg.rewards.scales, k) for k in names}
+        scales = class_to_dict(self.cfg.rewards.scales)
+        names = [k for k, w in scales.items() if w != 0]
+        self.reward_scales = {k: scales[k] for k in names}
         # Per-term sums as one (N, T) matrix (one op per step, not one per term); the logged dict
         # holds views of its columns, so in-place updates reach the logger.
         self.episode_sums = z(n, len(names))
