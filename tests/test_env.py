@@ -104,8 +104,9 @@ def test_terminations_fall_flip_timeout_and_all_goals():
     q[1, 2] = -0.5  # below the terrain (in a pit)
     env.episode_length_buf[2] = env.max_episode_length
     env.goal_idx[3] = env.cfg.env.num_goals
-    env.step(torch.zeros(4, 12))
-    assert env.fell_buf.tolist() == [True, True, False, False]
+    _, _, _, extras = env.step(torch.zeros(4, 12))
+    assert extras["step"].fell.tolist() == [True, True, False, False]
+    assert not extras["step"].diverged.any()
     assert env.time_out_buf.tolist() == [False, False, True, True]  # both bootstrap as time-outs
     assert (env.episode_length_buf == 0).all()
 

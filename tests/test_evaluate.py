@@ -120,8 +120,8 @@ def test_probe_reads_goals_and_edges_before_the_reset():
     seen_edges = torch.zeros((), dtype=torch.long)
     for _ in range(15):
         probe.before()
-        _, _, dones, _ = env.step(zero)
-        fed = probe.after(dones)
+        _, rewards, dones, extras = env.step(zero)
+        fed = probe.after(rewards, dones, extras)
         live = ~fed["done"]  # a reset world's contacts are cleared after its step was counted
         torch.testing.assert_close(fed["feet_on_edge_contact"][live], env.contact_filt.sum(dim=1)[live])
         seen_edges += fed["feet_on_edge_contact"].sum()
@@ -134,8 +134,8 @@ def test_probe_reads_goals_and_edges_before_the_reset():
     env.sim.qpos[1, 3:7] = UPSIDE_DOWN
     env.episode_length_buf[2] = env.max_episode_length
     probe.before()
-    _, _, dones, _ = env.step(zero)
-    fed = probe.after(dones)
+    _, rewards, dones, extras = env.step(zero)
+    fed = probe.after(rewards, dones, extras)
     assert fed["done"].tolist() == [True, True, True, False]
     assert fed["goal_index"][:3].tolist() == [g, 3, 2]
     assert fed["failed"].tolist() == [False, True, False, False]
@@ -153,8 +153,8 @@ def test_full_disconnect_keeps_bt_zero_for_whole_episodes():
             env.sim.qpos[0, 3:7] = UPSIDE_DOWN  # env 0 ends two episodes
         probe.before()
         assert not probe.connected().any()
-        _, _, dones, _ = env.step(torch.zeros(3, 12))
-        recorder.step(**probe.after(dones))
+        _, rewards, dones, extras = env.step(torch.zeros(3, 12))
+        recorder.step(**probe.after(rewards, dones, extras))
         assert not env.remote_flag.any() and not env.dropout.connected.any()
     episodes = recorder.finish()
     assert episodes.num_episodes == 2

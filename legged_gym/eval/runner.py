@@ -4,10 +4,9 @@ under several conditions (RD mode, R_s^e) in one env, one block of the protocol'
 condition, each block recorded on its own: the R_s grid takes 6 rollouts instead of 36, a combined
 model's three table rows one.
 
-The env resets finished envs inside `step()`; what the recorder needs about the step itself it
-keeps across that reset: reward `rew_buf`, done `reset_buf`, failure `fell_buf`, the goal index the
-step reached `goal_idx_at_step` and the feet in contact on an edge cell `feet_on_edge_count` (and on
-one of the released code's x-edge cells, `feet_on_reference_edge_count`). b_t is
+The env resets finished envs inside `step()`; what the recorder needs about the step itself comes
+from the step's return: reward and done, and its `extras["step"]` (envs.base.legged_robot.StepInfo:
+failure, the goals reached, the feet in contact on an edge cell, ours and the released code's). b_t is
 read before the step (its frame decision comes after the reset, so a done env's value read
 afterwards would belong to the next episode); the terrain type is the env's fixed tile (curriculum
 off). All of it is tensor work on the env's device: no per-env Python loop and no host sync per step
@@ -152,11 +151,10 @@ class StepProbe:
     def before(self):
         self._connected = self.connected()
 
-    def after(self, dones: torch.Tensor) -> dict:
-        e = self.env
-        done = dones.bool()
-        return dict(reward=e.rew_buf, done=done, failed=e.fell_buf & done, goal_index=e.goal_idx_at_step,
-                    feet_on_edge_contact=e.feet_on_edge_count, feet_on_reference_edge=e.feet_on_reference_edge_count,
+    def after(self, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> dict:
+        step, done = extras["step"], dones.bool()
+        return dict(reward=rewards, done=done, failed=step.fell & done, goal_index=step.goal_index,
+                    feet_on_edge_contact=step.feet_on_edge, feet_on_reference_edge=step.feet_on_reference_edge,
                     connected=self._connected, terrain_type=self.terrain_type, tile=self.tile)
 
 
@@ -180,9 +178,9 @@ def rollout(env, policy, steps: int, label: str = "", progress: bool = True, blo
     obs, hint = env.get_observations(), None
     for _ in range(steps):
         probe.before()
-        obs, _, dones, extras = env.step(policy.act(obs, hint))
+        obs, rewards, dones, extras = env.step(policy.act(obs, hint))
         hint = extras.get("frames_may_arrive")
-        step = probe.after(dones)
+        step = probe.after(rewards, dones, extras)
         for b, recorder in enumerate(recorders):
             recorder.step(**{k: v[b * size:(b + 1) * size] for k, v in step.items()})
         policy.reset(dones)

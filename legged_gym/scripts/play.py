@@ -227,12 +227,13 @@ class EpisodeTracker:
         """env.step(actions), recording the episodes it ends; returns (observations, dones)."""
         env = self.env
         length, _, distance = self._state()
-        obs, _, dones, _ = env.step(actions)
+        obs, _, dones, extras = env.step(actions)
+        info = extras["step"]  # the step's own outcome, kept across the env's reset
         for i in dones.nonzero().flatten().tolist():
-            reached = int(env.goal_idx_at_step[i])  # kept by the env across its reset
-            if env.fell_buf[i]:
+            reached = int(info.goal_index[i])
+            if info.fell[i]:
                 outcome = "fell"
-            elif env.diverged_buf[i]:
+            elif info.diverged[i]:
                 outcome = "diverged"
             elif reached >= env.cfg.env.num_goals:
                 outcome = "all goals"

@@ -5,6 +5,7 @@ step path has no per-env Python loop, no `nonzero()` and no host round trip.
 """
 
 import math
+from dataclasses import dataclass
 
 import torch
 from rsl_rl.env import VecEnv
@@ -43,6 +44,19 @@ def make_terrain_cfg(cfg_terrain, seed: int):
     if cfg_terrain.types_by_column:
         overrides["type_by_column"] = True
     return TERRAIN_PRESETS[cfg_terrain.preset](**overrides)
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What one step did to each env, published as `extras["step"]` for evaluation and play. The
+    env resets finished envs inside `step()`; these values are the step's own, kept across that
+    reset (the env's state after `step()` already belongs to the next episode)."""
+
+    fell: torch.Tensor  # (N,) bool: the episode ended in a fall this step
+    diverged: torch.Tensor  # (N,) bool: reset because the simulation diverged (no one's failure)
+    goal_index: torch.Tensor  # (N,) long: goals reached by the end of this step
+    feet_on_edge: torch.Tensor  # (N,) long: feet in contact on an edge cell (our MEV)
+    feet_on_reference_edge: torch.Tensor  # (N,) long: ... on the released code's x-edge cells (its MEV)
 
 
 class LeggedRobot(VecEnv):
@@ -167,7 +181,9 @@ class LeggedRobot(VecEnv):
         self._post_physics(self._push_due())
         self._update_sensors()
         # A copy of the dict: rsl-rl's logger rebinds its 0-d entries (unsqueeze) at log time.
-        extras = {"time_outs": self.time_out_buf, "episode": {**self.last_episode}}
+        extras = {"time_outs": self.time_out_buf, "episode": {**self.last_episode},
+                  "step": StepInfo(self.fell_buf, self.diverged_buf, self.goal_idx_at_step, self.feet_on_edge_count,
+                                   self.feet_on_reference_edge_count)}
         return self.get_observations(), self.rew_buf, self.reset_buf.long(), extras
 
     def _apply_actions(self, actions: torch.Tensor):
