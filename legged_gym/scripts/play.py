@@ -8,7 +8,7 @@ deployable policy to <run>/exported/. Without --headless, MuJoCo's interactive v
 
 Student tasks (go2_multiview*) show the ego and exo depth images the policy receives beside the robot
 view, labelled with the remote link's state, and take the rollout's vision settings:
-    --rd off|on|full   remote dropout (RD) process off, random (as in RD training) or never connected
+    --rd random|full|off  remote dropout (RD): the dropout law (as in RD training), never connected, or off
     --drop_at S        world 0's remote camera is cut from S seconds into each of its episodes
     --rs R             exo camera position noise: uniform in a sphere of radius R_s = R m
 `--strip PATH` also writes --strip_frames evenly spaced frames of the video side by side as one image
@@ -38,14 +38,13 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
+from legged_gym.envs.export_metadata import depth_metadata, export_metadata
 from legged_gym.eval.runner import take_run_configs
 from legged_gym.sensors.dropout import DropoutMode
-from legged_gym.sim.scene import JOINTS
 from legged_gym.utils import checkpoints, cli
-from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.policy_io import load_policy
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.video import (STRIP_FORMATS, WorldMirror, WorldRecorder, panel_column, stack_videos,
+from legged_gym.utils.video import (STRIP_FORMATS, WorldMirror, WorldRecorder, depth_panel, stack_videos,
                                     strip_indices, write_strip)
 from terrain import TerrainType
 
@@ -248,84 +247,6 @@ class EpisodeTracker:
         running = [Episode(i, int(length[i]), int(goals[i]), float(distance[i]), "running")
                    for i in range(self.env.num_envs)]
         return self.episodes + running
-
-
-def export_metadata(env, env_cfg, task: str, checkpoint_path: str) -> dict:
-    """What a deployment needs beside the network: joint order, PD, action mapping, observation layout.
-    The checkpoint is named within its run folder, which holds the export (<run>/exported/)."""
-    c, lay = env_cfg.control, env.layout
-    return {
-        "task": task,
-        "checkpoint": os.path.basename(checkpoint_path),
-        "joint_order": list(JOINTS),
-        "default_joint_angles": env.default_dof_pos.tolist(),
-        "kp": c.stiffness,
-        "kd": c.damping,
-        "action_scale": c.action_scale,
-        "action_clip": c.clip_actions,
-        "action_delay_steps": env.action_delay(),
-        "control_dt": env.dt,
-        "observation": {
-            "num_obs": lay.num_obs,
-            "slices": {name: [s.start, s.stop] for name, s in (
-                ("proprio", lay.proprio), ("scandots", lay.scan), ("priv_explicit", lay.priv_explicit),
-                ("priv_latent", lay.priv_latent), ("history", lay.history))},
-            "history_len": lay.history_len,
-            "history_zeroed": list(lay.yaw_slice),
-            "scales": class_to_dict(env_cfg.normalization),
-        },
-    }
-
-
-def depth_metadata(env, env_cfg, policy) -> dict:
-    """A student's camera settings for deployment: images, processing, timing, poses and the b_t input."""
-    c, cam, dt = env_cfg.depth, env.depth.sensor.cfg, env.dt
-    mjm, ego = env.scene.mjm, env.scene.ego_camera
-    top, bottom, left, right = cam.crop
-    return {
-        "cameras": list(policy.cameras),
-        "resolution": {"width": cam.width, "height": cam.height},
-        "hfov_deg": cam.hfov_deg,
-        "vfov_deg": cam.fovy_deg,
-        "depth": "planar (camera-z) metres; invalid / beyond range read as the far clip",
-        "clip_m": [cam.d_min, cam.d_max],
-        "crop": {"top": top, "bottom": bottom, "left": left, "right": right},
-        "resize": list(cam.resize),
-        "interpolation": cam.interpolation,
-        "normalisation": "(clip(d, d_min, d_max) - d_min) / (d_max - d_min) - 0.5, clipped again after resizing",
-        "update_rate_hz": 1.0 / (c.update_interval * dt),
-        "update_interval_steps": c.update_interval,
-        "latency_s": c.latency_steps * dt,
-        "latency_steps": c.latency_steps,
-        "remote_flag_input": bool(policy.model.use_remote_flag),
-        "dropped_exo": "exo image zeros and b_t = 0",
-        "ego_mount": {"pos_base": mjm.cam_pos[ego].tolist(), "quat_base_wxyz": mjm.cam_quat[ego].tolist(),
-                      "frame": "MuJoCo camera axes (x right, y up, looking along -z), nominal pitch"},
-        "exo_offset_world_m": list(c.exo_offset),
-        "exo_sphere_radius_m": c.sphere_radius,
-        "exo_angle_noise_deg": c.exo_angle_noise_deg,
-        "dropout_mode": c.dropout_mode,
-    }
-
-
-WHITE, GRAY, GREEN, RED = (255, 255, 255), (150, 150, 150), (80, 230, 80), (255, 70, 70)
-
-
-def depth_panel(env, cameras, height: int):
-    """World 0's depth images as its policy receives them (`env.images`), ego over exo, labelled.
-
-    Normalised depth d ∈ [−0.5, 0.5] is shown as d + 0.5 (black 0 m, white the far clip). A dropped exo
-    stream (b_t = 0) is shown black, "exo: DROPPED"; a camera the policy does not read is a black slot.
-    """
-    images = env.images[0].float().cpu().numpy() + 0.5
-    ego = (images[0], "ego", WHITE) if "ego" in cameras else (None, "ego: not used", GRAY)
-    if "exo" not in cameras:
-        exo = (None, "exo: not used", GRAY)
-    elif bool(env.remote_flag[0, 0] > 0):
-        exo = (images[1], "exo: connected", GREEN)
-    else:
-        exo = (None, "exo: DROPPED", RED)
-    return panel_column([ego, exo], height)
 
 
 @dataclass

@@ -199,3 +199,23 @@ def stack_videos(paths, labels, out: str, strip: str | None = None, strip_frames
     if strip:
         write_strip(kept, strip)
     return count
+
+
+WHITE, GRAY, GREEN, RED = (255, 255, 255), (150, 150, 150), (80, 230, 80), (255, 70, 70)
+
+
+def depth_panel(env, cameras, height: int):
+    """World 0's depth images as its policy receives them (`env.images`), ego over exo, labelled.
+
+    Normalised depth d ∈ [−0.5, 0.5] is shown as d + 0.5 (black 0 m, white the far clip). A dropped exo
+    stream (b_t = 0) is shown black, "exo: DROPPED"; a camera the policy does not read is a black slot.
+    """
+    images = env.images[0].float().cpu().numpy() + 0.5
+    ego = (images[0], "ego", WHITE) if "ego" in cameras else (None, "ego: not used", GRAY)
+    if "exo" not in cameras:
+        exo = (None, "exo: not used", GRAY)
+    elif bool(env.remote_flag[0, 0] > 0):
+        exo = (images[1], "exo: connected", GREEN)
+    else:
+        exo = (None, "exo: DROPPED", RED)
+    return panel_column([ego, exo], height)

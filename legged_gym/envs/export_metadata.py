@@ -1,0 +1,66 @@
+"""What a deployment needs beside an exported network (play.py writes it beside the export): the
+env's action interface, observation layout and, for a student, its cameras. Read off the built env
+and its config, so it always describes the interface the policy was run with."""
+
+import os
+
+from legged_gym.sim.scene import JOINTS
+from legged_gym.utils.config import class_to_dict
+
+
+def export_metadata(env, env_cfg, task: str, checkpoint_path: str) -> dict:
+    """What a deployment needs beside the network: joint order, PD, action mapping, observation layout.
+    The checkpoint is named within its run folder, which holds the export (<run>/exported/)."""
+    c, lay = env_cfg.control, env.layout
+    return {
+        "task": task,
+        "checkpoint": os.path.basename(checkpoint_path),
+        "joint_order": list(JOINTS),
+        "default_joint_angles": env.default_dof_pos.tolist(),
+        "kp": c.stiffness,
+        "kd": c.damping,
+        "action_scale": c.action_scale,
+        "action_clip": c.clip_actions,
+        "action_delay_steps": env.action_delay(),
+        "control_dt": env.dt,
+        "observation": {
+            "num_obs": lay.num_obs,
+            "slices": {name: [s.start, s.stop] for name, s in (
+                ("proprio", lay.proprio), ("scandots", lay.scan), ("priv_explicit", lay.priv_explicit),
+                ("priv_latent", lay.priv_latent), ("history", lay.history))},
+            "history_len": lay.history_len,
+            "history_zeroed": list(lay.yaw_slice),
+            "scales": class_to_dict(env_cfg.normalization),
+        },
+    }
+
+
+def depth_metadata(env, env_cfg, policy) -> dict:
+    """A student's camera settings for deployment: images, processing, timing, poses and the b_t input."""
+    c, cam, dt = env_cfg.depth, env.depth.sensor.cfg, env.dt
+    mjm, ego = env.scene.mjm, env.scene.ego_camera
+    top, bottom, left, right = cam.crop
+    return {
+        "cameras": list(policy.cameras),
+        "resolution": {"width": cam.width, "height": cam.height},
+        "hfov_deg": cam.hfov_deg,
+        "vfov_deg": cam.fovy_deg,
+        "depth": "planar (camera-z) metres; invalid / beyond range read as the far clip",
+        "clip_m": [cam.d_min, cam.d_max],
+        "crop": {"top": top, "bottom": bottom, "left": left, "right": right},
+        "resize": list(cam.resize),
+        "interpolation": cam.interpolation,
+        "normalisation": "(clip(d, d_min, d_max) - d_min) / (d_max - d_min) - 0.5, clipped again after resizing",
+        "update_rate_hz": 1.0 / (c.update_interval * dt),
+        "update_interval_steps": c.update_interval,
+        "latency_s": c.latency_steps * dt,
+        "latency_steps": c.latency_steps,
+        "remote_flag_input": bool(policy.model.use_remote_flag),
+        "dropped_exo": "exo image zeros and b_t = 0",
+        "ego_mount": {"pos_base": mjm.cam_pos[ego].tolist(), "quat_base_wxyz": mjm.cam_quat[ego].tolist(),
+                      "frame": "MuJoCo camera axes (x right, y up, looking along -z), nominal pitch"},
+        "exo_offset_world_m": list(c.exo_offset),
+        "exo_sphere_radius_m": c.sphere_radius,
+        "exo_angle_noise_deg": c.exo_angle_noise_deg,
+        "dropout_mode": c.dropout_mode,
+    }
