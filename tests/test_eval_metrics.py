@@ -495,3 +495,17 @@ def test_tile_bootstrap_covers_a_known_success_rate(tile_sd):
         low, high = metrics.bootstrap_intervals(ep, resamples=500, seed=trial)["TSR"]
         hits += low <= 70.0 <= high
     assert 0.89 <= hits / 200 <= 0.98
+
+
+def test_rs_claims_judge_each_cell_by_its_interval():
+    from legged_gym.eval.tables import rs_claims
+
+    def cell(mean, low, high):
+        return {"overall": {"TSR": {"mean": mean, "ci95": [low, high]}}}
+
+    results = {(0.0, 0.0): cell(90.0, 86.0, 94.0), (0.0, 0.1): cell(28.0, 20.0, 35.0),
+               (0.3, 0.0): cell(70.0, 60.0, 78.0), (0.3, 0.5): cell(85.0, 81.0, 89.0)}
+    verdicts = {(c["rs_train"], c["rs_eval"]): c["verdict"] for c in rs_claims(results)}
+    assert verdicts == {(0.0, 0.0): "holds", (0.0, 0.1): "open", (0.3, 0.0): "fails", (0.3, 0.5): "holds"}
+    results[(0.0, 0.1)] = cell(12.0, 5.0, 19.0)
+    assert [c["verdict"] for c in rs_claims(results) if c["rs_eval"] == 0.1] == ["holds"]

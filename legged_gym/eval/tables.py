@@ -350,6 +350,36 @@ def rs_grid(results: dict) -> dict:
             for metric in GRID_METRICS}
 
 
+# The paper's two claims about the grid (Results, "Effect of remote camera displacement"), as
+# (R_s^t, the R_s^e cells, the TSR bound, "above" or "below"): one line per tested cell.
+RS_CLAIMS = (
+    ("the R_s^t = 0 model is near 90% at its training pose", 0.0, (0.0,), 85.0, "above"),
+    ("... and below 30% with only an offset of R_s^e = 0.1 m", 0.0, (0.1,), 30.0, "below"),
+    ("around R_s^t = 0.3 m, TSR remains above 80% across all test conditions", 0.3, R_S_VALUES, 80.0, "above"),
+)
+
+
+def rs_claims(results: dict) -> list[dict]:
+    """Each claim's cells against its TSR bound, by the cell's 95% interval: "holds" when the whole
+    interval is on the claimed side, "fails" when it is wholly on the other, "open" when it straddles
+    the bound; cells not evaluated are left out."""
+    by_key = {(_rs_key(t), _rs_key(e)): s for (t, e), s in results.items()}
+    rows = []
+    for claim, rs_t, cells, bound, side in RS_CLAIMS:
+        for rs_e in cells:
+            summary = by_key.get((_rs_key(rs_t), _rs_key(rs_e)))
+            if summary is None:
+                continue
+            tsr = summary["overall"]["TSR"]
+            low, high = tsr.get("ci95") or (tsr["mean"], tsr["mean"])
+            above, below = low > bound, high < bound
+            verdict = ("holds" if (above if side == "above" else below)
+                       else "fails" if (below if side == "above" else above) else "open")
+            rows.append({"claim": claim, "rs_train": rs_t, "rs_eval": rs_e, "bound": f"{side} {bound:g}%",
+                         "TSR": tsr["mean"], "ci95": [low, high], "verdict": verdict})
+    return rows
+
+
 def rs_grid_markdown(results: dict, header: dict) -> str:
     grid = rs_grid(results)
     lines = _md_header("Remote-camera displacement cross-evaluation (R_s)", header)
@@ -367,6 +397,14 @@ def rs_grid_markdown(results: dict, header: dict) -> str:
                 cells.append(f"{m:.{digits}f}{interval}" if _finite(m) else MISSING)
             rows.append(cells)
         lines += _md_grid(["R_s^t \\ R_s^e"] + [f"{e:.1f}" for e in R_S_VALUES], rows) + [""]
+    claims = rs_claims(results)
+    if claims:
+        lines += ["## The paper's claims, cell by cell (holds / fails: the whole 95% interval on one side of the "
+                  "bound; open: it straddles it)", ""]
+        lines += _md_grid(["claim", "R_s^t", "R_s^e", "bound", "TSR (%) [95% interval]", "verdict"],
+                          [[c["claim"], f"{c['rs_train']:.1f}", f"{c['rs_eval']:.1f}", c["bound"],
+                            f"{c['TSR']:.1f} [{c['ci95'][0]:.1f}, {c['ci95'][1]:.1f}]", c["verdict"]]
+                           for c in claims]) + [""]
     return "\n".join(lines)
 
 
@@ -386,7 +424,7 @@ def write_rs_grid(results: dict, out_dir: str, header: dict, stem: str = "rs_gri
     _write_csv(paths["csv"], header, columns, rows)
     cells = [{"rs_train": t, "rs_eval": e, "summary": s} for (t, e), s in sorted(results.items())]
     _write_json(paths["json"], {"header": header, "rs_train": R_S_VALUES, "rs_eval": R_S_VALUES, **grid,
-                                "cells": cells})
+                                "claims": rs_claims(results), "cells": cells})
     return paths
 
 
