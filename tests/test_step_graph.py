@@ -27,7 +27,7 @@ def _env(task):
 @pytest.mark.parametrize("task", ["go2_parkour_teacher", "go2_multiview"])
 def test_post_physics_step_changes_no_python_state_and_rebinds_by_key_alone(task):
     env = _env(task)
-    slots = StateSlots(env)
+    slots = StateSlots(env.state_holders())
     holders = slots.ids()
     moved = {}
     for k in range(12):
@@ -38,14 +38,14 @@ def test_post_physics_step_changes_no_python_state_and_rebinds_by_key_alone(task
         env._post_physics_step(push)
         after = slots.tensors()
         assert slots.plain_values() == plain
-        assert StateSlots(env).ids() == holders  # the same objects: a captured graph stays valid
+        assert StateSlots(env.state_holders()).ids() == holders  # the same objects: a captured graph stays valid
         assert all(after[s].shape == before[s].shape and after[s].dtype == before[s].dtype
                    for s in before.keys() & after.keys())
         # every call of a key rebinds the same attributes, from the first step on
         assert rebound(before, after) == moved.setdefault(push, rebound(before, after))
     names = {slots.name(s) for s in moved[False]}
     assert {"MultiViewParkour.obs_buf" if task == "go2_multiview" else "LeggedRobot.obs_buf"} <= names
-    assert "DomainRandomizer.friction" in names  # holders below the env are walked too
+    assert "DomainRandomizer.friction" in names  # holders below the env are listed too
 
 
 @pytest.mark.parametrize("task", ["go2_parkour_teacher", "go2_multiview"])
@@ -54,17 +54,39 @@ def test_observations_share_no_memory_with_the_env_state(task):
     writes its state in place, so a returned observation must be a copy, not a view of that state."""
     env = _env(task)
     obs = env.step(torch.zeros(3, 12))[0]
-    state = {t.untyped_storage().data_ptr() for t in StateSlots(env).tensors().values()}
+    state = {t.untyped_storage().data_ptr() for t in StateSlots(env.state_holders()).tensors().values()}
     shared = [k for k, v in obs.items() if v.untyped_storage().data_ptr() in state]
     assert not shared
 
 
-def test_the_step_graph_walks_only_env_state():
-    env = _env("go2_parkour_teacher")
+@pytest.mark.parametrize("task", ["go2_parkour_teacher", "go2_multiview"])
+def test_the_env_lists_every_holder_of_its_state(task):
+    env = _env(task)
     env.step(torch.zeros(3, 12))
-    holders = {type(h).__name__ for h in StateSlots(env).holders}
-    assert {"LeggedRobot", "Go2Scene", "WarpSim", "DomainRandomizer", "TerrainLayout", "ScandotSensor"} <= holders
-    assert "GraphedStep" not in holders and "Generator" not in holders
+    slots = StateSlots(env.state_holders())
+    slots.check_closed()  # no attribute of a holder holds tensors unlisted
+    holders = {type(h).__name__ for h in slots.holders}
+    assert {"LeggedRobot" if task == "go2_parkour_teacher" else "MultiViewParkour", "Go2Scene", "WarpSim",
+            "DomainRandomizer", "TerrainLayout", "ScandotSensor"} <= holders
+    env.scene.extra = _Holder()  # state added where the env does not list it
+    with pytest.raises(RuntimeError, match=r"Go2Scene.extra \(_Holder\) holds state tensors but is not one of"):
+        StateSlots(env.state_holders()).check_closed()
+
+
+def test_a_replaced_holder_restarts_from_eager_and_an_unlisted_one_raises():
+    h = _Holder()
+    holders = [h, h.table]
+    graphed = GraphedStep(lambda: setattr(h, "x", h.x + 1), lambda: holders, "cpu", capture=False)
+    graphed()
+    graphed()
+    assert graphed.homes
+    holders[1] = h.table = {"y": torch.ones(2)}  # swapped, and listed: the bookkeeping starts over
+    graphed()
+    assert not graphed.homes and torch.equal(h.x, torch.full((3,), 3.0))
+    h.extra = _Holder()
+    holders.append({})  # a changed list is checked again
+    with pytest.raises(RuntimeError, match=r"_Holder.extra \(_Holder\) holds state tensors"):
+        graphed()
 
 
 class _Holder:
@@ -76,7 +98,7 @@ class _Holder:
 
 def test_adopt_copies_outside_rebindings_into_the_graphs_tensors():
     h = _Holder()
-    slots = StateSlots(h)
+    slots = StateSlots([h, h.table])
     bound = slots.tensors()
     home_x, home_y = h.x, h.table["y"]
     h.x = torch.arange(3.0)  # e.g. env.reset() or the runner's random episode lengths
@@ -93,7 +115,7 @@ def test_adopt_copies_outside_rebindings_into_the_graphs_tensors():
 def _homed(env):
     """The env with its post-physics step run under the graph's state handling (homes written in
     place, outside bindings adopted), eagerly: what a CUDA-graph replay computes."""
-    env._post_physics = GraphedStep(env._post_physics_step, env, "cpu", [env.gen], capture=False)
+    env._post_physics = GraphedStep(env._post_physics_step, env.state_holders, "cpu", [env.gen], capture=False)
     return env
 
 
@@ -155,7 +177,7 @@ def test_keys_that_rebind_different_attributes_are_refused():
         if push:
             h.table["y"] = h.table["y"] * 2
 
-    graphed = GraphedStep(step, h, "cpu", capture=False)
+    graphed = GraphedStep(step, lambda: [h, h.table], "cpu", capture=False)
     graphed(False)
     graphed(False)
     graphed(True)  # the key's first call runs eagerly

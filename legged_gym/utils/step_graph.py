@@ -14,6 +14,12 @@ the env code needs no special form. Two things a replay cannot repeat are refuse
 a change of a plain Python attribute (a counter, a flag), and a rebinding that the eager run of
 the same key did not make.
 
+The env names its holders of state (objects and dicts whose tensor attributes the step reads or
+rebinds) explicitly, `state_holders()`: no walk of its object graph per step. When that list is
+first seen, or changes (play.py swapping a sensor in, say), it is checked once: an attribute of a
+holder that itself holds tensors but is not in the list raises, since a graph would silently leave
+its state out.
+
 ``StateSlots`` (the bookkeeping, device-free) is separate from ``GraphedStep`` so the CPU tests can
 check that the env's step is graph-safe.
 """
@@ -24,33 +30,41 @@ from collections.abc import Callable, Hashable
 
 import torch
 
-PACKAGES = ("legged_gym", "terrain", "rsl_rl_ext")  # objects of these packages hold env state
 PLAIN = (int, float, bool, str, type(None))
 
 
-def _is_state_holder(obj) -> bool:
-    if isinstance(obj, GraphedStep):  # the graph's own bookkeeping is not env state
-        return False
-    return isinstance(obj, dict) or type(obj).__module__.split(".")[0] in PACKAGES
-
-
 def _entries(holder) -> dict:
-    return holder if isinstance(holder, dict) else vars(holder)
+    """A holder's named values: a dict's items, an object's attributes ({} for objects without)."""
+    if isinstance(holder, dict):
+        return holder
+    try:
+        return vars(holder)
+    except TypeError:  # no __dict__ (torch.Generator, MuJoCo's C structs): holds no Python-level state
+        return {}
+
+
+def _holds_tensors(obj) -> bool:
+    return not torch.is_tensor(obj) and any(torch.is_tensor(v) for v in _entries(obj).values())
 
 
 class StateSlots:
-    """Every (holder, name) of the objects reachable from ``root`` through our packages' objects and dicts."""
+    """Every (holder, name) of the given holders of state (objects or dicts), in order, each once."""
 
-    def __init__(self, root):
-        self.holders = []
-        seen, todo = set(), [root]
-        while todo:
-            obj = todo.pop()
-            if id(obj) in seen:
-                continue
-            seen.add(id(obj))
-            self.holders.append(obj)
-            todo += [v for v in _entries(obj).values() if _is_state_holder(v)]
+    def __init__(self, holders):
+        self.holders, seen = [], set()
+        for holder in holders:
+            if id(holder) not in seen:
+                seen.add(id(holder))
+                self.holders.append(holder)
+
+    def check_closed(self):
+        """RuntimeError naming an attribute of a holder that holds tensors without being a holder."""
+        known = set(self.ids())
+        for holder in self.holders:
+            for name, value in _entries(holder).items():
+                if id(value) not in known and not isinstance(value, GraphedStep) and _holds_tensors(value):
+                    raise RuntimeError(f"{type(holder).__name__}.{name} ({type(value).__name__}) holds state tensors "
+                                       "but is not one of the env's state_holders(): a graphed step would leave it out")
 
     def ids(self) -> list:
         return [id(h) for h in self.holders]
@@ -110,13 +124,16 @@ class GraphedStep:
     are the non-default torch generators ``fn`` draws from (registered with each graph so every
     replay draws new numbers, as the eager step would).
 
+    ``holders()`` lists the objects and dicts whose tensors ``fn`` reads and rebinds (the env's
+    ``state_holders``); it is called at every step, so it must be a cheap list.
+
     ``capture=False`` runs every later call eagerly but with the graph's state handling (homes,
     adoption, the refusals): what a replay computes, on any device. The CPU tests use it to check the
     env and its consumers against state that is updated in place.
     """
 
-    def __init__(self, fn: Callable, root, device, generators=(), capture: bool = True):
-        self.fn, self.root, self.device = fn, root, torch.device(device)
+    def __init__(self, fn: Callable, holders: Callable[[], list], device, generators=(), capture: bool = True):
+        self.fn, self.holders, self.device = fn, holders, torch.device(device)
         self.generators = tuple(generators)
         self.capture = capture
         self.slots: StateSlots | None = None
@@ -145,11 +162,12 @@ class GraphedStep:
             self._settle(key, before, plain, self._homed_step(args, before))
 
     def _follow_objects(self):
-        """A graph replays the code of the objects it was captured with: when an object of the state
+        """A graph replays the code of the objects it was captured with: when a holder of the state
         was added or replaced since (a sensor swapped in by play.py, say), start over from eager."""
-        slots = StateSlots(self.root)
+        slots = StateSlots(self.holders())
         if self.slots is not None and slots.ids() == self.slots.ids():
             return
+        slots.check_closed()
         self.slots = slots
         self.homes, self.bound, self.moved, self.graphs, self.pool = {}, {}, {}, {}, None
 

@@ -90,8 +90,14 @@ class LeggedRobot(VecEnv):
         self._init_sensors()
         self._post_physics = self._post_physics_step
         if self.device.type == "cuda" and cfg.sim.graph_env_step:
-            self._post_physics = GraphedStep(self._post_physics_step, self, self.device, [self.gen])
+            self._post_physics = GraphedStep(self._post_physics_step, self.state_holders, self.device, [self.gen])
         self.reset()
+
+    def state_holders(self) -> list:
+        """The objects and dicts whose tensors the post-physics step reads or rebinds (see
+        legged_gym/utils/step_graph.py): a subclass adds its sensors'."""
+        scene = self.scene
+        return [self, self.last_episode, self.sim, scene, scene.randomizer, scene.layout, self.scandots]
 
     # ---- setup -------------------------------------------------------------------------------
     def _set_nominal_gains(self):

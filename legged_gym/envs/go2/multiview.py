@@ -33,6 +33,11 @@ class MultiViewParkour(LeggedRobot):
         self.depth = DepthPipeline(sensor, c.update_interval, c.latency_steps, exo_pose=exo, ego_pitch=ego,
                                    dropout=self.dropout)
 
+    def state_holders(self) -> list:
+        d = self.depth
+        return super().state_holders() + [self.dropout, d, d.images, d.flags, d.dropout, d.ego_pitch, d.exo_pose,
+                                          d.sensor]
+
     def _reset(self, mask: torch.Tensor, initial: bool = False):
         super()._reset(mask, initial)
         self.depth.reset(mask)
