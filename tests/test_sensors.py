@@ -397,6 +397,28 @@ def test_full_and_off_modes():
     assert not full.connected.any()
 
 
+@pytest.mark.parametrize("mode", ["off", "random"])
+def test_forced_disconnect_holds_the_chosen_worlds_from_their_cut_on(mode):
+    dropout = RemoteDropout(4, RemoteDropoutCfg(mode=mode), torch.Generator().manual_seed(7))
+    free = RemoteDropout(4, RemoteDropoutCfg(mode=mode), torch.Generator().manual_seed(7))
+    episode_s = torch.zeros(4)
+    dropout.force_disconnect(torch.tensor([True, False, False, False]), 0.3, lambda: episode_s)
+    for frame in range(40):
+        episode_s += 0.1
+        if frame == 20:
+            episode_s[0] = 0.0  # world 0 starts a new episode: connected again until its cut
+            dropout.reset(torch.tensor([True, False, False, False]))
+            free.reset(torch.tensor([True, False, False, False]))
+        held, b_t = dropout.step(), free.step()
+        assert torch.equal(held[1:], b_t[1:])  # other worlds: the mode's own process, draw for draw
+        if episode_s[0] >= 0.3 - 1e-6:
+            assert not held[0]
+        else:  # before the cut (also after the new episode's reset) world 0 follows the mode
+            assert bool(held[0]) == bool(b_t[0])
+    if mode == "off":  # the counters keep the mode's decisions, not the hold
+        assert dropout.disconnected_frames == free.disconnected_frames == 0
+
+
 def test_dropout_modes_per_block_of_worlds():
     """A tuple of modes: each equal block of worlds follows its own mode; a block in "random" draws the
     same process as a whole env in that mode with the same generator."""

@@ -160,8 +160,8 @@ def _apply_vision_flags(args, env_cfg):
 def make_env_and_policy(args):
     """(env, env_cfg, DeployedPolicy, checkpoint path); the checkpoint is found before the env is built.
 
-    With --drop_at the remote link of world 0 is forced (ForcedDisconnect) and the env reset once more,
-    so the hold applies from the rollout's very first depth frame.
+    With --drop_at the remote link of world 0 is forced off (RemoteDropout.force_disconnect) and the env
+    reset once more, so the hold applies from the rollout's very first depth frame.
     """
     env_cfg, train_cfg, path = play_cfgs(args)
     if args.device == "cpu":
@@ -169,36 +169,10 @@ def make_env_and_policy(args):
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     policy = load_policy(path, env, train_cfg)
     if getattr(args, "drop_at", None) is not None:
-        env.depth.dropout = ForcedDisconnect(env, args.drop_at)
+        world_zero = torch.arange(env.num_envs, device=env.device) == 0
+        env.dropout.force_disconnect(world_zero, args.drop_at, lambda: env.episode_length_buf * env.dt)
         env.reset()
     return env, env_cfg, policy, path
-
-
-class ForcedDisconnect:
-    """The env's RemoteDropout as the depth pipeline sees it, with world 0 cut from `after_s` into each episode.
-
-    Why through the dropout and not by editing images: the pipeline zeroes the exo stream and sets b_t
-    from the process's state at each depth frame, so forcing that state gives the policy exactly what a
-    real link loss gives (exo zeros, b_t = 0, through the same 20 ms latency). The hold is re-applied
-    after every decision of the process, which decides each frame from the last one and would reconnect
-    the world ("off" mode at the next frame, "random" after its minimum spell).
-    """
-
-    def __init__(self, env, after_s: float, world: int = 0):
-        self.dropout, self.env, self.after_s = env.dropout, env, after_s
-        self.worlds = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
-        self.worlds[world] = True
-
-    def step(self) -> torch.Tensor:
-        """The process's decision for the new frame, with the held worlds written back as disconnected."""
-        connected = self.dropout.step()
-        episode_s = self.env.episode_length_buf * self.env.dt
-        held = self.worlds & (episode_s >= self.after_s - 1e-6)  # 1e-6: 10 × 0.02 s is 0.2 s
-        self.dropout.connected = connected & ~held
-        return self.dropout.connected
-
-    def reset(self, mask: torch.Tensor):
-        self.dropout.reset(mask)
 
 
 @dataclass

@@ -92,7 +92,18 @@ class RemoteDropout:
         self.disconnected_frames = torch.zeros((), dtype=torch.long, device=self.device)
         self.spell_hist = torch.zeros(2, cfg.hist_bins, dtype=torch.long, device=self.device)
         self._rows = torch.arange(n, device=self.device)
+        self._cut = None  # (worlds, after_s, episode time) of force_disconnect
         self.reset(torch.ones(n, dtype=torch.bool, device=self.device))
+
+    def force_disconnect(self, worlds: torch.Tensor, after_s: float, episode_time_s):
+        """Hold the masked worlds disconnected from `after_s` into each of their episodes on (play.py
+        --drop_at), whatever the mode decides. `episode_time_s()` gives each world's time into its
+        episode (s). Through the process's state, not by editing images, so the policy gets exactly
+        what a real link loss gives: exo zeros and b_t = 0, through the same latency. The hold is
+        applied after every decision (which the process takes from the last state, and would
+        reconnect: "off" at the next frame, "random" after its minimum spell); the logging counters
+        keep the decisions of the mode itself."""
+        self._cut = (worlds.to(self.device, torch.bool), after_s, episode_time_s)
 
     def _sample_min_duration(self) -> torch.Tensor:
         c = self.cfg
@@ -131,6 +142,9 @@ class RemoteDropout:
         self.min_duration = torch.where(toggle, self._sample_min_duration(), self.min_duration)
         self.frames += self.num_worlds
         self.disconnected_frames += (~self.connected).sum()
+        if self._cut is not None:
+            worlds, after_s, episode_time_s = self._cut
+            self.connected = self.connected & ~(worlds & (episode_time_s() >= after_s - 1e-6))  # 10 × 0.02 s ≠ 0.2
         return self.connected
 
     @staticmethod
