@@ -160,3 +160,21 @@ def test_student_env_reports_when_frames_may_arrive():
         hint = extras["frames_may_arrive"]
         assert hint is (env.common_step_counter % 5 in (0, 1))  # frame steps and deliveries (20 ms later)
         assert hint or not obs["depth_fresh"].any()
+
+
+def test_sensor_configs_are_set_from_the_task_and_saved_with_the_run():
+    import json
+
+    from legged_gym.utils.config import class_to_dict, update_from_dict
+
+    env_cfg, _ = task_registry.get_cfgs("go2_multiview")
+    env_cfg.env.num_envs, env_cfg.terrain.num_rows, env_cfg.terrain.num_cols = 2, 2, 5
+    env_cfg.depth_camera.d_max = 2.0  # Extreme Parkour's clip
+    env_cfg.scandots.y_points = (-0.15, 0.0, 0.15)
+    saved = json.loads(json.dumps(class_to_dict(env_cfg)))  # as config.json holds it
+    assert "fovy_deg" not in saved["depth_camera"]  # a derived property is not a setting
+    reloaded, _ = task_registry.get_cfgs("go2_multiview")
+    update_from_dict(reloaded, saved)
+    env, _ = task_registry.make_env("go2_multiview", reloaded, device="cpu")
+    assert env.depth.sensor.cfg.d_max == 2.0
+    assert env.scandots.points.shape[0] == 12 * 3

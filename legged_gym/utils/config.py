@@ -31,7 +31,7 @@ def class_to_dict(obj) -> dict:
         return obj
     out = {}
     for name in dir(obj):
-        if name.startswith("_"):
+        if name.startswith("_") or isinstance(getattr(type(obj), name, None), property):  # derived, not set
             continue
         value = getattr(obj, name)
         if callable(value) and not inspect.isclass(value):

@@ -15,7 +15,7 @@ import terrain as terrain_pkg
 from legged_gym.envs.base import parkour
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 from legged_gym.envs.base.rewards import RewardState, check_scales, total_reward
-from legged_gym.sensors.scandots import ScandotCfg, ScandotSensor
+from legged_gym.sensors.scandots import ScandotSensor
 from legged_gym.sim.backend import SimCfg
 from legged_gym.sim.randomization import DomainRandCfg
 from legged_gym.sim.scene import JOINTS, Go2Scene
@@ -71,7 +71,6 @@ class LeggedRobot(VecEnv):
         self.device = torch.device(device)
         self.num_envs = cfg.env.num_envs
         self.num_actions = cfg.env.num_actions
-        self.layout = ObsLayout(history_len=cfg.env.history_len)
         self.dt = cfg.sim.dt * cfg.control.decimation
         self.max_episode_length = int(math.ceil(cfg.env.episode_length_s / self.dt))
 
@@ -84,8 +83,9 @@ class LeggedRobot(VecEnv):
         self.sim = self.scene.sim
         self.gen = self.scene.generator
         self._set_nominal_gains()
-        self.scandots = ScandotSensor(ScandotCfg(), self.scene.heights, self.scene.origin_xy,
+        self.scandots = ScandotSensor(cfg.scandots, self.scene.heights, self.scene.origin_xy,
                                       self.scene.horizontal_scale)
+        self.layout = ObsLayout(n_scan=self.scandots.num_points, history_len=cfg.env.history_len)
         self._init_buffers()
         self._init_sensors()
         self._post_physics = self._post_physics_step

@@ -3,6 +3,7 @@
 Numbers follow the paper, then the extreme-parkour baseline (docs/references.md, T5).
 """
 
+from legged_gym.sensors.scandots import ScandotCfg
 from legged_gym.utils.config import BaseConfig
 
 
@@ -96,6 +97,9 @@ class LeggedRobotCfg(BaseConfig):
             torques = -1.0e-5
             feet_stumble = -1.0
             feet_edge = -1.0
+
+    class scandots(ScandotCfg):
+        """The teacher's height samples around the base (the sensor's own config: override a field here)."""
 
     class normalization:
         ang_vel = 0.25

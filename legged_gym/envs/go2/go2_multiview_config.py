@@ -11,6 +11,7 @@ Each takes R_s (`depth.sphere_radius`) and the sphere law from its config.
 """
 
 from legged_gym.envs.go2.go2_parkour_config import Go2ParkourCfg, Go2ParkourCfgPPO
+from legged_gym.sensors.depth import DepthCameraCfg
 from legged_gym.utils.config import BaseConfig
 
 
@@ -25,6 +26,10 @@ class Go2MultiviewCfg(Go2ParkourCfg):
     class control(Go2ParkourCfg.control):
         action_delay = 1  # the baseline distils with --delay (one control step)
         delay_switch_env_steps = None
+
+    class depth_camera(DepthCameraCfg):
+        """Both cameras' images: resolution, field of view, clip range, crop and resize (the sensor's
+        own config: override a field here)."""
 
     class depth:
         cameras = "both"  # both | ego | exo

@@ -11,7 +11,7 @@ import torch
 from tensordict import TensorDict
 
 from legged_gym.envs.base.legged_robot import LeggedRobot
-from legged_gym.sensors.depth import DepthCameraCfg, DepthPipeline, DepthSensor
+from legged_gym.sensors.depth import DepthPipeline, DepthSensor
 from legged_gym.sensors.dropout import RemoteDropout, RemoteDropoutCfg
 from legged_gym.sensors.remote_camera import EgoCameraCfg, EgoCameraPitch, ExoCameraCfg, ExoCameraPose
 
@@ -28,7 +28,7 @@ class MultiViewParkour(LeggedRobot):
                              self.gen)
         self.dropout = RemoteDropout(self.num_envs, RemoteDropoutCfg(law=c.dropout_law, mode=c.dropout_mode),
                                      self.gen, self.device)
-        sensor = DepthSensor(self.sim, scene.mjm, [scene.ego_camera, scene.exo_camera], DepthCameraCfg(),
+        sensor = DepthSensor(self.sim, scene.mjm, [scene.ego_camera, scene.exo_camera], cfg.depth_camera,
                              use_cuda_graph=cfg.sim.use_cuda_graph)
         self.depth = DepthPipeline(sensor, c.update_interval, c.latency_steps, exo_pose=exo, ego_pitch=ego,
                                    dropout=self.dropout)
