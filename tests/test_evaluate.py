@@ -230,6 +230,21 @@ def test_table_groups_one_env_per_checkpoint():
         ("remote_only", ["remote_only"]), ("remote_only_rd", ["remote_only_rd"])]
 
 
+@pytest.mark.parametrize("protocol", ["paper", "reference"])
+def test_every_condition_block_runs_on_the_tiles_of_a_standalone_run(protocol):
+    """Conditions side by side (a table's RD rows, the grid's R_s^e) are compared on the same tiles: each
+    block of worlds gets what a run of the block's size alone would get (with types by column, the
+    released assignment over the whole env would give each block other tile types)."""
+    def tiles(rd_mode):
+        env_cfg, _ = eval_cfgs({"task": "go2_parkour_teacher"}, PROTOCOLS[protocol], rd_mode, None, 12, 0)
+        env, _ = task_registry.make_env("go2_parkour_teacher", env_cfg, device="cpu")
+        return env.tile_ids.view(-1, 12), env.scene.tile_types[env.tile_ids].view(-1, 12)
+
+    (alone, alone_types), (blocks, block_types) = tiles("off"), tiles(("off", "off", "off"))
+    assert blocks.shape == (3, 12) and (blocks == alone).all() and (block_types == alone_types).all()
+    assert len(set(alone_types.flatten().tolist())) > 1  # a mix of types within each block
+
+
 def test_radii_in_blocks_split_one_rollout_by_world(runs):
     """evaluate_radii's env: one block of worlds per R_s^e, each with its radius; recorded per block, the
     rollout's episodes are exactly those of the same rollout recorded as one block."""

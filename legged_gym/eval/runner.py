@@ -122,7 +122,8 @@ def eval_cfgs(config: dict, protocol, rd_mode: str, rs, num_envs, seed, tiles=No
     blocks = {len(x) for x in (rd_mode, rs) if isinstance(x, (list, tuple))}
     if len(blocks) > 1:
         raise ValueError(f"one RD mode and one R_s^e per block: got {rd_mode!r} and {rs!r}")
-    env_cfg.env.num_envs *= blocks.pop() if blocks else 1
+    env_cfg.terrain.condition_blocks = blocks.pop() if blocks else 1
+    env_cfg.env.num_envs *= env_cfg.terrain.condition_blocks
     if tiles is not None:
         env_cfg.terrain.only_type, env_cfg.terrain.difficulty = tiles
     return env_cfg, train_cfg
@@ -244,8 +245,8 @@ def evaluate_conditions(checkpoint: str, conditions, protocol: str = "paper", nu
     """evaluate_checkpoint under each (rd_mode, rs) of `conditions` at once: one env holds one block of
     `num_envs` worlds (the protocol's 256) per condition, so each still gets its own runs over the whole
     tile grid; one summary per condition, in order. rs None keeps the run's radius (then for every
-    condition). Each block's worlds take the tiles in turn from the block's first world's place in
-    the grid (a standalone run's assignment, shifted)."""
+    condition). Every block's worlds take the tiles of a standalone run of the block's size, the same
+    in every block (`terrain.condition_blocks`), so the conditions are compared on the same tiles."""
     modes = tuple(m for m, _ in conditions)
     radii = tuple(r for _, r in conditions)
     if None in radii and set(radii) != {None}:

@@ -279,7 +279,7 @@ def write_comparison(results: dict, out_dir: str, header: dict, stem: str = "com
 
 
 # Settings that make tables written by separate runs one comparison.
-MERGE_KEYS = ("card", "protocol", "num_envs", "steps", "seed", "quick")
+MERGE_KEYS = ("card", "protocol", "num_envs", "steps", "seed", "quick", "sphere_law")
 
 
 def merge_results(sources: dict, command: str, what: str = "comparison") -> tuple[dict, dict]:

@@ -225,7 +225,7 @@ def write_grid(results: dict, header: dict, out: str, what: str) -> dict:
     """The grid's tables, its two figures and the figure against the mean actual displacement."""
     law = header.get("sphere_law") or get_protocol(header["protocol"]).sphere_law
     paths = {**write_rs_grid(results, out, header), **{f"png_{k}": v for k, v in plot_rs(results, out).items()},
-             "png_displacement": plot_rs_displacement({header["protocol"]: (results, law)},
+             "png_displacement": plot_rs_displacement({f"{header['protocol']} protocol, {law} law": (results, law)},
                                                       os.path.join(out, "rs_displacement.png"))}
     print(f"[evaluate] {what}: {', '.join(paths.values())}")
     return paths

@@ -114,14 +114,19 @@ class LeggedRobot(VecEnv):
         self.hip_ids = torch.tensor([0, 3, 6, 9], device=dev)
         rows, cols = self.terrain.tile_types.shape
         self.num_levels = rows
-        self.column = torch.div(torch.arange(n, device=dev) * cols, n, rounding_mode="floor")
+        blocks = self.cfg.terrain.condition_blocks
+        if blocks < 1 or n % blocks:
+            raise ValueError(f"terrain.condition_blocks = {blocks} must be ≥ 1 and divide num_envs = {n}")
+        size = n // blocks  # each block of worlds takes the tiles of a standalone run of `size` envs
+        local = torch.arange(n, device=dev) % size
+        self.column = torch.div(local * cols, size, rounding_mode="floor")
         if self.cfg.terrain.curriculum:
             max_init = min(self.cfg.terrain.max_init_terrain_level, rows - 1)
             self.level = torch.randint(0, max_init + 1, (n,), generator=self.gen, device=dev)
         elif self.cfg.terrain.env_assignment == "by_column":  # the released evaluation's: rows drawn
-            self.level = torch.randint(0, rows, (n,), generator=self.gen, device=dev)
+            self.level = torch.randint(0, rows, (size,), generator=self.gen, device=dev).repeat(blocks)
         elif self.cfg.terrain.env_assignment == "in_turn":  # evaluation: every tile gets envs in turn
-            flat = torch.arange(n, device=dev) % (rows * cols)
+            flat = local % (rows * cols)
             self.level, self.column = flat // cols, flat % cols
         else:
             raise ValueError(f"terrain.env_assignment must be 'in_turn' or 'by_column', "

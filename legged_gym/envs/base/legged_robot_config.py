@@ -41,6 +41,10 @@ class LeggedRobotCfg(BaseConfig):
         # released code (column ⌊i·cols/N⌋, row drawn U{0..rows−1}).
         types_by_column = False
         env_assignment = "in_turn"  # in_turn | by_column
+        # Evaluation conditions run side by side as equal blocks of worlds (legged_gym/eval/runner.py):
+        # each block takes the tiles a standalone run of its size would, the same in every block, so
+        # the conditions are compared on the same tiles (N above is then the block's size).
+        condition_blocks = 1
 
     class commands:
         lin_vel_x = (0.3, 0.8)  # m/s
