@@ -9,17 +9,14 @@ set -u
 source "$(dirname "$0")/gpu_host_env.sh"
 limit=${1:-540}
 parts=$HOME/table_parts && mkdir -p "$parts"
-# The four models end at different times, so each writes its own temporary archive and renames it:
-# two concurrent writers of one file would interleave.
-keep() { [ -z "${OUT:-}" ] || { tar cf "$OUT/.parts.$1" -C "$parts" . && mv "$OUT/.parts.$1" "$OUT/table_parts.tar"; }; }
 row_model() {
   local flag=$1 checkpoint=$2 started
   started=$(date +%s)
   timeout $((limit - 20)) python legged_gym/scripts/evaluate.py --table --device cuda --protocol paper \
     "--$flag" "$checkpoint" --out "$parts/$flag" > "$parts/$flag.log" 2>&1
-  echo "$flag: exit $? after $(($(date +%s) - started)) s"; keep "$flag"
+  echo "$flag: exit $? after $(($(date +%s) - started)) s"; keep_parts "$parts" table_parts "$flag"
 }
 row_model baseline pretrained/go2_multiview_ego & row_model remote_only pretrained/go2_multiview_exo &
 row_model combined pretrained/go2_multiview_nord & row_model combined_rd pretrained/go2_multiview &
 wait
-keep all  # every model's final files, whichever archive was renamed last
+keep_parts "$parts" table_parts all  # every model's final files, whichever archive was renamed last
