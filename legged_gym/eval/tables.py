@@ -331,10 +331,20 @@ def _rs_key(x: float) -> float:
 GRID_STATS = ("mean", "std", "ci_low", "ci_high")  # ci_*: the cell's 95% tile-bootstrap interval
 
 
+def _by_cell(results: dict) -> dict:
+    """results keyed by (R_s^t, R_s^e) rounded, so that 0.30000000000000004 finds the 0.3 cell."""
+    return {(_rs_key(t), _rs_key(e)): s for (t, e), s in results.items()}
+
+
+def grid_results(grid: dict) -> dict:
+    """(R_s^t, R_s^e) → summary of a parsed rs_grid.json (its per-cell summaries)."""
+    return {(c["rs_train"], c["rs_eval"]): c["summary"] for c in grid["cells"]}
+
+
 def rs_grid(results: dict) -> dict:
     """results maps (R_s^t, R_s^e) → summarize() dict; returns {metric: {stat: 6×6}} for GRID_STATS
     as nested lists (rows R_s^t, columns R_s^e, in R_S_VALUES order), NaN where not evaluated."""
-    by_key = {(_rs_key(t), _rs_key(e)): s for (t, e), s in results.items()}
+    by_key = _by_cell(results)
 
     def stat(metric, stat_name, t, e):
         summary = by_key.get((_rs_key(t), _rs_key(e)))
@@ -363,7 +373,7 @@ def rs_claims(results: dict) -> list[dict]:
     """Each claim's cells against its TSR bound, by the cell's 95% interval: "holds" when the whole
     interval is on the claimed side, "fails" when it is wholly on the other, "open" when it straddles
     the bound; cells not evaluated are left out."""
-    by_key = {(_rs_key(t), _rs_key(e)): s for (t, e), s in results.items()}
+    by_key = _by_cell(results)
     rows = []
     for claim, rs_t, cells, bound, side in RS_CLAIMS:
         for rs_e in cells:
@@ -434,8 +444,7 @@ def merge_rs_grids(grids: dict, command: str) -> tuple[dict, dict]:
     for name, grid in grids.items():
         if "cells" not in grid:
             raise ValueError(f"{name} keeps no per-cell summaries (written before they were kept): rerun its --rs_grid")
-    return merge_results({name: (g["header"], {(c["rs_train"], c["rs_eval"]): c["summary"] for c in g["cells"]})
-                          for name, g in grids.items()}, command, "grid")
+    return merge_results({name: (g["header"], grid_results(g)) for name, g in grids.items()}, command, "grid")
 
 
 # ---- teacher check -------------------------------------------------------------------------------

@@ -41,7 +41,8 @@ from legged_gym.eval.protocols import QUICK, get_protocol, quick
 from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line,
                                    resume_chain)
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
-                                   merge_rs_grids, write_comparison, write_rs_grid, write_teacher_check)
+                                   grid_results, merge_rs_grids, write_comparison, write_rs_grid,
+                                   write_teacher_check)
 from legged_gym.utils import checkpoints, cli
 
 SCRIPT = "legged_gym/scripts/evaluate.py"
@@ -221,11 +222,18 @@ def run_rs_grid(ev: Evaluation, items) -> dict:
     return write_grid(results, header, ev.out, "R_s grid")
 
 
+def grid_law(header: dict) -> tuple[str, str]:
+    """(label, sphere law) of a grid from its header; a grid written before the header named its law
+    has its protocol's."""
+    law = header.get("sphere_law") or get_protocol(header["protocol"]).sphere_law
+    return f"{header['protocol']} protocol, {law} law", law
+
+
 def write_grid(results: dict, header: dict, out: str, what: str) -> dict:
     """The grid's tables, its two figures and the figure against the mean actual displacement."""
-    law = header.get("sphere_law") or get_protocol(header["protocol"]).sphere_law
+    label, law = grid_law(header)
     paths = {**write_rs_grid(results, out, header), **{f"png_{k}": v for k, v in plot_rs(results, out).items()},
-             "png_displacement": plot_rs_displacement({f"{header['protocol']} protocol, {law} law": (results, law)},
+             "png_displacement": plot_rs_displacement({label: (results, law)},
                                                       os.path.join(out, "rs_displacement.png"))}
     print(f"[evaluate] {what}: {', '.join(paths.values())}")
     return paths
@@ -312,10 +320,8 @@ def run_rs_displacement(ev: Evaluation, items) -> str:
     for path, grid in read_results(items, "rs_displacement", "rs_grid.json").items():
         if result_kind(path, grid) != "grid" or "cells" not in grid:
             raise ValueError(f"--rs_displacement: {path} is not an R_s grid with per-cell summaries")
-        header = grid["header"]
-        law = header.get("sphere_law") or get_protocol(header["protocol"]).sphere_law
-        results = {(c["rs_train"], c["rs_eval"]): c["summary"] for c in grid["cells"]}
-        grids[f"{header['protocol']} protocol, {law} law"] = (results, law)
+        label, law = grid_law(grid["header"])
+        grids[label] = (grid_results(grid), law)
     path = plot_rs_displacement(grids, os.path.join(ev.out, "rs_displacement.png"))
     print(f"[evaluate] R_s grids against the mean displacement: {path}")
     return path

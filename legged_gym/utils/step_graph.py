@@ -16,7 +16,7 @@ the same key did not make.
 
 The env names its holders of state (objects and dicts whose tensor attributes the step reads or
 rebinds) explicitly, `state_holders()`: no walk of its object graph per step. When that list is
-first seen, or changes (play.py swapping a sensor in, say), it is checked once: an attribute of a
+first seen, or changes (a sensor replaced after the env was built, say), it is checked once: an attribute of a
 holder that itself holds tensors but is not in the list raises, since a graph would silently leave
 its state out.
 
@@ -163,7 +163,7 @@ class GraphedStep:
 
     def _follow_objects(self):
         """A graph replays the code of the objects it was captured with: when a holder of the state
-        was added or replaced since (a sensor swapped in by play.py, say), start over from eager."""
+        was added or replaced since (a sensor replaced after the env was built, say), start over from eager."""
         slots = StateSlots(self.holders())
         if self.slots is not None and slots.ids() == self.slots.ids():
             return

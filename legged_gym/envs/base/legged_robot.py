@@ -149,8 +149,8 @@ class LeggedRobot(VecEnv):
         self.rew_buf = z(n)
         self.bad_world_count = z((), dtype=torch.long)
         scales = class_to_dict(self.cfg.rewards.scales)
-        names = [k for k, w in scales.items() if w != 0]
-        self.reward_scales = {k: scales[k] for k in names}
+        self.reward_scales = {k: w for k, w in scales.items() if w != 0}
+        names = list(self.reward_scales)
         # Per-term sums as one (N, T) matrix (one op per step, not one per term); the logged dict
         # holds views of its columns, so in-place updates reach the logger.
         self.episode_sums = z(n, len(names))

@@ -35,8 +35,7 @@ class MultiViewParkour(LeggedRobot):
 
     def state_holders(self) -> list:
         d = self.depth
-        return super().state_holders() + [self.dropout, d, d.images, d.flags, d.dropout, d.ego_pitch, d.exo_pose,
-                                          d.sensor]
+        return super().state_holders() + [d, d.images, d.flags, d.dropout, d.ego_pitch, d.exo_pose, d.sensor]
 
     def _reset(self, mask: torch.Tensor, initial: bool = False):
         super()._reset(mask, initial)
