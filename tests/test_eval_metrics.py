@@ -13,7 +13,7 @@ from legged_gym.eval import metrics
 from legged_gym.eval.episodes import EpisodeRecorder
 from legged_gym.eval.tables import (
     COMPARISON_COLUMNS, COMPARISON_ROWS, GRID_STATS, PAPER_COMPARISON, R_S_VALUES, comparison_markdown,
-    merge_comparisons, merge_rs_grids, write_comparison, write_rs_grid,
+    merge_comparisons, merge_rs_grids, seed_spread, write_comparison, write_rs_grid, write_seed_spread,
 )
 from terrain import TerrainType
 
@@ -265,6 +265,36 @@ def test_merged_tables_are_one_comparison(tmp_path):
     other_rows = _table_run(tmp_path, "nord2", "combined", [])
     with pytest.raises(ValueError, match="combined is /runs/nord/model_9.pt in one comparison and /runs/nord2"):
         merge_comparisons({"a.json": combined, "e.json": other_rows}, "")
+
+
+def test_seed_spread_reads_each_row_across_the_seeds(tmp_path):
+    tables = {}
+    for seed, tsr in ((2, 50.0), (1, 40.0), (3, 60.0)):
+        table = _table_run(tmp_path, f"ego_s{seed}", "baseline", ["baseline"], seed=seed)
+        table["rows"][0]["summary"]["overall"]["TSR"]["mean"] = tsr
+        table["header"]["checkpoints"]["baseline"]["path"] = "/runs/ego/model_9.pt"  # one model, three seeds
+        tables[f"s{seed}.json"] = table
+    spread, header = seed_spread(tables, "evaluate.py --seed_spread s1 s2 s3")
+    tsr = spread["baseline"]["TSR"]
+    assert header["seeds"] == tsr["seeds"] == [1, 2, 3] and tsr["per_seed"] == [40.0, 50.0, 60.0]
+    assert tsr["mean"] == pytest.approx(50.0) and tsr["std"] == pytest.approx(10.0)  # sample std
+    assert (tsr["min"], tsr["max"], tsr["paper"]) == (40.0, 60.0, 61.02)
+    assert sorted(spread) == ["baseline"]  # rows no seed evaluated are left out
+    assert [s["seed"] for s in header["sources"]] == [1, 2, 3]
+    md = open(write_seed_spread(spread, str(tmp_path / "spread"), header)["md"]).read()
+    assert "| Baseline (Onboard-only vision) |  | 40.0 | 50.0 | 60.0 | 50.0 ± 10.0 | 20.0 | **61.0** |" in md
+
+    with pytest.raises(ValueError, match="at least two"):
+        seed_spread({"s1.json": tables["s1.json"]}, "")
+    with pytest.raises(ValueError, match="seed 1 is in both"):
+        seed_spread({"a.json": tables["s1.json"], "b.json": tables["s1.json"]}, "")
+    reference = _table_run(tmp_path, "ego_ref", "baseline", ["baseline"], seed=4, protocol="reference")
+    with pytest.raises(ValueError, match="protocol = 'reference' but s1.json has 'paper'"):
+        seed_spread({"s1.json": tables["s1.json"], "r.json": reference}, "")
+    other = _table_run(tmp_path, "ego_other", "baseline", ["baseline"], seed=5)
+    other["header"]["checkpoints"]["baseline"]["path"] = "/runs/other/model_9.pt"
+    with pytest.raises(ValueError, match="different checkpoints"):
+        seed_spread({"s1.json": tables["s1.json"], "o.json": other}, "")
 
 
 def test_rs_grid_shape(tmp_path):

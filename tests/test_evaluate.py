@@ -376,6 +376,12 @@ def test_merge_inputs_are_clear_errors(tmp_path):
         evaluate.main(["--merge", str(tmp_path / "list.json")])
     with pytest.raises(SystemExit, match="--rs_displacement runs alone"):
         evaluate.main(["--rs_displacement", "results/x", "--rs_grid", "--rs_models", "0.1=pretrained/go2_multiview"])
+    with pytest.raises(SystemExit, match="--seed_spread runs alone"):
+        evaluate.main(["--seed_spread", "results/x", "results/y", "--table",
+                       "--baseline", "pretrained/go2_multiview_ego"])
+    (tmp_path / "grid.json").write_text('{"header": {}, "rs_train": []}')
+    with pytest.raises(SystemExit, match="grid.json is not a comparison table"):
+        evaluate.main(["--seed_spread", str(tmp_path / "grid.json"), str(tmp_path / "grid.json")])
     (tmp_path / "cut.json").write_text('{"header": {')
     with pytest.raises(SystemExit, match="cut.json is not valid JSON"):
         evaluate.main(["--merge", str(tmp_path / "cut.json")])

@@ -15,6 +15,8 @@
     python legged_gym/scripts/evaluate.py --merge OUT_A OUT_B [...] --out DIR
     # grids made under different sphere laws against the remote camera's mean actual displacement (m)
     python legged_gym/scripts/evaluate.py --rs_displacement GRID_A GRID_B --out DIR
+    # how a table moves with the terrain seed: tables of one protocol run with --seed 1, 2, 3
+    python legged_gym/scripts/evaluate.py --seed_spread TABLE_S1 TABLE_S2 TABLE_S3 --out DIR
 
 Each evaluation builds the checkpoint's own task (read from the run's config.json) under the protocol
 (`--protocol paper`: 256 envs, 1500 steps, training randomisation; `reference`: the released code's
@@ -41,8 +43,8 @@ from legged_gym.eval.protocols import QUICK, get_protocol, quick
 from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line,
                                    resume_chain)
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
-                                   grid_results, merge_rs_grids, write_comparison, write_rs_grid,
-                                   write_teacher_check)
+                                   grid_results, merge_rs_grids, seed_spread, write_comparison, write_rs_grid,
+                                   write_seed_spread, write_teacher_check)
 from legged_gym.utils import checkpoints, cli
 
 SCRIPT = "legged_gym/scripts/evaluate.py"
@@ -88,6 +90,9 @@ def evaluate_parser() -> argparse.ArgumentParser:
     p.add_argument("--rs_displacement", nargs="+", metavar="GRID",
                    help="TSR and MXD of these grids (rs_grid.json or folders) against the remote camera's mean "
                         "actual displacement, so grids of both sphere laws read on one scale; to --out")
+    p.add_argument("--seed_spread", nargs="+", metavar="TABLE",
+                   help="the spread across terrain seeds of these tables (comparison.json or folders) of one "
+                        "protocol and the same checkpoints, each run with its own --seed; to --out")
     return p
 
 
@@ -115,12 +120,12 @@ def _validate(args):
     if models and not args.table:
         raise ValueError(f"--{', --'.join(models)} belong to --table")
     actions = args.table or args.rs_grid or args.curves or args.teacher_check
-    for flag in ("merge", "rs_displacement"):
-        if getattr(args, flag) and (actions or models or (args.merge and args.rs_displacement)):
-            raise ValueError(f"--{flag} runs alone: it evaluates nothing")
-    if not (actions or args.merge or args.rs_displacement):
-        raise ValueError("nothing to do: pass --table, --rs_grid, --curves, --teacher_check, --merge or "
-                         "--rs_displacement")
+    readers = [f for f in ("merge", "rs_displacement", "seed_spread") if getattr(args, f)]
+    if readers and (actions or models or len(readers) > 1):
+        raise ValueError(f"--{readers[0]} runs alone: it evaluates nothing")
+    if not (actions or readers):
+        raise ValueError("nothing to do: pass --table, --rs_grid, --curves, --teacher_check, --merge, "
+                         "--rs_displacement or --seed_spread")
     if args.table and not models:
         raise ValueError(f"--table needs at least one of --{', --'.join(ROW_MODELS)}")
     if args.rs_grid != bool(args.rs_models):
@@ -327,6 +332,18 @@ def run_rs_displacement(ev: Evaluation, items) -> str:
     return path
 
 
+def run_seed_spread(ev: Evaluation, items) -> dict:
+    """The tables of one protocol under several terrain seeds, row by row (tables.seed_spread)."""
+    loaded = read_results(items, "seed_spread", "comparison.json")
+    for path, table in loaded.items():
+        if result_kind(path, table) != "table":
+            raise ValueError(f"--seed_spread: {path} is not a comparison table")
+    spread, header = seed_spread(loaded, ev.header["command"])
+    paths = write_seed_spread(spread, ev.out, header)
+    print(f"[evaluate] spread across seeds {header['seeds']} ({len(spread)} rows): {', '.join(paths.values())}")
+    return paths
+
+
 def run_teacher_check(ev: Evaluation, spec: str) -> dict:
     """The teacher on every tile type of TEACHER_CHECK_TILES at its difficulty, under the protocol's
     randomisation, horizon and env count; the check's files and whether it passed."""
@@ -358,6 +375,8 @@ def main(argv=None) -> dict:
             written["merged"] = run_merge(ev, args.merge)
         if args.rs_displacement:
             written["rs_displacement"] = run_rs_displacement(ev, args.rs_displacement)
+        if args.seed_spread:
+            written["seed_spread"] = run_seed_spread(ev, args.seed_spread)
         return written
     except (checkpoints.CheckpointError, KeyError, ValueError) as err:
         sys.exit(f"error: {err}")

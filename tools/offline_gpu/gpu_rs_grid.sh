@@ -3,10 +3,13 @@
 # model in parallel (each builds its own env; they share the card and one Warp kernel cache), each
 # under LIMIT - 20 s. R_s^t = 0 is pretrained/go2_multiview; 0.1 … 0.5 the finished
 # pretrained/go2_multiview_rs<R>/ (a resumable, unfinished one is skipped). The rows and their logs are
-# tarred to $OUT/grid_parts.tar as each model ends; merge them here, after `tar xf grid_parts.tar -C <dir>`:
+# tarred to $OUT/grid_parts_PROTOCOL.tar as each model ends; merge them here, after
+# `tar xf grid_parts_PROTOCOL.tar -C <dir>`:
 #   python legged_gym/scripts/evaluate.py --merge <dir>/0.0 <dir>/0.1 ... --out results/rs_grid_gpu_<protocol>
 #   bash tools/offline_gpu/gpu_rs_grid.sh PROTOCOL [LIMIT seconds, default 540]
-# DEVICE (default cuda) and EXTRA (e.g. --quick) make a try-out on the CPU.
+# RADII (default all six) evaluates only those rows, e.g. RADII="0.4 0.5" for models finished later in
+# the session (rows run earlier on this host stay in the archive). DEVICE (default cuda) and EXTRA
+# (e.g. --quick) make a try-out on the CPU.
 set -u
 source "$(dirname "$0")/gpu_host_env.sh"
 protocol=$1 limit=${2:-540}
@@ -16,11 +19,11 @@ row() {
   started=$(date +%s)
   timeout $((limit - 20)) python legged_gym/scripts/evaluate.py --rs_grid --rs_models "$radius=$model" \
     --device "${DEVICE:-cuda}" --protocol "$protocol" ${EXTRA:-} --out "$parts/$radius" > "$parts/$radius.log" 2>&1
-  echo "R_s^t = $radius: exit $? after $(($(date +%s) - started)) s"; keep_parts "$parts" grid_parts "$radius"
+  echo "R_s^t = $radius: exit $? after $(($(date +%s) - started)) s"; keep_parts "$parts" "grid_parts_$protocol" "$radius"
 }
-row 0.0 pretrained/go2_multiview &
-for radius in 0.1 0.2 0.3 0.4 0.5; do
+for radius in ${RADII:-0.0 0.1 0.2 0.3 0.4 0.5}; do
   model=pretrained/go2_multiview_rs$radius
+  [ "$radius" != 0.0 ] || model=pretrained/go2_multiview
   if python -c "import sys, torch; sys.exit(not torch.load(sys.argv[1], mmap=True, weights_only=False).get('weights_only'))" \
       "$(ls "$model"/model_*.pt 2>/dev/null | tail -1)" 2> /dev/null; then
     row "$radius" "$model" &
@@ -29,4 +32,4 @@ for radius in 0.1 0.2 0.3 0.4 0.5; do
   fi
 done
 wait
-keep_parts "$parts" grid_parts all  # every row's final files, whichever archive was renamed last
+keep_parts "$parts" "grid_parts_$protocol" all  # every row's final files, whichever archive was renamed last
