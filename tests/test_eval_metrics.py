@@ -54,6 +54,40 @@ def test_fall_after_three_waypoints():
     assert metrics.aer(ep)[0] == pytest.approx(5.0)
 
 
+def test_a_diverged_episode_is_left_out_and_counted():
+    """A NaN reset is no one's success or failure: the episode and its spells leave every metric."""
+    T, N = 12, 2
+    s = script(T, N, diverged=np.zeros((T, N), bool), distance=np.zeros((T, N)))
+    s["connected"][2:4, 0] = False  # env 0: a spell, then its episode diverges at step 5
+    s["done"][5, 0] = s["diverged"][5, 0] = True
+    s["done"][11, 0] = True  # env 0's next episode times out: a success
+    s["done"][7, 1] = s["failed"][7, 1] = True  # env 1 falls
+    s["distance"][:, 1] = np.linspace(0.0, 1.1, T)
+    ep = record(s)
+    assert ep.num_diverged == 1 and ep.num_episodes == 2
+    assert list(ep.env) == [1, 0] and list(ep.length_steps) == [8, 6]
+    assert metrics.tsr(ep)[0] == 50.0
+    assert ep.spell_duration.size == 0 and list(ep.spell_count) == [0, 0]
+    assert ep.distance[0] == pytest.approx(0.7)  # env 1, read before its last step (7)
+    assert ep.edge_step_hist.sum() == 8 + 6  # the diverged episode's steps are left out too
+    assert metrics.summarize(ep)["num_diverged"] == 1
+
+
+def test_running_episodes_are_read_apart():
+    T, N = 6, 3
+    s = script(T, N, distance=np.tile([0.5, 1.0, 1.5], (T, 1)))
+    s["goal_index"][:, 2] = 2
+    s["done"][5, 0] = True  # env 0 ends at the last step: nothing of it runs
+    s["done"][2, 1] = True  # env 1 ended, then ran three more steps
+    rec = EpisodeRecorder(N, DT)
+    for t in range(T):
+        rec.step(**{k: torch.as_tensor(v[t]) for k, v in s.items()})
+    running = rec.running()
+    assert list(running["env"]) == [1, 2] and list(running["length_steps"]) == [3, 6]
+    assert list(running["goal_index"]) == [0, 2] and list(running["distance"]) == [1.0, 1.5]
+    assert rec.finish().num_unfinished == 2
+
+
 def test_standing_still_to_time_out_is_a_tsr_success_not_a_goal_success():
     s = script(20, 1)
     s["done"][19, 0] = True  # time-out: done without failure, no goal reached

@@ -15,6 +15,8 @@ import onnxruntime as ort
 import pytest
 import torch
 
+from legged_gym.eval.episodes import EpisodeRecorder, episode_outcomes
+from legged_gym.eval.runner import StepProbe
 from legged_gym.scripts import play, train
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.policy_io import load_policy
@@ -156,13 +158,17 @@ def test_checkpoint_errors_of_the_loader(run_dir, env_and_policy, tmp_path):
 
 
 def test_episode_summary_reports_a_fall(env_and_policy):
+    """play's episodes come from eval's recorder: a fall, then the episode the reset started."""
     env, _ = env_and_policy
-    tracker = play.EpisodeTracker(env)
+    probe, recorder = StepProbe(env), EpisodeRecorder(env.num_envs, env.dt, device=env.device)
     env.sim.qpos[0, 3:7] = torch.tensor([0.0, 1.0, 0.0, 0.0])  # base upside down: terminates as a fall
-    tracker.step(torch.zeros(env.num_envs, env.num_actions))
-    (fell,) = tracker.episodes
-    assert fell.outcome == "fell" and fell.env == 0 and fell.goals == 0
-    assert [ep.outcome for ep in tracker.finish()] == ["fell", "running"]
+    for _ in range(2):
+        probe.before()
+        _, rewards, dones, extras = env.step(torch.zeros(env.num_envs, env.num_actions))
+        recorder.step(**probe.after(rewards, dones, extras))
+    fell, running = episode_outcomes(recorder.finish(), recorder.running())
+    assert (fell.outcome, fell.env, fell.goals, fell.steps) == ("fell", 0, 0, 1)
+    assert (running.outcome, running.env, running.steps) == ("running", 0, 1)
 
 
 def test_play_takes_the_run_settings_of_its_task(run_dir, tmp_path):

@@ -4,6 +4,8 @@ and its config, so it always describes the interface the policy was run with."""
 
 import os
 
+from legged_gym.envs.base.legged_robot import PROPRIO_TERMS
+from legged_gym.sensors.scandots import SCAN_CLIP, SCAN_HEIGHT_OFFSET
 from legged_gym.sim.scene import JOINTS
 from legged_gym.utils.config import class_to_dict
 
@@ -28,11 +30,27 @@ def export_metadata(env, env_cfg, task: str, checkpoint_path: str) -> dict:
             "slices": {name: [s.start, s.stop] for name, s in (
                 ("proprio", lay.proprio), ("scandots", lay.scan), ("priv_explicit", lay.priv_explicit),
                 ("priv_latent", lay.priv_latent), ("history", lay.history))},
+            "proprio_terms": [list(term) for term in PROPRIO_TERMS],
             "history_len": lay.history_len,
             "history_zeroed": list(lay.yaw_slice),
             "scales": class_to_dict(env_cfg.normalization),
+            "scandots": {
+                "x_points": list(env_cfg.scandots.x_points), "y_points": list(env_cfg.scandots.y_points),
+                "frame": "base yaw frame (x forward), metres; row-major over x, then y",
+                "height_offset_m": SCAN_HEIGHT_OFFSET, "clip": SCAN_CLIP,
+                "value": "clip(base z - height_offset_m - terrain height at the point, -clip, clip)",
+                "terrain_height": "the minimum over the height-grid cell under the point and its +x and +y neighbours",
+            },
         },
     }
+
+
+def policy_metadata(env, env_cfg, task: str, checkpoint_path: str, policy) -> dict:
+    """export_metadata, and for a student (`policy.kind`) its cameras under "depth"."""
+    metadata = export_metadata(env, env_cfg, task, checkpoint_path)
+    if policy.kind == "student":
+        metadata["depth"] = depth_metadata(env, env_cfg, policy)
+    return metadata
 
 
 def depth_metadata(env, env_cfg, policy) -> dict:

@@ -12,7 +12,9 @@ not matter whether the caller passes the old or the new tile's type at a `done` 
 
 Episodes still running when `finish()` is called (unfinished at the evaluation horizon, 1500
 steps in the paper) are left out of everything: their reward, goals, edge contacts and their
-disconnection spells, including spells that completed before the horizon.
+disconnection spells, including spells that completed before the horizon (`running()` reads them).
+So are episodes the env reset because the simulation diverged (a NaN state): neither a success nor a
+failure of the policy, they are counted (`num_diverged`) and kept out of every metric.
 """
 
 from dataclasses import dataclass
@@ -46,6 +48,8 @@ class EpisodeSet:
       edge_contacts        summed feet in contact on an edge cell over the episode's steps
       spell_sum            seconds of the episode's disconnection spells, summed
       spell_count          number of the episode's disconnection spells
+      env                  the env (world) index the episode ran in
+      distance             m from the tile's spawn point, in the plane, before the episode's last step
     Per completed disconnection spell of a finished episode (length S):
       spell_duration       seconds the remote stream stayed disconnected; a spell still open at the
                            episode's end is cut there and counts up to that end
@@ -54,6 +58,7 @@ class EpisodeSet:
       edge_step_hist       (type slots, NUM_FEET + 1): edge_step_hist[t, k] = number of env-steps on
                            terrain type value t with k feet in contact on an edge cell
     num_unfinished         episodes still running at the end (left out of all the above)
+    num_diverged           episodes ended by a simulation divergence (left out of all the above)
     reference_edge_window  the released evaluate.py's MEV buffer: feet in contact on one of its
                            x-edge cells, one value per env and step in env order, the last 1,000
                            of the run (every env, finished episode or not)
@@ -76,6 +81,9 @@ class EpisodeSet:
     dt: float
     num_goals: int = NUM_GOALS
     reference_edge_window: np.ndarray | None = None
+    env: np.ndarray | None = None
+    distance: np.ndarray | None = None
+    num_diverged: int = 0
 
     @property
     def num_episodes(self) -> int:
@@ -95,6 +103,8 @@ class EpisodeSet:
             edge_contacts=self.edge_contacts[ep], spell_sum=self.spell_sum[ep], spell_count=self.spell_count[ep],
             spell_duration=self.spell_duration[sp], spell_terrain=self.spell_terrain[sp], edge_step_hist=hist,
             num_unfinished=0, dt=self.dt, num_goals=self.num_goals,
+            env=None if self.env is None else self.env[ep],
+            distance=None if self.distance is None else self.distance[ep],
         )
 
 
@@ -138,7 +148,8 @@ class EpisodeRecorder:
         n, dev = num_envs, self.device
         zl = lambda: torch.zeros(n, dtype=torch.long, device=dev)  # noqa: E731
         self._reward = torch.zeros(n, dtype=torch.float64, device=dev)
-        self._length, self._terrain, self._tile, self._serial = zl(), zl(), zl(), zl()
+        self._length, self._terrain, self._tile, self._serial, self._goal = zl(), zl(), zl(), zl(), zl()
+        self._distance = torch.zeros(n, device=dev)
         self._spell_len, self._since_change = zl(), zl()
         self._prev_connected = torch.ones(n, dtype=torch.bool, device=dev)
         self._fresh = torch.ones(n, dtype=torch.bool, device=dev)  # next step starts an episode
@@ -152,13 +163,13 @@ class EpisodeRecorder:
         self._episodes = _Buffer(capacity, dev, reward_sum=torch.float64, failed=torch.bool,
                                  goal_index=torch.long, terrain_type=torch.long, length_steps=torch.long,
                                  since_change=torch.long, tile=torch.long, edge_contacts=torch.long,
-                                 env=torch.long, serial=torch.long)
+                                 env=torch.long, serial=torch.long, diverged=torch.bool, distance=torch.float32)
         self._spells = _Buffer(capacity, dev, steps=torch.long, terrain=torch.long, env=torch.long,
                                serial=torch.long)
 
     @torch.no_grad()
     def step(self, reward, done, failed, goal_index, feet_on_edge_contact, feet_on_reference_edge, connected,
-             terrain_type, tile):
+             terrain_type, tile, diverged=None, distance=None):
         """Feed one control step; all arguments are (num_envs,) tensors on the recorder's device.
 
         reward: float, the step's reward; done: bool, the episode ends at this step; failed: bool,
@@ -166,7 +177,9 @@ class EpisodeRecorder:
         the reset; feet_on_edge_contact: int, feet in contact on an edge cell (clamped to 0..4);
         feet_on_reference_edge: int, the same on the released code's x-edge cells (its MEV);
         connected: bool, remote stream available (all True without a remote camera);
-        terrain_type: int, TerrainType value of the env's tile; tile: long, the tile's flat index.
+        terrain_type: int, TerrainType value of the env's tile; tile: long, the tile's flat index;
+        diverged: bool, the env reset a diverged simulation at this step (read only where done; None:
+        never); distance: float, m from the spawn point before the step (None: not recorded, 0).
         """
         done, connected, fresh = done.bool(), connected.bool(), self._fresh
         self._terrain = torch.where(fresh, terrain_type.long(), self._terrain)
@@ -191,13 +204,17 @@ class EpisodeRecorder:
                             serial=self._serial)
         self._spell_len = torch.where(spell_ends, torch.zeros_like(self._spell_len), self._spell_len)
 
+        self._goal = goal_index.long().clamp(0, self.num_goals)
+        if distance is not None:
+            self._distance = distance.float()
+        diverged = torch.zeros_like(done) if diverged is None else diverged.bool() & done
         self._episodes.append(done, reward_sum=self._reward, failed=failed.bool() & done,
                               goal_index=goal_index.long().clamp(0, self.num_goals),
                               terrain_type=self._terrain, length_steps=self._length,
                               since_change=self._since_change, tile=self._tile,
                               edge_contacts=(self._edge_hist * self._feet).sum(dim=1),
-                              env=self._env_ids, serial=self._serial)
-        self._type_hist.index_add_(0, self._terrain, self._edge_hist * done.long().unsqueeze(1))
+                              env=self._env_ids, serial=self._serial, diverged=diverged, distance=self._distance)
+        self._type_hist.index_add_(0, self._terrain, self._edge_hist * (done & ~diverged).long().unsqueeze(1))
         self._close(done)
 
     def _close(self, done):
@@ -210,13 +227,26 @@ class EpisodeRecorder:
         self._serial = self._serial + done.long()
         self._fresh = done.clone()
 
+    def running(self) -> dict:
+        """The episodes still running, one per env that has stepped since its last end, as host arrays:
+        env, length_steps, goal_index (at the last step) and distance (m, before the last step)."""
+        env = torch.nonzero(self._length > 0).flatten()
+        return {"env": env.cpu().numpy(), "length_steps": self._length[env].cpu().numpy(),
+                "goal_index": self._goal[env].cpu().numpy(), "distance": self._distance[env].cpu().numpy()}
+
     def finish(self) -> EpisodeSet:
-        """Copy the finished episodes to the host (the one sync); unfinished episodes are left out."""
+        """Copy the finished episodes to the host (the one sync); unfinished and diverged episodes are
+        left out."""
         ep = self._episodes.finish("episodes")
         sp = self._spells.finish("disconnection spells")
+        diverged = ep.pop("diverged")
+        num_diverged = int(diverged.sum())
+        # A diverged episode's spells go with it (matched by env and the env's episode serial).
+        gone = set((ep["serial"][diverged] * self.num_envs + ep["env"][diverged]).tolist())
+        ep = {k: v[~diverged] for k, v in ep.items()}
         # A spell belongs to a finished episode iff that env's episode counter moved past it.
         serial_now = self._serial.cpu().numpy()
-        kept = sp["serial"] < serial_now[sp["env"]]
+        kept = (sp["serial"] < serial_now[sp["env"]]) & ~np.isin(sp["serial"] * self.num_envs + sp["env"], list(gone))
         spell_sum, spell_count = _per_episode_spells(ep, {k: v[kept] for k, v in sp.items()}, self.num_envs)
         return EpisodeSet(
             reward_sum=ep["reward_sum"], failed=ep["failed"], goal_index=ep["goal_index"],
@@ -226,7 +256,8 @@ class EpisodeRecorder:
             spell_duration=sp["steps"][kept] * self.dt, spell_terrain=sp["terrain"][kept],
             edge_step_hist=self._type_hist.cpu().numpy(),
             num_unfinished=int((self._length > 0).sum()), dt=self.dt, num_goals=self.num_goals,
-            reference_edge_window=self._reference_window(),
+            reference_edge_window=self._reference_window(), env=ep["env"], distance=ep["distance"],
+            num_diverged=num_diverged,
         )
 
     def _reference_window(self) -> np.ndarray:
@@ -235,6 +266,32 @@ class EpisodeRecorder:
         kept = min(self._steps, len(rows))
         order = [(self._steps - kept + i) % len(rows) for i in range(kept)]
         return rows[order].reshape(-1)[-REFERENCE_EDGE_WINDOW:]
+
+
+@dataclass
+class Episode:
+    """One episode as play.py prints it."""
+
+    env: int
+    steps: int
+    goals: int
+    distance: float  # m from the spawn point, in the plane, before the last step
+    outcome: str  # fell | all goals | time-out | running (cut by the rollout's end)
+
+
+def episode_outcomes(finished: EpisodeSet, running: dict) -> list[Episode]:
+    """The finished episodes in the order they ended, then each env's episode still running
+    (`EpisodeRecorder.finish()` and `.running()`)."""
+    def outcome(i):
+        if finished.failed[i]:
+            return "fell"
+        return "all goals" if finished.goal_index[i] >= finished.num_goals else "time-out"
+
+    done = [Episode(int(finished.env[i]), int(finished.length_steps[i]), int(finished.goal_index[i]),
+                    float(finished.distance[i]), outcome(i)) for i in range(finished.num_episodes)]
+    return done + [Episode(int(e), int(n), int(g), float(d), "running")
+                   for e, n, g, d in zip(running["env"], running["length_steps"], running["goal_index"],
+                                         running["distance"])]
 
 
 def _per_episode_spells(ep: dict, sp: dict, num_envs: int) -> tuple[np.ndarray, np.ndarray]:

@@ -200,12 +200,13 @@ def summarize(ep: EpisodeSet) -> dict:
     """All metrics, overall and per evaluation terrain.
 
     Returns {"overall": block, "per_terrain": {"hurdle": block, "step": ..., "gap": ..., "parkour": ...},
-    "num_unfinished": int, "dt": float}, block = {metric: {"mean", "std"} for metric in METRICS}
+    "num_unfinished": int, "num_diverged": int, "dt": float}, block = {metric: {"mean", "std"} for metric in METRICS}
     plus "num_episodes", "num_spells", "num_env_steps". Values are floats, NaN where undefined.
     """
     return {
         "overall": _block(ep),
         "per_terrain": {t.name.lower(): _block(ep.subset(t)) for t in EVAL_TERRAINS},
         "num_unfinished": ep.num_unfinished,
+        "num_diverged": ep.num_diverged,
         "dt": ep.dt,
     }

@@ -156,6 +156,20 @@ def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, see
     return env_cfg
 
 
+def apply_play(env_cfg, only_type: str | None = None, difficulty: float | None = None):
+    """play.py's variant of a run's configs (in place): one env by default, the evaluation's fixed 5 × 5
+    tile set without curriculum (env i stays on tile i), optionally every tile of one type and one
+    difficulty, and no randomisation or pushes, so a rollout shows the policy, not the perturbations."""
+    env_cfg.env.num_envs = 1
+    t = env_cfg.terrain
+    t.preset, t.curriculum = "eval", False
+    t.only_type, t.difficulty = only_type, difficulty
+    dr = env_cfg.domain_rand
+    dr.randomize_friction = dr.randomize_base_mass = dr.randomize_base_com = dr.randomize_motor = False
+    dr.push_robots = False
+    return env_cfg
+
+
 def apply_eval_mode(env_cfg, rd_mode="off", rs=None):
     """Set the remote-camera condition on env_cfg (in place): RD mode and R_s^e (None: the run's own).
     Either may be a tuple, one value per equal block of worlds (legged_gym/sensors/world_blocks.py):

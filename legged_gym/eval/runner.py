@@ -150,13 +150,16 @@ class StepProbe:
         return self.env.dropout.connected.clone() if self.remote else self.always_connected
 
     def before(self):
+        env = self.env
         self._connected = self.connected()
+        self._distance = (env.base_pos[:, :2] - env.scene.spawn[self.tile, :2]).norm(dim=1)
 
     def after(self, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> dict:
         step, done = extras["step"], dones.bool()
         return dict(reward=rewards, done=done, failed=step.fell & done, goal_index=step.goal_index,
                     feet_on_edge_contact=step.feet_on_edge, feet_on_reference_edge=step.feet_on_reference_edge,
-                    connected=self._connected, terrain_type=self.terrain_type, tile=self.tile)
+                    connected=self._connected, terrain_type=self.terrain_type, tile=self.tile,
+                    diverged=step.diverged & done, distance=self._distance)
 
 
 def _progress(steps: int, label: str, enabled: bool):

@@ -38,8 +38,10 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
-from legged_gym.envs.export_metadata import depth_metadata, export_metadata
-from legged_gym.eval.runner import take_run_configs
+from legged_gym.envs.export_metadata import policy_metadata
+from legged_gym.eval.episodes import EpisodeRecorder, episode_outcomes
+from legged_gym.eval.protocols import apply_play
+from legged_gym.eval.runner import StepProbe, take_run_configs
 from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.policy_io import load_policy
@@ -52,35 +54,10 @@ FRAME_EVERY = 2  # control steps per video frame: 50 Hz control → 25 fps, real
 STUDENT_FLAGS = ("rd", "drop_at", "rs")
 
 
-def _difficulty(text: str) -> float:
-    value = float(text)
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"difficulty must be in [0, 1], got {text}")
-    return value
-
-
-def _non_negative(text: str) -> float:
-    value = float(text)
-    if not value >= 0.0:
-        raise argparse.ArgumentTypeError(f"must be a number ≥ 0, got {text}")
-    return value
-
-
 def _strip_path(text: str) -> str:
     if not text.lower().endswith(STRIP_FORMATS):
         raise argparse.ArgumentTypeError(f"the strip is an image: {', '.join(STRIP_FORMATS)}, got {text!r}")
     return text
-
-
-def _task_and_run(text: str) -> tuple:
-    task, sep, run = text.partition("=")
-    if not sep or not run:
-        raise argparse.ArgumentTypeError(f"expected TASK=RUN, got {text!r}")
-    try:
-        task_registry.get_task_class(task)
-    except KeyError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
-    return task, run
 
 
 def play_parser() -> argparse.ArgumentParser:
@@ -88,43 +65,38 @@ def play_parser() -> argparse.ArgumentParser:
                         "go2_parkour_teacher")
     p.add_argument("--terrain", choices=[t.name.lower() for t in TerrainType],
                    help="every tile of this type (default: the evaluation mix of obstacles)")
-    p.add_argument("--difficulty", type=_difficulty, help="every tile at this difficulty in [0, 1] (default: random)")
+    p.add_argument("--difficulty", type=cli._unit_interval,
+                   help="every tile at this difficulty in [0, 1] (default: random)")
     p.add_argument("--steps", type=cli._positive_int, default=500, help="control steps to run (50 Hz)")
     p.add_argument("--video", help="MP4 path (default: <run>/videos/play_<checkpoint>.mp4)")
     p.add_argument("--no_export", action="store_true", help="skip the TorchScript/ONNX export")
     p.add_argument("--strip", type=_strip_path,
                    help="also write evenly spaced video frames side by side to this image (.png or .jpg)")
     p.add_argument("--strip_frames", type=cli._positive_int, default=6, help="frames in the --strip image")
-    p.add_argument("--versus", type=_task_and_run, metavar="TASK=RUN",
+    p.add_argument("--versus", type=cli._task_and_run, metavar="TASK=RUN",
                    help="then play this run's model in the same worlds; --video and --strip show both, "
                         "this one below (default video: <run>/videos/versus_<TASK>.mp4)")
     student = p.add_argument_group("student tasks")
     student.add_argument("--rd", choices=[m.value for m in DropoutMode],
                          help="remote dropout: random (the dropout law, as RD training), full (never connected) "
                               "or off; default: the task's training setting")
-    student.add_argument("--drop_at", type=_non_negative, metavar="SECONDS",
+    student.add_argument("--drop_at", type=cli._non_negative, metavar="SECONDS",
                          help="cut world 0's remote camera from this time into each of its episodes on")
-    student.add_argument("--rs", type=_non_negative, metavar="R",
+    student.add_argument("--rs", type=cli._non_negative, metavar="R",
                          help="exo camera sphere radius R_s in m (default: the task's)")
     return p
 
 
 def play_cfgs(args):
-    """(env_cfg, train_cfg, checkpoint path): the run's training configs, then play's settings (1 env
-    by default, a fixed 5 × 5 tile set, no randomisation or pushes) and the command line."""
+    """(env_cfg, train_cfg, checkpoint path): the run's training configs, then play's variant of them
+    (`protocols.apply_play`) and the command line."""
     env_cfg, train_cfg = task_registry.get_cfgs(args.task)
     cli.apply_overrides(args, env_cfg, train_cfg)  # here only to find the checkpoint (--load_run ...)
     r = train_cfg.runner
     path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint)
     _take_training_settings(path, args.task, env_cfg, train_cfg)
-    env_cfg.env.num_envs = 1
-    cli.apply_overrides(args, env_cfg, train_cfg)  # the command line over the run's configs
-    t = env_cfg.terrain
-    t.preset, t.curriculum = "eval", False  # env i stays on tile i of the 5 × 5 set
-    t.only_type, t.difficulty = args.terrain, args.difficulty
-    dr = env_cfg.domain_rand
-    dr.randomize_friction = dr.randomize_base_mass = dr.randomize_base_com = dr.randomize_motor = False
-    dr.push_robots = False
+    apply_play(env_cfg, args.terrain, args.difficulty)
+    cli.apply_overrides(args, env_cfg, train_cfg)  # the command line over the run's configs and play's
     _apply_vision_flags(args, env_cfg)
     return env_cfg, train_cfg, path
 
@@ -176,54 +148,6 @@ def make_env_and_policy(args):
 
 
 @dataclass
-class Episode:
-    env: int
-    steps: int
-    goals: int
-    distance: float  # m from the spawn point, in the plane
-    outcome: str  # fell | all goals | time-out | diverged | running (cut by --steps)
-
-
-class EpisodeTracker:
-    """Per-env episode outcomes. The env resets inside step(), so the pre-step state is kept."""
-
-    def __init__(self, env):
-        self.env = env
-        self.episodes = []
-
-    def _state(self):
-        env = self.env
-        distance = (env.base_pos[:, :2] - env.scene.spawn[env.tile_ids, :2]).norm(dim=1)
-        return env.episode_length_buf.clone(), env.goal_idx.clone(), distance
-
-    def step(self, actions: torch.Tensor):
-        """env.step(actions), recording the episodes it ends; returns (observations, dones)."""
-        env = self.env
-        length, _, distance = self._state()
-        obs, _, dones, extras = env.step(actions)
-        info = extras["step"]  # the step's own outcome, kept across the env's reset
-        for i in dones.nonzero().flatten().tolist():
-            reached = int(info.goal_index[i])
-            if info.fell[i]:
-                outcome = "fell"
-            elif info.diverged[i]:
-                outcome = "diverged"
-            elif reached >= env.cfg.env.num_goals:
-                outcome = "all goals"
-            else:
-                outcome = "time-out"
-            self.episodes.append(Episode(i, int(length[i]) + 1, reached, float(distance[i]), outcome))
-        return obs, dones
-
-    def finish(self) -> list:
-        """The finished episodes plus each env's episode still running."""
-        length, goals, distance = self._state()
-        running = [Episode(i, int(length[i]), int(goals[i]), float(distance[i]), "running")
-                   for i in range(self.env.num_envs)]
-        return self.episodes + running
-
-
-@dataclass
 class WorldZeroStep:
     """What world 0's policy received after one control step (student tasks)."""
 
@@ -236,16 +160,6 @@ class WorldZeroStep:
 def world_zero_step(env, dones) -> WorldZeroStep:
     return WorldZeroStep(float(env.episode_length_buf[0]) * env.dt, float(env.remote_flag[0, 0]),
                          not bool(env.images[0, 1].any()), bool(dones[0]))
-
-
-def open_viewer(mirror: WorldMirror):
-    """MuJoCo's passive viewer on the mirror, its camera following the base."""
-    import mujoco.viewer  # only with a display
-
-    viewer = mujoco.viewer.launch_passive(mirror.model, mirror.data)
-    viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-    viewer.cam.trackbodyid = mirror.base_body
-    return viewer
 
 
 @dataclass
@@ -276,17 +190,21 @@ def play(args) -> PlayResult:
 
     mirror = WorldMirror(env.scene, world=0)
     recorder = WorldRecorder(mirror, video, fps=1.0 / (env.dt * FRAME_EVERY))
-    tracker = EpisodeTracker(env)
+    probe = StepProbe(env)  # the episodes are counted as evaluate.py counts them
+    episodes = EpisodeRecorder(env.num_envs, env.dt, device=env.device, num_goals=env_cfg.env.num_goals,
+                               capacity=env.num_envs * args.steps)  # an episode takes at least a step
     strip_at = set(strip_indices(math.ceil(args.steps / FRAME_EVERY), args.strip_frames)) if args.strip else set()
     strip_frames, trace = [], []
     viewer = None
     start = time.perf_counter()
     try:
-        viewer = None if args.headless else open_viewer(mirror)
+        viewer = None if args.headless else mirror.open_viewer()
         lock = contextlib.nullcontext if viewer is None else viewer.lock  # the viewer draws from its own thread
         obs = env.get_observations()
         for step in range(args.steps):
-            obs, dones = tracker.step(policy.act(obs))
+            probe.before()
+            obs, rewards, dones, extras = env.step(policy.act(obs))
+            episodes.step(**probe.after(rewards, dones, extras))
             policy.reset(dones.bool())
             if student:
                 trace.append(world_zero_step(env, dones))
@@ -317,17 +235,18 @@ def play(args) -> PlayResult:
         missing = sum(s.remote_flag == 0 for s in trace)
         print(f"[play] world 0: remote view missing (b_t = 0) at {missing} of {len(trace)} steps")
 
-    episodes = tracker.finish()
+    finished = episodes.finish()
+    episodes = episode_outcomes(finished, episodes.running())
     print("[play] episodes:")
     for ep in episodes:
         print(f"  env {ep.env}: {ep.steps} steps ({ep.steps * env.dt:.1f} s), "
               f"goals {ep.goals}/{env_cfg.env.num_goals}, {ep.distance:.2f} m, {ep.outcome}")
+    if finished.num_diverged:
+        print(f"[play] {finished.num_diverged} episode(s) reset after the simulation diverged (not listed)")
 
     exported = {}
     if not args.no_export:
-        metadata = export_metadata(env, env_cfg, args.task, path)
-        if student:
-            metadata["depth"] = depth_metadata(env, env_cfg, policy)
+        metadata = policy_metadata(env, env_cfg, args.task, path, policy)
         exported = policy.export(os.path.join(run_dir, "exported"), metadata)
         print(f"[play] exported: {', '.join(str(p) for p in exported.values())}")
     return PlayResult(path, video, exported, episodes, args.strip, trace, seconds)

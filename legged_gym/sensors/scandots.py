@@ -11,6 +11,11 @@ from dataclasses import dataclass
 import torch
 
 
+# The observation of a scan point: base height − SCAN_HEIGHT_OFFSET − terrain height, clipped to ±SCAN_CLIP m.
+SCAN_HEIGHT_OFFSET = 0.3
+SCAN_CLIP = 1.0
+
+
 @dataclass
 class ScandotCfg:
     x_points: tuple = tuple(round(-0.45 + 0.15 * i, 2) for i in range(12))

@@ -16,11 +16,33 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _radius(text: str) -> float:
+def _non_negative(text: str) -> float:
+    """A finite number ≥ 0 (a radius in metres, a time in seconds)."""
     value = float(text)
     if not 0.0 <= value < float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a radius in metres (>= 0), got {text}")
+        raise argparse.ArgumentTypeError(f"must be a number ≥ 0, got {text}")
     return value
+
+
+def _unit_interval(text: str) -> float:
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text}")
+    return value
+
+
+def _task_and_run(text: str) -> tuple:
+    """TASK=RUN, TASK a registered task."""
+    from legged_gym.utils.task_registry import task_registry  # the registry fills as legged_gym.envs loads
+
+    task, sep, run = text.partition("=")
+    if not sep or not run:
+        raise argparse.ArgumentTypeError(f"expected TASK=RUN, got {text!r}")
+    try:
+        task_registry.get_task_class(task)
+    except KeyError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return task, run
 
 
 def _device(text: str) -> str:
@@ -59,7 +81,7 @@ def train_parser() -> argparse.ArgumentParser:
     p.add_argument("--delay", action="store_true",
                    help="one control step of action delay from the first step (the teacher otherwise "
                         "switches it on after 8k iterations; the students always have it)")
-    p.add_argument("--sphere_radius", type=_radius, metavar="R_S",
+    p.add_argument("--sphere_radius", type=_non_negative, metavar="R_S",
                    help="student only: R_s^t (m), the radius of the remote camera's position perturbation")
     return p
 

@@ -44,6 +44,15 @@ class WorldMirror:
         self.data.qpos[:] = sim.qpos[w].cpu().numpy()
         mujoco.mj_forward(m, self.data)
 
+    def open_viewer(self):
+        """MuJoCo's passive viewer on this mirror (needs a display), its camera following the base."""
+        import mujoco.viewer
+
+        viewer = mujoco.viewer.launch_passive(self.model, self.data)
+        viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        viewer.cam.trackbodyid = self.base_body
+        return viewer
+
 
 def _panel_rgb(panel, height: int) -> np.ndarray:
     """uint8 H×W×3 of `height` rows from an H×W(×3) image: floats in [0, 1] or uint8."""

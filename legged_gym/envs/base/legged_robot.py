@@ -15,7 +15,7 @@ import terrain as terrain_pkg
 from legged_gym.envs.base import parkour
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 from legged_gym.envs.base.rewards import RewardState, check_scales, total_reward
-from legged_gym.sensors.scandots import ScandotSensor
+from legged_gym.sensors.scandots import SCAN_CLIP, SCAN_HEIGHT_OFFSET, ScandotSensor
 from legged_gym.sim.backend import SimCfg
 from legged_gym.sim.randomization import DomainRandCfg
 from legged_gym.sim.scene import JOINTS, Go2Scene
@@ -57,6 +57,12 @@ class StepInfo:
     goal_index: torch.Tensor  # (N,) long: goals reached by the end of this step
     feet_on_edge: torch.Tensor  # (N,) long: feet in contact on an edge cell (our MEV)
     feet_on_reference_edge: torch.Tensor  # (N,) long: ... on the released code's x-edge cells (its MEV)
+
+
+# The proprioceptive observation, term by term (name, size), as `_proprio` concatenates it; exported in
+# the policy metadata, which a deploy runtime builds the vector from (legged_gym/deploy/).
+PROPRIO_TERMS = (("ang_vel", 3), ("roll", 1), ("pitch", 1), ("delta_yaw", 1), ("delta_next_yaw", 1), ("command", 1),
+                 ("not_flat", 1), ("flat", 1), ("dof_pos", 12), ("dof_vel", 12), ("last_action", 12), ("contact", 4))
 
 
 class LeggedRobot(VecEnv):
@@ -411,7 +417,7 @@ class LeggedRobot(VecEnv):
         self._update_heading()
         proprio = self._proprio()
         heights = self.scandots.measure(self.tile_ids, self.base_pos[:, :2], self.yaw)
-        scan = torch.clamp(self.base_pos[:, 2:3] - 0.3 - heights, -1.0, 1.0)
+        scan = torch.clamp(self.base_pos[:, 2:3] - SCAN_HEIGHT_OFFSET - heights, -SCAN_CLIP, SCAN_CLIP)
         priv_explicit = self.base_lin_vel * self.cfg.normalization.lin_vel
         priv_latent = self.scene.randomizer.privileged_params()
         obs = torch.cat([proprio, scan, priv_explicit, priv_latent, self.obs_history.flatten(1)], dim=1)
