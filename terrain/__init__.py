@@ -3,6 +3,7 @@
 from terrain.boxes import BOX_DIM, TileSpec, aabb_box, quat_to_mat, static_boxes, tilted_box
 from terrain.config import (
     NUM_GOALS,
+    PRESETS,
     TerrainCfg,
     TerrainType,
     camera_terrain_cfg,
@@ -18,6 +19,7 @@ __all__ = [
     "BOX_DIM",
     "GENERATORS",
     "NUM_GOALS",
+    "PRESETS",
     "Grid",
     "TerrainCfg",
     "TerrainSet",

@@ -103,6 +103,10 @@ def eval_terrain_cfg(**overrides) -> TerrainCfg:
     return replace(cfg, **overrides)
 
 
+# A task's terrain config names one of these (`terrain.preset` in the env config).
+PRESETS = {"teacher": teacher_terrain_cfg, "camera": camera_terrain_cfg, "eval": eval_terrain_cfg}
+
+
 def fixed_terrain_cfg(terrain: str, difficulty: float, **overrides) -> TerrainCfg:
     """Every tile the same type at one difficulty (e.g. `play.py --terrain gap --difficulty 0.5`)."""
     TerrainType.from_name(terrain)  # fail early on a typo

@@ -17,7 +17,7 @@ import torch
 
 from legged_gym.eval.episodes import EpisodeRecorder, episode_outcomes
 from legged_gym.eval.runner import StepProbe
-from legged_gym.scripts import play, train
+from legged_gym.scripts import play, sim2sim, train
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.policy_io import load_policy
 from legged_gym.utils.video import WorldMirror, compose, write_strip
@@ -186,3 +186,29 @@ def test_play_takes_the_run_settings_of_its_task(run_dir, tmp_path):
     (tmp_path / "config.json").write_text(json.dumps(saved))
     env_cfg, _, _ = play.play_cfgs(play.play_parser().parse_args(play_argv(str(tmp_path))))
     assert env_cfg.control.action_delay == 0
+
+
+def test_sim2sim_runs_the_export_in_plain_mujoco(played, tmp_path):
+    """The export walks in C MuJoCo through the deploy runtime: episodes end, frames and results are written."""
+    video, out = tmp_path / "s2s.mp4", tmp_path / "s2s.json"
+    results = sim2sim.main(["--policy", str(played.exported["metadata"]), "--terrain", "hurdle", "--episodes", "2",
+                            "--seconds", "1", "--video", str(video), "--out", str(out)])
+    assert len(results) == 2
+    assert all(0 < r.steps <= 50 and r.outcome in ("fell", "all goals", "time-out") for r in results)
+    cap = cv2.VideoCapture(str(video))
+    assert cap.get(cv2.CAP_PROP_FRAME_COUNT) == sum((r.steps + 1) // 2 for r in results)
+    cap.release()
+    saved = json.loads(out.read_text())
+    assert [e["steps"] for e in saved["episodes"]] == [r.steps for r in results] and saved["terrain"] == "hurdle"
+
+
+def test_sim2sim_refuses_what_it_cannot_run(played, tmp_path):
+    with pytest.raises(SystemExit, match="cannot read the export .*nope.json"):
+        sim2sim.main(["--policy", str(tmp_path / "nope.json")])
+    metadata = json.loads(played.exported["metadata"].read_text())
+    student = tmp_path / "run" / "exported" / "student.json"
+    student.parent.mkdir(parents=True)
+    student.write_text(json.dumps({**metadata, "depth": {}}))
+    (tmp_path / "run" / "config.json").write_text("{}")
+    with pytest.raises(SystemExit, match="is a student export: sim2sim runs teacher exports for now"):
+        sim2sim.main(["--policy", str(student)])

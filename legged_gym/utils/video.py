@@ -17,13 +17,18 @@ import mujoco
 import numpy as np
 
 
+def light(model: mujoco.MjModel) -> mujoco.MjModel:
+    """A brighter headlight for videos: the MJCF has no lights and MuJoCo's default headlight is dim."""
+    headlight = model.vis.headlight
+    headlight.ambient[:], headlight.diffuse[:], headlight.specular[:] = 0.45, 0.6, 0.1
+    return model
+
+
 class WorldMirror:
     """C MuJoCo copy of world `world`: its joint state and the terrain tile in its slot geoms."""
 
     def __init__(self, scene, world: int = 0):
-        self.model = copy.deepcopy(scene.mjm)  # the sim's own model stays as compiled
-        headlight = self.model.vis.headlight  # the MJCF has no lights; MuJoCo's default headlight is dim
-        headlight.ambient[:], headlight.diffuse[:], headlight.specular[:] = 0.45, 0.6, 0.1
+        self.model = light(copy.deepcopy(scene.mjm))  # the sim's own model stays as compiled
         self.data = mujoco.MjData(self.model)
         self.sim, self.world, self.slots = scene.sim, world, scene.layout.slots
         self.base_body = scene.base_body

@@ -23,16 +23,9 @@ from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.math import euler_xyz_from_quat, quat_rotate_inverse
 from legged_gym.utils.step_graph import GraphedStep
 
-TERRAIN_PRESETS = {
-    "teacher": terrain_pkg.teacher_terrain_cfg,
-    "camera": terrain_pkg.camera_terrain_cfg,
-    "eval": terrain_pkg.eval_terrain_cfg,
-}
-
-
 def make_terrain_cfg(cfg_terrain, seed: int):
-    if cfg_terrain.preset not in TERRAIN_PRESETS:
-        raise ValueError(f"unknown terrain preset '{cfg_terrain.preset}'; choose from {sorted(TERRAIN_PRESETS)}")
+    if cfg_terrain.preset not in terrain_pkg.PRESETS:
+        raise ValueError(f"unknown terrain preset '{cfg_terrain.preset}'; choose from {sorted(terrain_pkg.PRESETS)}")
     overrides = {"seed": seed}
     for key in ("num_rows", "num_cols", "horizontal_scale", "y_range", "proportions"):
         if getattr(cfg_terrain, key) is not None:
@@ -43,7 +36,7 @@ def make_terrain_cfg(cfg_terrain, seed: int):
         overrides["fixed_difficulty"] = cfg_terrain.difficulty
     if cfg_terrain.types_by_column:
         overrides["type_by_column"] = True
-    return TERRAIN_PRESETS[cfg_terrain.preset](**overrides)
+    return terrain_pkg.PRESETS[cfg_terrain.preset](**overrides)
 
 
 @dataclass(frozen=True)
