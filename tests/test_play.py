@@ -200,6 +200,10 @@ def test_sim2sim_runs_the_export_in_plain_mujoco(played, tmp_path):
     cap.release()
     saved = json.loads(out.read_text())
     assert [e["steps"] for e in saved["episodes"]] == [r.steps for r in results] and saved["terrain"] == "hurdle"
+    # on the evaluation's 5 × 5 tile set instead (episode k on tile k, as play.py's env k)
+    (again,) = sim2sim.main(["--policy", str(played.exported["metadata"]), "--terrain", "hurdle", "--course", "eval",
+                             "--seconds", "0.2"])
+    assert again.steps == 10
 
 
 def test_sim2sim_refuses_what_it_cannot_run(played, tmp_path):

@@ -6,7 +6,8 @@ runtime (legged_gym/deploy/) the way a robot would run it.
 
 The policy is its export (play.py writes `<run>/exported/<name>.json` beside `<name>.onnx`), fed by
 onnxruntime. The world is go2.xml on one tile of the policy's own terrain preset (read from the run's
-config.json), built from terrain/'s boxes; PD at the physics rate from the metadata's gains, control at
+config.json; `--course eval`: tile k of the 5 × 5 evaluation set, as play.py's env k), built from
+terrain/'s boxes; PD at the physics rate from the metadata's gains, control at
 its control_dt. Per control step the runtime gets what a robot measures (IMU, joint encoders, foot
 contact forces over 2 N), the commanded speed and, for the teacher, the heading errors to its next
 waypoints and the terrain heights under its scandots (the height grid of the same boxes). An episode
@@ -47,17 +48,22 @@ class EpisodeResult:
     outcome: str  # fell | all goals | time-out
 
 
-class Course:
-    """One tile of the policy's terrain preset in C MuJoCo: the Go2 and the tile's and border's boxes."""
+def tile_set(run_terrain: dict, preset: str, terrain: str, difficulty: float, seed: int, rows: int = 1, cols: int = 1):
+    """The tiles of a terrain preset, every one of `terrain` at `difficulty`, with the run's band and
+    raster where it set them (as the training env builds its terrain config)."""
+    overrides = dict(num_rows=rows, num_cols=cols, seed=seed, fixed_type=terrain, fixed_difficulty=difficulty)
+    overrides.update({k: run_terrain[k] for k in ("y_range", "horizontal_scale") if run_terrain.get(k) is not None})
+    return terrain_pkg.build_terrain(terrain_pkg.PRESETS[preset](**overrides))
 
-    def __init__(self, preset: str, terrain: str, difficulty: float, seed: int, band=None, scale=None):
-        overrides = dict(num_rows=1, num_cols=1, seed=seed, fixed_type=terrain, fixed_difficulty=difficulty)
-        overrides.update({k: v for k, v in (("y_range", band), ("horizontal_scale", scale)) if v is not None})
-        tiles = terrain_pkg.build_terrain(terrain_pkg.PRESETS[preset](**overrides))
-        boxes = np.concatenate([tiles.boxes[0, 0, : tiles.num_boxes[0, 0]], tiles.static_boxes])
+
+class Course:
+    """Tile (row, col) of a tile set in C MuJoCo: the Go2 and the tile's and border's boxes."""
+
+    def __init__(self, tiles, row: int = 0, col: int = 0):
+        boxes = np.concatenate([tiles.boxes[row, col, : tiles.num_boxes[row, col]], tiles.static_boxes])
         self.model = build_spec(0, boxes).compile()
         self.data = mujoco.MjData(self.model)
-        self.goals, self.spawn, self.heights = tiles.goals[0, 0], tiles.spawn[0, 0], tiles.heights[0, 0]
+        self.goals, self.spawn, self.heights = tiles.goals[row, col], tiles.spawn[row, col], tiles.heights[row, col]
         self.grid = tiles.grid
         body = lambda name: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)  # noqa: E731
         self.base_body = body("base")
@@ -179,7 +185,10 @@ def sim2sim_parser() -> argparse.ArgumentParser:
     p.add_argument("--policy", required=True, help="an export's metadata, <run>/exported/<name>.json")
     p.add_argument("--terrain", default="gap", choices=[t.name.lower() for t in terrain_pkg.TerrainType])
     p.add_argument("--difficulty", type=cli._unit_interval, default=0.5)
-    p.add_argument("--episodes", type=cli._positive_int, default=1, help="each on its own tile (seed + k)")
+    p.add_argument("--episodes", type=cli._positive_int, default=1)
+    p.add_argument("--course", choices=("tile", "eval"), default="tile",
+                   help="tile: episode k on a tile of the run's terrain preset drawn with seed + k; eval: "
+                        "episode k on tile k of the 5 × 5 evaluation set of --seed, as play.py's env k")
     p.add_argument("--seconds", type=float, default=20.0, help="episode length (training's: 20 s)")
     p.add_argument("--speed", type=float, help="commanded speed, m/s (default: the middle of training's range)")
     p.add_argument("--seed", type=int, default=1, help="the first episode's tile and reset noise")
@@ -216,6 +225,7 @@ def main(argv=None) -> list:
     except ValueError as err:
         sys.exit(f"error: {err}")
     t = run["env_cfg"]["terrain"]
+    evaluation = tile_set(t, "eval", args.terrain, args.difficulty, args.seed, 5, 5) if args.course == "eval" else None
     lo, hi = run["env_cfg"]["commands"]["lin_vel_x"]
     speed = 0.5 * (lo + hi) if args.speed is None else args.speed
     observer, mapper = Observer(metadata), ActionMapper(metadata)
@@ -227,8 +237,10 @@ def main(argv=None) -> list:
     results, start = [], time.perf_counter()
     try:
         for k in range(args.episodes):
-            course = Course(t["preset"], args.terrain, args.difficulty, args.seed + k, t.get("y_range"),
-                            t.get("horizontal_scale"))
+            if evaluation is None:
+                course = Course(tile_set(t, t["preset"], args.terrain, args.difficulty, args.seed + k))
+            else:
+                course = Course(evaluation, (k // 5) % 5, k % 5)
             course.use_joints(metadata["joint_order"])
             course.set_gains(float(metadata["kp"]), float(metadata["kd"]))
             strip = [] if args.strip and k == 0 else None
@@ -243,7 +255,8 @@ def main(argv=None) -> list:
             if strip:
                 write_strip([strip[i] for i in strip_indices(len(strip), args.strip_frames)], args.strip)
                 print(f"[sim2sim] strip: {args.strip}")
-            print(f"  episode {k} (seed {args.seed + k}): {r.outcome}, "
+            where = f"seed {args.seed + k}" if evaluation is None else f"tile {k % 25}"
+            print(f"  episode {k} ({where}): {r.outcome}, "
                   f"{r.goals}/{run['env_cfg']['env']['num_goals']} waypoints, {r.seconds:.1f} s")
     finally:
         if writer is not None:
@@ -256,7 +269,7 @@ def main(argv=None) -> list:
         with open(args.out, "w") as f:
             command = "python legged_gym/scripts/sim2sim.py " + " ".join(sys.argv[1:] if argv is None else argv)
             json.dump({"command": command, "task": metadata["task"], "checkpoint": metadata["checkpoint"],
-                       "terrain": args.terrain,
+                       "terrain": args.terrain, "course": args.course, "seed": args.seed,
                        "difficulty": args.difficulty, "speed": speed, "mujoco": mujoco.__version__,
                        "wall_s": round(time.perf_counter() - start, 1),
                        "episodes": [asdict(r) for r in results]}, f, indent=1)
