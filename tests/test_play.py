@@ -209,6 +209,8 @@ def test_sim2sim_runs_the_export_in_plain_mujoco(played, tmp_path):
 def test_sim2sim_refuses_what_it_cannot_run(played, tmp_path):
     with pytest.raises(SystemExit, match="cannot read the export .*nope.json"):
         sim2sim.main(["--policy", str(tmp_path / "nope.json")])
+    with pytest.raises(SystemExit, match="--timestep 0.003 s does not divide the control step 0.02 s"):
+        sim2sim.main(["--policy", str(played.exported["metadata"]), "--timestep", "0.003"])
     metadata = json.loads(played.exported["metadata"].read_text())
     student = tmp_path / "run" / "exported" / "student.json"
     student.parent.mkdir(parents=True)

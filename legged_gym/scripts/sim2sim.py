@@ -40,6 +40,37 @@ FALL_ANGLE = 1.5  # rad of roll or pitch: a fall, as in training
 FALL_HEIGHT = -0.25  # m: a base below this has fallen into a gap
 
 
+# Observation noise per unit of --obs_noise, uniform in ±scale as legged_gym's noise_scales (its
+# legged_robot_config.py: ang_vel 0.2, dof_pos 0.01, dof_vel 1.5, gravity 0.05, here on roll and pitch).
+NOISE_SCALES = {"ang_vel": 0.2, "joint_pos": 0.01, "joint_vel": 1.5, "tilt": 0.05}
+
+
+@dataclass
+class Probe:
+    """What a robustness run changes against training: physics settings, sensor noise, action latency."""
+
+    cone: str | None = None  # "pyramidal" or "elliptic" (training: elliptic)
+    solver_iterations: int | None = None  # training: 4
+    timestep: float | None = None  # s (training: 0.005); control_dt must be a whole number of steps
+    obs_noise: float = 0.0  # level: 1 is legged_gym's noise scales
+    action_latency: int = 0  # control steps between the runtime's joint targets and the motors
+
+
+def noisy(state: RobotState, level: float, rng: np.random.Generator) -> RobotState:
+    """The robot's measurements with uniform noise of `level` × NOISE_SCALES; the tilt as a small rotation."""
+    if level == 0.0:
+        return state
+    u = lambda scale, n: level * scale * rng.uniform(-1.0, 1.0, n)  # noqa: E731
+    droll, dpitch = u(NOISE_SCALES["tilt"], 2)
+    tilt = np.zeros(4)
+    mujoco.mju_euler2Quat(tilt, np.array([droll, dpitch, 0.0]), "xyz")
+    quat = np.zeros(4)
+    mujoco.mju_mulQuat(quat, state.base_quat_wxyz, tilt)
+    return RobotState(base_quat_wxyz=quat, base_ang_vel=state.base_ang_vel + u(NOISE_SCALES["ang_vel"], 3),
+                      joint_pos=state.joint_pos + u(NOISE_SCALES["joint_pos"], 12),
+                      joint_vel=state.joint_vel + u(NOISE_SCALES["joint_vel"], 12), foot_contact=state.foot_contact)
+
+
 @dataclass
 class EpisodeResult:
     steps: int
@@ -59,9 +90,17 @@ def tile_set(run_terrain: dict, preset: str, terrain: str, difficulty: float, se
 class Course:
     """Tile (row, col) of a tile set in C MuJoCo: the Go2 and the tile's and border's boxes."""
 
-    def __init__(self, tiles, row: int = 0, col: int = 0):
+    def __init__(self, tiles, row: int = 0, col: int = 0, probe: Probe | None = None):
         boxes = np.concatenate([tiles.boxes[row, col, : tiles.num_boxes[row, col]], tiles.static_boxes])
         self.model = build_spec(0, boxes).compile()
+        probe = probe or Probe()
+        opt = self.model.opt
+        if probe.cone is not None:
+            opt.cone = getattr(mujoco.mjtCone, f"mjCONE_{probe.cone.upper()}")
+        if probe.solver_iterations is not None:
+            opt.iterations = probe.solver_iterations
+        if probe.timestep is not None:
+            opt.timestep = probe.timestep
         self.data = mujoco.MjData(self.model)
         self.goals, self.spawn, self.heights = tiles.goals[row, col], tiles.spawn[row, col], tiles.heights[row, col]
         self.grid = tiles.grid
@@ -139,8 +178,10 @@ class OnnxPolicy:
 
 
 def run_episode(course: Course, policy: OnnxPolicy, observer: Observer, mapper: ActionMapper, metadata: dict,
-                run: dict, speed: float, seconds: float, rng: np.random.Generator, on_step=None) -> EpisodeResult:
+                run: dict, speed: float, seconds: float, rng: np.random.Generator, on_step=None,
+                probe: Probe | None = None) -> EpisodeResult:
     """One episode from a reset with training's joint noise, U(−n, n) rad about the default pose."""
+    probe = probe or Probe()
     env, init = run["env_cfg"]["env"], run["env_cfg"]["init_state"]
     control_dt = float(metadata["control_dt"])
     decimation = int(round(control_dt / course.model.opt.timestep))
@@ -151,6 +192,7 @@ def run_episode(course: Course, policy: OnnxPolicy, observer: Observer, mapper: 
                  float(init["base_height"]))
     observer.reset(), mapper.reset()
     goal, timer, d = 0, 0, course.data
+    pending = [d.ctrl.copy() for _ in range(probe.action_latency)]  # targets on their way to the motors
     max_steps = int(round(seconds / control_dt))
     for step in range(max_steps):
         base = d.qpos[0:3].copy()
@@ -158,10 +200,11 @@ def run_episode(course: Course, policy: OnnxPolicy, observer: Observer, mapper: 
         cur, nxt = course.goals[min(goal, num_goals - 1)], course.goals[min(goal + 1, num_goals - 1)]
         command = Command(speed=speed, delta_yaw=heading_error(cur[:2], base[:2], yaw),
                           delta_next_yaw=heading_error(nxt[:2], base[:2], yaw))
-        obs = observer.observe(course.robot_state(), command)
+        obs = observer.observe(noisy(course.robot_state(), probe.obs_noise, rng), command)
         scan = observer.scandots(base, yaw, course.heights_at(observer.scan_world_xy(base[:2], yaw)))
         action = policy(proprio=obs["proprio"], history=obs["history"], scandots=scan)
-        d.ctrl[:] = mapper.targets(action)
+        pending.append(mapper.targets(action))
+        d.ctrl[:] = pending.pop(0)
         observer.record_action(mapper.clipped(action))
         for _ in range(decimation):
             mujoco.mj_step(course.model, d)
@@ -193,6 +236,14 @@ def sim2sim_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, help="commanded speed, m/s (default: the middle of training's range)")
     p.add_argument("--seed", type=int, default=1, help="the first episode's tile and reset noise")
     p.add_argument("--video", help="MP4 of every episode, the camera following the base")
+    probe = p.add_argument_group("robustness probes (training: elliptic cone, 4 iterations, 5 ms, no noise)")
+    probe.add_argument("--cone", choices=("pyramidal", "elliptic"))
+    probe.add_argument("--solver_iterations", type=cli._positive_int)
+    probe.add_argument("--timestep", type=float, help="physics step, s; must divide the control step")
+    probe.add_argument("--obs_noise", type=cli._non_negative, default=0.0,
+                       help="sensor noise level (1: legged_gym's noise scales on gyro, tilt, joints)")
+    probe.add_argument("--action_latency", type=int, choices=(0, 1, 2), default=0,
+                       help="control steps between the joint targets and the motors, beyond the export's own delay")
     p.add_argument("--strip", help="the first episode as --strip_frames frames side by side (.png or .jpg)")
     p.add_argument("--strip_frames", type=cli._positive_int, default=6)
     p.add_argument("--out", help="JSON of the settings and every episode's result")
@@ -222,6 +273,10 @@ def main(argv=None) -> list:
     try:
         metadata, run = load(args.policy)
         policy = OnnxPolicy(args.policy, metadata)
+        control_dt = float(metadata["control_dt"])
+        if args.timestep is not None and not (args.timestep > 0 and abs(round(control_dt / args.timestep)
+                                                                          * args.timestep - control_dt) < 1e-9):
+            raise ValueError(f"--timestep {args.timestep:g} s does not divide the control step {control_dt:g} s")
     except ValueError as err:
         sys.exit(f"error: {err}")
     t = run["env_cfg"]["terrain"]
@@ -229,6 +284,7 @@ def main(argv=None) -> list:
     lo, hi = run["env_cfg"]["commands"]["lin_vel_x"]
     speed = 0.5 * (lo + hi) if args.speed is None else args.speed
     observer, mapper = Observer(metadata), ActionMapper(metadata)
+    probe = Probe(args.cone, args.solver_iterations, args.timestep, args.obs_noise, args.action_latency)
     writer = None
     if args.video:
         writer = Mp4Writer(args.video, fps=0.5 / float(metadata["control_dt"]))
@@ -238,16 +294,16 @@ def main(argv=None) -> list:
     try:
         for k in range(args.episodes):
             if evaluation is None:
-                course = Course(tile_set(t, t["preset"], args.terrain, args.difficulty, args.seed + k))
+                course = Course(tile_set(t, t["preset"], args.terrain, args.difficulty, args.seed + k), probe=probe)
             else:
-                course = Course(evaluation, (k // 5) % 5, k % 5)
+                course = Course(evaluation, (k // 5) % 5, k % 5, probe=probe)
             course.use_joints(metadata["joint_order"])
             course.set_gains(float(metadata["kp"]), float(metadata["kd"]))
             strip = [] if args.strip and k == 0 else None
             frames = None if writer is None and strip is None else Frames(course, writer, strip)
             try:
                 r = run_episode(course, policy, observer, mapper, metadata, run, speed, args.seconds,
-                                np.random.default_rng(args.seed + k), None if frames is None else frames.step)
+                                np.random.default_rng(args.seed + k), None if frames is None else frames.step, probe)
             finally:
                 if frames is not None:
                     frames.close()
@@ -269,7 +325,7 @@ def main(argv=None) -> list:
         with open(args.out, "w") as f:
             command = "python legged_gym/scripts/sim2sim.py " + " ".join(sys.argv[1:] if argv is None else argv)
             json.dump({"command": command, "task": metadata["task"], "checkpoint": metadata["checkpoint"],
-                       "terrain": args.terrain, "course": args.course, "seed": args.seed,
+                       "terrain": args.terrain, "course": args.course, "seed": args.seed, "probe": asdict(probe),
                        "difficulty": args.difficulty, "speed": speed, "mujoco": mujoco.__version__,
                        "wall_s": round(time.perf_counter() - start, 1),
                        "episodes": [asdict(r) for r in results]}, f, indent=1)
