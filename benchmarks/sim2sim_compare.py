@@ -17,11 +17,10 @@ import tempfile
 from legged_gym.scripts import play, sim2sim
 
 TEACHER = "pretrained/go2_parkour_teacher"
-CONTROL_DT = 0.02  # s, the teacher's control step
 STEPS = 1000  # 20 s: the episode length; an episode still running then is a time-out
 
 
-def training_sim(terrain: str, difficulty: float, envs: int, seed: int) -> list[dict]:
+def training_sim(terrain: str, difficulty: float, envs: int, seed: int, control_dt: float) -> list[dict]:
     """Each env's first episode in play.py (env k on tile k)."""
     with tempfile.TemporaryDirectory() as tmp:
         result = play.main(["--task", "go2_parkour_teacher", "--load_run", TEACHER, "--terrain", terrain,
@@ -32,7 +31,7 @@ def training_sim(terrain: str, difficulty: float, envs: int, seed: int) -> list[
     for ep in result.episodes:  # finished episodes in the order they ended, then the running ones
         first.setdefault(ep.env, ep)
     return [{"outcome": "time-out" if first[k].outcome == "running" else first[k].outcome,
-             "goals": first[k].goals, "seconds": round(first[k].steps * CONTROL_DT, 2)} for k in range(envs)]
+             "goals": first[k].goals, "seconds": round(first[k].steps * control_dt, 2)} for k in range(envs)]
 
 
 def in_sim2sim(terrain: str, difficulty: float, envs: int, seed: int, export: str) -> list[dict]:
@@ -56,9 +55,11 @@ def main():
     p.add_argument("--export", default=f"{TEACHER}/exported/teacher.json", help="written by play.py")
     p.add_argument("--out", required=True)
     args = p.parse_args()
+    with open(args.export) as f:
+        control_dt = float(json.load(f)["control_dt"])
     rows = {}
     for terrain in args.terrains:
-        train = training_sim(terrain, args.difficulty, args.envs, args.seed)
+        train = training_sim(terrain, args.difficulty, args.envs, args.seed, control_dt)
         deploy = in_sim2sim(terrain, args.difficulty, args.envs, args.seed, args.export)
         rows[terrain] = {"training_sim": summary(train), "sim2sim": summary(deploy),
                          "same_outcome": sum(a["outcome"] == b["outcome"] for a, b in zip(train, deploy)),

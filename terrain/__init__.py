@@ -9,6 +9,7 @@ from terrain.config import (
     camera_terrain_cfg,
     eval_terrain_cfg,
     fixed_terrain_cfg,
+    task_terrain_cfg,
     teacher_terrain_cfg,
 )
 from terrain.generators import GENERATORS, generate
@@ -39,6 +40,7 @@ __all__ = [
     "raster_heights",
     "static_boxes",
     "surface_heights",
+    "task_terrain_cfg",
     "teacher_terrain_cfg",
     "tile_grid",
     "tilted_box",

@@ -107,6 +107,25 @@ def eval_terrain_cfg(**overrides) -> TerrainCfg:
 PRESETS = {"teacher": teacher_terrain_cfg, "camera": camera_terrain_cfg, "eval": eval_terrain_cfg}
 
 
+def task_terrain_cfg(task_terrain, seed: int) -> TerrainCfg:
+    """The TerrainCfg of a task's `terrain` section (an object with its fields as attributes, e.g. the env
+    config's class, or a run's saved section): its preset, with the fields it sets (None: the preset's)."""
+    field = lambda key: getattr(task_terrain, key, None)  # noqa: E731  (a saved run may predate a field)
+    if field("preset") not in PRESETS:
+        raise ValueError(f"unknown terrain preset '{field('preset')}'; choose from {sorted(PRESETS)}")
+    overrides = {"seed": seed}
+    for key in ("num_rows", "num_cols", "horizontal_scale", "y_range", "proportions"):
+        if field(key) is not None:
+            overrides[key] = field(key)
+    if field("only_type") is not None:
+        overrides["fixed_type"] = field("only_type")
+    if field("difficulty") is not None:
+        overrides["fixed_difficulty"] = field("difficulty")
+    if field("types_by_column"):
+        overrides["type_by_column"] = True
+    return PRESETS[field("preset")](**overrides)
+
+
 def fixed_terrain_cfg(terrain: str, difficulty: float, **overrides) -> TerrainCfg:
     """Every tile the same type at one difficulty (e.g. `play.py --terrain gap --difficulty 0.5`)."""
     TerrainType.from_name(terrain)  # fail early on a typo

@@ -79,7 +79,7 @@ def test_deploy_observation_equals_the_env_observation(task, num_envs):
                 base = env.base_pos[i].double().numpy()
                 xy = torch.as_tensor(o.scan_world_xy(base[:2], yaw), dtype=torch.float32)
                 heights = env.scandots.heights_at(env.tile_ids[i:i + 1], xy[None])[0].double().numpy()
-                np.testing.assert_allclose(o.scandots(base, yaw, heights), theirs[lay.scan], atol=1e-5)
+                np.testing.assert_allclose(o.scandots(base, heights), theirs[lay.scan], atol=1e-5)
         actions = 2.0 * torch.randn(num_envs, env.num_actions, generator=gen)
         targets = [mappers[i].targets(actions[i].numpy()) for i in range(num_envs)]
         for i in range(num_envs):
@@ -106,10 +106,8 @@ def test_the_metadata_lists_every_proprio_term_the_runtime_builds():
     metadata = {"observation": {"proprio_terms": [["ang_vel", 3], ["unknown_term", 1]], "slices": {"proprio": [0, 4]},
                                 "scales": {}, "history_len": 2, "history_zeroed": [0, 0]},
                 "default_joint_angles": [0.0] * 12}
-    observer = Observer(metadata)
-    state = RobotState(np.array([1.0, 0, 0, 0]), np.zeros(3), np.zeros(12), np.zeros(12), np.zeros(4, bool))
     with pytest.raises(ValueError, match="does not know: \\['unknown_term'\\]"):
-        observer.proprio(state, Command(speed=0.5))
+        Observer(metadata)
     metadata["observation"]["slices"]["proprio"] = [0, 50]
     with pytest.raises(ValueError, match="add up to 4"):
         Observer(metadata)

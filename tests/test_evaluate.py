@@ -17,7 +17,6 @@ import numpy as np
 import pytest
 import torch
 
-from legged_gym.envs.base.legged_robot import make_terrain_cfg
 from legged_gym.eval.episodes import EpisodeRecorder
 from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, apply_protocol, get_protocol
 from legged_gym.eval.runner import StepProbe, build, eval_cfgs, rollout
@@ -26,6 +25,7 @@ from legged_gym.scripts import evaluate, train
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, save_configs
+from terrain import task_terrain_cfg
 
 STUDENT_TASKS = ("go2_multiview_ego", "go2_multiview_exo", "go2_multiview_exo_rd", "go2_multiview_nord",
                  "go2_multiview")
@@ -79,7 +79,7 @@ def test_paper_protocol_is_the_training_randomisation():
     assert (t.preset, t.curriculum) == ("eval", False)
     assert (env_cfg.depth.ego_pitch_range_deg, env_cfg.depth.dropout_law, env_cfg.depth.sphere_law) == (
         (-5.0, 5.0), "paper", "paper")
-    terrain = make_terrain_cfg(t, env_cfg.seed)
+    terrain = task_terrain_cfg(t, env_cfg.seed)
     assert (terrain.num_rows, terrain.num_cols, terrain.curriculum) == (5, 5, False)
     assert terrain.proportions == {"parkour": 0.25, "hurdle": 0.25, "step": 0.25, "gap": 0.25}
 

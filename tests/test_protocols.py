@@ -10,11 +10,11 @@ import pytest
 import torch
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.envs.base.legged_robot import make_terrain_cfg
 from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, get_protocol
 from legged_gym.eval.runner import eval_cfgs
 from legged_gym.utils.checkpoints import run_config
 from legged_gym.utils.task_registry import task_registry
+from terrain import task_terrain_cfg
 
 MODEL_KINDS = {"both": "go2_multiview", "one": "go2_multiview_exo", "none": "go2_parkour_teacher"}  # pretrained/
 CAMERA_SETTINGS = ("depth_latency_steps", "ego_pitch_deg", "exo_angles_deg", "exo_pose_table", "exo_pose_grid",
@@ -35,7 +35,7 @@ def built(protocol: str, model: str) -> dict:
     proto = get_protocol(protocol)
     config = run_config(os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", model))
     env_cfg, _ = eval_cfgs(config, proto, "off", None, None, None)
-    t, dr = make_terrain_cfg(env_cfg.terrain, env_cfg.seed), env_cfg.domain_rand
+    t, dr = task_terrain_cfg(env_cfg.terrain, env_cfg.seed), env_cfg.domain_rand
     out = {
         "env_count": env_cfg.env.num_envs, "steps": proto.steps, "seed": env_cfg.seed,
         "episode_length_s": env_cfg.env.episode_length_s, "grid": (t.num_rows, t.num_cols),

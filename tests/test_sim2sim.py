@@ -6,23 +6,25 @@ import numpy as np
 
 from legged_gym.deploy import RobotState
 from legged_gym.scripts.sim2sim import NOISE_SCALES, Course, Probe, noisy, tile_set
+from legged_gym.sim.scene import JOINTS
 
 RUN_TERRAIN = {"preset": "teacher", "y_range": None, "horizontal_scale": None}
+METADATA = {"joint_order": list(JOINTS), "kp": 30.0, "kd": 0.6}  # what a Course reads of an export
 
 
 def test_a_probe_sets_the_physics_options_of_the_course():
     tiles = tile_set(RUN_TERRAIN, "teacher", "gap", 0.5, seed=1)
-    trained = Course(tiles).model.opt
+    trained = Course(tiles, METADATA).model.opt
     assert (trained.cone, trained.iterations, trained.timestep) == (mujoco.mjtCone.mjCONE_ELLIPTIC, 4, 0.005)
-    probed = Course(tiles, probe=Probe(cone="pyramidal", solver_iterations=2, timestep=0.002)).model.opt
+    probed = Course(tiles, METADATA, probe=Probe(cone="pyramidal", solver_iterations=2, timestep=0.002)).model.opt
     assert (probed.cone, probed.iterations, probed.timestep) == (mujoco.mjtCone.mjCONE_PYRAMIDAL, 2, 0.002)
 
 
 def test_a_course_holds_the_tile_the_terrain_package_draws():
     tiles = tile_set(RUN_TERRAIN, "eval", "step", 1.0, seed=3, rows=5, cols=5)
-    course = Course(tiles, 1, 2)
+    course = Course(tiles, METADATA, 1, 2)
     np.testing.assert_array_equal(course.goals, tiles.goals[1, 2])
-    assert course.model.ngeom > Course(tile_set(RUN_TERRAIN, "teacher", "flat", 0.0, seed=3)).model.ngeom
+    assert course.model.ngeom > Course(tile_set(RUN_TERRAIN, "teacher", "flat", 0.0, seed=3), METADATA).model.ngeom
 
 
 def test_sensor_noise_stays_within_its_scales():

@@ -79,6 +79,9 @@ class Observer:
         start, stop = obs["slices"]["proprio"]
         if stop - start != self.num_proprio:
             raise ValueError(f"proprio_terms add up to {self.num_proprio}, the proprio slice to {stop - start}")
+        missing = [name for name, _ in self.terms if name not in PROPRIO_TERMS]
+        if missing:
+            raise ValueError(f"the metadata asks for proprio terms this runtime does not know: {missing}")
         self.scales = obs["scales"]
         self.default_pos = np.asarray(metadata["default_joint_angles"], dtype=np.float64)
         self.history_len = int(obs["history_len"])
@@ -102,9 +105,6 @@ class Observer:
 
     def proprio(self, state: RobotState, command: Command) -> np.ndarray:
         """The proprioceptive vector, term by term in the metadata's order."""
-        missing = [name for name, _ in self.terms if name not in PROPRIO_TERMS]
-        if missing:
-            raise ValueError(f"the metadata asks for proprio terms this runtime does not know: {missing}")
         contact = np.asarray(state.foot_contact, dtype=bool)
         # The contact filter: contact now or at the previous step; the first frame after a reset has none.
         filtered = np.zeros(4, dtype=bool) if self.step == 0 else contact | self.last_contact
@@ -112,7 +112,7 @@ class Observer:
         inputs = (state, command, self, filtered)
         return np.concatenate([np.asarray(PROPRIO_TERMS[name](*inputs), dtype=np.float64) for name, _ in self.terms])
 
-    def scandots(self, base_pos: np.ndarray, yaw: float, heights: np.ndarray) -> np.ndarray:
+    def scandots(self, base_pos: np.ndarray, heights: np.ndarray) -> np.ndarray:
         """The teacher's terrain input from the heights (m, world z) under `scan_world_xy`'s points."""
         sc = self.scan
         return np.clip(base_pos[2] - sc["height_offset_m"] - np.asarray(heights), -sc["clip"], sc["clip"])
@@ -148,7 +148,6 @@ class ActionMapper:
         self.scale = float(metadata["action_scale"])
         self.delay = int(metadata["action_delay_steps"])
         self.default_pos = np.asarray(metadata["default_joint_angles"], dtype=np.float64)
-        self.kp, self.kd = float(metadata["kp"]), float(metadata["kd"])
         self.reset()
 
     def reset(self):
@@ -161,7 +160,3 @@ class ActionMapper:
         """Joint targets of this control step for the policy's `action`."""
         self.queue = np.concatenate([self.queue[1:], self.clipped(action)[None]], axis=0)
         return self.default_pos + self.scale * self.queue[0]
-
-    def torques(self, targets: np.ndarray, joint_pos: np.ndarray, joint_vel: np.ndarray) -> np.ndarray:
-        """The PD law the robot's motor controller runs at the physics rate."""
-        return self.kp * (targets - joint_pos) - self.kd * np.asarray(joint_vel)

@@ -209,8 +209,7 @@ class EpisodeRecorder:
             self._distance = distance.float()
         diverged = torch.zeros_like(done) if diverged is None else diverged.bool() & done
         self._episodes.append(done, reward_sum=self._reward, failed=failed.bool() & done,
-                              goal_index=goal_index.long().clamp(0, self.num_goals),
-                              terrain_type=self._terrain, length_steps=self._length,
+                              goal_index=self._goal, terrain_type=self._terrain, length_steps=self._length,
                               since_change=self._since_change, tile=self._tile,
                               edge_contacts=(self._edge_hist * self._feet).sum(dim=1),
                               env=self._env_ids, serial=self._serial, diverged=diverged, distance=self._distance)
@@ -241,12 +240,13 @@ class EpisodeRecorder:
         sp = self._spells.finish("disconnection spells")
         diverged = ep.pop("diverged")
         num_diverged = int(diverged.sum())
-        # A diverged episode's spells go with it (matched by env and the env's episode serial).
-        gone = set((ep["serial"][diverged] * self.num_envs + ep["env"][diverged]).tolist())
+        # A diverged episode's spells go with it.
+        gone = _episode_key(ep["serial"][diverged], ep["env"][diverged], self.num_envs)
         ep = {k: v[~diverged] for k, v in ep.items()}
         # A spell belongs to a finished episode iff that env's episode counter moved past it.
         serial_now = self._serial.cpu().numpy()
-        kept = (sp["serial"] < serial_now[sp["env"]]) & ~np.isin(sp["serial"] * self.num_envs + sp["env"], list(gone))
+        spell_episode = _episode_key(sp["serial"], sp["env"], self.num_envs)
+        kept = (sp["serial"] < serial_now[sp["env"]]) & ~np.isin(spell_episode, gone)
         spell_sum, spell_count = _per_episode_spells(ep, {k: v[kept] for k, v in sp.items()}, self.num_envs)
         return EpisodeSet(
             reward_sum=ep["reward_sum"], failed=ep["failed"], goal_index=ep["goal_index"],
@@ -294,12 +294,17 @@ def episode_outcomes(finished: EpisodeSet, running: dict) -> list[Episode]:
                                          running["distance"])]
 
 
+def _episode_key(serial: np.ndarray, env: np.ndarray, num_envs: int) -> np.ndarray:
+    """One integer per (env, the env's episode serial): how spells are matched to their episode."""
+    return serial * num_envs + env
+
+
 def _per_episode_spells(ep: dict, sp: dict, num_envs: int) -> tuple[np.ndarray, np.ndarray]:
     """Summed steps and count of the disconnection spells of each finished episode (matched by env and
     the env's episode serial)."""
-    episode_key = ep["serial"] * num_envs + ep["env"]
+    episode_key = _episode_key(ep["serial"], ep["env"], num_envs)
     slot = {int(k): i for i, k in enumerate(episode_key)}
-    index = np.array([slot[int(k)] for k in sp["serial"] * num_envs + sp["env"]], dtype=np.int64)
+    index = np.array([slot[int(k)] for k in _episode_key(sp["serial"], sp["env"], num_envs)], dtype=np.int64)
     total = np.bincount(index, weights=sp["steps"].astype(np.float64), minlength=len(episode_key))
     return total, np.bincount(index, minlength=len(episode_key))
 

@@ -37,7 +37,7 @@ R_s models are run.
 import dataclasses
 from dataclasses import asdict, dataclass, field
 
-from legged_gym.envs.base.legged_robot import make_terrain_cfg
+import terrain as terrain_pkg
 from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.sim.randomization import DomainRandCfg
 
@@ -132,7 +132,7 @@ def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, see
     """Set the protocol's terrain, randomisation, camera laws, env count and seed on env_cfg (in place).
     env_cfg holds the run's training config, whose terrain gives the raster and band the protocol
     leaves to training (TRAINED)."""
-    trained = make_terrain_cfg(env_cfg.terrain, env_cfg.seed)
+    trained = terrain_pkg.task_terrain_cfg(env_cfg.terrain, env_cfg.seed)
     env_cfg.env.num_envs = protocol.envs_for(env_cfg) if num_envs is None else num_envs
     env_cfg.env.episode_length_s = protocol.episode_length_s
     env_cfg.seed = protocol.seed if seed is None else seed

@@ -25,6 +25,7 @@ import json
 import sys
 import time
 from dataclasses import asdict, dataclass
+from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -80,17 +81,18 @@ class EpisodeResult:
 
 
 def tile_set(run_terrain: dict, preset: str, terrain: str, difficulty: float, seed: int, rows: int = 1, cols: int = 1):
-    """The tiles of a terrain preset, every one of `terrain` at `difficulty`, with the run's band and
-    raster where it set them (as the training env builds its terrain config)."""
-    overrides = dict(num_rows=rows, num_cols=cols, seed=seed, fixed_type=terrain, fixed_difficulty=difficulty)
-    overrides.update({k: run_terrain[k] for k in ("y_range", "horizontal_scale") if run_terrain.get(k) is not None})
-    return terrain_pkg.build_terrain(terrain_pkg.PRESETS[preset](**overrides))
+    """The tiles the training env would build from the run's terrain section under `preset`, rows × cols,
+    every one of `terrain` at `difficulty` (terrain.task_terrain_cfg, as the env builds it)."""
+    section = SimpleNamespace(**{**run_terrain, "preset": preset, "num_rows": rows, "num_cols": cols,
+                                 "only_type": terrain, "difficulty": difficulty})
+    return terrain_pkg.build_terrain(terrain_pkg.task_terrain_cfg(section, seed))
 
 
 class Course:
-    """Tile (row, col) of a tile set in C MuJoCo: the Go2 and the tile's and border's boxes."""
+    """Tile (row, col) of a tile set in C MuJoCo: the Go2 and the tile's and border's boxes, its joints
+    read in the export's joint order and its position actuators set to the export's PD gains."""
 
-    def __init__(self, tiles, row: int = 0, col: int = 0, probe: Probe | None = None):
+    def __init__(self, tiles, metadata: dict, row: int = 0, col: int = 0, probe: Probe | None = None):
         boxes = np.concatenate([tiles.boxes[row, col, : tiles.num_boxes[row, col]], tiles.static_boxes])
         self.model = build_spec(0, boxes).compile()
         probe = probe or Probe()
@@ -107,19 +109,14 @@ class Course:
         body = lambda name: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)  # noqa: E731
         self.base_body = body("base")
         self.foot_bodies = [body(f"{leg}_foot") for leg in ("FL", "FR", "RL", "RR")]
-        self.joint_qpos = self.joint_dof = None
-
-    def use_joints(self, names):
         m = self.model
-        joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
+        joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in metadata["joint_order"]]
         self.joint_qpos = np.array([m.jnt_qposadr[j] for j in joints])
         self.joint_dof = np.array([m.jnt_dofadr[j] for j in joints])
-
-    def set_gains(self, kp: float, kd: float):
-        """Position actuators as the metadata's PD: force = kp (target − q) − kd q̇."""
-        self.model.actuator_gainprm[:, 0] = kp
-        self.model.actuator_biasprm[:, 1] = -kp
-        self.model.actuator_biasprm[:, 2] = -kd
+        kp, kd = float(metadata["kp"]), float(metadata["kd"])  # PD: force = kp (target − q) − kd q̇
+        m.actuator_gainprm[:, 0] = kp
+        m.actuator_biasprm[:, 1] = -kp
+        m.actuator_biasprm[:, 2] = -kd
 
     def reset(self, joint_pos: np.ndarray, base_height: float):
         """The base `base_height` above the spawn point, level, facing +x; the joints at `joint_pos`
@@ -163,7 +160,7 @@ class Course:
 
 
 class OnnxPolicy:
-    def __init__(self, metadata_path: str, metadata: dict):
+    def __init__(self, metadata_path: str):
         import onnxruntime as ort
 
         onnx = os.path.splitext(metadata_path)[0] + ".onnx"
@@ -201,7 +198,7 @@ def run_episode(course: Course, policy: OnnxPolicy, observer: Observer, mapper: 
         command = Command(speed=speed, delta_yaw=heading_error(cur[:2], base[:2], yaw),
                           delta_next_yaw=heading_error(nxt[:2], base[:2], yaw))
         obs = observer.observe(noisy(course.robot_state(), probe.obs_noise, rng), command)
-        scan = observer.scandots(base, yaw, course.heights_at(observer.scan_world_xy(base[:2], yaw)))
+        scan = observer.scandots(base, course.heights_at(observer.scan_world_xy(base[:2], yaw)))
         action = policy(proprio=obs["proprio"], history=obs["history"], scandots=scan)
         pending.append(mapper.targets(action))
         d.ctrl[:] = pending.pop(0)
@@ -272,7 +269,7 @@ def main(argv=None) -> list:
     args = sim2sim_parser().parse_args(argv)
     try:
         metadata, run = load(args.policy)
-        policy = OnnxPolicy(args.policy, metadata)
+        policy = OnnxPolicy(args.policy)
         control_dt = float(metadata["control_dt"])
         if args.timestep is not None and not (args.timestep > 0 and abs(round(control_dt / args.timestep)
                                                                           * args.timestep - control_dt) < 1e-9):
@@ -287,18 +284,17 @@ def main(argv=None) -> list:
     probe = Probe(args.cone, args.solver_iterations, args.timestep, args.obs_noise, args.action_latency)
     writer = None
     if args.video:
-        writer = Mp4Writer(args.video, fps=0.5 / float(metadata["control_dt"]))
+        writer = Mp4Writer(args.video, fps=0.5 / control_dt)
     print(f"[sim2sim] {metadata['task']} {metadata['checkpoint']} on {args.terrain} {args.difficulty:g}, "
           f"{speed:g} m/s, MuJoCo {mujoco.__version__} on the CPU")
     results, start = [], time.perf_counter()
     try:
         for k in range(args.episodes):
             if evaluation is None:
-                course = Course(tile_set(t, t["preset"], args.terrain, args.difficulty, args.seed + k), probe=probe)
+                course = Course(tile_set(t, t["preset"], args.terrain, args.difficulty, args.seed + k), metadata,
+                                probe=probe)
             else:
-                course = Course(evaluation, (k // 5) % 5, k % 5, probe=probe)
-            course.use_joints(metadata["joint_order"])
-            course.set_gains(float(metadata["kp"]), float(metadata["kd"]))
+                course = Course(evaluation, metadata, (k // 5) % 5, k % 5, probe=probe)
             strip = [] if args.strip and k == 0 else None
             frames = None if writer is None and strip is None else Frames(course, writer, strip)
             try:

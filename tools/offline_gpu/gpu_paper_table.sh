@@ -10,12 +10,8 @@ set -u
 source "$(dirname "$0")/gpu_host_env.sh"
 protocol=$1 limit=${2:-540}
 parts=$HOME/table_parts_$protocol && mkdir -p "$parts"
-row_model() {
-  local flag=$1 checkpoint=$2 started
-  started=$(date +%s)
-  timeout $((limit - 20)) python legged_gym/scripts/evaluate.py --table --device "${DEVICE:-cuda}" --protocol "$protocol" \
-    ${EXTRA:-} "--$flag" "$checkpoint" --out "$parts/$flag" > "$parts/$flag.log" 2>&1
-  echo "$flag: exit $? after $(($(date +%s) - started)) s"; keep_parts "$parts" "table_parts_$protocol" "$flag"
+row_model() {  # the row model's flag, its checkpoint
+  evaluate_part "$limit" "$parts" "table_parts_$protocol" "$1" "$1" --table --protocol "$protocol" "--$1" "$2"
 }
 row_model baseline pretrained/go2_multiview_ego & row_model remote_only pretrained/go2_multiview_exo &
 row_model combined pretrained/go2_multiview_nord & row_model combined_rd pretrained/go2_multiview &

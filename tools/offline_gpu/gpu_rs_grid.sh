@@ -14,12 +14,8 @@ set -u
 source "$(dirname "$0")/gpu_host_env.sh"
 protocol=$1 limit=${2:-540}
 parts=$HOME/grid_parts_$protocol && mkdir -p "$parts"
-row() {
-  local radius=$1 model=$2 started
-  started=$(date +%s)
-  timeout $((limit - 20)) python legged_gym/scripts/evaluate.py --rs_grid --rs_models "$radius=$model" \
-    --device "${DEVICE:-cuda}" --protocol "$protocol" ${EXTRA:-} --out "$parts/$radius" > "$parts/$radius.log" 2>&1
-  echo "R_s^t = $radius: exit $? after $(($(date +%s) - started)) s"; keep_parts "$parts" "grid_parts_$protocol" "$radius"
+row() {  # R_s^t, its model
+  evaluate_part "$limit" "$parts" "grid_parts_$protocol" "$1" "R_s^t = $1" --rs_grid --rs_models "$1=$2" --protocol "$protocol"
 }
 for radius in ${RADII:-0.0 0.1 0.2 0.3 0.4 0.5}; do
   model=pretrained/go2_multiview_rs$radius

@@ -23,21 +23,6 @@ from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.math import euler_xyz_from_quat, quat_rotate_inverse
 from legged_gym.utils.step_graph import GraphedStep
 
-def make_terrain_cfg(cfg_terrain, seed: int):
-    if cfg_terrain.preset not in terrain_pkg.PRESETS:
-        raise ValueError(f"unknown terrain preset '{cfg_terrain.preset}'; choose from {sorted(terrain_pkg.PRESETS)}")
-    overrides = {"seed": seed}
-    for key in ("num_rows", "num_cols", "horizontal_scale", "y_range", "proportions"):
-        if getattr(cfg_terrain, key) is not None:
-            overrides[key] = getattr(cfg_terrain, key)
-    if cfg_terrain.only_type is not None:
-        overrides["fixed_type"] = cfg_terrain.only_type
-    if cfg_terrain.difficulty is not None:
-        overrides["fixed_difficulty"] = cfg_terrain.difficulty
-    if cfg_terrain.types_by_column:
-        overrides["type_by_column"] = True
-    return terrain_pkg.PRESETS[cfg_terrain.preset](**overrides)
-
 
 @dataclass(frozen=True)
 class StepInfo:
@@ -73,7 +58,7 @@ class LeggedRobot(VecEnv):
         self.dt = cfg.sim.dt * cfg.control.decimation
         self.max_episode_length = int(math.ceil(cfg.env.episode_length_s / self.dt))
 
-        self.terrain = terrain_pkg.build_terrain(make_terrain_cfg(cfg.terrain, cfg.seed))
+        self.terrain = terrain_pkg.build_terrain(terrain_pkg.task_terrain_cfg(cfg.terrain, cfg.seed))
         sim_cfg = SimCfg(dt=cfg.sim.dt, decimation=cfg.control.decimation, nconmax=cfg.sim.nconmax,
                          njmax=cfg.sim.njmax, use_cuda_graph=cfg.sim.use_cuda_graph)
         dr = cfg.domain_rand
