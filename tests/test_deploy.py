@@ -111,3 +111,26 @@ def test_the_metadata_lists_every_proprio_term_the_runtime_builds():
     metadata["observation"]["slices"]["proprio"] = [0, 50]
     with pytest.raises(ValueError, match="add up to 4"):
         Observer(metadata)
+
+
+def test_deploy_depth_processing_equals_the_sensors():
+    """A rendered frame (with misses) and a random one through the runtime's NumPy crop, resize and
+    normalisation equal the training sensor's torch processing."""
+    from legged_gym.deploy import DepthProcessor
+    from legged_gym.envs.export_metadata import depth_metadata
+    from legged_gym.sensors.depth import process_depth
+
+    env, env_cfg = _env("go2_multiview", 2)
+    processor = DepthProcessor(depth_metadata(env, env_cfg, ("ego", "exo"), True))
+    sensor = env.depth.sensor
+    sensor.render_raw()
+    rendered = sensor.raw.clone()
+    assert (rendered == 0).any() and (rendered > 0).any()  # the exo camera sees past the tile: misses
+    noise = torch.rand(rendered.shape, generator=torch.Generator().manual_seed(0)) * 4.0
+    for raw in (rendered, torch.where(noise < 0.3, torch.zeros_like(noise), noise)):
+        expected = process_depth(raw, sensor.cfg).numpy()
+        for w in range(raw.shape[0]):
+            for s in range(raw.shape[1]):
+                np.testing.assert_allclose(processor.process(raw[w, s].double().numpy()), expected[w, s], atol=1e-5)
+    with pytest.raises(ValueError, match="60×106"):
+        processor.process(np.zeros((58, 87)))

@@ -1,5 +1,8 @@
 """The parkour env: registry, VecEnv contract, safe resets, pushes, observation layout."""
 
+import json
+import math
+
 import pytest
 import torch
 
@@ -163,8 +166,6 @@ def test_student_env_reports_when_frames_may_arrive():
 
 
 def test_sensor_configs_are_set_from_the_task_and_saved_with_the_run():
-    import json
-
     from legged_gym.utils.config import class_to_dict, update_from_dict
 
     env_cfg, _ = task_registry.get_cfgs("go2_multiview")
@@ -178,3 +179,51 @@ def test_sensor_configs_are_set_from_the_task_and_saved_with_the_run():
     env, _ = task_registry.make_env("go2_multiview", reloaded, device="cpu")
     assert env.depth.sensor.cfg.d_max == 2.0
     assert env.scandots.points.shape[0] == 12 * 3
+
+
+def test_a_task_overrides_its_sensor_sections_in_the_class_body():
+    """A field set in a task's subclass of a sensor config reaches the sensor (a dataclass's own
+    __init__ would put the parent's default back)."""
+    from legged_gym.envs.go2.go2_multiview_config import Go2MultiviewCfg
+
+    class Cfg(Go2MultiviewCfg):
+        class exo_camera(Go2MultiviewCfg.exo_camera):
+            sphere_radius = 0.25
+
+        class remote_dropout(Go2MultiviewCfg.remote_dropout):
+            mode = "full"
+
+        class ego_camera(Go2MultiviewCfg.ego_camera):
+            pitch_range_deg = (2.0, 2.0)
+
+    cfg = Cfg()
+    cfg.env.num_envs, cfg.terrain.num_rows, cfg.terrain.num_cols = 2, 2, 5
+    env = MultiViewParkour(cfg, device="cpu")
+    assert env.depth.exo_pose.radius.view(-1).tolist() == pytest.approx([0.25, 0.25])
+    assert not env.dropout.connected.any()  # "full": never connected
+    assert env.depth.ego_pitch.pitch.tolist() == pytest.approx([math.radians(2.0)] * 2)
+
+
+def test_a_run_saved_before_the_sensor_sections_loads_into_them(tmp_path):
+    """config.json of a run saved with the camera and dropout settings under `depth` reads into the
+    sections; a key no config has is an error, not an attribute the code never reads."""
+    from legged_gym.eval.runner import take_run_configs
+    from legged_gym.utils.checkpoints import run_config
+    from legged_gym.utils.config import class_to_dict
+
+    env_cfg, train_cfg = task_registry.get_cfgs("go2_multiview")
+    saved = class_to_dict(env_cfg)
+    for section in ("exo_camera", "ego_camera", "remote_dropout"):
+        del saved[section]
+    saved["depth"].update(sphere_radius=0.3, exo_angle_noise_deg=4.0, exo_resample="run", dropout_mode="off",
+                          ego_pitch_range_deg=[-1.0, 1.0], dropout_law="reference")
+    (tmp_path / "config.json").write_text(json.dumps({"task": "go2_multiview", "env_cfg": saved}))
+    config = run_config(str(tmp_path))
+    take_run_configs(env_cfg, train_cfg, config)
+    exo = env_cfg.exo_camera
+    assert (exo.sphere_radius, exo.angle_range_deg, exo.resample) == (0.3, [4.0] * 3, "run")
+    assert (env_cfg.remote_dropout.mode, env_cfg.remote_dropout.law) == ("off", "reference")
+    assert env_cfg.ego_camera.pitch_range_deg == [-1.0, 1.0] and not hasattr(env_cfg.depth, "sphere_radius")
+    config["env_cfg"]["depth"]["sphere_raduis"] = 0.1
+    with pytest.raises(KeyError, match="depth.sphere_raduis"):
+        take_run_configs(env_cfg, train_cfg, config)

@@ -77,7 +77,7 @@ def test_paper_protocol_is_the_training_randomisation():
         (0.6, 2.0), (0.0, 3.0), (-0.2, 0.2), (0.8, 1.2))
     assert env_cfg.env.num_envs == 256 and PROTOCOLS["paper"].steps == 1500
     assert (t.preset, t.curriculum) == ("eval", False)
-    assert (env_cfg.depth.ego_pitch_range_deg, env_cfg.depth.dropout_law, env_cfg.depth.sphere_law) == (
+    assert (env_cfg.ego_camera.pitch_range_deg, env_cfg.remote_dropout.law, env_cfg.exo_camera.sphere_law) == (
         (-5.0, 5.0), "paper", "paper")
     terrain = task_terrain_cfg(t, env_cfg.seed)
     assert (terrain.num_rows, terrain.num_cols, terrain.curriculum) == (5, 5, False)
@@ -93,10 +93,10 @@ def test_get_protocol_takes_a_name_or_a_protocol():
 
 def test_eval_modes():
     env_cfg, _ = task_registry.get_cfgs("go2_multiview")
-    assert apply_eval_mode(env_cfg, "random", 0.3).depth.dropout_mode == "random"
-    assert (env_cfg.depth.sphere_radius, env_cfg.depth.exo_resample) == (0.3, "frame")
-    assert apply_eval_mode(env_cfg, "full").depth.dropout_mode == "full"
-    assert apply_eval_mode(env_cfg, "off").depth.sphere_radius == 0.3  # None keeps the radius
+    assert apply_eval_mode(env_cfg, "random", 0.3).remote_dropout.mode == "random"
+    assert (env_cfg.exo_camera.sphere_radius, env_cfg.exo_camera.resample) == (0.3, "frame")
+    assert apply_eval_mode(env_cfg, "full").remote_dropout.mode == "full"
+    assert apply_eval_mode(env_cfg, "off").exo_camera.sphere_radius == 0.3  # None keeps the radius
     for task in ("go2_parkour_teacher", "go2_multiview_ego"):
         cfg, _ = task_registry.get_cfgs(task)
         apply_eval_mode(cfg, "off")
@@ -251,7 +251,7 @@ def test_radii_in_blocks_split_one_rollout_by_world(runs):
     path = checkpoints.resolve_checkpoint("", runs["go2_multiview"])
     proto = PROTOCOLS["paper"]
     env, policy, env_cfg, _ = build(path, proto, "off", (0.0, 0.4), num_envs=4, seed=2)
-    assert env.num_envs == 8 and env_cfg.depth.sphere_radius == (0.0, 0.4)
+    assert env.num_envs == 8 and env_cfg.exo_camera.sphere_radius == (0.0, 0.4)
     assert env.depth.exo_pose.radius.view(-1).tolist() == pytest.approx([0.0] * 4 + [0.4] * 4)
     blocks = rollout(env, policy, 150, progress=False, blocks=2)
     env, policy, _, _ = build(path, proto, "off", (0.0, 0.4), num_envs=4, seed=2)

@@ -15,6 +15,7 @@ import onnxruntime as ort
 import pytest
 import torch
 
+from legged_gym.eval import playback
 from legged_gym.eval.episodes import EpisodeRecorder, episode_outcomes
 from legged_gym.eval.runner import StepProbe
 from legged_gym.scripts import play, sim2sim, train
@@ -50,7 +51,7 @@ def played(run_dir):
 def env_and_policy(run_dir):
     """The play env with the checkpoint's deployed policy, stepped a little so the history holds real frames."""
     args = play.play_parser().parse_args(play_argv(run_dir, "--terrain", "hurdle"))
-    env, _, policy, _ = play.make_env_and_policy(args)
+    env, _, policy, _ = playback.make_env_and_policy(args)
     assert policy.kind == "teacher"
     for _ in range(12):
         env.step(policy.act(env.get_observations()))
@@ -142,7 +143,7 @@ def test_missing_checkpoint_names_the_path(run_dir):
 
 def test_checkpoint_errors_of_the_loader(run_dir, env_and_policy, tmp_path):
     env, _ = env_and_policy
-    _, train_cfg, _ = play.play_cfgs(play.play_parser().parse_args(play_argv(run_dir)))
+    _, train_cfg, _ = playback.play_cfgs(play.play_parser().parse_args(play_argv(run_dir)))
     missing = str(tmp_path / "model_5.pt")
     with pytest.raises(checkpoints.CheckpointError, match="model_5.pt does not exist"):
         load_policy(missing, env, train_cfg)
@@ -178,13 +179,13 @@ def test_play_takes_the_run_settings_of_its_task(run_dir, tmp_path):
     saved["env_cfg"]["control"]["action_delay"] = 1
     (tmp_path / "config.json").write_text(json.dumps(saved))
     (tmp_path / "model_1.pt").write_bytes(open(f"{run_dir}/model_1.pt", "rb").read())
-    env_cfg, _, path = play.play_cfgs(play.play_parser().parse_args(play_argv(str(tmp_path))))
+    env_cfg, _, path = playback.play_cfgs(play.play_parser().parse_args(play_argv(str(tmp_path))))
     assert env_cfg.control.action_delay == 1 and path == str(tmp_path / "model_1.pt")
     assert env_cfg.env.num_envs == 1 and not env_cfg.domain_rand.push_robots  # play's own settings on top
 
     saved["task"] = "go2_multiview"
     (tmp_path / "config.json").write_text(json.dumps(saved))
-    env_cfg, _, _ = play.play_cfgs(play.play_parser().parse_args(play_argv(str(tmp_path))))
+    env_cfg, _, _ = playback.play_cfgs(play.play_parser().parse_args(play_argv(str(tmp_path))))
     assert env_cfg.control.action_delay == 0
 
 
@@ -216,5 +217,7 @@ def test_sim2sim_refuses_what_it_cannot_run(played, tmp_path):
     student.parent.mkdir(parents=True)
     student.write_text(json.dumps({**metadata, "depth": {}}))
     (tmp_path / "run" / "config.json").write_text("{}")
-    with pytest.raises(SystemExit, match="is a student export: sim2sim runs teacher exports for now"):
+    with pytest.raises(SystemExit, match="is a student export without its modules' metadata"):
         sim2sim.main(["--policy", str(student)])
+    with pytest.raises(SystemExit, match="--rd, --exo_radius and --exo_shift are for student exports"):
+        sim2sim.main(["--policy", str(played.exported["metadata"]), "--rd", "off"])

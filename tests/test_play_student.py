@@ -16,7 +16,10 @@ import onnxruntime as ort
 import pytest
 import torch
 
-from legged_gym.scripts import play, train
+from legged_gym.deploy import StudentRuntime
+from legged_gym.eval import playback
+from legged_gym.eval.sim2sim_world import OnnxModule
+from legged_gym.scripts import play, sim2sim, train
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.task_registry import task_registry
 
@@ -105,7 +108,7 @@ def test_rd_full_keeps_the_remote_flag_zero(runs):
 @pytest.fixture(scope="module")
 def env_and_policy(runs):
     """The play env and deployed student, stepped to a step where a new depth frame arrives."""
-    env, env_cfg, policy, _ = play.make_env_and_policy(play.play_parser().parse_args(play_argv(runs[1])))
+    env, env_cfg, policy, _ = playback.make_env_and_policy(play.play_parser().parse_args(play_argv(runs[1])))
     assert policy.kind == "student" and policy.cameras == ("ego", "exo")
     obs = env.get_observations()
     for _ in range(8):
@@ -218,3 +221,39 @@ def test_a_bad_versus_value_is_a_usage_error(value, message, capsys):
     with pytest.raises(SystemExit):
         play.play_parser().parse_args(["--versus", value])
     assert message in capsys.readouterr().err
+
+
+def test_the_deploy_runtime_runs_the_export_as_the_checkpoint(runs, played):
+    """StudentRuntime with the exported encoder (on each new frame) and actor (every step) in onnxruntime
+    gives the checkpoint's actions step by step, fed world 0's proprio, history, images and b_t as the
+    env delivers them."""
+    meta = json.loads(played.exported["metadata"].read_text())
+    folder = played.exported["metadata"].parent
+    networks = {key: OnnxModule(str(folder / meta["modules"][key]["onnx"])) for key in ("encoder", "actor")}
+    runtime = StudentRuntime(meta, networks["encoder"], networks["actor"])
+    env, _, policy, _ = playback.make_env_and_policy(play.play_parser().parse_args(play_argv(runs[1])))
+    lay, obs, fresh_steps = env.layout, env.get_observations(), 0
+    for _ in range(16):
+        actions = policy.act(obs)
+        state = {"proprio": obs["policy"][0, lay.proprio].numpy(), "history": obs["policy"][0, lay.history].numpy()}
+        fresh = bool(obs["depth_fresh"][0, 0] > 0)
+        got = runtime.act(state, obs["depth_ego"][0, 0].numpy(), obs["depth_exo"][0, 0].numpy(),
+                          float(obs["remote_flag"][0, 0]), fresh)
+        np.testing.assert_allclose(got, actions[0].numpy(), atol=1e-5)
+        fresh_steps += fresh
+        obs, _, dones, _ = env.step(actions)
+        if dones[0]:  # a new episode: the two keep different frames until its first one
+            break
+        policy.reset(dones.bool())
+    assert fresh_steps >= 2  # the encoder ran on delivered frames, not only at the start
+
+
+def test_sim2sim_runs_a_student_export(played, tmp_path):
+    """A student export in C MuJoCo with its cameras, under the remote-camera probes; the JSON records them."""
+    out = tmp_path / "student.json"
+    (result,) = sim2sim.main(["--policy", str(played.exported["metadata"]), "--terrain", "step", "--seconds", "0.3",
+                              "--rd", "full", "--exo_radius", "0.2", "--exo_shift", "0", "0", "0.5",
+                              "--strip", str(tmp_path / "strip.png"), "--out", str(out)])
+    assert result.steps == 15 and (tmp_path / "strip.png").is_file()
+    recorded = json.loads(out.read_text())["vision"]
+    assert recorded == {"rd": "full", "exo_radius": 0.2, "exo_shift": [0.0, 0.0, 0.5]}

@@ -53,7 +53,8 @@ def _strings(value):
 
 @pytest.mark.parametrize("model", [m for m in MODELS if re.fullmatch(r"go2_multiview_rs0\.\d", m)])
 def test_rs_students_were_trained_at_their_radius(model):
-    depth = run_config(resolve_model(os.path.join(PRETRAINED, model)))["env_cfg"]["depth"]
-    assert depth["sphere_radius"] == pytest.approx(float(model.rsplit("rs", 1)[1]))
-    assert (depth["sphere_law"], depth["exo_resample"], depth["cameras"]) == ("paper", "frame", "both")
-    assert (depth["dropout_mode"], depth["use_remote_flag"]) == ("random", True)
+    env_cfg = run_config(resolve_model(os.path.join(PRETRAINED, model)))["env_cfg"]
+    depth, exo, dropout = env_cfg["depth"], env_cfg["exo_camera"], env_cfg["remote_dropout"]
+    assert exo["sphere_radius"] == pytest.approx(float(model.rsplit("rs", 1)[1]))
+    assert (exo["sphere_law"], exo["resample"], depth["cameras"]) == ("paper", "frame", "both")
+    assert (dropout["mode"], depth["use_remote_flag"]) == ("random", True)

@@ -53,10 +53,11 @@ def built(protocol: str, model: str) -> dict:
     }
     depth = getattr(env_cfg, "depth", None)
     if depth is not None:
-        out.update(depth_latency_steps=depth.latency_steps, ego_pitch_deg=tuple(depth.ego_pitch_range_deg),
-                   exo_angles_deg=depth.exo_angle_noise_deg, exo_pose_table=depth.exo_resample,
-                   dropout_law=depth.dropout_law, sphere_law=depth.sphere_law,
-                   exo_pose_grid=apply_eval_mode(env_cfg, "off", 0.1).depth.exo_resample)
+        exo = env_cfg.exo_camera
+        out.update(depth_latency_steps=depth.latency_steps, ego_pitch_deg=tuple(env_cfg.ego_camera.pitch_range_deg),
+                   exo_angles_deg=exo.angle_range_deg[0], exo_pose_table=exo.resample,
+                   dropout_law=env_cfg.remote_dropout.law, sphere_law=exo.sphere_law,
+                   exo_pose_grid=apply_eval_mode(env_cfg, "off", 0.1).exo_camera.resample)
     return out
 
 

@@ -1,12 +1,19 @@
 """sim2sim's world and probes, without an export: the tile's MuJoCo model, the physics settings a
-probe changes and the sensor noise it adds (the runs themselves are tested in test_play.py)."""
+probe changes, the sensor noise it adds and the student's cameras (the runs themselves are tested in
+test_play.py and test_play_student.py)."""
 
 import mujoco
 import numpy as np
+import torch
+import warp as wp
 
 from legged_gym.deploy import RobotState
-from legged_gym.scripts.sim2sim import NOISE_SCALES, Course, Probe, noisy, tile_set
+from legged_gym.envs.export_metadata import depth_metadata
+from legged_gym.eval.protocols import apply_play
+from legged_gym.eval.sim2sim_world import NOISE_SCALES, CameraRig, Course, Probe, noisy, tile_set
 from legged_gym.sim.scene import JOINTS
+from legged_gym.utils.config import class_to_dict
+from legged_gym.utils.task_registry import task_registry
 
 RUN_TERRAIN = {"preset": "teacher", "y_range": None, "horizontal_scale": None}
 METADATA = {"joint_order": list(JOINTS), "kp": 30.0, "kd": 0.6}  # what a Course reads of an export
@@ -40,3 +47,28 @@ def test_sensor_noise_stays_within_its_scales():
         tilt = 2 * np.arccos(min(1.0, abs(n.base_quat_wxyz[0])))
         assert tilt <= np.hypot(2, 2) * NOISE_SCALES["tilt"] + 1e-9
         assert n.foot_contact.all()
+
+
+def test_the_camera_rig_renders_what_the_training_sensor_renders():
+    """The student's two cameras in C MuJoCo (OpenGL depth through the runtime's processing) against
+    MuJoCo Warp's ray-cast sensor, for the same robot state, tile and camera poses."""
+    wp.set_device("cpu")
+    env_cfg, _ = task_registry.get_cfgs("go2_multiview")
+    apply_play(env_cfg, "step", 0.5)
+    env_cfg.env.num_envs = 2
+    env, _ = task_registry.make_env("go2_multiview", env_cfg, device="cpu")
+    for _ in range(8):
+        env.step(torch.zeros(env.num_envs, env.num_actions))
+    run = {"env_cfg": class_to_dict(env_cfg)}
+    tiles = tile_set(run["env_cfg"]["terrain"], "eval", "step", 0.5, env_cfg.seed, 5, 5)
+    metadata = {**METADATA, "depth": depth_metadata(env, env_cfg, ("ego", "exo"), True)}
+    trained = env.depth.sensor.render()
+    for w in range(env.num_envs):  # env k is on tile k of the evaluation set, as in play.py
+        course = Course(tiles, metadata, w // 5, w % 5)
+        course.data.qpos[:] = env.sim.qpos[w].double().numpy()
+        rig = CameraRig(course, metadata, run)
+        for field in ("cam_pos0", "cam_mat0", "cam_quat"):
+            getattr(rig, field)[0] = getattr(env.sim, field)[w]
+        gap = (rig.render()[0] - trained[w]).abs()
+        rig.close()
+        assert gap.mean() < 1e-4 and gap.max() < 5e-3  # normalised depth: 5e-3 is 1.5 cm of the 3 m range

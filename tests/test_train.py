@@ -96,7 +96,7 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
     saved = torch.load(os.path.join(run, "model_0.pt"), weights_only=False)
     assert {"student_state_dict", "teacher_state_dict", "optimizer_state_dict"} <= set(saved)
     with open(os.path.join(run, "config.json")) as f:
-        assert json.load(f)["env_cfg"]["depth"]["sphere_radius"] == 0.3  # R_s^t, read by the R_s grid
+        assert json.load(f)["env_cfg"]["exo_camera"]["sphere_radius"] == 0.3  # R_s^t, read by the R_s grid
     with pytest.raises(SystemExit,
                        match=r"trained with R_s = 0.3 m, this resume would use 0.0 m: pass --sphere_radius 0.3"):
         train_script.main(student_args + ["--resume"])

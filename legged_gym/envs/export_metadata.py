@@ -5,6 +5,7 @@ and its config, so it always describes the interface the policy was run with."""
 import os
 
 from legged_gym.envs.base.legged_robot import PROPRIO_TERMS
+from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.sensors.scandots import SCAN_CLIP, SCAN_HEIGHT_OFFSET
 from legged_gym.sim.scene import JOINTS
 from legged_gym.utils.config import class_to_dict
@@ -49,17 +50,17 @@ def policy_metadata(env, env_cfg, task: str, checkpoint_path: str, policy) -> di
     """export_metadata, and for a student (`policy.kind`) its cameras under "depth"."""
     metadata = export_metadata(env, env_cfg, task, checkpoint_path)
     if policy.kind == "student":
-        metadata["depth"] = depth_metadata(env, env_cfg, policy)
+        metadata["depth"] = depth_metadata(env, env_cfg, policy.cameras, bool(policy.model.use_remote_flag))
     return metadata
 
 
-def depth_metadata(env, env_cfg, policy) -> dict:
+def depth_metadata(env, env_cfg, cameras, remote_flag_input: bool) -> dict:
     """A student's camera settings for deployment: images, processing, timing, poses and the b_t input."""
-    c, cam, dt = env_cfg.depth, env.depth.sensor.cfg, env.dt
+    c, exo, cam, dt = env_cfg.depth, env_cfg.exo_camera, env.depth.sensor.cfg, env.dt
     mjm, ego = env.scene.mjm, env.scene.ego_camera
     top, bottom, left, right = cam.crop
     return {
-        "cameras": list(policy.cameras),
+        "cameras": list(cameras),
         "resolution": {"width": cam.width, "height": cam.height},
         "hfov_deg": cam.hfov_deg,
         "vfov_deg": cam.fovy_deg,
@@ -73,12 +74,12 @@ def depth_metadata(env, env_cfg, policy) -> dict:
         "update_interval_steps": c.update_interval,
         "latency_s": c.latency_steps * dt,
         "latency_steps": c.latency_steps,
-        "remote_flag_input": bool(policy.model.use_remote_flag),
+        "remote_flag_input": remote_flag_input,
         "dropped_exo": "exo image zeros and b_t = 0",
         "ego_mount": {"pos_base": mjm.cam_pos[ego].tolist(), "quat_base_wxyz": mjm.cam_quat[ego].tolist(),
                       "frame": "MuJoCo camera axes (x right, y up, looking along -z), nominal pitch"},
-        "exo_offset_world_m": list(c.exo_offset),
-        "exo_sphere_radius_m": c.sphere_radius,
-        "exo_angle_noise_deg": c.exo_angle_noise_deg,
-        "dropout_mode": c.dropout_mode,
+        "exo_offset_world_m": list(exo.offset),
+        "exo_sphere_radius_m": exo.sphere_radius,
+        "exo_angle_noise_deg": list(exo.angle_range_deg),
+        "dropout_mode": DropoutMode.parse(env_cfg.remote_dropout.mode).value,
     }

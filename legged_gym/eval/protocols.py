@@ -147,12 +147,12 @@ def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, see
     for key, value in protocol.domain_rand().items():
         setattr(env_cfg.domain_rand, key, value)
     if env_cfg.env.kind == "student":
-        depth = env_cfg.depth
-        depth.ego_pitch_range_deg = protocol.ego_pitch_range_deg
-        depth.exo_angle_noise_deg, depth.exo_angle_law = protocol.exo_angle_noise_deg, protocol.exo_angle_law
-        depth.dropout_law, depth.sphere_law = protocol.dropout_law, protocol.sphere_law
+        exo = env_cfg.exo_camera
+        env_cfg.ego_camera.pitch_range_deg = protocol.ego_pitch_range_deg
+        exo.angle_range_deg, exo.angle_law = (protocol.exo_angle_noise_deg,) * 3, protocol.exo_angle_law
+        env_cfg.remote_dropout.law, exo.sphere_law = protocol.dropout_law, protocol.sphere_law
         if protocol.exo_resample != TRAINED:
-            depth.exo_resample = protocol.exo_resample
+            exo.resample = protocol.exo_resample
     return env_cfg
 
 
@@ -186,15 +186,15 @@ def apply_eval_mode(env_cfg, rd_mode="off", rs=None):
         if set(modes) != {DropoutMode.OFF.value} or rs is not None:
             raise ValueError(f"remote dropout {rd_mode!r} and R_s^e need a remote camera; this model has none")
         return env_cfg
-    depth = env_cfg.depth
-    depth.dropout_mode = modes if per_block_modes else modes[0]
+    exo = env_cfg.exo_camera
+    env_cfg.remote_dropout.mode = modes if per_block_modes else modes[0]
     if rs is not None:
         per_block_radii = isinstance(rs, (list, tuple))
         radii = tuple(map(float, rs)) if per_block_radii else (float(rs),)
         if not radii or min(radii) < 0:
             raise ValueError(f"R_s^e must be >= 0 m, got {rs}")
-        depth.sphere_radius = radii if per_block_radii else radii[0]
-        depth.exo_resample = "frame"  # position and angles drawn anew at every depth frame
+        exo.sphere_radius = radii if per_block_radii else radii[0]
+        exo.resample = "frame"  # position and angles drawn anew at every depth frame
     return env_cfg
 
 
@@ -208,8 +208,11 @@ def eval_settings(env_cfg) -> dict:
            "num_envs": env_cfg.env.num_envs,
            "seed": env_cfg.seed, "episode_length_s": env_cfg.env.episode_length_s,
            "domain_rand": {k: getattr(dr, k) for k in DOMAIN_RAND_KEYS}}
-    if env_cfg.env.kind == "student":
-        out["depth"] = {k: getattr(env_cfg.depth, k) for k in (
-            "cameras", "dropout_mode", "dropout_law", "sphere_radius", "sphere_law", "exo_resample",
-            "ego_pitch_range_deg", "exo_angle_noise_deg", "exo_angle_law", "use_remote_flag")}
+    if env_cfg.env.kind == "student":  # under the names the results have always used
+        depth, exo, rd = env_cfg.depth, env_cfg.exo_camera, env_cfg.remote_dropout
+        out["depth"] = {"cameras": depth.cameras, "dropout_mode": rd.mode, "dropout_law": rd.law,
+                        "sphere_radius": exo.sphere_radius, "sphere_law": exo.sphere_law,
+                        "exo_resample": exo.resample, "ego_pitch_range_deg": env_cfg.ego_camera.pitch_range_deg,
+                        "exo_angle_noise_deg": exo.angle_range_deg[0], "exo_angle_law": exo.angle_law,
+                        "use_remote_flag": depth.use_remote_flag}
     return out

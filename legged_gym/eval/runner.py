@@ -266,7 +266,7 @@ def _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, 
     env, policy, env_cfg, config = build(info["path"], proto, rd_mode, rs, num_envs, seed, device, quiet, tiles)
     steps = proto.steps if steps is None else steps
     modes = tuple(DropoutMode.parse(m).value for m in (rd_mode if isinstance(rd_mode, tuple) else (rd_mode,)))
-    radius = env_cfg.depth.sphere_radius if has_remote_camera(env_cfg) else None
+    radius = env_cfg.exo_camera.sphere_radius if has_remote_camera(env_cfg) else None
     radii = radius if isinstance(radius, tuple) else (radius,) * len(modes)
     start = time.perf_counter()
     block_episodes = rollout(env, policy, steps, label or config["task"], progress, blocks=len(modes))
@@ -278,7 +278,7 @@ def _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, 
             "task": config["task"], "checkpoint": recorded_path(info["path"]),
             "policy_kind": getattr(policy, "kind", None),
             "training_budget": info["training_budget"], "protocol": proto.name, "rd_mode": mode,
-            "rs_eval": radius, "rs_train": config.get("env_cfg", {}).get("depth", {}).get("sphere_radius"),
+            "rs_eval": radius, "rs_train": config.get("env_cfg", {}).get("exo_camera", {}).get("sphere_radius"),
             "ego_pitch_range_deg": list(proto.ego_pitch_range_deg) if env_cfg.env.kind == "student" else None,
             "steps": steps, "num_envs": env.num_envs // len(modes), "device": str(device),
             "card": device_card(device), "wall_s": wall,

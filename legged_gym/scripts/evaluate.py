@@ -215,7 +215,7 @@ def run_rs_grid(ev: Evaluation, items) -> dict:
     models = parse_rs_models(items)
     described = {rs_t: ev.check(f"--rs_models {rs_t}", spec, RS_TASKS) for rs_t, spec in models.items()}
     for rs_t, info in described.items():
-        trained = checkpoints.run_config(info["path"]).get("env_cfg", {}).get("depth", {}).get("sphere_radius")
+        trained = checkpoints.run_config(info["path"]).get("env_cfg", {}).get("exo_camera", {}).get("sphere_radius")
         if trained is not None and round(trained, 3) != rs_t:
             print(f"[evaluate] warning: {info['path']} was trained with R_s = {trained} m, listed as R_s^t = {rs_t}")
     results = {}

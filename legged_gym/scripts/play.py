@@ -34,24 +34,20 @@ import time
 from dataclasses import dataclass, field
 
 import mujoco  # noqa: F401  (imported first here, after MUJOCO_GL is set)
-import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.envs.export_metadata import policy_metadata
 from legged_gym.eval.episodes import EpisodeRecorder, episode_outcomes
-from legged_gym.eval.protocols import apply_play
-from legged_gym.eval.runner import StepProbe, take_run_configs
+from legged_gym.eval.playback import make_env_and_policy, world_zero_step
+from legged_gym.eval.runner import StepProbe
 from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.utils import checkpoints, cli
-from legged_gym.utils.policy_io import load_policy
-from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.video import (STRIP_FORMATS, WorldMirror, WorldRecorder, depth_panel, stack_videos,
                                     strip_indices, write_strip)
 from terrain import TerrainType
 
 FRAME_EVERY = 2  # control steps per video frame: 50 Hz control → 25 fps, real time
-STUDENT_FLAGS = ("rd", "drop_at", "rs")
 
 
 def _strip_path(text: str) -> str:
@@ -87,81 +83,6 @@ def play_parser() -> argparse.ArgumentParser:
     return p
 
 
-def play_cfgs(args):
-    """(env_cfg, train_cfg, checkpoint path): the run's training configs, then play's variant of them
-    (`protocols.apply_play`) and the command line."""
-    env_cfg, train_cfg = task_registry.get_cfgs(args.task)
-    cli.apply_overrides(args, env_cfg, train_cfg)  # here only to find the checkpoint (--load_run ...)
-    r = train_cfg.runner
-    path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint)
-    _take_training_settings(path, args.task, env_cfg, train_cfg)
-    apply_play(env_cfg, args.terrain, args.difficulty)
-    cli.apply_overrides(args, env_cfg, train_cfg)  # the command line over the run's configs and play's
-    _apply_vision_flags(args, env_cfg)
-    return env_cfg, train_cfg, path
-
-
-def _take_training_settings(path: str, task: str, env_cfg, train_cfg):
-    """Overlay the run's saved configs (config.json beside the checkpoint), so the policy plays as it
-    was trained (action delay, R_s, dropout law, network sizes); without one, the task's registered
-    configs stay. A run of another task keeps them too: `load_policy` then refuses its weights and
-    names the task they were trained for."""
-    try:
-        saved = checkpoints.run_config(path)
-    except checkpoints.CheckpointError as err:
-        print(f"[play] {err}: playing with the registered configs of {task}")
-        return
-    if saved["task"] != task:
-        return
-    take_run_configs(env_cfg, train_cfg, saved)
-
-
-def _apply_vision_flags(args, env_cfg):
-    """--rd and --rs onto a student task's depth config (--drop_at acts on the built env)."""
-    given = [f"--{f}" for f in STUDENT_FLAGS if getattr(args, f, None) is not None]
-    if env_cfg.env.kind != "student":
-        if given:
-            raise ValueError(f"{', '.join(given)}: for student tasks only; '{args.task}' has no cameras")
-        return
-    if args.rd is not None:
-        env_cfg.depth.dropout_mode = args.rd
-    if args.rs is not None:
-        env_cfg.depth.sphere_radius = args.rs
-
-
-def make_env_and_policy(args):
-    """(env, env_cfg, DeployedPolicy, checkpoint path); the checkpoint is found before the env is built.
-
-    With --drop_at the remote link of world 0 is forced off (RemoteDropout.force_disconnect) and the env
-    reset once more, so the hold applies from the rollout's very first depth frame.
-    """
-    env_cfg, train_cfg, path = play_cfgs(args)
-    if args.device == "cpu":
-        wp.set_device("cpu")
-    env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
-    policy = load_policy(path, env, train_cfg)
-    if getattr(args, "drop_at", None) is not None:
-        world_zero = torch.arange(env.num_envs, device=env.device) == 0
-        env.dropout.force_disconnect(world_zero, args.drop_at, lambda: env.episode_length_buf * env.dt)
-        env.reset()
-    return env, env_cfg, policy, path
-
-
-@dataclass
-class WorldZeroStep:
-    """What world 0's policy received after one control step (student tasks)."""
-
-    t: float  # s into world 0's episode (0 right after a reset)
-    remote_flag: float  # b_t delivered with the latest depth frame
-    exo_zero: bool  # the delivered exo image is all zeros (dropped)
-    done: bool  # the episode ended at this step (t, b_t and the images are the new episode's)
-
-
-def world_zero_step(env, dones) -> WorldZeroStep:
-    return WorldZeroStep(float(env.episode_length_buf[0]) * env.dt, float(env.remote_flag[0, 0]),
-                         not bool(env.images[0, 1].any()), bool(dones[0]))
-
-
 @dataclass
 class PlayResult:
     checkpoint: str
@@ -183,10 +104,9 @@ def play(args) -> PlayResult:
     print(f"[play] {policy.kind} {path} on {env.num_envs} env(s), terrain {args.terrain or 'mix'}, "
           f"difficulty {'random' if args.difficulty is None else args.difficulty}")
     if student:
-        d = env_cfg.depth
         cut = "" if args.drop_at is None else f", world 0's remote camera cut at {args.drop_at:g} s"
-        print(f"[play] cameras {'+'.join(policy.cameras)}, remote dropout {d.dropout_mode}, "
-              f"R_s {d.sphere_radius:g} m{cut}")
+        print(f"[play] cameras {'+'.join(policy.cameras)}, remote dropout {env_cfg.remote_dropout.mode}, "
+              f"R_s {env_cfg.exo_camera.sphere_radius:g} m{cut}")
 
     mirror = WorldMirror(env.scene, world=0)
     recorder = WorldRecorder(mirror, video, fps=1.0 / (env.dt * FRAME_EVERY))

@@ -93,10 +93,10 @@ def _check_resume_keeps_the_run(resume_path: str, env_cfg):
     except checkpoints.CheckpointError:
         return
     if env_cfg.env.kind == "student":
-        trained = saved.get("depth", {}).get("sphere_radius")
-        if trained is not None and float(trained) != float(env_cfg.depth.sphere_radius):
+        trained = saved.get("exo_camera", {}).get("sphere_radius")
+        if trained is not None and float(trained) != float(env_cfg.exo_camera.sphere_radius):
             raise ValueError(f"{resume_path} was trained with R_s = {trained} m, this resume would use "
-                             f"{env_cfg.depth.sphere_radius} m: pass --sphere_radius {trained}")
+                             f"{env_cfg.exo_camera.sphere_radius} m: pass --sphere_radius {trained}")
     control = saved.get("control", {})
     delayed_from_start = control.get("action_delay") == 1 and control.get("delay_switch_env_steps") is None
     if delayed_from_start and env_cfg.control.action_delay != 1:

@@ -108,4 +108,4 @@ def apply_overrides(args, env_cfg, train_cfg):
     if getattr(args, "sphere_radius", None) is not None:
         if env_cfg.env.kind != "student":
             raise ValueError(f"--sphere_radius is for student tasks; '{args.task}' has no remote camera")
-        env_cfg.depth.sphere_radius = args.sphere_radius
+        env_cfg.exo_camera.sphere_radius = args.sphere_radius

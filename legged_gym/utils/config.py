@@ -6,6 +6,7 @@ touching the class defaults, and `class_to_dict` turns it into the plain dict th
 the log folder (`config.json`) take.
 """
 
+import dataclasses
 import inspect
 
 
@@ -20,9 +21,18 @@ def _instantiate_members(obj):
             continue
         value = getattr(obj, name)
         if inspect.isclass(value):
-            member = value()
+            member = _instance(value)
             setattr(obj, name, member)
             _instantiate_members(member)
+
+
+def _instance(cls):
+    """A section's instance. A dataclass section (a sensor's own config, subclassed in a task) takes
+    the values its subclass body sets: the dataclass's __init__ alone would reset them to the
+    parent's defaults."""
+    if dataclasses.is_dataclass(cls):
+        return cls(**{f.name: getattr(cls, f.name) for f in dataclasses.fields(cls) if f.init and hasattr(cls, f.name)})
+    return cls()
 
 
 def class_to_dict(obj) -> dict:
@@ -45,11 +55,39 @@ def class_to_dict(obj) -> dict:
     return out
 
 
-def update_from_dict(obj, values: dict):
-    """Recursively overwrite config attributes from a dict (e.g. a saved config.json)."""
+def update_from_dict(obj, values: dict, path: str = ""):
+    """Recursively overwrite config attributes from a dict (e.g. a saved config.json). A key the config
+    does not have is a KeyError naming it: set, it would be silently ignored by the code."""
     for key, value in values.items():
-        current = getattr(obj, key, None)
-        if isinstance(value, dict) and current is not None and hasattr(current, "__dict__"):
-            update_from_dict(current, value)
+        if not hasattr(obj, key):
+            raise KeyError(f"the saved config sets {path}{key}, which this version's config does not have")
+        current = getattr(obj, key)
+        if isinstance(value, dict) and hasattr(current, "__dict__"):
+            update_from_dict(current, value, f"{path}{key}.")
         else:
             setattr(obj, key, value)
+
+
+# Env-config keys that moved since runs were saved: (section, key) then → (section, key, conversion) now.
+# The sensors' configs became task sections (exo_camera, ego_camera, remote_dropout) beside `depth`.
+MOVED_ENV_KEYS = {
+    ("depth", "exo_offset"): ("exo_camera", "offset", None),
+    ("depth", "exo_angle_noise_deg"): ("exo_camera", "angle_range_deg", lambda a: [a] * 3),
+    ("depth", "exo_angle_law"): ("exo_camera", "angle_law", None),
+    ("depth", "sphere_radius"): ("exo_camera", "sphere_radius", None),
+    ("depth", "sphere_law"): ("exo_camera", "sphere_law", None),
+    ("depth", "exo_resample"): ("exo_camera", "resample", None),
+    ("depth", "ego_pitch_range_deg"): ("ego_camera", "pitch_range_deg", None),
+    ("depth", "dropout_mode"): ("remote_dropout", "mode", None),
+    ("depth", "dropout_law"): ("remote_dropout", "law", None),
+}
+
+
+def migrate_env_cfg(saved: dict) -> dict:
+    """A saved env config (a run's config.json) with its keys where today's configs have them."""
+    out = {section: dict(values) if isinstance(values, dict) else values for section, values in saved.items()}
+    for (section, key), (new_section, new_key, convert) in MOVED_ENV_KEYS.items():
+        if isinstance(out.get(section), dict) and key in out[section]:
+            value = out[section].pop(key)
+            out.setdefault(new_section, {})[new_key] = value if convert is None else convert(value)
+    return out

@@ -219,16 +219,21 @@ WHITE, GRAY, GREEN, RED = (255, 255, 255), (150, 150, 150), (80, 230, 80), (255,
 
 
 def depth_panel(env, cameras, height: int):
-    """World 0's depth images as its policy receives them (`env.images`), ego over exo, labelled.
+    """World 0's depth images as its policy receives them (`env.images`, `env.remote_flag`): `images_panel`."""
+    return images_panel(env.images[0].float().cpu().numpy(), bool(env.remote_flag[0, 0] > 0), cameras, height)
+
+
+def images_panel(images: np.ndarray, connected: bool, cameras, height: int):
+    """Delivered depth images (2, h, w), ego over exo, labelled.
 
     Normalised depth d ∈ [−0.5, 0.5] is shown as d + 0.5 (black 0 m, white the far clip). A dropped exo
     stream (b_t = 0) is shown black, "exo: DROPPED"; a camera the policy does not read is a black slot.
     """
-    images = env.images[0].float().cpu().numpy() + 0.5
+    images = np.asarray(images) + 0.5
     ego = (images[0], "ego", WHITE) if "ego" in cameras else (None, "ego: not used", GRAY)
     if "exo" not in cameras:
         exo = (None, "exo: not used", GRAY)
-    elif bool(env.remote_flag[0, 0] > 0):
+    elif connected:
         exo = (images[1], "exo: connected", GREEN)
     else:
         exo = (None, "exo: DROPPED", RED)

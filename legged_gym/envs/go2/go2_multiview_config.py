@@ -7,11 +7,13 @@
 | go2_multiview_exo_rd  | remote only             | on  | yes |
 | go2_multiview_nord    | both                    | off | no  |
 | go2_multiview         | both                    | on  | yes |
-Each takes R_s (`depth.sphere_radius`) and the sphere law from its config.
+Each takes R_s (`exo_camera.sphere_radius`) and the sphere law from its config.
 """
 
 from legged_gym.envs.go2.go2_parkour_config import Go2ParkourCfg, Go2ParkourCfgPPO
 from legged_gym.sensors.depth import DepthCameraCfg
+from legged_gym.sensors.dropout import RemoteDropoutCfg
+from legged_gym.sensors.remote_camera import EgoCameraCfg, ExoCameraCfg
 from legged_gym.utils.config import BaseConfig
 
 
@@ -27,23 +29,24 @@ class Go2MultiviewCfg(Go2ParkourCfg):
         action_delay = 1  # the baseline distils with --delay (one control step)
         delay_switch_env_steps = None
 
+    # The sensors' own configs, as sections: a task overrides a field in its subclass body.
     class depth_camera(DepthCameraCfg):
-        """Both cameras' images: resolution, field of view, clip range, crop and resize (the sensor's
-        own config: override a field here)."""
+        """Both cameras' images: resolution, field of view, clip range, crop and resize."""
+
+    class exo_camera(ExoCameraCfg):
+        """The remote camera's pose: offset from the base (the reference's drone pose), angle noise
+        ~ U(−5°, 5°) each, R_s (`sphere_radius`, m) and its law, when the pose is redrawn."""
+
+    class ego_camera(EgoCameraCfg):
+        """The onboard camera's mounting pitch, U(lo, hi) per episode (positive looks down)."""
+
+    class remote_dropout(RemoteDropoutCfg):
+        """Remote dropout (RD): `mode` random | off | full, `law` paper | reference."""
 
     class depth:
         cameras = "both"  # both | ego | exo
         update_interval = 5  # control steps per frame: 10 Hz
         latency_steps = 1  # 20 ms: a frame reaches the policy one control step after rendering
-        exo_offset = (0.27, 0.0, 1.03)  # m from the base, world frame (the reference's drone pose)
-        exo_angle_noise_deg = 5.0  # roll, pitch, yaw ~ U(−5°, 5°)
-        exo_angle_law = "paper"  # paper: world-axis rpy; reference: the reference's euler ZYX
-        sphere_radius = 0.0  # R_s (m)
-        sphere_law = "paper"  # paper: R·cbrt(U)·X/|X| ; reference: cbrt(U(0, R))·X/|X|
-        exo_resample = "frame"  # frame | episode | run
-        ego_pitch_range_deg = (-5.0, 5.0)  # U(lo, hi) per episode, positive looks down
-        dropout_mode = "random"  # random | off | full
-        dropout_law = "paper"  # paper | reference
         use_remote_flag = True
 
 
@@ -95,7 +98,7 @@ def variant(cameras: str, dropout: bool, base_env=Go2MultiviewCfg, base_train=Go
     """Env and train configs of one vision configuration (the flag b_t goes with dropout)."""
     env_cfg, train_cfg = base_env(), base_train()
     env_cfg.depth.cameras = cameras
-    env_cfg.depth.dropout_mode = "random" if dropout else "off"
+    env_cfg.remote_dropout.mode = "random" if dropout else "off"
     env_cfg.depth.use_remote_flag = dropout
     train_cfg.student.cameras = cameras
     train_cfg.student.use_remote_flag = dropout

@@ -12,26 +12,22 @@ from tensordict import TensorDict
 
 from legged_gym.envs.base.legged_robot import LeggedRobot
 from legged_gym.sensors.depth import DepthPipeline, DepthSensor
-from legged_gym.sensors.dropout import RemoteDropout, RemoteDropoutCfg
-from legged_gym.sensors.remote_camera import EgoCameraCfg, EgoCameraPitch, ExoCameraCfg, ExoCameraPose
+from legged_gym.sensors.dropout import RemoteDropout
+from legged_gym.sensors.remote_camera import EgoCameraPitch, ExoCameraPose
 
 
 class MultiViewParkour(LeggedRobot):
     KIND = "student"
 
     def _init_sensors(self):
-        cfg, c, scene = self.cfg, self.cfg.depth, self.scene
-        exo = ExoCameraPose(self.sim, scene.exo_camera, ExoCameraCfg(
-            offset=tuple(c.exo_offset), angle_range_deg=(c.exo_angle_noise_deg,) * 3, angle_law=c.exo_angle_law,
-            sphere_radius=c.sphere_radius, sphere_law=c.sphere_law, resample=c.exo_resample), self.gen)
-        ego = EgoCameraPitch(self.sim, scene.ego_camera, EgoCameraCfg(pitch_range_deg=tuple(c.ego_pitch_range_deg)),
-                             self.gen)
-        self.dropout = RemoteDropout(self.num_envs, RemoteDropoutCfg(law=c.dropout_law, mode=c.dropout_mode),
-                                     self.gen, self.device)
+        cfg, scene = self.cfg, self.scene
+        exo = ExoCameraPose(self.sim, scene.exo_camera, cfg.exo_camera, self.gen)
+        ego = EgoCameraPitch(self.sim, scene.ego_camera, cfg.ego_camera, self.gen)
+        self.dropout = RemoteDropout(self.num_envs, cfg.remote_dropout, self.gen, self.device)
         sensor = DepthSensor(self.sim, scene.mjm, [scene.ego_camera, scene.exo_camera], cfg.depth_camera,
                              use_cuda_graph=cfg.sim.use_cuda_graph)
-        self.depth = DepthPipeline(sensor, c.update_interval, c.latency_steps, exo_pose=exo, ego_pitch=ego,
-                                   dropout=self.dropout)
+        self.depth = DepthPipeline(sensor, cfg.depth.update_interval, cfg.depth.latency_steps, exo_pose=exo,
+                                   ego_pitch=ego, dropout=self.dropout)
 
     def state_holders(self) -> list:
         d = self.depth

@@ -1,0 +1,73 @@
+"""Ratios of this tree's throughput to a baseline tree's, from benchmarks/compare_throughput.sh's runs.
+
+    python benchmarks/compare_throughput.py benchmarks/results/compare [--tolerance 0.03]
+
+Each benchmark's figure is the mean over the rounds of each tree; the ratio is this tree's over the
+baseline's, the spread the largest relative gap between two rounds of one tree (the noise the
+ratio must be read against). Exit 1 when a ratio is below 1 - tolerance.
+"""
+
+import argparse
+import glob
+import json
+import os
+import sys
+
+sys.path.insert(0, __file__.rsplit("/", 1)[0])
+from common import RESULTS  # noqa: E402
+
+FIGURES = {"sim_physics_only": ("env_steps_per_s",),
+           "train_teacher_ppo": ("env_steps_per_s", "collection_env_steps_per_s"),
+           "train_student_dagger": ("env_steps_per_s", "collection_env_steps_per_s")}
+
+
+def read_rounds(folder: str, tree: str) -> dict:
+    """{(benchmark, figure): [value per round]} of one tree's runs, and the commit and card they name."""
+    values, meta = {}, {}
+    for path in sorted(glob.glob(os.path.join(folder, f"{tree}_*", "*.json"))):
+        with open(path) as f:
+            result = json.load(f)
+        for figure in FIGURES.get(result["benchmark"], ()):
+            values.setdefault((result["benchmark"], figure), []).append(result[figure])
+        meta = {"commit": result["commit"], "device": result["device"]}
+    return {"values": values, **meta}
+
+
+def mean(xs):
+    return sum(xs) / len(xs)
+
+
+def compare(folder: str, tolerance: float) -> dict:
+    base, head = read_rounds(folder, "base"), read_rounds(folder, "head")
+    if not base["values"] or not head["values"]:
+        raise SystemExit(f"no benchmark results for both trees under {folder}")
+    rows = []
+    for key in sorted(base["values"].keys() & head["values"].keys()):
+        b, h = base["values"][key], head["values"][key]
+        spread = max((max(v) - min(v)) / mean(v) for v in (b, h))
+        rows.append({"benchmark": key[0], "figure": key[1], "baseline": mean(b), "this": mean(h),
+                     "ratio": mean(h) / mean(b), "round_spread": spread, "rounds": [len(b), len(h)],
+                     "within_tolerance": mean(h) / mean(b) >= 1 - tolerance})
+    return {"device": head["device"], "baseline_commit": base["commit"], "commit": head["commit"],
+            "tolerance": tolerance, "rows": rows, "all_within": all(r["within_tolerance"] for r in rows)}
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("folder")
+    p.add_argument("--tolerance", type=float, default=0.03)
+    args = p.parse_args()
+    result = compare(args.folder, args.tolerance)
+    print(f"{result['device']}: {result['commit']} against {result['baseline_commit']}")
+    for r in result["rows"]:
+        print(f"  {r['benchmark']:22s} {r['figure']:28s} {r['baseline']:12,.0f} -> {r['this']:12,.0f}  "
+              f"x{r['ratio']:.3f}  (rounds differ by up to {100 * r['round_spread']:.1f}%)")
+    path = os.path.join(RESULTS, f"compare_throughput_{result['device'].replace(' ', '_')}.json")
+    with open(path, "w") as f:
+        json.dump(result, f, indent=2)
+    print(path)
+    sys.exit(0 if result["all_within"] else 1)
+
+
+if __name__ == "__main__":
+    main()

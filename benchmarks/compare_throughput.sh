@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Env-step and training throughput of this tree against a baseline tree, on one card in one call:
+# the same benchmarks run in both trees, baseline first, as round ROUND (one round fits a 10-minute
+# call on an H100; run rounds back to back so a drift of the card or the host shows in both). Each run's JSON goes to
+# benchmarks/results/compare/<tree>_<round>/; compare_throughput.py prints the ratios and writes
+# benchmarks/results/compare_throughput_<card>.json.
+#   BASE_COMMIT=73dd1cb BENCH_COMMIT=<this commit> bash benchmarks/compare_throughput.sh BASELINE_DIR TEACHER [ROUND]
+# BASELINE_DIR: the baseline commit's tree (git archive BASE_COMMIT | tar x -C BASELINE_DIR);
+# TEACHER: a teacher run folder both trees can load (the student benchmark distils from it).
+set -uo pipefail
+base=$(cd "$1" && pwd); teacher=$(cd "$2" && pwd); round=${3:-1}
+here=$(pwd)
+: "${BASE_COMMIT:?set BASE_COMMIT to the baseline tree's commit}"
+: "${BENCH_COMMIT:?set BENCH_COMMIT to this tree's commit}"
+dev=${DEVICE:-cuda:0} n=${NUM_ENVS:-4096} it=${ITERATIONS:-20}  # the last three for a dry run on the CPU
+suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to DEST
+  local tree=$1 commit=$2 dest=$3
+  mkdir -p "$dest"
+  (
+    cd "$tree" && export BENCH_COMMIT=$commit PYTHONPATH=$tree:${PYTHONPATH#"$here":}
+    mkdir -p benchmarks/results && touch "$dest/.started"
+    timeout 200 python benchmarks/bench_sim.py --device $dev --num_envs $n
+    timeout 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations $it --warmup 3
+    timeout 300 python benchmarks/bench_student.py --device $dev --num_envs $n --iterations $((it / 2)) --warmup 2 --teacher "$teacher"
+    find benchmarks/results -maxdepth 1 -name '*.json' -newer "$dest/.started" -exec mv {} "$dest/" \;
+  ) > "$dest/log.txt" 2>&1
+  echo "$(basename "$dest"): $(ls "$dest" | grep -c json) results"
+}
+suite "$base" "$BASE_COMMIT" "$here/benchmarks/results/compare/base_$round"
+suite "$here" "$BENCH_COMMIT" "$here/benchmarks/results/compare/head_$round"
+python benchmarks/compare_throughput.py benchmarks/results/compare

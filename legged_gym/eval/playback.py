@@ -1,0 +1,94 @@
+"""A trained policy set up for watching: its run's configs under play's variant, its env and policy.
+
+play.py (video, MuJoCo's viewer, the side-by-side comparison) and any other front end that steps a
+policy for a person to see build the env here, so they all play a checkpoint as it was trained: the
+run's saved configs, then `protocols.apply_play` (one env, the evaluation's tiles, no randomisation),
+then the command line, then the student's vision flags.
+"""
+
+from dataclasses import dataclass
+
+import torch
+import warp as wp
+
+from legged_gym.eval.protocols import apply_play
+from legged_gym.eval.runner import take_run_configs
+from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.policy_io import load_policy
+from legged_gym.utils.task_registry import task_registry
+
+STUDENT_FLAGS = ("rd", "drop_at", "rs")
+
+
+def play_cfgs(args):
+    """(env_cfg, train_cfg, checkpoint path) for play.py's arguments."""
+    env_cfg, train_cfg = task_registry.get_cfgs(args.task)
+    cli.apply_overrides(args, env_cfg, train_cfg)  # here only to find the checkpoint (--load_run ...)
+    r = train_cfg.runner
+    path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint)
+    _take_training_settings(path, args.task, env_cfg, train_cfg)
+    apply_play(env_cfg, args.terrain, args.difficulty)
+    cli.apply_overrides(args, env_cfg, train_cfg)  # the command line over the run's configs and play's
+    _apply_vision_flags(args, env_cfg)
+    return env_cfg, train_cfg, path
+
+
+def _take_training_settings(path: str, task: str, env_cfg, train_cfg):
+    """Overlay the run's saved configs (config.json beside the checkpoint), so the policy plays as it
+    was trained (action delay, R_s, dropout law, network sizes); without one, the task's registered
+    configs stay. A run of another task keeps them too: `load_policy` then refuses its weights and
+    names the task they were trained for."""
+    try:
+        saved = checkpoints.run_config(path)
+    except checkpoints.CheckpointError as err:
+        print(f"[play] {err}: playing with the registered configs of {task}")
+        return
+    if saved["task"] != task:
+        return
+    take_run_configs(env_cfg, train_cfg, saved)
+
+
+def _apply_vision_flags(args, env_cfg):
+    """--rd and --rs onto a student task's sensor configs (--drop_at acts on the built env)."""
+    given = [f"--{f}" for f in STUDENT_FLAGS if getattr(args, f, None) is not None]
+    if env_cfg.env.kind != "student":
+        if given:
+            raise ValueError(f"{', '.join(given)}: for student tasks only; '{args.task}' has no cameras")
+        return
+    if args.rd is not None:
+        env_cfg.remote_dropout.mode = args.rd
+    if args.rs is not None:
+        env_cfg.exo_camera.sphere_radius = args.rs
+
+
+def make_env_and_policy(args):
+    """(env, env_cfg, DeployedPolicy, checkpoint path); the checkpoint is found before the env is built.
+
+    With --drop_at the remote link of world 0 is forced off (RemoteDropout.force_disconnect) and the env
+    reset once more, so the hold applies from the rollout's very first depth frame.
+    """
+    env_cfg, train_cfg, path = play_cfgs(args)
+    if args.device == "cpu":
+        wp.set_device("cpu")
+    env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
+    policy = load_policy(path, env, train_cfg)
+    if getattr(args, "drop_at", None) is not None:
+        world_zero = torch.arange(env.num_envs, device=env.device) == 0
+        env.dropout.force_disconnect(world_zero, args.drop_at, lambda: env.episode_length_buf * env.dt)
+        env.reset()
+    return env, env_cfg, policy, path
+
+
+@dataclass
+class WorldZeroStep:
+    """What world 0's policy received after one control step (student tasks)."""
+
+    t: float  # s into world 0's episode (0 right after a reset)
+    remote_flag: float  # b_t delivered with the latest depth frame
+    exo_zero: bool  # the delivered exo image is all zeros (dropped)
+    done: bool  # the episode ended at this step (t, b_t and the images are the new episode's)
+
+
+def world_zero_step(env, dones) -> WorldZeroStep:
+    return WorldZeroStep(float(env.episode_length_buf[0]) * env.dt, float(env.remote_flag[0, 0]),
+                         not bool(env.images[0, 1].any()), bool(dones[0]))
