@@ -44,6 +44,10 @@ setup(
         "scipy",
         "tqdm",
     ],
-    extras_require={"test": ["pytest", "ruff"]},
+    extras_require={
+        "web": ["viser==1.1.1"],  # play.py --viewer web
+        # the web viewer's browser test drives Debian's Chromium (.ci/run installs it) through Playwright
+        "test": ["pytest", "ruff", "viser==1.1.1", "playwright==1.66.1"],
+    },
     cmdclass={"build_py": BuildWithRobotModel},
 )

@@ -1,4 +1,4 @@
-"""Dependencies point one way: terrain ← legged_gym.utils ← sim ← sensors ← envs ← eval ← scripts, and
+"""Dependencies point one way: terrain ← legged_gym.utils ← sim ← sensors ← envs ← eval ← viewer ← scripts, and
 rsl_rl_ext (the learning library) imports nothing of legged_gym or terrain. Read from the sources'
 import statements, at module level and inside functions alike."""
 
@@ -13,7 +13,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGES = ("terrain", "legged_gym", "rsl_rl_ext")
 # Lower layers first; a module may import its own layer and the ones before it.
 LAYERS = ("terrain", "legged_gym", "legged_gym.utils", "legged_gym.sim", "legged_gym.sensors", "legged_gym.envs",
-          "legged_gym.eval", "legged_gym.scripts")
+          "legged_gym.eval", "legged_gym.viewer", "legged_gym.scripts")
 
 
 def modules() -> dict:

@@ -14,7 +14,8 @@ from legged_gym.utils import cli
 PARSERS = {"train.py": cli.train_parser, "play.py": play.play_parser, "evaluate.py": evaluate.evaluate_parser,
            "sim2sim.py": sim2sim.sim2sim_parser}
 DOCS = ["README.md", "pretrained/README.md", "tools/offline_gpu/README.md",
-        *(os.path.join("docs", f) for f in sorted(os.listdir(os.path.join(LEGGED_GYM_ROOT_DIR, "docs"))))]
+        *(os.path.join("docs", f) for f in sorted(os.listdir(os.path.join(LEGGED_GYM_ROOT_DIR, "docs")))
+          if f.endswith(".md"))]  # (docs/images/ holds the README's pictures)
 
 
 def commands(path: str):

@@ -286,6 +286,22 @@ def test_exo_sphere_radius_per_block_of_worlds(scene):
     assert 0.18 < largest[1] <= 0.2 + 1e-6 and 0.45 < largest[2] <= 0.5 + 1e-6
 
 
+@pytest.mark.parametrize("resample", ["frame", "episode", "run"])
+def test_set_radius_takes_every_world_to_the_new_radius_at_once(scene, resample):
+    """The web viewer's R_s control: a new pose for every world now, within the new radius, whatever
+    the resample mode (in "run" mode no later draw would come)."""
+    pose = ExoCameraPose(scene.sim, scene.exo_camera, ExoCameraCfg(sphere_radius=0.0, resample=resample),
+                         torch.Generator().manual_seed(5))
+    radius = pose.radius
+    pose.set_radius(0.4)
+    assert pose.radius is radius and torch.equal(radius, torch.full((NUM_WORLDS, 1), 0.4))  # in place
+    displacement = (pose.offset - torch.tensor(EXO_OFFSET)).norm(dim=1)
+    assert (displacement > 0).all() and (displacement <= 0.4 + 1e-6).all()
+    assert torch.equal(scene.sim.cam_pos0[:, scene.exo_camera], pose.offset)
+    with pytest.raises(ValueError, match="must be ≥ 0 m"):
+        pose.set_radius(-0.1)
+
+
 # ---- sphere sampler -----------------------------------------------------------------------------
 def test_paper_sphere_law_is_uniform_in_the_ball():
     g = torch.Generator().manual_seed(0)
@@ -417,6 +433,24 @@ def test_forced_disconnect_holds_the_chosen_worlds_from_their_cut_on(mode):
             assert bool(held[0]) == bool(b_t[0])
     if mode == "off":  # the counters keep the mode's decisions, not the hold
         assert dropout.disconnected_frames == free.disconnected_frames == 0
+
+
+def test_set_mode_switches_every_world_at_once():
+    """The web viewer's switch: "full" disconnects every world at once and holds it, "off" connects it,
+    "random" carries on from the state it finds; in place, for a captured step."""
+    dropout = RemoteDropout(8, RemoteDropoutCfg(mode=("off", "random")), torch.Generator().manual_seed(3))
+    full = dropout._full
+    dropout.set_mode("full")
+    assert dropout._full is full and full.all() and not dropout.connected.any()
+    for _ in range(50):
+        assert not dropout.step().any()
+    dropout.set_mode("off")
+    assert dropout.connected.all() and dropout.step().all()
+    dropout.set_mode("random")
+    assert dropout.cfg.mode == "random" and dropout.connected.all()
+    assert not torch.stack([dropout.step() for _ in range(200)]).all()  # the law drops again
+    with pytest.raises(ValueError, match="unknown remote-dropout mode"):
+        dropout.set_mode("sometimes")
 
 
 def test_dropout_modes_per_block_of_worlds():

@@ -6,6 +6,11 @@ depth student with its recurrent state; no privileged input), records world 0 to
 <run>/videos/play_model_N.mp4, prints every episode's goals, distance and outcome, and exports the
 deployable policy to <run>/exported/. Without --headless, MuJoCo's interactive viewer shows world 0 too.
 
+`--viewer web [--port N]` instead serves the rollout live in the browser (legged_gym/viewer/, needs
+the `web` extra) until Ctrl-C, with or without a display: the robot and terrain, the remote camera's
+frustum, the goals and the depth images the policy receives; pause, step, reset, the followed world,
+remote dropout and R_s. Nothing is recorded or exported then.
+
 Student tasks (go2_multiview*) show the ego and exo depth images the policy receives beside the robot
 view, labelled with the remote link's state, and take the rollout's vision settings:
     --rd random|full|off  remote dropout (RD): the dropout law (as in RD training), never connected, or off
@@ -56,6 +61,13 @@ def _strip_path(text: str) -> str:
     return text
 
 
+def _port(text: str) -> int:
+    value = int(text)
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"a port is in 1…65535, got {text}")
+    return value
+
+
 def play_parser() -> argparse.ArgumentParser:
     p = cli.base_parser("Roll out a trained policy, record world 0 and export the deployable policy.",
                         "go2_parkour_teacher")
@@ -63,7 +75,8 @@ def play_parser() -> argparse.ArgumentParser:
                    help="every tile of this type (default: the evaluation mix of obstacles)")
     p.add_argument("--difficulty", type=cli._unit_interval,
                    help="every tile at this difficulty in [0, 1] (default: random)")
-    p.add_argument("--steps", type=cli._positive_int, default=500, help="control steps to run (50 Hz)")
+    p.add_argument("--steps", type=cli._positive_int, default=500,
+                   help="control steps to run (50 Hz); --viewer web runs until Ctrl-C")
     p.add_argument("--video", help="MP4 path (default: <run>/videos/play_<checkpoint>.mp4)")
     p.add_argument("--no_export", action="store_true", help="skip the TorchScript/ONNX export")
     p.add_argument("--strip", type=_strip_path,
@@ -72,6 +85,13 @@ def play_parser() -> argparse.ArgumentParser:
     p.add_argument("--versus", type=cli._task_and_run, metavar="TASK=RUN",
                    help="then play this run's model in the same worlds; --video and --strip show both, "
                         "this one below (default video: <run>/videos/versus_<TASK>.mp4)")
+    viewer = p.add_argument_group("viewer")
+    viewer.add_argument("--viewer", choices=("mujoco", "web"), default="mujoco",
+                        help="mujoco: MuJoCo's window beside the recording (needs a display; --headless: none); "
+                             "web: the rollout live in the browser, served on --port (no display needed)")
+    viewer.add_argument("--port", type=_port, default=8080, help="the web viewer's port on localhost")
+    viewer.add_argument("--exit_on_close", action="store_true",
+                        help="stop the web viewer when its last page is closed (default: keep serving)")
     student = p.add_argument_group("student tasks")
     student.add_argument("--rd", choices=[m.value for m in DropoutMode],
                          help="remote dropout: random (the dropout law, as RD training), full (never connected) "
@@ -96,17 +116,13 @@ class PlayResult:
 
 def play(args) -> PlayResult:
     if not args.headless and not HAS_DISPLAY:
-        raise SystemExit("error: no display for the interactive viewer; pass --headless to only write the video")
+        raise SystemExit("error: no display for the interactive viewer; pass --headless to only write the video, "
+                         "or --viewer web to watch in a browser")
     env, env_cfg, policy, path = make_env_and_policy(args)
     student = policy.kind == "student"
     run_dir, name = os.path.dirname(path), os.path.splitext(os.path.basename(path))[0]
     video = args.video or os.path.join(run_dir, "videos", f"play_{name}.mp4")
-    print(f"[play] {policy.kind} {path} on {env.num_envs} env(s), terrain {args.terrain or 'mix'}, "
-          f"difficulty {'random' if args.difficulty is None else args.difficulty}")
-    if student:
-        cut = "" if args.drop_at is None else f", world 0's remote camera cut at {args.drop_at:g} s"
-        print(f"[play] cameras {'+'.join(policy.cameras)}, remote dropout {env_cfg.remote_dropout.mode}, "
-              f"R_s {env_cfg.exo_camera.sphere_radius:g} m{cut}")
+    _announce(args, env, env_cfg, policy, path)
 
     mirror = WorldMirror(env.scene, world=0)
     recorder = WorldRecorder(mirror, video, fps=1.0 / (env.dt * FRAME_EVERY))
@@ -172,6 +188,31 @@ def play(args) -> PlayResult:
     return PlayResult(path, video, exported, episodes, args.strip, trace, seconds)
 
 
+def _announce(args, env, env_cfg, policy, path):
+    print(f"[play] {policy.kind} {path} on {env.num_envs} env(s), terrain {args.terrain or 'mix'}, "
+          f"difficulty {'random' if args.difficulty is None else args.difficulty}")
+    if policy.kind == "student":
+        cut = "" if args.drop_at is None else f", world 0's remote camera cut at {args.drop_at:g} s"
+        print(f"[play] cameras {'+'.join(policy.cameras)}, remote dropout {env_cfg.remote_dropout.mode}, "
+              f"R_s {env_cfg.exo_camera.sphere_radius:g} m{cut}")
+
+
+def web(args) -> int:
+    """--viewer web: the rollout live in the browser until Ctrl-C (legged_gym/viewer/); the port is
+    checked before the env is built. Returns the control steps played since the last reset."""
+    recorded = [f"--{f}" for f in ("versus", "video", "strip") if getattr(args, f)]
+    if recorded:
+        raise ValueError(f"{', '.join(recorded)}: for a recorded rollout; --viewer web shows a live one")
+    try:
+        from legged_gym.viewer import driver
+    except ImportError as err:
+        raise ValueError(f"--viewer web needs viser ({err}): pip install -e '.[web]'") from None
+    driver.check_port(args.port)
+    env, env_cfg, policy, path = make_env_and_policy(args)
+    _announce(args, env, env_cfg, policy, path)
+    return driver.serve(env, policy, args.port, args.exit_on_close)
+
+
 @dataclass
 class VersusResult:
     first: PlayResult
@@ -206,6 +247,8 @@ def main(argv=None):
     args = play_parser().parse_args(argv)
     wp.config.log_level = wp.LOG_WARNING  # no Warp banner or per-module load lines
     try:
+        if args.viewer == "web":
+            return web(args)
         return versus(args) if args.versus else play(args)
     except (checkpoints.CheckpointError, KeyError, ValueError) as err:
         sys.exit(f"error: {err}")

@@ -105,6 +105,16 @@ class RemoteDropout:
         keep the decisions of the mode itself."""
         self._cut = (worlds.to(self.device, torch.bool), after_s, episode_time_s)
 
+    def set_mode(self, mode):
+        """Every world in `mode` from now on (the web viewer's switch, live): "full" disconnects it and
+        "off" connects it at once, "random" takes the law on from its current state. In place, so a
+        captured env step reads the new mode; the logging counters keep the mode's own decisions."""
+        mode = DropoutMode.parse(mode)
+        self._full.fill_(mode == DropoutMode.FULL)
+        self._off.fill_(mode == DropoutMode.OFF)
+        self.connected = ~self._full & (self._off | self.connected)
+        self.cfg.mode = mode
+
     def _sample_min_duration(self) -> torch.Tensor:
         c = self.cfg
         t = c.min_duration_mean + c.min_duration_std * torch.randn(

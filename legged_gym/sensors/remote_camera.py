@@ -151,6 +151,15 @@ class ExoCameraPose:
         self.rotation = exo_rotation(self.nominal_rotation, self.rpy, c.angle_law)
         self.write()
 
+    def set_radius(self, radius: float):
+        """R_s = `radius` m for every world (the web viewer's control, live): in place, so a captured
+        env step reads it, and every world draws a new pose now, whatever the resample mode."""
+        if not 0.0 <= radius < float("inf"):
+            raise ValueError(f"sphere_radius: {radius!r} must be ≥ 0 m")
+        self.radius.fill_(radius)
+        self.cfg.sphere_radius = radius
+        self.resample(self._everyone)
+
     def write(self):
         self.sim.cam_pos0[:, self.cam] = self.offset
         self.sim.cam_mat0[:, self.cam] = self.rotation

@@ -25,7 +25,8 @@ def light(model: mujoco.MjModel) -> mujoco.MjModel:
 
 
 class WorldMirror:
-    """C MuJoCo copy of world `world`: its joint state and the terrain tile in its slot geoms."""
+    """C MuJoCo copy of world `world`: its joint state, the terrain tile in its slot geoms and its camera
+    poses. `world` may be changed between syncs (the web viewer follows another world so)."""
 
     def __init__(self, scene, world: int = 0):
         self.model = light(copy.deepcopy(scene.mjm))  # the sim's own model stays as compiled
@@ -37,7 +38,9 @@ class WorldMirror:
         """Copy world `world` in and run mj_forward.
 
         The slot geoms sit on the world body, whose geom poses C MuJoCo recomputes from the model's
-        geom_pos/geom_quat in mj_kinematics, so the tile is written into the model, not the data.
+        geom_pos/geom_quat in mj_kinematics, so the tile is written into the model, not the data. The
+        cameras' per-world fields (the exo camera's perturbed pose, the ego camera's pitch) go there
+        too, so that `data.cam_xpos` / `cam_xmat` are the poses that world's depth images are taken from.
         """
         sim, w, s, m = self.sim, self.world, self.slots, self.model
         m.geom_pos[s] = sim.geom_xpos[w, s].cpu().numpy()
@@ -46,6 +49,9 @@ class WorldMirror:
         m.geom_size[s] = sim.geom_size[w, s].cpu().numpy()
         m.geom_rbound[s] = sim.geom_rbound[w, s].cpu().numpy()
         m.geom_aabb[s] = sim.geom_aabb[w, s].flatten(1).cpu().numpy()
+        m.cam_pos0[:] = sim.cam_pos0[w].cpu().numpy()
+        m.cam_mat0[:] = sim.cam_mat0[w].flatten(1).cpu().numpy()
+        m.cam_quat[:] = sim.cam_quat[w].cpu().numpy()
         self.data.qpos[:] = sim.qpos[w].cpu().numpy()
         mujoco.mj_forward(m, self.data)
 
@@ -219,12 +225,22 @@ WHITE, GRAY, GREEN, RED = (255, 255, 255), (150, 150, 150), (80, 230, 80), (255,
 
 
 def depth_panel(env, cameras, height: int):
-    """World 0's depth images as its policy receives them (`env.images`, `env.remote_flag`): `images_panel`."""
-    return images_panel(env.images[0].float().cpu().numpy(), bool(env.remote_flag[0, 0] > 0), cameras, height)
+    """World 0's depth images as its policy receives them (`depth_slots`), ego over exo, in one panel."""
+    return panel_column(depth_slots(env, cameras), height)
+
+
+def depth_slots(env, cameras, world: int = 0) -> list:
+    """World `world`'s depth images as its policy receives them (`env.images`, `env.remote_flag`): `image_slots`."""
+    return image_slots(env.images[world].float().cpu().numpy(), bool(env.remote_flag[world, 0] > 0), cameras)
 
 
 def images_panel(images: np.ndarray, connected: bool, cameras, height: int):
-    """Delivered depth images (2, h, w), ego over exo, labelled.
+    """Delivered depth images (2, h, w), ego over exo, labelled (`image_slots`), in one panel."""
+    return panel_column(image_slots(images, connected, cameras), height)
+
+
+def image_slots(images: np.ndarray, connected: bool, cameras) -> list:
+    """Delivered depth images (2, h, w) as the slots (image, label, colour) of `panel_column`, ego then exo.
 
     Normalised depth d ∈ [−0.5, 0.5] is shown as d + 0.5 (black 0 m, white the far clip). A dropped exo
     stream (b_t = 0) is shown black, "exo: DROPPED"; a camera the policy does not read is a black slot.
@@ -237,4 +253,4 @@ def images_panel(images: np.ndarray, connected: bool, cameras, height: int):
         exo = (images[1], "exo: connected", GREEN)
     else:
         exo = (None, "exo: DROPPED", RED)
-    return panel_column([ego, exo], height)
+    return [ego, exo]
