@@ -28,6 +28,7 @@ class ControlPanel:
     def __init__(self, server, num_worlds: int, image_shape=None, dropout_mode=None, sphere_radius=None,
                  paused: bool = False):
         gui = server.gui
+        gui.configure_theme(show_share_button=False)  # viser's share link is a public tunnel: localhost only here
         self.image_shape = image_shape
         self._lock, self._wake = threading.Lock(), threading.Event()
         self._requests, self._pending_steps = {}, 0
@@ -45,7 +46,8 @@ class ControlPanel:
         if dropout_mode is not None:
             self.dropout = gui.add_dropdown("Remote dropout", [m.value for m in DropoutMode],
                                             initial_value=DropoutMode.parse(dropout_mode).value)
-            self.rs = gui.add_slider("R_s (m)", min=0.0, max=MAX_RS, step=0.01, initial_value=float(sphere_radius))
+            self.rs = gui.add_slider("R_s (m)", min=0.0, max=max(MAX_RS, sphere_radius), step=0.01,
+                                     initial_value=sphere_radius)
             self.dropout.on_update(lambda _: self._ask("dropout", self.dropout.value))
             self.rs.on_update(lambda _: self._ask("rs", float(self.rs.value)))
         self.status = gui.add_markdown("")
