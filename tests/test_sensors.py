@@ -295,6 +295,7 @@ def test_set_radius_takes_every_world_to_the_new_radius_at_once(scene, resample)
     radius = pose.radius
     pose.set_radius(0.4)
     assert pose.radius is radius and torch.equal(radius, torch.full((NUM_WORLDS, 1), 0.4))  # in place
+    assert pose.cfg.sphere_radius == 0.4
     displacement = (pose.offset - torch.tensor(EXO_OFFSET)).norm(dim=1)
     assert (displacement > 0).all() and (displacement <= 0.4 + 1e-6).all()
     assert torch.equal(scene.sim.cam_pos0[:, scene.exo_camera], pose.offset)
