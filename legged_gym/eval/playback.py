@@ -79,6 +79,17 @@ def make_env_and_policy(args):
     return env, env_cfg, policy, path
 
 
+def describe(args, env, env_cfg, policy, path: str) -> str:
+    """What is played: the policy, its checkpoint, the envs and tiles, and a student's vision settings."""
+    lines = [f"[play] {policy.kind} {path} on {env.num_envs} env(s), terrain {args.terrain or 'mix'}, "
+             f"difficulty {'random' if args.difficulty is None else args.difficulty}"]
+    if policy.kind == "student":
+        cut = "" if args.drop_at is None else f", world 0's remote camera cut at {args.drop_at:g} s"
+        lines.append(f"[play] cameras {'+'.join(policy.cameras)}, remote dropout {env_cfg.remote_dropout.mode}, "
+                     f"R_s {env_cfg.exo_camera.sphere_radius:g} m{cut}")
+    return "\n".join(lines)
+
+
 @dataclass
 class WorldZeroStep:
     """What world 0's policy received after one control step (student tasks)."""

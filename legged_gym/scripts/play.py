@@ -44,6 +44,7 @@ import warp as wp
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.envs.export_metadata import policy_metadata
 from legged_gym.eval.episodes import EpisodeRecorder, episode_outcomes
+from legged_gym.eval import playback
 from legged_gym.eval.playback import make_env_and_policy, world_zero_step
 from legged_gym.eval.runner import StepProbe
 from legged_gym.sensors.dropout import DropoutMode
@@ -59,13 +60,6 @@ def _strip_path(text: str) -> str:
     if not text.lower().endswith(STRIP_FORMATS):
         raise argparse.ArgumentTypeError(f"the strip is an image: {', '.join(STRIP_FORMATS)}, got {text!r}")
     return text
-
-
-def _port(text: str) -> int:
-    value = int(text)
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"a port is in 1…65535, got {text}")
-    return value
 
 
 def play_parser() -> argparse.ArgumentParser:
@@ -89,7 +83,7 @@ def play_parser() -> argparse.ArgumentParser:
     viewer.add_argument("--viewer", choices=("mujoco", "web"), default="mujoco",
                         help="mujoco: MuJoCo's window beside the recording (needs a display; --headless: none); "
                              "web: the rollout live in the browser, served on --port (no display needed)")
-    viewer.add_argument("--port", type=_port, default=8080, help="the web viewer's port on localhost")
+    viewer.add_argument("--port", type=cli._port, default=8080, help="the web viewer's port on localhost")
     viewer.add_argument("--exit_on_close", action="store_true",
                         help="stop the web viewer when its last page is closed (default: keep serving)")
     student = p.add_argument_group("student tasks")
@@ -122,7 +116,7 @@ def play(args) -> PlayResult:
     student = policy.kind == "student"
     run_dir, name = os.path.dirname(path), os.path.splitext(os.path.basename(path))[0]
     video = args.video or os.path.join(run_dir, "videos", f"play_{name}.mp4")
-    _announce(args, env, env_cfg, policy, path)
+    print(playback.describe(args, env, env_cfg, policy, path))
 
     mirror = WorldMirror(env.scene, world=0)
     recorder = WorldRecorder(mirror, video, fps=1.0 / (env.dt * FRAME_EVERY))
@@ -188,15 +182,6 @@ def play(args) -> PlayResult:
     return PlayResult(path, video, exported, episodes, args.strip, trace, seconds)
 
 
-def _announce(args, env, env_cfg, policy, path):
-    print(f"[play] {policy.kind} {path} on {env.num_envs} env(s), terrain {args.terrain or 'mix'}, "
-          f"difficulty {'random' if args.difficulty is None else args.difficulty}")
-    if policy.kind == "student":
-        cut = "" if args.drop_at is None else f", world 0's remote camera cut at {args.drop_at:g} s"
-        print(f"[play] cameras {'+'.join(policy.cameras)}, remote dropout {env_cfg.remote_dropout.mode}, "
-              f"R_s {env_cfg.exo_camera.sphere_radius:g} m{cut}")
-
-
 def web(args) -> int:
     """--viewer web: the rollout live in the browser until Ctrl-C (legged_gym/viewer/); the port is
     checked before the env is built. Returns the control steps played since the last reset."""
@@ -209,7 +194,7 @@ def web(args) -> int:
         raise ValueError(f"--viewer web needs viser ({err}): pip install -e '.[web]'") from None
     driver.check_port(args.port)
     env, env_cfg, policy, path = make_env_and_policy(args)
-    _announce(args, env, env_cfg, policy, path)
+    print(playback.describe(args, env, env_cfg, policy, path))
     return driver.serve(env, policy, args.port, args.exit_on_close)
 
 

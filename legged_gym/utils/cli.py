@@ -31,6 +31,13 @@ def _unit_interval(text: str) -> float:
     return value
 
 
+def _port(text: str) -> int:
+    value = int(text)
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"a port is in 1…65535, got {text}")
+    return value
+
+
 def _task_and_run(text: str) -> tuple:
     """TASK=RUN, TASK a registered task."""
     from legged_gym.utils.task_registry import task_registry  # the registry fills as legged_gym.envs loads
