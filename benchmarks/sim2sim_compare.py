@@ -3,7 +3,7 @@ on tile k of the 5 × 5 evaluation set of --seed, no randomisation or pushes) an
 the deploy runtime, episode k on tile k; past 25, the tiles again with other reset noise). Each env's first
 episode, side by side; prints a table and writes JSON.
 
-    python benchmarks/sim2sim_compare.py --terrains gap step --difficulty 1.0 --out results/sim2sim/compare_1.0.json
+    python benchmarks/sim2sim_compare.py --terrains gap step --difficulty 1.0 --envs 32 --out results/sim2sim/teacher.json
     python benchmarks/sim2sim_compare.py --run pretrained/go2_multiview --envs 32 --out results/sim2sim/student.json
 
 The commands differ: play.py's envs draw their speed from training's range (and redraw it every 6 s),
