@@ -13,6 +13,7 @@ here=$(pwd)
 : "${BASE_COMMIT:?set BASE_COMMIT to the baseline tree's commit}"
 : "${BENCH_COMMIT:?set BENCH_COMMIT to this tree's commit}"
 dev=${DEVICE:-cuda:0} n=${NUM_ENVS:-4096} it=${ITERATIONS:-20}  # the last three for a dry run on the CPU
+# STUDENT=0 leaves the student benchmark out (the longest: ~2 minutes per tree on an H100)
 suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to DEST
   local tree=$1 commit=$2 dest=$3
   mkdir -p "$dest"
@@ -21,7 +22,8 @@ suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to D
     mkdir -p benchmarks/results && touch "$dest/.started"
     timeout 200 python benchmarks/bench_sim.py --device $dev --num_envs $n
     timeout 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations $it --warmup 3
-    timeout 300 python benchmarks/bench_student.py --device $dev --num_envs $n --iterations $((it / 2)) --warmup 2 --teacher "$teacher"
+    [ "${STUDENT:-1}" = 0 ] || timeout 300 python benchmarks/bench_student.py --device $dev --num_envs $n \
+      --iterations $((it / 2)) --warmup 2 --teacher "$teacher"
     find benchmarks/results -maxdepth 1 -name '*.json' -newer "$dest/.started" -exec mv {} "$dest/" \;
   ) > "$dest/log.txt" 2>&1
   echo "$(basename "$dest"): $(ls "$dest" | grep -c json) results"
