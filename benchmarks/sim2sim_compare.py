@@ -3,8 +3,8 @@ on tile k of the 5 × 5 evaluation set of --seed, no randomisation or pushes) an
 the deploy runtime, episode k on tile k; past 25, the tiles again with other reset noise). Each env's first
 episode, side by side; prints a table and writes JSON.
 
-    python benchmarks/sim2sim_compare.py --terrains gap step --difficulty 1.0 --envs 32 --out results/sim2sim/teacher.json
-    python benchmarks/sim2sim_compare.py --run pretrained/go2_multiview --envs 32 --out results/sim2sim/student.json
+    python benchmarks/sim2sim_compare.py --terrains gap step --difficulty 1.0 --envs 32 --out teacher.json
+    python benchmarks/sim2sim_compare.py --run pretrained/go2_multiview --envs 32 --out student.json
 
 The commands differ: play.py's envs draw their speed from training's range (and redraw it every 6 s),
 sim2sim commands the middle of that range. The reset noise has the same law, other draws; so have a
