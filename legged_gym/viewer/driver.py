@@ -21,7 +21,7 @@ from legged_gym.viewer.page import ControlPanel
 from legged_gym.viewer.scene import GOAL_LIFT, MirrorScene
 
 HOST = "localhost"  # reached from another machine through an SSH forward (README), never exposed
-EXIT_GRACE_S = 2.0
+EXIT_GRACE_S = 5.0  # s without a page before --exit_on_close stops: a reload under load takes seconds
 CAMERA_OFFSET = (-2.0, -2.0, 1.5)  # a new page's camera: behind the robot, to its right, above
 EGO_COLOR = (60, 120, 255)
 
