@@ -316,11 +316,21 @@ def test_exit_on_close_stops_when_the_last_page_closes(driver, browser, student)
 
 def test_ctrl_c_stops_play_web_cleanly(driver, monkeypatch, capsys):
     """play.py --viewer web on the teacher (no cameras), in this (the main) thread; Ctrl-C once it serves."""
-    running, run = threading.Event(), driver.WebViewer.run
-    monkeypatch.setattr(driver.WebViewer, "run", lambda self, *a, **k: (running.set(), run(self, *a, **k))[1])
+    run = driver.WebViewer.run
+
+    def interrupted_run(self, stop):
+        """The loop, with a Ctrl-C once it has stepped (and `stop` after 60 s: a lost one fails, not hangs)."""
+        threading.Thread(target=lambda: (wait_until(lambda: self.steps > 0, "a step", 60), _thread.interrupt_main()),
+                         daemon=True).start()
+        fallback = threading.Timer(60.0, stop.set)
+        fallback.start()
+        try:
+            return run(self, stop)
+        finally:
+            fallback.cancel()
+
+    monkeypatch.setattr(driver.WebViewer, "run", interrupted_run)
     port = free_port()
-    threading.Thread(target=lambda: running.wait(120) and (time.sleep(0.5), _thread.interrupt_main()),
-                     daemon=True).start()
     steps = play.main(["--viewer", "web", "--port", str(port), "--device", "cpu", "--num_envs", "1",
                        "--load_run", "pretrained/go2_parkour_teacher", "--terrain", "gap"])
     assert steps > 0  # it ran (not paused) until the Ctrl-C
