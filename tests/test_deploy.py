@@ -15,13 +15,13 @@ import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.deploy import ActionMapper, Command, Observer, RobotState, euler_xyz, heading_error
+from legged_gym.envs.base.legged_robot import CONTACT_FORCE_N
 from legged_gym.envs.export_metadata import export_metadata
 from legged_gym.eval.protocols import PROTOCOLS
 from legged_gym.eval.runner import eval_cfgs
 from legged_gym.utils.task_registry import task_registry
 
 STEPS = 24
-CONTACT_FORCE_N = 2.0  # the foot sensor's threshold, as the env's contact filter uses it
 
 
 def _env(task: str, num_envs: int):

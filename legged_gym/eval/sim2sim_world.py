@@ -9,6 +9,7 @@ in `StudentRuntime`. `run_episode` steps one episode as training does (decimatio
 Used by legged_gym/scripts/sim2sim.py and benchmarks/sim2sim_compare.py.
 """
 
+import copy
 import os
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -20,6 +21,7 @@ import torch
 import terrain as terrain_pkg
 from legged_gym.deploy import (ActionMapper, Command, DepthProcessor, Observer, RobotState, StudentRuntime, euler_xyz,
                                heading_error)
+from legged_gym.envs.base.legged_robot import CONTACT_FORCE_N, FALL_ANGLE, FALL_HEIGHT
 from legged_gym.eval.runner import take_run_configs
 from legged_gym.sensors.depth import DepthPipeline
 from legged_gym.sensors.dropout import RemoteDropout, RemoteDropoutCfg
@@ -27,11 +29,7 @@ from legged_gym.sensors.remote_camera import EgoCameraCfg, EgoCameraPitch, ExoCa
 from legged_gym.sim.model_builder import build_spec
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.video import compose, images_panel, light
-
-CONTACT_FORCE_N = 2.0  # a foot is in contact above this force (the training env's filter)
-FALL_ANGLE = 1.5  # rad of roll or pitch: a fall, as in training
-FALL_HEIGHT = -0.25  # m: a base below this has fallen into a gap
+from legged_gym.utils.video import compose, image_slots, light, panel_column
 
 
 # Observation noise per unit of --obs_noise, uniform in ±scale as legged_gym's noise_scales (its
@@ -221,7 +219,7 @@ class StudentController:
         return self.runtime.act(obs, self.images[0], self.images[1], float(flags[0, 0]), fresh)
 
     def panels(self, height: int) -> list:
-        return [images_panel(self.images, self.connected, self.cameras, height)]
+        return [panel_column(image_slots(self.images, self.connected, self.cameras), height)]
 
     def close(self):
         if self.rig is not None:
@@ -240,11 +238,13 @@ class VisionProbe:
 class CameraRig:
     """The student's two cameras on a course in C MuJoCo, shaped as the training sensor (DepthSensor)
     so that the training's own DepthPipeline, ExoCameraPose, EgoCameraPitch and RemoteDropout drive
-    them: the per-world camera fields as torch tensors of one world, written into the C model before
-    each render; depth from mujoco.Renderer, processed by the runtime's DepthProcessor."""
+    them: the per-world camera fields as torch tensors of one world, written into its copy of the
+    course's model before each render (the copy also holds the depth clip planes, so the course's own
+    model, which a video renders, keeps its own); depth from mujoco.Renderer, processed by the runtime's
+    DepthProcessor."""
 
     def __init__(self, course: "Course", metadata: dict, run: dict):
-        self.course, self.mjm = course, course.model
+        self.course, self.mjm = course, copy.deepcopy(course.model)
         self.num_worlds, self.device, self.sim = 1, torch.device("cpu"), self
         m = self.mjm
         self.camera_ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, n) for n in ("ego_camera", "exo_camera")]

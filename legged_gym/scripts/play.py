@@ -44,13 +44,12 @@ import warp as wp
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.envs.export_metadata import policy_metadata
 from legged_gym.eval.episodes import EpisodeRecorder, episode_outcomes
-from legged_gym.eval import playback
-from legged_gym.eval.playback import make_env_and_policy, world_zero_step
+from legged_gym.eval.playback import describe, make_env_and_policy, world_zero_step
 from legged_gym.eval.runner import StepProbe
 from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.utils import checkpoints, cli
-from legged_gym.utils.video import (STRIP_FORMATS, WorldMirror, WorldRecorder, depth_panel, stack_videos,
-                                    strip_indices, write_strip)
+from legged_gym.utils.video import (STRIP_FORMATS, WorldMirror, WorldRecorder, depth_slots, panel_column,
+                                    stack_videos, strip_indices, write_strip)
 from terrain import TerrainType
 
 FRAME_EVERY = 2  # control steps per video frame: 50 Hz control → 25 fps, real time
@@ -116,7 +115,7 @@ def play(args) -> PlayResult:
     student = policy.kind == "student"
     run_dir, name = os.path.dirname(path), os.path.splitext(os.path.basename(path))[0]
     video = args.video or os.path.join(run_dir, "videos", f"play_{name}.mp4")
-    print(playback.describe(args, env, env_cfg, policy, path))
+    print(describe(args, env, env_cfg, policy, path))
 
     mirror = WorldMirror(env.scene, world=0)
     recorder = WorldRecorder(mirror, video, fps=1.0 / (env.dt * FRAME_EVERY))
@@ -143,7 +142,7 @@ def play(args) -> PlayResult:
                 with lock():
                     mirror.sync()
             if frame:
-                panels = [depth_panel(env, policy.cameras, recorder.height)] if student else []
+                panels = [panel_column(depth_slots(env, policy.cameras), recorder.height)] if student else []
                 rgb = recorder.capture(panels)
                 if step // FRAME_EVERY in strip_at:
                     strip_frames.append(rgb)
@@ -194,7 +193,7 @@ def web(args) -> int:
         raise ValueError(f"--viewer web needs viser ({err}): pip install -e '.[web]'") from None
     driver.check_port(args.port)
     env, env_cfg, policy, path = make_env_and_policy(args)
-    print(playback.describe(args, env, env_cfg, policy, path))
+    print(describe(args, env, env_cfg, policy, path))
     return driver.serve(env, policy, args.port, args.exit_on_close)
 
 

@@ -224,19 +224,9 @@ def stack_videos(paths, labels, out: str, strip: str | None = None, strip_frames
 WHITE, GRAY, GREEN, RED = (255, 255, 255), (150, 150, 150), (80, 230, 80), (255, 70, 70)
 
 
-def depth_panel(env, cameras, height: int):
-    """World 0's depth images as its policy receives them (`depth_slots`), ego over exo, in one panel."""
-    return panel_column(depth_slots(env, cameras), height)
-
-
 def depth_slots(env, cameras, world: int = 0) -> list:
     """World `world`'s depth images as its policy receives them (`env.images`, `env.remote_flag`): `image_slots`."""
     return image_slots(env.images[world].float().cpu().numpy(), bool(env.remote_flag[world, 0] > 0), cameras)
-
-
-def images_panel(images: np.ndarray, connected: bool, cameras, height: int):
-    """Delivered depth images (2, h, w), ego over exo, labelled (`image_slots`), in one panel."""
-    return panel_column(image_slots(images, connected, cameras), height)
 
 
 def image_slots(images: np.ndarray, connected: bool, cameras) -> list:

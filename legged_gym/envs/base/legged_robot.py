@@ -41,6 +41,9 @@ class StepInfo:
 # the policy metadata, which a deploy runtime builds the vector from (legged_gym/deploy/).
 PROPRIO_TERMS = (("ang_vel", 3), ("roll", 1), ("pitch", 1), ("delta_yaw", 1), ("delta_next_yaw", 1), ("command", 1),
                  ("not_flat", 1), ("flat", 1), ("dof_pos", 12), ("dof_vel", 12), ("last_action", 12), ("contact", 4))
+CONTACT_FORCE_N = 2.0  # a foot touches above this contact force (the baseline's filter)
+FALL_ANGLE = 1.5  # rad of roll or pitch: a fall
+FALL_HEIGHT = -0.25  # m: a base below this has fallen into a gap
 
 
 class LeggedRobot(VecEnv):
@@ -242,8 +245,8 @@ class LeggedRobot(VecEnv):
         self.is_flat = scene.tile_types[self.tile_ids] == int(terrain_pkg.TerrainType.FLAT)
 
     def _update_contacts(self):
-        """Foot contact = force above 2 N now or at the previous step (the baseline's filter)."""
-        contact = self.foot_force.norm(dim=-1) > 2.0
+        """Foot contact = force above CONTACT_FORCE_N now or at the previous step (the baseline's filter)."""
+        contact = self.foot_force.norm(dim=-1) > CONTACT_FORCE_N
         self.contact_filt = contact | self.last_contact
         self.last_contact = contact
 
@@ -266,7 +269,7 @@ class LeggedRobot(VecEnv):
         self.delta_next_yaw = parkour.heading_error(nxt, base_xy, self.yaw)
 
     def _check_termination(self, bad: torch.Tensor):
-        fell = (self.roll.abs() > 1.5) | (self.pitch.abs() > 1.5) | (self.base_pos[:, 2] < -0.25)
+        fell = (self.roll.abs() > FALL_ANGLE) | (self.pitch.abs() > FALL_ANGLE) | (self.base_pos[:, 2] < FALL_HEIGHT)
         timed_out = self.episode_length_buf > self.max_episode_length
         finished = self.goal_idx >= self.cfg.env.num_goals
         self.fell_buf = fell & ~bad
