@@ -153,7 +153,7 @@ def step(student: MultiViewStudent, obs: TensorDict) -> torch.Tensor:
 
 # --- model -----------------------------------------------------------------------------------------
 def test_camera_backbones_share_no_parameters():
-    for backbone in ("compact", "baseline"):
+    for backbone in ("compact", "pooled", "baseline"):
         student = make_student(backbone=backbone)
         ego, exo = student.depth_encoder.backbones["ego"], student.depth_encoder.backbones["exo"]
         ego_storage = {p.untyped_storage().data_ptr() for p in ego.parameters()}
@@ -164,6 +164,9 @@ def test_camera_backbones_share_no_parameters():
     assert ego[6].in_features == 62_400  # [64, 25, 39] flattened
     compact = make_student().depth_encoder.backbones["ego"]
     assert sum(p.numel() for p in compact.parameters()) == 48_160
+    pooled = make_student(backbone="pooled").depth_encoder.backbones["ego"]
+    assert sum(p.numel() for p in pooled.parameters()) == 388_192
+    assert pooled[10].in_features == 2_560  # [64, 5, 8] flattened
 
 
 def test_actor_equals_teacher_at_initialisation():

@@ -110,6 +110,20 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
             train_script.main(student_args + ["--sphere_radius", bad])
 
 
+def test_the_student_backbone_is_a_flag_kept_by_a_resume(log_root):
+    args = ["--task", "go2_multiview_ego", "--num_envs", "2", "--device", "cpu", "--max_iterations", "1",
+            "--experiment_name", "backbone"]
+    run = train_script.train(train_script.cli.train_parser().parse_args(args + ["--backbone", "pooled"]))
+    with open(os.path.join(run, "config.json")) as f:
+        assert json.load(f)["train_cfg"]["student"]["backbone"] == "pooled"
+    saved = torch.load(os.path.join(run, "model_0.pt"), weights_only=False)["student_state_dict"]
+    assert saved["depth_encoder.backbones.ego.6.weight"].shape == (64, 64, 3, 3)  # the pooled CNN's third conv
+    with pytest.raises(SystemExit, match="trained with the 'pooled' backbone, .*: pass --backbone pooled"):
+        train_script.main(args + ["--resume", "--load_run", run])
+    with pytest.raises(SystemExit, match="--backbone is for student tasks"):
+        train_script.main(ARGS + ["--backbone", "pooled"])
+
+
 def test_a_student_task_without_teacher_distils_from_the_shipped_one(log_root, capsys):
     """The design card's command as written: no --teacher takes pretrained/go2_parkour_teacher and says so."""
     run = train_script.train(train_script.cli.train_parser().parse_args(

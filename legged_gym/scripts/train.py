@@ -44,7 +44,7 @@ def setup(args):
             f"{resume_path} is a finished model (weights only, from slim_checkpoint.py): it plays, evaluates and "
             "can be distilled from, but holds no optimiser state to resume; resume from its run's model_N.pt")
     if resume_path is not None:
-        _check_resume_keeps_the_run(resume_path, env_cfg)
+        _check_resume_keeps_the_run(resume_path, env_cfg, train_cfg)
     teacher_path = _teacher_checkpoint(args, r) if resume_path is None else None
     env, _ = task_registry.make_env(args.task, env_cfg, device=device)
     log_dir = checkpoints.new_run_dir(r.experiment_name, r.run_name) if rank == 0 else None
@@ -85,14 +85,20 @@ def train(args):
     return log_dir
 
 
-def _check_resume_keeps_the_run(resume_path: str, env_cfg):
-    """A resume keeps what the flags set: the student's R_s^t (--sphere_radius) and the action delay
-    (--delay) must repeat the run's (its config.json beside the checkpoint; unchecked without one)."""
+def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):
+    """A resume keeps what the flags set: the student's R_s^t (--sphere_radius), its CNN (--backbone) and
+    the action delay (--delay) must repeat the run's (its config.json beside the checkpoint; unchecked
+    without one)."""
     try:
-        saved = checkpoints.run_config(resume_path).get("env_cfg", {})
+        run = checkpoints.run_config(resume_path)
     except checkpoints.CheckpointError:
         return
+    saved = run.get("env_cfg", {})
     if env_cfg.env.kind == "student":
+        backbone = run.get("train_cfg", {}).get("student", {}).get("backbone")
+        if backbone is not None and backbone != train_cfg.student.backbone:
+            raise ValueError(f"{resume_path} was trained with the {backbone!r} backbone, this resume would build "
+                             f"{train_cfg.student.backbone!r}: pass --backbone {backbone}")
         trained = saved.get("exo_camera", {}).get("sphere_radius")
         if trained is not None and float(trained) != float(env_cfg.exo_camera.sphere_radius):
             raise ValueError(f"{resume_path} was trained with R_s = {trained} m, this resume would use "

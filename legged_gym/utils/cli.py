@@ -90,6 +90,8 @@ def train_parser() -> argparse.ArgumentParser:
                         "switches it on after 8k iterations; the students always have it)")
     p.add_argument("--sphere_radius", type=_non_negative, metavar="R_S",
                    help="student only: R_s^t (m), the radius of the remote camera's position perturbation")
+    p.add_argument("--backbone", choices=("compact", "pooled", "baseline"),
+                   help="student only: the CNN per camera (default: the task's; rsl_rl_ext.modules.student)")
     return p
 
 
@@ -116,3 +118,7 @@ def apply_overrides(args, env_cfg, train_cfg):
         if env_cfg.env.kind != "student":
             raise ValueError(f"--sphere_radius is for student tasks; '{args.task}' has no remote camera")
         env_cfg.exo_camera.sphere_radius = args.sphere_radius
+    if getattr(args, "backbone", None) is not None:
+        if env_cfg.env.kind != "student":
+            raise ValueError(f"--backbone is for student tasks; '{args.task}' has no depth encoder")
+        train_cfg.student.backbone = args.backbone

@@ -109,7 +109,26 @@ def compact_backbone(image_shape: tuple[int, int, int], latent_dim: int, activat
     return nn.Sequential(*convs, *head)
 
 
-BACKBONES = {"compact": compact_backbone, "baseline": baseline_backbone}
+def pooled_backbone(image_shape: tuple[int, int, int], latent_dim: int, activation: str) -> nn.Sequential:
+    """The baseline's unstrided first layer and max-pooling, one more conv stage, a small flatten: for
+    (1, 58, 87) images
+
+    Conv(1→32, k5) 32×54×83 → MaxPool 2 → ELU → Conv(32→64, k3) 64×25×39 → MaxPool 2 → ELU
+    → Conv(64→64, k3) 64×10×17 → MaxPool 2 → ELU → flatten 2,560 → Linear 128 → ELU → Linear latent_dim → ELU
+    (388,192 parameters: the baseline's receptive field and pooling at 1/20 of its size; its
+    62,400-wide flatten holds 99.8% of the baseline's weights).
+    """
+    act = resolve_nn_activation
+    convs = nn.Sequential(
+        nn.Conv2d(image_shape[0], 32, kernel_size=5), nn.MaxPool2d(2), act(activation),
+        nn.Conv2d(32, 64, kernel_size=3), nn.MaxPool2d(2), act(activation),
+        nn.Conv2d(64, 64, kernel_size=3), nn.MaxPool2d(2), act(activation),
+        nn.Flatten(),
+    )
+    return nn.Sequential(*convs, *MLP(_flat_dim(convs, image_shape), latent_dim, [128], activation, activation))
+
+
+BACKBONES = {"compact": compact_backbone, "pooled": pooled_backbone, "baseline": baseline_backbone}
 
 
 def _flat_dim(convs: nn.Module, image_shape: tuple[int, int, int]) -> int:
@@ -198,7 +217,7 @@ class MultiViewStudent(MLPModel):
 
     ``cameras``: "both" (combined), "ego" (onboard-only baseline) or "exo" (remote-only);
     ``use_remote_flag``: feed b_t to the encoder (the RD-aware model; needs the exo camera);
-    ``backbone``: "compact" (default) or "baseline" (EP's 8 M-parameter CNN per camera).
+    ``backbone``: "compact" (default), "pooled" (0.39 M) or "baseline" (EP's 8 M-parameter CNN per camera).
     ``hidden_dims``, ``activation``, ``estimator_hidden_dims``, ``scan_latent_dim`` and
     ``history_latent_dim`` must be the teacher's, whose weights ``load_teacher_parts`` copies in.
     """
