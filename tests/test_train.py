@@ -118,10 +118,31 @@ def test_the_student_backbone_is_a_flag_kept_by_a_resume(log_root):
         assert json.load(f)["train_cfg"]["student"]["backbone"] == "pooled"
     saved = torch.load(os.path.join(run, "model_0.pt"), weights_only=False)["student_state_dict"]
     assert saved["depth_encoder.backbones.ego.6.weight"].shape == (64, 64, 3, 3)  # the pooled CNN's third conv
-    with pytest.raises(SystemExit, match="trained with the 'pooled' backbone, .*: pass --backbone pooled"):
+    with pytest.raises(SystemExit, match="trained with student.backbone = 'pooled', .*: pass --backbone pooled$"):
         train_script.main(args + ["--resume", "--load_run", run])
     with pytest.raises(SystemExit, match="--backbone is for student tasks"):
         train_script.main(ARGS + ["--backbone", "pooled"])
+
+
+def test_set_overrides_a_training_value_that_a_resume_must_repeat(log_root):
+    args = ["--task", "go2_multiview_ego", "--num_envs", "2", "--device", "cpu", "--max_iterations", "1",
+            "--experiment_name", "set"]
+    window = ["--set", "algorithm.gradient_length=120", "--set", "algorithm.num_mini_batches=2"]
+    runner, run, _ = train_script.setup(train_script.cli.train_parser().parse_args(args + window))
+    assert (runner.alg.gradient_length, runner.alg.num_mini_batches) == (120, 2)
+    with open(os.path.join(run, "config.json")) as f:
+        assert json.load(f)["train_cfg"]["algorithm"]["gradient_length"] == 120
+    runner.save(os.path.join(run, "model_0.pt"))
+    resumed_without = r"algorithm.gradient_length = 120, .* use 24: pass --set algorithm.gradient_length=120$"
+    with pytest.raises(SystemExit, match=resumed_without):
+        train_script.main(args + ["--resume", "--load_run", run])
+    for bad, message in (("algorithm.nope=1", "algorithm.nope: the config has no such key"),
+                         ("nope.gradient_length=1", "nope.gradient_length: the config has no section nope"),
+                         ("algorithm.gradient_length=long", "expected a int like its default 24, got 'long'")):
+        with pytest.raises(SystemExit, match=message):
+            train_script.main(args + ["--set", bad])
+    with pytest.raises(SystemExit):
+        train_script.main(args + ["--set", "gradient_length"])
 
 
 def test_a_student_task_without_teacher_distils_from_the_shipped_one(log_root, capsys):

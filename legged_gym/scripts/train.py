@@ -5,6 +5,7 @@ SIGTERM or Ctrl-C stops the run after the iteration in progress and saves it as 
 (exit status 128 + the signal's number), so `--resume` continues from there.
 """
 
+import json
 import os
 import sys
 
@@ -15,11 +16,15 @@ import warp as wp
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.utils import checkpoints, cli, distributed
+from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, save_configs
 from rsl_rl_ext.runners.graceful_stop import TrainingStopped
 
 TEACHER_EXPERIMENT = "go2_parkour_teacher"
+# The training-config sections a resume must keep as the run had them, and the flag that sets a key.
+RESUMED_TRAIN_SECTIONS = ("algorithm", "student")
+RESUME_FLAGS = {"student.backbone": "--backbone "}
 SHIPPED_TEACHER = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_parkour_teacher")  # students' default
 
 
@@ -86,19 +91,24 @@ def train(args):
 
 
 def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):
-    """A resume keeps what the flags set: the student's R_s^t (--sphere_radius), its CNN (--backbone) and
-    the action delay (--delay) must repeat the run's (its config.json beside the checkpoint; unchecked
-    without one)."""
+    """A resume keeps what the flags set: the student's R_s^t (--sphere_radius), the action delay (--delay)
+    and the learning settings (--backbone, --set) must repeat the run's (its config.json beside the
+    checkpoint; unchecked without one)."""
     try:
         run = checkpoints.run_config(resume_path)
     except checkpoints.CheckpointError:
         return
     saved = run.get("env_cfg", {})
+    current = json.loads(json.dumps(class_to_dict(train_cfg)))
+    for section in RESUMED_TRAIN_SECTIONS:
+        for key, value in run.get("train_cfg", {}).get(section, {}).items():
+            if current.get(section, {}).get(key, value) != value:
+                name = f"{section}.{key}"
+                flag = RESUME_FLAGS.get(name, f"--set {name}=")
+                flag += value if isinstance(value, str) else json.dumps(value)
+                raise ValueError(f"{resume_path} was trained with {section}.{key} = {value!r}, this resume would use "
+                                 f"{current[section][key]!r}: pass {flag}")
     if env_cfg.env.kind == "student":
-        backbone = run.get("train_cfg", {}).get("student", {}).get("backbone")
-        if backbone is not None and backbone != train_cfg.student.backbone:
-            raise ValueError(f"{resume_path} was trained with the {backbone!r} backbone, this resume would build "
-                             f"{train_cfg.student.backbone!r}: pass --backbone {backbone}")
         trained = saved.get("exo_camera", {}).get("sphere_radius")
         if trained is not None and float(trained) != float(env_cfg.exo_camera.sphere_radius):
             raise ValueError(f"{resume_path} was trained with R_s = {trained} m, this resume would use "

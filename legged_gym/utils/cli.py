@@ -1,8 +1,11 @@
 """Command-line flags of legged_gym's scripts, and how they override the task configs."""
 
 import argparse
+import json
 
 import torch
+
+from legged_gym.utils.config import set_value
 
 
 def default_device() -> str:
@@ -52,6 +55,17 @@ def _task_and_run(text: str) -> tuple:
     return task, run
 
 
+def _assignment(text: str) -> tuple:
+    """SECTION.KEY=VALUE, VALUE read as JSON where it parses (120, 0.5, true, [1, 2]), else as a string."""
+    key, sep, value = text.partition("=")
+    if not sep or "." not in key:
+        raise argparse.ArgumentTypeError(f"expected SECTION.KEY=VALUE, got {text!r}")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
+
+
 def _device(text: str) -> str:
     try:
         dev = torch.device(text)
@@ -92,6 +106,10 @@ def train_parser() -> argparse.ArgumentParser:
                    help="student only: R_s^t (m), the radius of the remote camera's position perturbation")
     p.add_argument("--backbone", choices=("compact", "pooled", "baseline"),
                    help="student only: the CNN per camera (default: the task's; rsl_rl_ext.modules.student)")
+    p.add_argument("--set", dest="assignments", type=_assignment, action="append", default=[],
+                   metavar="SECTION.KEY=VALUE",
+                   help="set a training-config value, e.g. algorithm.gradient_length=120 (repeatable; saved in "
+                        "config.json, and a resume must repeat it)")
     return p
 
 
@@ -122,3 +140,5 @@ def apply_overrides(args, env_cfg, train_cfg):
         if env_cfg.env.kind != "student":
             raise ValueError(f"--backbone is for student tasks; '{args.task}' has no depth encoder")
         train_cfg.student.backbone = args.backbone
+    for key, value in getattr(args, "assignments", []):
+        set_value(train_cfg, key, value)

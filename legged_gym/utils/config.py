@@ -68,6 +68,26 @@ def update_from_dict(obj, values: dict, path: str = ""):
             setattr(obj, key, value)
 
 
+def set_value(cfg, dotted: str, value):
+    """``cfg.<section>.<key> = value`` for a key the config has, keeping its default's type (an int
+    stays an int, an int given for a float becomes a float). KeyError or ValueError naming the key."""
+    *sections, key = dotted.split(".")
+    obj = cfg
+    for i, section in enumerate(sections):
+        obj = getattr(obj, section, None)
+        if obj is None or not hasattr(obj, "__dict__"):
+            raise KeyError(f"{dotted}: the config has no section {'.'.join(sections[:i + 1])}")
+    if not sections or not hasattr(obj, key) or callable(getattr(obj, key)):
+        raise KeyError(f"{dotted}: the config has no such key")
+    current = getattr(obj, key)
+    if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if current is not None and type(value) is not type(current) and not (
+            isinstance(current, (list, tuple)) and isinstance(value, list)):
+        raise ValueError(f"{dotted}: expected a {type(current).__name__} like its default {current!r}, got {value!r}")
+    setattr(obj, key, value)
+
+
 # Env-config keys that moved since runs were saved: (section, key) then → (section, key, conversion) now.
 # The sensors' configs became task sections (exo_camera, ego_camera, remote_dropout) beside `depth`.
 MOVED_ENV_KEYS = {
