@@ -186,6 +186,29 @@ def test_actor_equals_teacher_at_initialisation():
     assert all(p.requires_grad for p in student.actor_input.history_encoder.parameters())
 
 
+def test_a_true_velocity_head_reads_the_policy_observation_and_cannot_be_deployed():
+    """head_velocity='true' (the released code's student): the head's velocity slot is the observation's
+    priv_explicit, not v̂; the rest of the step is the estimated student's. Its export is refused."""
+    estimated, true = make_student(), make_student(head_velocity="true")
+    true.load_state_dict(estimated.state_dict())
+    obs = random_obs(3, torch.Generator().manual_seed(4))
+    seen = {}
+    for name, student in (("estimated", estimated), ("true", true)):
+        hook = student.mlp.register_forward_hook(lambda m, args, out, n=name: seen.setdefault(n, args[0]))
+        step(student, obs)
+        hook.remove()
+    velocity = slice(LAYOUT.n_proprio + 32, LAYOUT.n_proprio + 32 + LAYOUT.n_priv_explicit)  # after p' and z
+    assert torch.equal(seen["true"][:, velocity], obs["policy"][:, LAYOUT.priv_explicit])
+    assert not torch.equal(seen["estimated"][:, velocity], obs["policy"][:, LAYOUT.priv_explicit])
+    others = torch.ones(seen["true"].shape[-1], dtype=torch.bool)
+    others[velocity] = False
+    assert torch.equal(seen["true"][:, others], seen["estimated"][:, others])
+    with pytest.raises(ValueError, match="reads the true base velocity cannot be deployed"):
+        true.as_onnx()
+    with pytest.raises(ValueError, match="head_velocity must be one of"):
+        make_student(head_velocity="measured")
+
+
 def test_hidden_state_is_zeroed_only_for_done_worlds():
     student = make_student()
     gen = torch.Generator().manual_seed(1)

@@ -67,6 +67,9 @@ FLAG_GROUP = "remote_flag"
 FRESH_GROUP = "depth_fresh"
 CAMERAS = {"both": ("ego", "exo"), "ego": ("ego",), "exo": ("exo",)}
 YAW_SCALE = 1.5  # Δψ̂ = 1.5 · tanh(·), as EP
+# The base velocity the head reads: the teacher's frozen estimator v̂ (deployable), or the simulator's true
+# one from the policy observation, as the released code's student reads it in training and evaluation.
+HEAD_VELOCITIES = ("estimated", "true")
 
 
 def frame_steps_of(fresh: torch.Tensor) -> list[bool]:
@@ -197,7 +200,8 @@ class MultiViewDepthEncoder(nn.Module):
 
 
 class ActorInput(nn.Module):
-    """Head input x = [ p' | z | v̂(p') | φ(history) ], p' = p with p[5:7] ← Δψ̂ (the teacher's order)."""
+    """Head input x = [ p' | z | v̂(p') | φ(history) ], p' = p with p[5:7] ← Δψ̂ (the teacher's order);
+    ``velocity`` given (the simulator's, as the released student reads it) takes v̂'s place."""
 
     def __init__(self, estimator: nn.Module, history_encoder: StateHistoryEncoder, layout: ObsLayout) -> None:
         super().__init__()
@@ -206,10 +210,12 @@ class ActorInput(nn.Module):
         self.yaw_start, self.yaw_stop = layout.yaw_slice
 
     def forward(
-        self, proprio: torch.Tensor, history: torch.Tensor, depth_latent: torch.Tensor, yaw: torch.Tensor
+        self, proprio: torch.Tensor, history: torch.Tensor, depth_latent: torch.Tensor, yaw: torch.Tensor,
+        velocity: torch.Tensor | None = None,
     ) -> torch.Tensor:
         proprio = torch.cat([proprio[:, : self.yaw_start], yaw, proprio[:, self.yaw_stop :]], dim=-1)
-        return torch.cat([proprio, depth_latent, self.estimator(proprio), self.history_encoder(history)], dim=-1)
+        velocity = self.estimator(proprio) if velocity is None else velocity
+        return torch.cat([proprio, depth_latent, velocity, self.history_encoder(history)], dim=-1)
 
 
 class MultiViewStudent(MLPModel):
@@ -218,6 +224,7 @@ class MultiViewStudent(MLPModel):
     ``cameras``: "both" (combined), "ego" (onboard-only baseline) or "exo" (remote-only);
     ``use_remote_flag``: feed b_t to the encoder (the RD-aware model; needs the exo camera);
     ``backbone``: "compact" (default), "pooled" (0.39 M) or "baseline" (EP's 8 M-parameter CNN per camera).
+    ``head_velocity``: "estimated" (v̂, default) or "true" (the simulator's; not deployable, see HEAD_VELOCITIES).
     ``hidden_dims``, ``activation``, ``estimator_hidden_dims``, ``scan_latent_dim`` and
     ``history_latent_dim`` must be the teacher's, whose weights ``load_teacher_parts`` copies in.
     """
@@ -239,11 +246,14 @@ class MultiViewStudent(MLPModel):
         scan_latent_dim: int = 32,
         history_latent_dim: int = 20,
         true_yaw_from: float | None = 0.6,
+        head_velocity: str = "estimated",
     ) -> None:
         if cameras not in CAMERAS:
             raise ValueError(f"cameras must be one of {list(CAMERAS)}, got {cameras!r}")
         if backbone not in BACKBONES:
             raise ValueError(f"backbone must be one of {list(BACKBONES)}, got {backbone!r}")
+        if head_velocity not in HEAD_VELOCITIES:
+            raise ValueError(f"head_velocity must be one of {list(HEAD_VELOCITIES)}, got {head_velocity!r}")
         if use_remote_flag and "exo" not in CAMERAS[cameras]:
             raise ValueError("use_remote_flag needs the remote (exo) camera; cameras='ego' has none")
         self.layout = ObsLayout()
@@ -266,6 +276,7 @@ class MultiViewStudent(MLPModel):
         self.predicted_yaw: torch.Tensor | None = None  # Δψ̂ of the last forward, for the DAgger loss
         # Training only: the head takes the true (Δψ, Δψ_next) where |Δψ| ≥ true_yaw_from (None: never).
         self.true_yaw_from = true_yaw_from
+        self.head_velocity = head_velocity
         # Host-side hint for the next forward, set by its caller (DAgger, from the env's schedule):
         # False: no world's frame is fresh (skip the encoder); True: some may be (masked encoder);
         # None: read depth_fresh back from the GPU to decide (one host sync).
@@ -372,8 +383,10 @@ class MultiViewStudent(MLPModel):
         frames = torch.cat([f.expand(n, -1, -1) for f, n in zip(held, lengths)]).flatten(0, 1)  # (K·N, 34)
         depth_latent, yaw = frames[:, :-2], frames[:, -2:]
         flat_policy = policy.flatten(0, 1)
+        velocity = flat_policy[:, self.layout.priv_explicit] if self.head_velocity == "true" else None
         head_input = self.actor_input(
-            proprio.flatten(0, 1), flat_policy[:, self.layout.history], depth_latent, self._head_yaw(flat_policy, yaw)
+            proprio.flatten(0, 1), flat_policy[:, self.layout.history], depth_latent, self._head_yaw(flat_policy, yaw),
+            velocity,
         )
         return head_input.view(num_steps, num_envs, -1), yaw.view(num_steps, num_envs, 2)
 
@@ -471,6 +484,9 @@ class _Deployable(nn.Module):
 
     def __init__(self, student: MultiViewStudent) -> None:
         super().__init__()
+        if student.head_velocity != "estimated":
+            raise ValueError(f"a student whose head reads the {student.head_velocity} base velocity cannot be "
+                             "deployed: a robot has only the estimator's")
         self.input_shapes = [student.deploy_shapes()[n] for n in self.input_names]
 
     def get_dummy_inputs(self) -> tuple[torch.Tensor, ...]:
