@@ -24,7 +24,9 @@ import warp as wp
 import legged_gym.envs  # noqa: F401
 from legged_gym.scripts.train import TEACHER_EXPERIMENT
 from legged_gym.utils.checkpoints import resolve_checkpoint
+from legged_gym.utils import cli
 from legged_gym.utils.cli import default_device
+from legged_gym.utils.config import set_value
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, runner_cfg
 
@@ -42,6 +44,8 @@ def main():
     p.add_argument("--teacher", help="student tasks: teacher run folder or model_N.pt")
     p.add_argument("--num_mini_batches", type=int,
                    help="override algorithm.num_mini_batches (PPO minibatches; DAgger env groups)")
+    p.add_argument("--set", dest="assignments", type=cli.assignment, action="append", default=[],
+                   metavar="SECTION.KEY=VALUE", help="a training-config value, as train.py --set")
     args = p.parse_args()
     if args.device == "cpu":
         wp.set_device("cpu")
@@ -49,9 +53,12 @@ def main():
     env_cfg.env.num_envs = args.num_envs
     if args.num_mini_batches is not None:
         train_cfg.algorithm.num_mini_batches = args.num_mini_batches
+    for key, value in args.assignments:
+        set_value(train_cfg, key, value)
     t0 = time.time()
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     setup_s = time.time() - t0
+    student = env.cfg.env.kind == "student"
     sync = torch.cuda.synchronize if args.device.startswith("cuda") else (lambda: None)
     with tempfile.TemporaryDirectory() as log_dir:
         runner = make_runner(env, train_cfg, log_dir, args.device)
@@ -67,8 +74,8 @@ def main():
         learn_total = learn_s[0]  # before the sync count's extra iteration
         syncs = host_syncs(runner) if args.device.startswith("cuda") else None
         breakdown = collection_breakdown(runner, env, args.device.startswith("cuda"))
+        update_split = update_breakdown(runner, args.device.startswith("cuda")) if student else None
     steps = args.iterations * train_cfg.runner.num_steps_per_env * args.num_envs
-    student = env.cfg.env.kind == "student"
     render = render_ms(env, sync) if student else None
     peak_gb = torch.cuda.max_memory_allocated() / 1e9 if args.device.startswith("cuda") else None  # render included
     result = {
@@ -87,6 +94,7 @@ def main():
         "host_syncs_per_iteration": None if syncs is None else sum(syncs.values()),
         "host_sync_sites": syncs,
         "collection_ms_per_step": breakdown,
+        "update_ms_per_iteration": update_split,
         "render_ms_per_frame": render,
         "gpu_peak_memory_gb": peak_gb,
         "gpu_peak_memory_mb_per_env": None if peak_gb is None else 1e3 * peak_gb / args.num_envs,
@@ -96,6 +104,7 @@ def main():
     }
     print(json.dumps({k: v for k, v in result.items() if k != "train_cfg"}, indent=2))
     suffix = "" if args.num_mini_batches is None else f"_mb{args.num_mini_batches}"
+    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments)
     write_result("student" if student else "train", result, suffix)
 
 
@@ -149,15 +158,16 @@ COLLECTION_REGIONS = {  # region → (object, method) of one rollout step, in th
     "sensors": ("env", "_update_sensors"),
     "storage": ("alg", "process_env_step"),
 }
+UPDATE_REGIONS = {  # the DAgger update's parts, per Adam step: the window's student pass, then the step
+    "forward_sequence": ("student", "forward_sequence"),
+    "backward_and_step": ("alg", "_gradient_step"),
+}
 
 
-def collection_breakdown(runner, env, cuda: bool) -> dict:
-    """Milliseconds per rollout step of each region of COLLECTION_REGIONS, over the second of two more
-    iterations (the first warms the wrappers up): `host`, the call's host time; on CUDA `gpu`, the
-    time between events recorded on the stream around the call. `gpu_outside_regions` is the rest of
-    the rollout's GPU span per step: the runner's own ops, and the GPU waiting for the host."""
-    owners = {"alg": runner.alg, "env": env, "sim": env.sim}
-    calls = {name: [] for name in COLLECTION_REGIONS}  # per call: (host s, start event, end event)
+def timed_regions(regions: dict, owners: dict, run, cuda: bool) -> dict:
+    """Run `run()` with each region's method wrapped; per region the list of its calls' (host s, start
+    event, end event), the events recorded on the stream around the call on CUDA (else None)."""
+    calls = {name: [] for name in regions}
 
     def timed(name, fn):
         def call(*args, **kwargs):
@@ -174,27 +184,75 @@ def collection_breakdown(runner, env, cuda: bool) -> dict:
             return out
         return call
 
-    own = {name: owners[o].__dict__.get(m) for name, (o, m) in COLLECTION_REGIONS.items()}  # instance attributes
-    for name, (o, m) in COLLECTION_REGIONS.items():
+    own = {name: owners[o].__dict__.get(m) for name, (o, m) in regions.items()}  # instance attributes
+    for name, (o, m) in regions.items():
         setattr(owners[o], m, timed(name, getattr(owners[o], m)))
     try:
-        learn_without_saves(runner, 2)
+        run()
     finally:
-        for name, (o, m) in COLLECTION_REGIONS.items():
+        for name, (o, m) in regions.items():
             if own[name] is None:
                 delattr(owners[o], m)  # the class's method again
             else:
                 setattr(owners[o], m, own[name])
     if cuda:
         torch.cuda.synchronize()
+    return calls
+
+
+def per_call_ms(calls: list, count: int, cuda: bool) -> dict:
+    """Host and GPU milliseconds of `calls` summed and divided by `count`."""
+    return {"host": 1e3 * sum(h for h, _, _ in calls) / count,
+            "gpu": sum(a.elapsed_time(b) for _, a, b in calls) / count if cuda else None}
+
+
+def collection_breakdown(runner, env, cuda: bool) -> dict:
+    """Milliseconds per rollout step of each region of COLLECTION_REGIONS, over the second of two more
+    iterations (the first warms the wrappers up): `host`, the call's host time; on CUDA `gpu`, the
+    time between events recorded on the stream around the call. `gpu_outside_regions` is the rest of
+    the rollout's GPU span per step: the runner's own ops, and the GPU waiting for the host."""
+    owners = {"alg": runner.alg, "env": env, "sim": env.sim}
+    calls = timed_regions(COLLECTION_REGIONS, owners, lambda: learn_without_saves(runner, 2), cuda)
     n = runner.cfg["num_steps_per_env"]
     timed_calls = {name: c[n:] for name, c in calls.items()}  # each region runs once per rollout step
-    out = {name: {"host": 1e3 * sum(h for h, _, _ in c) / n,
-                  "gpu": sum(a.elapsed_time(b) for _, a, b in c) / n if cuda else None}
-           for name, c in timed_calls.items()}
+    out = {name: per_call_ms(c, n, cuda) for name, c in timed_calls.items()}
     if cuda:
         span = timed_calls["policy"][0][1].elapsed_time(timed_calls["storage"][-1][2])
         out["gpu_outside_regions"] = span / n - sum(v["gpu"] for v in out.values())
+    return out
+
+
+def update_breakdown(runner, cuda: bool) -> dict:
+    """Milliseconds per iteration of each part of the DAgger update (UPDATE_REGIONS) over one more
+    iteration, with `adam_steps` and the whole update's time; `other` is the update's rest (the
+    rollout's gathers per env group, the loss, the state merge)."""
+    alg = runner.alg
+    owners = {"alg": alg, "student": alg._raw_student}
+    total = []
+    update = alg.update
+
+    def timed_update():
+        t0 = time.perf_counter()
+        losses = update()
+        if cuda:
+            torch.cuda.synchronize()
+        total.append(time.perf_counter() - t0)
+        return losses
+
+    own = alg.__dict__.get("update")  # time_updates' wrapper, if any
+    alg.update = timed_update
+    try:
+        calls = timed_regions(UPDATE_REGIONS, owners, lambda: learn_without_saves(runner, 1), cuda)
+    finally:
+        if own is None:
+            del alg.update
+        else:
+            alg.update = own
+    out = {name: per_call_ms(c, 1, cuda) for name, c in calls.items()}
+    out["adam_steps"] = len(calls["backward_and_step"])
+    out["update_ms"] = 1e3 * total[0]
+    clock = "gpu" if cuda else "host"
+    out["other_ms"] = out["update_ms"] - sum(out[name][clock] for name in UPDATE_REGIONS)
     return out
 
 

@@ -55,7 +55,7 @@ def _task_and_run(text: str) -> tuple:
     return task, run
 
 
-def _assignment(text: str) -> tuple:
+def assignment(text: str) -> tuple:
     """SECTION.KEY=VALUE, VALUE read as JSON where it parses (120, 0.5, true, [1, 2]), else as a string."""
     key, sep, value = text.partition("=")
     if not sep or "." not in key:
@@ -106,7 +106,7 @@ def train_parser() -> argparse.ArgumentParser:
                    help="student only: R_s^t (m), the radius of the remote camera's position perturbation")
     p.add_argument("--backbone", choices=("compact", "pooled", "baseline"),
                    help="student only: the CNN per camera (default: the task's; rsl_rl_ext.modules.student)")
-    p.add_argument("--set", dest="assignments", type=_assignment, action="append", default=[],
+    p.add_argument("--set", dest="assignments", type=assignment, action="append", default=[],
                    metavar="SECTION.KEY=VALUE",
                    help="set a training-config value, e.g. algorithm.gradient_length=120 (repeatable; saved in "
                         "config.json, and a resume must repeat it)")
