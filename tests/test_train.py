@@ -92,17 +92,23 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
     student_args = ["--task", "go2_multiview", "--num_envs", "4", "--device", "cpu", "--max_iterations", "1",
                     "--experiment_name", "s"]
     parse = train_script.cli.train_parser().parse_args
-    run = train_script.train(parse(student_args + ["--teacher", teacher, "--sphere_radius", "0.3"]))
+    trained_as = ["--sphere_radius", "0.3", "--laws", "reference"]
+    run = train_script.train(parse(student_args + ["--teacher", teacher, *trained_as]))
     saved = torch.load(os.path.join(run, "model_0.pt"), weights_only=False)
     assert {"student_state_dict", "teacher_state_dict", "optimizer_state_dict"} <= set(saved)
     with open(os.path.join(run, "config.json")) as f:
-        assert json.load(f)["env_cfg"]["exo_camera"]["sphere_radius"] == 0.3  # R_s^t, read by the R_s grid
+        env_cfg = json.load(f)["env_cfg"]
+    assert env_cfg["exo_camera"]["sphere_radius"] == 0.3  # R_s^t, read by the R_s grid
+    assert env_cfg["env"]["training_laws"] == "reference" and env_cfg["exo_camera"]["sphere_law"] == "reference"
     with pytest.raises(SystemExit,
                        match=r"trained with R_s = 0.3 m, this resume would use 0.0 m: pass --sphere_radius 0.3"):
-        train_script.main(student_args + ["--resume"])
-    resumed = train_script.train(parse(student_args + ["--resume", "--sphere_radius", "0.3"]))
+        train_script.main(student_args + ["--resume", "--laws", "reference"])
+    with pytest.raises(SystemExit, match=r"trained under the reference laws, this resume would use the paper laws: "
+                                         r"pass --laws reference"):
+        train_script.main(student_args + ["--resume", "--sphere_radius", "0.3"])
+    resumed = train_script.train(parse(student_args + ["--resume", *trained_as]))
     assert checkpoints.checkpoint_iterations(resumed) == [1]
-    _resumable_copy_resumes(resumed, student_args + ["--sphere_radius", "0.3"])
+    _resumable_copy_resumes(resumed, student_args + trained_as)
     with pytest.raises(SystemExit, match="--sphere_radius is for student tasks"):
         train_script.main(ARGS + ["--sphere_radius", "0.1"])
     for bad in ("-1", "inf", "nan"):

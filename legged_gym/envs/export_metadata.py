@@ -82,4 +82,5 @@ def depth_metadata(env, env_cfg, cameras, remote_flag_input: bool) -> dict:
         "exo_sphere_radius_m": exo.sphere_radius,
         "exo_angle_noise_deg": list(exo.angle_range_deg),
         "dropout_mode": DropoutMode.parse(env_cfg.remote_dropout.mode).value,
+        "training_laws": env_cfg.env.training_laws,  # paper | reference (legged_gym/utils/training_laws.py)
     }

@@ -86,7 +86,8 @@ def describe(args, env, env_cfg, policy, path: str) -> str:
     if policy.kind == "student":
         cut = "" if args.drop_at is None else f", world 0's remote camera cut at {args.drop_at:g} s"
         lines.append(f"[play] cameras {'+'.join(policy.cameras)}, remote dropout {env_cfg.remote_dropout.mode}, "
-                     f"R_s {env_cfg.exo_camera.sphere_radius:g} m{cut}")
+                     f"R_s {env_cfg.exo_camera.sphere_radius:g} m{cut}, trained under the "
+                     f"{env_cfg.env.training_laws} laws")
     return "\n".join(lines)
 
 

@@ -214,5 +214,5 @@ def eval_settings(env_cfg) -> dict:
                         "sphere_radius": exo.sphere_radius, "sphere_law": exo.sphere_law,
                         "exo_resample": exo.resample, "ego_pitch_range_deg": env_cfg.ego_camera.pitch_range_deg,
                         "exo_angle_noise_deg": exo.angle_range_deg[0], "exo_angle_law": exo.angle_law,
-                        "use_remote_flag": depth.use_remote_flag}
+                        "use_remote_flag": depth.use_remote_flag, "training_laws": env_cfg.env.training_laws}
     return out

@@ -86,8 +86,9 @@ def train(args):
 
 
 def _check_resume_keeps_the_run(resume_path: str, env_cfg):
-    """A resume keeps what the flags set: the student's R_s^t (--sphere_radius) and the action delay
-    (--delay) must repeat the run's (its config.json beside the checkpoint; unchecked without one)."""
+    """A resume keeps what the flags set: the student's R_s^t (--sphere_radius) and training laws (--laws),
+    and the action delay (--delay) must repeat the run's (its config.json beside the checkpoint; unchecked
+    without one)."""
     try:
         saved = checkpoints.run_config(resume_path).get("env_cfg", {})
     except checkpoints.CheckpointError:
@@ -97,6 +98,10 @@ def _check_resume_keeps_the_run(resume_path: str, env_cfg):
         if trained is not None and float(trained) != float(env_cfg.exo_camera.sphere_radius):
             raise ValueError(f"{resume_path} was trained with R_s = {trained} m, this resume would use "
                              f"{env_cfg.exo_camera.sphere_radius} m: pass --sphere_radius {trained}")
+        laws = saved.get("env", {}).get("training_laws", "paper")  # runs saved before the choice: the paper's
+        if laws != env_cfg.env.training_laws:
+            raise ValueError(f"{resume_path} was trained under the {laws} laws, this resume would use the "
+                             f"{env_cfg.env.training_laws} laws: pass --laws {laws}")
     control = saved.get("control", {})
     delayed_from_start = control.get("action_delay") == 1 and control.get("delay_switch_env_steps") is None
     if delayed_from_start and env_cfg.control.action_delay != 1:

@@ -4,6 +4,8 @@ import argparse
 
 import torch
 
+from legged_gym.utils.training_laws import TRAINING_LAWS, apply_training_laws
+
 
 def default_device() -> str:
     return "cuda:0" if torch.cuda.is_available() else "cpu"
@@ -90,6 +92,9 @@ def train_parser() -> argparse.ArgumentParser:
                         "switches it on after 8k iterations; the students always have it)")
     p.add_argument("--sphere_radius", type=_non_negative, metavar="R_S",
                    help="student only: R_s^t (m), the radius of the remote camera's position perturbation")
+    p.add_argument("--laws", choices=TRAINING_LAWS,
+                   help="student only: the training laws, paper (the paper's text; default) or reference (the "
+                        "released code's training); docs/protocols.md, 'Training laws'")
     return p
 
 
@@ -116,3 +121,7 @@ def apply_overrides(args, env_cfg, train_cfg):
         if env_cfg.env.kind != "student":
             raise ValueError(f"--sphere_radius is for student tasks; '{args.task}' has no remote camera")
         env_cfg.exo_camera.sphere_radius = args.sphere_radius
+    if getattr(args, "laws", None) is not None:  # after R_s^t, on which the reference exo pose law depends
+        if env_cfg.env.kind != "student":
+            raise ValueError(f"--laws is for student tasks; '{args.task}' trains without cameras")
+        apply_training_laws(env_cfg, args.laws)

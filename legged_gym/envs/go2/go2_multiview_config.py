@@ -7,7 +7,9 @@
 | go2_multiview_exo_rd  | remote only             | on  | yes |
 | go2_multiview_nord    | both                    | off | no  |
 | go2_multiview         | both                    | on  | yes |
-Each takes R_s (`exo_camera.sphere_radius`) and the sphere law from its config.
+Each takes R_s (`exo_camera.sphere_radius`) and the sphere law from its config, and trains under the
+paper's laws or the released code's (`env.training_laws`, set by train.py --laws:
+legged_gym/utils/training_laws.py).
 """
 
 from legged_gym.envs.go2.go2_parkour_config import Go2ParkourCfg, Go2ParkourCfgPPO
@@ -21,6 +23,9 @@ class Go2MultiviewCfg(Go2ParkourCfg):
     class env(Go2ParkourCfg.env):
         kind = "student"
         num_envs = 4096
+        # The law set the sensor and randomisation settings below follow: "paper" (these settings) or
+        # "reference" (the released code's training), applied by utils/training_laws.py.
+        training_laws = "paper"
 
     class terrain(Go2ParkourCfg.terrain):
         preset = "camera"  # the baseline's distillation terrain: 10 × 20 tiles at 10 cm, demo courses
