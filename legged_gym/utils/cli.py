@@ -6,6 +6,7 @@ import json
 import torch
 
 from legged_gym.utils.config import set_value
+from legged_gym.utils.training_laws import TRAINING_LAWS, apply_training_laws
 
 
 def default_device() -> str:
@@ -110,6 +111,9 @@ def train_parser() -> argparse.ArgumentParser:
                    metavar="SECTION.KEY=VALUE",
                    help="set a training-config value, e.g. algorithm.gradient_length=120 (repeatable; saved in "
                         "config.json, and a resume must repeat it)")
+    p.add_argument("--laws", choices=TRAINING_LAWS,
+                   help="student only: the training laws, paper (the paper's text; default) or reference (the "
+                        "released code's training); docs/protocols.md, 'Training laws'")
     return p
 
 
@@ -136,6 +140,10 @@ def apply_overrides(args, env_cfg, train_cfg):
         if env_cfg.env.kind != "student":
             raise ValueError(f"--sphere_radius is for student tasks; '{args.task}' has no remote camera")
         env_cfg.exo_camera.sphere_radius = args.sphere_radius
+    if getattr(args, "laws", None) is not None:  # after R_s^t, on which the reference exo pose law depends
+        if env_cfg.env.kind != "student":
+            raise ValueError(f"--laws is for student tasks; '{args.task}' trains without cameras")
+        apply_training_laws(env_cfg, args.laws)
     if getattr(args, "backbone", None) is not None:
         if env_cfg.env.kind != "student":
             raise ValueError(f"--backbone is for student tasks; '{args.task}' has no depth encoder")
