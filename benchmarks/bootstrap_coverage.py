@@ -29,9 +29,8 @@ def synthetic(rng, tiles: int, episodes: int, p: float, tile_sd: float) -> Episo
     n, zeros = tile.size, np.zeros(tile.size)
     return EpisodeSet(reward_sum=zeros, failed=rng.random(n) >= rate[tile], goal_index=np.zeros(n, int),
                       terrain_type=np.zeros(n, int), length_steps=np.ones(n, int), time_since_change=zeros,
-                      tile=tile, edge_contacts=np.zeros(n, int), spell_sum=zeros, spell_count=np.zeros(n, int),
-                      spell_duration=zeros[:0], spell_terrain=np.zeros(0, int), edge_step_hist=np.zeros((21, 5), int),
-                      num_unfinished=0, dt=0.02)
+                      tile=tile, edge_contacts=np.zeros(n, int), edge_contacts_sq=np.zeros(n, int), spell_sum=zeros,
+                      spell_sq=zeros, spell_count=np.zeros(n, int), spell_duration=zeros[:0], num_unfinished=0, dt=0.02)
 
 
 def two_stage_interval(ep: EpisodeSet, resamples: int, rng) -> list:

@@ -2,7 +2,8 @@
 
 Evaluates one checkpoint under the paper protocol, under the paper protocol with one group of the
 reference protocol's settings swapped in (the terrain layout: 10 × 20 tiles of six types by column,
-envs by column; the randomisation: pushes that set the velocity every 6 s, mass and CoM off; the
+envs by column; the randomisation: pushes that set the velocity every 6 s, mass and CoM off, the rest
+drawn once per env; the
 camera laws: the exo pose held for the run, the released angle, dropout and sphere laws), and under
 the reference protocol, in one RD mode. Prints a line per variant and writes ablation.json and
 ablation.md to --out.
@@ -27,7 +28,8 @@ PAPER, REFERENCE = protocols.get_protocol("paper"), protocols.get_protocol("refe
 GROUPS = {  # variant → (what it swaps in, the reference's fields it takes)
     "terrain": ("10 × 20 tiles of six types by column, envs by column",
                 ("grid", "proportions", "types_by_column", "env_assignment")),
-    "randomisation": ("pushes that set the velocity every 6 s, mass and CoM randomisation off", ("randomization",)),
+    "randomisation": ("pushes that set the velocity every 6 s, mass and CoM randomisation off, the rest drawn once "
+                      "per env", ("randomization",)),
     "camera_laws": ("the exo pose held for the run, the released angle, dropout and sphere laws",
                     ("exo_angle_law", "exo_resample", "dropout_law", "sphere_law")),
 }

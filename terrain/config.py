@@ -109,11 +109,12 @@ PRESETS = {"teacher": teacher_terrain_cfg, "camera": camera_terrain_cfg, "eval":
 
 def task_terrain_cfg(task_terrain, seed: int) -> TerrainCfg:
     """The TerrainCfg of a task's `terrain` section (an object with its fields as attributes, e.g. the env
-    config's class, or a run's saved section): its preset, with the fields it sets (None: the preset's)."""
+    config's class, or a run's saved section): its preset, with the fields it sets (None: the preset's).
+    `seed` (the env's) draws the tiles unless the section names its own (an evaluation's tile seed)."""
     field = lambda key: getattr(task_terrain, key, None)  # noqa: E731  (a saved run may predate a field)
     if field("preset") not in PRESETS:
         raise ValueError(f"unknown terrain preset '{field('preset')}'; choose from {sorted(PRESETS)}")
-    overrides = {"seed": seed}
+    overrides = {"seed": seed if field("seed") is None else field("seed")}
     for key in ("num_rows", "num_cols", "horizontal_scale", "y_range", "proportions"):
         if field(key) is not None:
             overrides[key] = field(key)

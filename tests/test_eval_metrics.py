@@ -49,9 +49,9 @@ def test_fall_after_three_waypoints():
     s["reward"][:, 0] = 0.5
     ep = record(s)
     assert ep.num_episodes == 1 and ep.length_steps[0] == T
-    assert metrics.mxd(ep) == (pytest.approx(3 / 7), 0.0)
-    assert metrics.tsr(ep)[0] == 0.0 and metrics.tsr_goal(ep)[0] == 0.0
-    assert metrics.aer(ep)[0] == pytest.approx(5.0)
+    assert metrics.metric(ep, "MXD") == (pytest.approx(3 / 7), 0.0)
+    assert metrics.metric(ep, "TSR")[0] == 0.0 and metrics.metric(ep, "TSR_goal")[0] == 0.0
+    assert metrics.metric(ep, "AER")[0] == pytest.approx(5.0)
 
 
 def test_a_diverged_episode_is_left_out_and_counted():
@@ -66,10 +66,11 @@ def test_a_diverged_episode_is_left_out_and_counted():
     ep = record(s)
     assert ep.num_diverged == 1 and ep.num_episodes == 2
     assert list(ep.env) == [1, 0] and list(ep.length_steps) == [8, 6]
-    assert metrics.tsr(ep)[0] == 50.0
+    assert metrics.metric(ep, "TSR")[0] == 50.0
     assert ep.spell_duration.size == 0 and list(ep.spell_count) == [0, 0]
     assert ep.distance[0] == pytest.approx(0.7)  # env 1, read before its last step (7)
-    assert ep.edge_step_hist.sum() == 8 + 6  # the diverged episode's steps are left out too
+    assert ep.length_steps.sum() == 8 + 6  # the diverged episode's steps are left out too
+    assert list(ep.diverged_tile) == [0] and metrics.metric(ep, "TSR_diverged_as_fall")[0] == pytest.approx(100 / 3)
     assert metrics.summarize(ep)["num_diverged"] == 1
 
 
@@ -92,9 +93,9 @@ def test_standing_still_to_time_out_is_a_tsr_success_not_a_goal_success():
     s = script(20, 1)
     s["done"][19, 0] = True  # time-out: done without failure, no goal reached
     ep = record(s)
-    assert metrics.tsr(ep)[0] == 100.0
-    assert metrics.tsr_goal(ep)[0] == 0.0
-    assert metrics.mxd(ep)[0] == 0.0
+    assert metrics.metric(ep, "TSR")[0] == 100.0
+    assert metrics.metric(ep, "TSR_goal")[0] == 0.0
+    assert metrics.metric(ep, "MXD")[0] == 0.0
 
 
 def test_reaching_every_goal_and_clamped_mxd():
@@ -104,9 +105,9 @@ def test_reaching_every_goal_and_clamped_mxd():
     s["failed"][5, 2] = True
     ep = record(s)
     np.testing.assert_array_equal(ep.goal_index, [8, 7, 8])
-    assert metrics.mxd(ep)[0] == 1.0  # 7 and 8 both clamp to 7/7
-    assert metrics.tsr_goal(ep)[0] == pytest.approx(100 / 3)  # only env 0: env 1 missed goal 7, env 2 fell
-    assert metrics.tsr(ep)[0] == pytest.approx(200 / 3)
+    assert metrics.metric(ep, "MXD")[0] == 1.0  # 7 and 8 both clamp to 7/7
+    assert metrics.metric(ep, "TSR_goal")[0] == pytest.approx(100 / 3)  # only env 0: env 1 missed goal 7, env 2 fell
+    assert metrics.metric(ep, "TSR")[0] == pytest.approx(200 / 3)
 
 
 def test_edge_contact_counts_once_per_step():
@@ -115,10 +116,10 @@ def test_edge_contact_counts_once_per_step():
     s["feet_on_edge_contact"][:, 0] = [0, 1, 1, 1, 0, 0, 2, 0, 0, 0]
     s["done"][9, 0] = True
     ep = record(s)
-    mean, std = metrics.mev(ep)
+    mean, std = metrics.metric(ep, "MEV")
     assert mean == pytest.approx(0.5)
     assert std == pytest.approx(np.std([0, 1, 1, 1, 0, 0, 2, 0, 0, 0]))
-    assert ep.edge_step_hist.sum() == 10
+    assert ep.length_steps.sum() == 10
 
 
 def test_disconnection_spells_and_reference_quantity():
@@ -131,11 +132,11 @@ def test_disconnection_spells_and_reference_quantity():
     ep = record(script(11, 2, connected=c, done=done))
     assert ep.num_episodes == 2 and ep.num_unfinished == 2
     np.testing.assert_allclose(np.sort(ep.spell_duration), [2 * DT, 3 * DT])  # the 1-step spell of the
-    assert metrics.adt(ep) == (pytest.approx(2.5 * DT), pytest.approx(0.5 * DT))  # unfinished episode is out
+    assert metrics.metric(ep, "ADT") == (pytest.approx(2.5 * DT), pytest.approx(0.5 * DT))  # unfinished episode is out
     # Reference: time since the last change at the episode's end: 2 steps (env 0), 5 steps = whole episode (env 1).
     order = np.argsort(ep.length_steps)
     np.testing.assert_allclose(ep.time_since_change[order], [5 * DT, 2 * DT])
-    assert metrics.adt_reference(ep)[0] == pytest.approx(3.5 * DT)
+    assert metrics.metric(ep, "ADT_reference")[0] == pytest.approx(3.5 * DT)
 
 
 def test_full_disconnect_spell_is_the_episode():
@@ -153,16 +154,17 @@ def test_unfinished_episodes_are_left_out():
     s["done"][3, 0] = True
     ep = record(s)
     assert ep.num_episodes == 1 and ep.num_unfinished == 2  # env 0's second episode and env 1's
-    assert metrics.aer(ep)[0] == 4.0
-    assert metrics.mev(ep)[0] == 0.0 and ep.edge_step_hist.sum() == 4
-    assert math.isnan(metrics.adt(ep)[0])
+    assert metrics.metric(ep, "AER")[0] == 4.0
+    assert metrics.metric(ep, "MEV")[0] == 0.0 and ep.length_steps.sum() == 4
+    assert math.isnan(metrics.metric(ep, "ADT")[0])
 
 
 def test_no_finished_episode_gives_nan():
     ep = record(script(5, 3))
-    for fn in (metrics.aer, metrics.tsr, metrics.tsr_goal, metrics.mxd, metrics.mev, metrics.adt,
-               metrics.adt_reference):
-        assert all(math.isnan(v) for v in fn(ep)), fn.__name__
+    for name in metrics.METRICS:
+        if name != "MEV_reference":  # the released code's window of the run's last steps, finished or not
+            assert all(math.isnan(v) for v in metrics.metric(ep, name)), name
+    assert metrics.metric(ep, "MEV_reference") == (0.0, 0.0)
     out = metrics.summarize(ep)
     assert out["num_unfinished"] == 3 and out["overall"]["num_episodes"] == 0
 
@@ -171,7 +173,9 @@ def test_terrain_latched_at_episode_start_and_summarize_per_terrain():
     terrain = np.full((6, 2), int(TerrainType.GAP))
     terrain[:, 1] = int(TerrainType.PARKOUR)
     terrain[2:, 0] = int(TerrainType.STEP)  # env 0's next tile from step 2 on (a reset at step 1)
-    s = script(6, 2, terrain_type=terrain)
+    tile = np.zeros((6, 2), int)
+    tile[:, 1], tile[2:, 0] = 1, 2
+    s = script(6, 2, terrain_type=terrain, tile=tile)
     s["done"][1, 0] = s["done"][5, 0] = s["done"][5, 1] = True
     s["failed"][1, 0] = True
     s["feet_on_edge_contact"][0, 0] = 2
@@ -198,7 +202,7 @@ def _summary(seed: int):
     T, N = 30, 4
     s = script(T, N, reward=rng.random((T, N)), done=rng.random((T, N)) < 0.1,
                failed=rng.random((T, N)) < 0.5, goal_index=rng.integers(0, 9, (T, N)),
-               connected=rng.random((T, N)) < 0.7)
+               connected=rng.random((T, N)) < 0.7, tile=np.tile(np.arange(N), (T, 1)))
     s["done"][-1] = True
     return metrics.summarize(record(s))
 
@@ -227,8 +231,10 @@ def test_comparison_table_matches_paper_layout(tmp_path):
     md = open(paths["md"]).read().splitlines()
     table = [line for line in md if line.startswith("| ")]
     assert table[0] == "| Model | RD (val.) | AER (↑) | TSR (% ↑) | MXD (↑) | MEV (↓) | ADT (s) |"
-    assert len(table) == 4 * (1 + 9)  # ours, the paper's, side by side, then with intervals
-    ours, paper, versus, intervals = table[1:10], table[11:20], table[21:30], table[31:]
+    # ours, the paper's, side by side, with intervals, the z-scores; the 8 pairs of evaluated rows; the runs
+    assert len(table) == 5 * (1 + 9) + (1 + 8) + (1 + 9)
+    ours, paper, versus, intervals, zs = (table[10 * k + 1:10 * k + 10] for k in range(5))
+    paired, runs = table[51:59], table[60:]
     assert [line.split(" | ")[0][2:] for line in ours] == [r.model for r in COMPARISON_ROWS]
     assert ours[5].count("—") == 5  # not evaluated
     assert ours[0].endswith("| N/A |") and not ours[2].endswith("| N/A |")  # ADT only under random dropout
@@ -243,6 +249,17 @@ def test_comparison_table_matches_paper_layout(tmp_path):
     paper_tsr = "**61.0**" if not low <= 61.02 <= high else "61.0"
     assert intervals[0].split(" | ")[3] == f"{tsr:.1f} [{low:.1f}, {high:.1f}] / {paper_tsr}"
     assert intervals[0].endswith("| N/A |") and intervals[5].count("—") == 5
+    # z against the paper, bold where |z| >= 2; ADT only where the paper has one (the RD rows)
+    o = results["baseline"]["overall"]["TSR"]
+    z = (tsr - 61.02) / math.hypot(o["se"], o["se_paper"])
+    assert zs[0].split(" | ")[3] == (f"{z:+.1f}" if abs(z) < 2 else f"**{z:+.1f}**")
+    assert zs[0].endswith("| N/A |") and not zs[2].endswith("| N/A |") and zs[5].count("—") == 4
+    # within the table: combined − baseline, paired over tiles, beside the paper's 90.24 − 61.02
+    delta = results["combined"]["overall"]["TSR"]["mean"] - tsr
+    assert paired[1].startswith("| combined against onboard-only vision | combined | baseline | "
+                                f"{delta:+.1f} [") and paired[1].split(" | ")[3].endswith(" / +29.2")
+    assert not any("combined_full" in line for line in paired)  # a pair with a row not evaluated is left out
+    assert runs[0].split(" | ")[2:6] == ["1", str(results["baseline"]["overall"]["num_episodes"]), "0", "0"]
 
     with open(paths["csv"]) as f:
         lines = [line for line in f if not line.startswith("#")]
@@ -250,10 +267,19 @@ def test_comparison_table_matches_paper_layout(tmp_path):
     assert rows[0][:5] == ["key", "model", "rd_val", "AER_mean", "AER_std"]
     assert [r[0] for r in rows[1:]] == [r.key for r in COMPARISON_ROWS]
 
+    assert {"TSR_diverged_as_fall_mean", "TSR_se", "TSR_se_paper", "TSR_run_sd", "z_TSR", "z_ADT",
+            "num_diverged"} <= set(rows[0])
+    assert float(rows[1][rows[0].index("z_TSR")]) == pytest.approx(z)
+    paired_csv = list(csv.reader(line for line in open(paths["paired_csv"]) if not line.startswith("#")))
+    assert paired_csv[0][:5] == ["a", "b", "what", "TSR_delta", "TSR_ci95_low"] and len(paired_csv) == 1 + 8
+    assert float(paired_csv[2][3]) == pytest.approx(delta)
+
     data = json.load(open(paths["json"]))
     assert data["header"] == HEADER
     assert [r["key"] for r in data["rows"]] == [r.key for r in COMPARISON_ROWS]
     assert data["rows"][5]["summary"] is None
+    assert data["rows"][0]["versus_paper"]["TSR"]["z"] == pytest.approx(z)
+    assert data["rows"][0]["versus_paper"]["ADT"] is None and len(data["paired"]) == 8
 
     with pytest.raises(ValueError):
         write_comparison(results, str(tmp_path), {"card": "x"})
@@ -340,7 +366,15 @@ def test_rs_grid_shape(tmp_path):
         for stat in GRID_STATS:
             grid = np.array(data[metric][stat], dtype=float)  # None → nan
             assert grid.shape == (6, 6)
-            assert np.isnan(grid[5, 5]) and np.isfinite(grid[:5]).all()
+            if stat == "run_sd":  # single runs: no run-to-run SD
+                assert np.isnan(grid).all()
+            else:
+                assert np.isnan(grid[5, 5]) and np.isfinite(grid[:5]).all()
+        # each cell against its model's R_s^e = 0 cell, paired over the tiles; none for the R_s^e = 0 column
+        delta = np.array(data["vs_e0"][metric]["delta"], dtype=float)
+        assert np.isnan(delta[:, 0]).all() and np.isnan(delta[5, 5]) and np.isfinite(delta[:5, 1:]).all()
+        expected = results[(0.2, 0.3)]["overall"][metric]["mean"] - results[(0.2, 0.0)]["overall"][metric]["mean"]
+        assert delta[2, 3] == pytest.approx(expected)
         low, mean, high = (np.array(data[metric][s], dtype=float)[:5] for s in ("ci_low", "mean", "ci_high"))
         assert (low <= mean + 1e-9).all() and (mean <= high + 1e-9).all()
         assert data[metric]["ci_low"][1][2] == results[(0.1, 0.2)]["overall"][metric]["ci95"][0]
@@ -352,11 +386,19 @@ def test_rs_grid_shape(tmp_path):
     assert len(lines) == 1 + 36 and "TSR_ci_low" in lines[0].split(",")
     md = open(paths["md"]).read().splitlines()
     assert [line.startswith("## ") and "mean [95% interval]" in line for line in md].count(True) == 2
-    body = [line for line in md if line[:3] == "| 0"]  # one line per R_s^t, in each of the two tables
-    assert [line[2:5] for line in body] == [f"{t:.1f}" for t in R_S_VALUES] * 2
+    assert [line.startswith("## ") and "minus its model's R_s^e = 0 cell" in line for line in md].count(True) == 2
+    body = [line for line in md if line[:3] == "| 0"]  # one line per R_s^t, in each of the four tables
+    assert [line[2:5] for line in body] == [f"{t:.1f}" for t in R_S_VALUES] * 4
+    assert body[12].split(" | ")[1] == "—" and body[12 + 2].split(" | ")[4].startswith(f"{delta_tsr(results):+.1f} [")
+    body = body[:12]
     assert all(line.count(" | ") == 6 for line in body) and body[-1].endswith("| — |")
     tsr = results[(0.0, 0.1)]["overall"]["TSR"]
     assert f"| {tsr['mean']:.1f} [{tsr['ci95'][0]:.1f}, {tsr['ci95'][1]:.1f}] |" in body[0]
+
+
+def delta_tsr(results) -> float:
+    """TSR of cell (0.2, 0.3) minus that of (0.2, 0.0)."""
+    return results[(0.2, 0.3)]["overall"]["TSR"]["mean"] - results[(0.2, 0.0)]["overall"]["TSR"]["mean"]
 
 
 def _grid_run(tmp_path, name, rows, **settings):
@@ -516,8 +558,8 @@ def test_reference_mev_is_the_last_thousand_env_steps_of_the_run():
     # oldest first: the last 100 envs of step 6, then steps 7, 8 and 9 in env order
     expected = np.concatenate([np.full(100, 6), np.full(300, 7), np.full(300, 8), np.full(150, 4), np.full(150, 9)])
     np.testing.assert_array_equal(window, expected)
-    assert metrics.mev_reference(ep)[0] == pytest.approx(expected.mean())
-    assert math.isnan(metrics.mev_reference(ep.subset(TerrainType.GAP))[0])  # a whole-run quantity
+    assert metrics.metric(ep, "MEV_reference")[0] == pytest.approx(expected.mean())
+    assert math.isnan(metrics.summarize(ep)["per_terrain"]["gap"]["MEV_reference"]["mean"])  # a whole-run quantity
     short = record(script(3, 4))  # fewer values than the window: all of them
     assert short.reference_edge_window.shape == (12,)
 
@@ -527,12 +569,12 @@ def test_reference_tsr_equals_ours_up_to_a_thousand_episodes():
     s["done"][:, :] = True
     s["failed"][:, :200] = True  # 400 of 1200 episodes fail
     ep = record(s)
-    assert metrics.tsr(ep)[0] == pytest.approx(200 / 3)
+    assert metrics.metric(ep, "TSR")[0] == pytest.approx(200 / 3)
     small = record(script(2, 600) | {"done": np.array([[True] * 600, [False] * 600]),
                                      "failed": np.array([[True] * 200 + [False] * 400, [False] * 600])})
-    assert metrics.tsr_reference(small)[0] == pytest.approx(metrics.tsr(small)[0])  # 600 episodes
+    assert metrics.metric(small, "TSR_reference")[0] == pytest.approx(metrics.metric(small, "TSR")[0])  # 600 episodes
     # 1200 ended: the deques keep 1000 ended and all 400 falls → 60 %, not 66.7 %
-    assert metrics.tsr_reference(ep)[0] == pytest.approx(60.0)
+    assert metrics.metric(ep, "TSR_reference")[0] == pytest.approx(60.0)
 
 
 def _coverage_benchmark():
@@ -573,3 +615,150 @@ def test_rs_claims_judge_each_cell_by_its_interval():
     assert verdicts == {(0.0, 0.0): "holds", (0.0, 0.1): "open", (0.3, 0.0): "fails", (0.3, 0.5): "holds"}
     results[(0.0, 0.1)] = cell(12.0, 5.0, 19.0)
     assert [c["verdict"] for c in rs_claims(results) if c["rs_eval"] == 0.1] == ["holds"]
+
+
+# ---- repeated runs and the statistics against the paper and within a table ---------------------------
+def _episodes(tile, failed, reward=None) -> "metrics.EpisodeSet":
+    """An EpisodeSet of finished episodes on `tile` (hurdle tiles), failed or not, with no goal or spell."""
+    from legged_gym.eval.episodes import EpisodeSet
+
+    n = len(tile)
+    zeros = np.zeros(n)
+    return EpisodeSet(reward_sum=zeros if reward is None else np.asarray(reward, float),
+                      failed=np.asarray(failed, bool), goal_index=np.zeros(n, int),
+                      terrain_type=np.full(n, int(TerrainType.HURDLE)), length_steps=np.ones(n, int),
+                      time_since_change=zeros, tile=np.asarray(tile), edge_contacts=np.zeros(n, int),
+                      edge_contacts_sq=np.zeros(n, int), spell_sum=zeros, spell_sq=zeros,
+                      spell_count=np.zeros(n, int), spell_duration=zeros[:0], num_unfinished=0, dt=DT)
+
+
+def test_z_score_against_the_paper():
+    assert metrics.z_score(60.0, 3.0, 52.0, 4.0) == pytest.approx(1.6)  # 8 / √(9 + 16)
+    assert metrics.z_score(40.0, 6.0, 48.0, 8.0) == pytest.approx(-0.8)
+    assert math.isnan(metrics.z_score(60.0, None, 52.0, 4.0)) and math.isnan(metrics.z_score(60.0, 0.0, 52.0, 0.0))
+
+
+def test_runs_pool_their_episodes_and_give_a_run_to_run_sd():
+    """Three runs on tiles 0–3 succeed in 2, 3 and 4 of their 4 episodes: pooled TSR 75 %, runs 50 / 75 / 100,
+    run-to-run SD 25; the pooled std is the 0/100 indicator's over the 12 episodes; the order of the runs is
+    immaterial; runs of other tiles or of one env seed do not pool."""
+    outcomes = ([True, False, True, False], [False, False, True, False], [False] * 4)
+    runs = [metrics.run_stats(_episodes([0, 1, 2, 3], failed, reward=[k] * 4), env_seed=1 + 1000 * k, terrain_seed=1)
+            for k, failed in enumerate(outcomes)]
+    summary = metrics.summarize_runs(runs)
+    tsr = summary["overall"]["TSR"]
+    assert tsr["mean"] == 75.0 and tsr["per_run"] == [50.0, 75.0, 100.0] and tsr["run_sd"] == pytest.approx(25.0)
+    assert tsr["std"] == pytest.approx(100 * math.sqrt(0.75 * 0.25))
+    assert summary["overall"]["AER"]["mean"] == pytest.approx(1.0) and summary["overall"]["AER"]["run_sd"] == 1.0
+    assert summary["num_runs"] == 3
+    assert (summary["overall"]["num_episodes"], summary["overall"]["num_tiles"]) == (12, 4)
+    assert json.dumps(metrics.summarize_runs(runs[::-1])) == json.dumps(summary)  # NaN ≠ NaN in a dict compare
+    with pytest.raises(ValueError, match="different tiles"):
+        metrics.summarize_runs([runs[0], {**runs[1], "terrain_seed": 2}])
+    with pytest.raises(ValueError, match="distinct env seeds"):
+        metrics.summarize_runs([runs[0], runs[0]])
+
+
+def test_se_at_the_papers_design_is_a_runs_own_se_over_25_tiles():
+    """se_paper draws 25 of each run's tiles: for one run of 25 tiles it is the run's own SE; for two runs the
+    root mean square of their SEs, while the pooled SE shrinks only with the within-tile noise."""
+    rng = np.random.default_rng(0)
+    tile = np.repeat(np.arange(25), 10)
+    rate = np.repeat(rng.uniform(0.2, 0.9, 25), 10)
+    runs = [metrics.run_stats(_episodes(tile, rng.random(tile.size) > rate), env_seed=s, terrain_seed=1)
+            for s in (1, 1001)]
+    alone = [metrics.summarize_runs([run])["overall"]["TSR"] for run in runs]
+    assert all(a["se_paper"] == a["se"] for a in alone)
+    both = metrics.summarize_runs(runs)["overall"]["TSR"]
+    assert both["se_paper"] == pytest.approx(math.sqrt((alone[0]["se"] ** 2 + alone[1]["se"] ** 2) / 2))
+
+
+def test_paired_difference_of_rows_on_the_same_tiles():
+    """Row b is row a with one more fall on each tile of 10 episodes: every tile's TSR drops by exactly 10
+    points, so the paired interval is the point [−10, −10], while each row's own interval spans the tiles'
+    spread (failures 0–8 of 10 by tile)."""
+    tile = np.repeat(np.arange(25), 10)
+    fails_a = np.concatenate([np.arange(10) < t % 9 for t in range(25)])
+    fails_b = np.concatenate([np.arange(10) < t % 9 + 1 for t in range(25)])
+    a, b = (metrics.summarize(_episodes(tile, f), env_seed=1, terrain_seed=1) for f in (fails_a, fails_b))
+    paired = metrics.paired_difference(b, a, ("TSR", "MXD"))["TSR"]
+    assert paired["delta"] == pytest.approx(-10.0) and paired["ci95"] == pytest.approx([-10.0, -10.0])
+    assert paired["se"] == pytest.approx(0.0, abs=1e-9)
+    low, high = a["overall"]["TSR"]["ci95"]
+    assert high - low > 10.0  # the unpaired interval: the tiles' spread
+    assert metrics.paired_difference(b, {**a, "runs": [{**a["runs"][0], "terrain_seed": 2}]}) is None
+    assert metrics.paired_difference(b, {k: v for k, v in a.items() if k != "runs"}) is None  # an old result
+
+
+def test_paired_difference_is_unbiased_on_noisy_rows():
+    """Two rows of the same success rate on the same 25 tiles (tile rates 0.2–0.9): the paired interval of
+    their difference holds 0 in most of 100 trials and is narrower than the difference of their own intervals."""
+    rng = np.random.default_rng(1)
+    tile = np.repeat(np.arange(25), 10)
+    hits, narrower = 0, 0
+    for trial in range(100):
+        rate = np.repeat(rng.uniform(0.2, 0.9, 25), 10)
+        a, b = (metrics.summarize(_episodes(tile, rng.random(tile.size) > rate), env_seed=1, terrain_seed=1)
+                for _ in range(2))
+        low, high = metrics.paired_difference(a, b, ("TSR",), resamples=300, seed=trial)["TSR"]["ci95"]
+        hits += low <= 0.0 <= high
+        own = [s["overall"]["TSR"]["ci95"] for s in (a, b)]
+        narrower += high - low < (own[0][1] - own[0][0]) + (own[1][1] - own[1][0])
+    assert hits >= 88 and narrower == 100
+
+
+def test_merging_single_runs_of_a_cell_equals_pooling_them(tmp_path):
+    """Three single-run tables of the same row (as three --first_run processes write them) merge into the
+    summary of the three runs pooled: means, SDs, intervals and SEs, through the JSON files."""
+    summaries = []
+    for k in range(3):
+        rng = np.random.default_rng(k)
+        ep = _episodes(np.repeat(np.arange(25), 6), rng.random(150) < 0.4, reward=rng.random(150))
+        summaries.append(metrics.summarize(ep, env_seed=1 + 1000 * k, terrain_seed=1) | {"meta": {"wall_s": 1.0}})
+    tables = {}
+    for k, summary in enumerate(summaries):
+        header = {"card": "cpu", "command": f"evaluate.py --table --baseline ego --first_run {k}", "protocol": "paper",
+                  "num_envs": 256, "steps": 1500, "seed": 1, "quick": False,
+                  "checkpoints": {"baseline": {"path": "/runs/ego/model_9.pt"}}}
+        path = write_comparison({"baseline": summary}, str(tmp_path / f"run{k}"), header)["json"]
+        tables[path] = json.load(open(path))
+    results, header = merge_comparisons(tables, "evaluate.py --merge")
+    expected = json.loads(json.dumps(metrics.summarize_runs([run for s in summaries for run in s["runs"]]),
+                                     allow_nan=True))
+    for block in ("overall", "per_terrain"):
+        assert json.dumps(results["baseline"][block]) == json.dumps(expected[block])
+    assert results["baseline"]["meta"] == {"wall_s": 3.0, "env_seeds": [1, 1001, 2001]}
+    assert len(header["merged_from"]) == 3
+    md = open(write_comparison(results, str(tmp_path / "merged"), header)["md"]).read()
+    sd = results["baseline"]["overall"]["TSR"]["run_sd"]
+    assert "| Baseline (Onboard-only vision) |  | 3 | 450 | 0 | 0 | " in md and f"| {sd:.1f} |" in md
+
+
+@pytest.mark.parametrize("folder", ["table_gpu_paper", "rs_grid_gpu_paper"])
+def test_committed_results_still_merge(folder, tmp_path):
+    """A result written before the runs' tile sums were kept merges as before: its numbers unchanged, and
+    "—" where a z-score or a paired difference would need the sums."""
+    from legged_gym.scripts import evaluate
+
+    source = os.path.join(os.path.dirname(__file__), "..", "results", folder)
+    written = evaluate.main(["--merge", source, "--out", str(tmp_path)])["merged"]
+    old, new = (json.load(open(p)) for p in (os.path.join(source, os.path.basename(written["json"])), written["json"]))
+    if folder.startswith("table"):
+        assert [r["summary"]["overall"]["TSR"] for r in new["rows"]] == [r["summary"]["overall"]["TSR"]
+                                                                      for r in old["rows"]]
+        assert all(v is None or v["z"] is None for r in new["rows"] for v in r["versus_paper"].values())  # null: NaN
+        assert all(p["TSR"] is None for p in new["paired"]) and len(new["paired"]) == 10
+    else:
+        assert new["TSR"]["mean"] == old["TSR"]["mean"] and np.isnan(np.array(new["vs_e0"]["TSR"]["delta"],
+                                                                              dtype=float)).all()
+
+
+def test_committed_tables_still_give_their_seed_spread(tmp_path):
+    """--seed_spread of the three committed seed tables reproduces the committed spread, number for number."""
+    from legged_gym.scripts import evaluate
+
+    results = os.path.join(os.path.dirname(__file__), "..", "results")
+    tables = [os.path.join(results, f"table_gpu_paper{s}") for s in ("", "_seed2", "_seed3")]
+    written = evaluate.main(["--seed_spread", *tables, "--out", str(tmp_path)])["seed_spread"]
+    committed = json.load(open(os.path.join(results, "table_gpu_paper_seeds", "seed_spread.json")))
+    assert json.load(open(written["json"]))["rows"] == committed["rows"]

@@ -171,7 +171,7 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
             "--remote_only_rd", runs["go2_multiview_exo_rd"], "--combined", runs["go2_multiview_nord"],
             "--combined_rd", runs["go2_multiview"]]
     written = evaluate.main(argv)["table"]
-    assert sorted(os.listdir(out)) == ["comparison.csv", "comparison.json", "comparison.md"]
+    assert sorted(os.listdir(out)) == ["comparison.csv", "comparison.json", "comparison.md", "comparison_paired.csv"]
     assert written["csv"] == str(out / "comparison.csv")
     assert capsys.readouterr().out.count("[evaluate] ") == 1 + 9 + 1  # the quick notice, a line per row, the files
 
@@ -197,7 +197,29 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     assert by_key["baseline"]["meta"]["steps"] == 100 and by_key["baseline"]["meta"]["settings"]["num_envs"] == 8
     assert by_key["baseline"]["meta"]["settings"]["episode_length_s"] == 1.0
     md = (out / "comparison.md").read_text()
-    assert md.count("| Combined vision (RD during learning) |") == 4 * 3  # ours, the paper's, side by side, intervals
+    # ours, the paper's, side by side, intervals, z-scores, runs
+    assert md.count("| Combined vision (RD during learning) |") == 6 * 3
+
+
+def test_runs_made_apart_merge_into_the_numbers_of_one_runs_n(runs, tmp_path, capsys):
+    """--runs 2 evaluates a cell twice on the same tiles with env seeds 1 and 1001; the same two runs made
+    by two processes (--first_run 0 and 1) and merged give the same summary, run-to-run SD included."""
+    base = ["--quick", "--table", "--device", "cpu", "--baseline", runs["go2_multiview_ego"]]
+    both = evaluate.main(base + ["--runs", "2", "--out", str(tmp_path / "both")])["table"]
+    parts = [evaluate.main(base + ["--first_run", str(k), "--out", str(tmp_path / f"part{k}")])["table"]["json"]
+             for k in (0, 1)]
+    merged = evaluate.main(["--merge", *parts, "--out", str(tmp_path / "merged")])["merged"]
+    assert "2 runs" in capsys.readouterr().out
+    one, pooled = (json.loads(open(p["json"]).read())["rows"][0]["summary"] for p in (both, merged))
+    assert one["meta"]["env_seeds"] == pooled["meta"]["env_seeds"] == [1, 1001]
+    assert json.dumps([one["overall"], one["per_terrain"]]) == json.dumps([pooled["overall"], pooled["per_terrain"]])
+    tsr = one["overall"]["TSR"]
+    assert len(tsr["per_run"]) == 2 and tsr["run_sd"] == pytest.approx(np.std(tsr["per_run"], ddof=1))
+    first = json.loads(open(parts[0]).read())["rows"][0]["summary"]
+    assert first["overall"]["TSR"]["mean"] == tsr["per_run"][0]  # run 0 alone is the first of the two
+    shutil.copytree(tmp_path / "part0", tmp_path / "part0_copy")
+    with pytest.raises(SystemExit, match="row baseline is in both .* distinct env seeds"):  # the same run twice
+        evaluate.main(["--merge", parts[0], str(tmp_path / "part0_copy"), "--out", str(tmp_path / "twice")])
 
 
 def test_quick_table_of_the_pretrained_models_has_numbers_in_every_row(tmp_path, capsys):
@@ -230,7 +252,7 @@ def test_table_groups_one_env_per_checkpoint():
         ("remote_only", ["remote_only"]), ("remote_only_rd", ["remote_only_rd"])]
 
 
-@pytest.mark.parametrize("protocol", ["paper", "reference"])
+@pytest.mark.parametrize("protocol", sorted(PROTOCOLS))
 def test_every_condition_block_runs_on_the_tiles_of_a_standalone_run(protocol):
     """Conditions side by side (a table's RD rows, the grid's R_s^e) are compared on the same tiles: each
     block of worlds gets what a run of the block's size alone would get (with types by column, the
@@ -260,7 +282,8 @@ def test_radii_in_blocks_split_one_rollout_by_world(runs):
     assert sum(b.num_episodes for b in blocks) == whole.num_episodes
     assert sum(b.num_unfinished for b in blocks) == whole.num_unfinished
     np.testing.assert_allclose(np.sort(np.concatenate([b.reward_sum for b in blocks])), np.sort(whole.reward_sum))
-    np.testing.assert_array_equal(sum(b.edge_step_hist for b in blocks), whole.edge_step_hist)
+    assert sum(b.edge_contacts.sum() for b in blocks) == whole.edge_contacts.sum()
+    assert sum(b.length_steps.sum() for b in blocks) == whole.length_steps.sum()
 
 
 def test_quick_rs_grid_writes_tables_and_plots(runs, tmp_path, capsys):

@@ -1,6 +1,6 @@
-"""The evaluation protocols against their specification, docs/protocols.md: every setting of both
-tables, applied over the shipped runs' configs of a student with both cameras, one with one camera
-and the teacher."""
+"""The evaluation protocols against their specification, docs/protocols.md: every setting of every
+protocol's table, applied over the shipped runs' configs of a student with both cameras, one with one
+camera and the teacher; and the tile layouts of the two that follow the released code, built."""
 
 import ast
 import os
@@ -14,7 +14,7 @@ from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, get_protocol
 from legged_gym.eval.runner import eval_cfgs
 from legged_gym.utils.checkpoints import run_config
 from legged_gym.utils.task_registry import task_registry
-from terrain import task_terrain_cfg
+from terrain import TerrainType, task_terrain_cfg
 
 MODEL_KINDS = {"both": "go2_multiview", "one": "go2_multiview_exo", "none": "go2_parkour_teacher"}  # pretrained/
 CAMERA_SETTINGS = ("depth_latency_steps", "ego_pitch_deg", "exo_angles_deg", "exo_pose_table", "exo_pose_grid",
@@ -38,7 +38,8 @@ def built(protocol: str, model: str) -> dict:
     t, dr = task_terrain_cfg(env_cfg.terrain, env_cfg.seed), env_cfg.domain_rand
     out = {
         "env_count": env_cfg.env.num_envs, "steps": proto.steps, "seed": env_cfg.seed,
-        "episode_length_s": env_cfg.env.episode_length_s, "grid": (t.num_rows, t.num_cols),
+        "episode_length_s": env_cfg.env.episode_length_s, "command_resampling_s": env_cfg.commands.resampling_time,
+        "grid": (t.num_rows, t.num_cols),
         "tile_types": t.proportions, "type_assignment": "per column" if t.type_by_column else "per tile",
         "env_assignment": env_cfg.terrain.env_assignment.replace("_", " "), "difficulty": tuple(t.difficulty_range),
         "raster_m": t.horizontal_scale, "obstacle_band_m": tuple(t.y_range),
@@ -46,6 +47,7 @@ def built(protocol: str, model: str) -> dict:
         "added_mass_kg": tuple(dr.added_mass_range) if dr.randomize_base_mass else None,
         "com_offset_m": tuple(dr.com_displacement_range) if dr.randomize_base_com else None,
         "motor_strength": tuple(dr.motor_strength_range) if dr.randomize_motor else None,
+        "randomization_draw": dr.resample,
         "push": {"interval_s": dr.push_interval_s, "max_m_s": dr.max_push_vel_xy, "mode": dr.push_mode}
         if dr.push_robots else None,
         "observation_noise": "none" if not hasattr(env_cfg, "noise") else "on",
@@ -87,3 +89,48 @@ def test_reference_terrain_and_envs_go_by_column():
     torch.testing.assert_close(env.column, torch.arange(40) // 2)
     assert env.level.min() >= 0 and env.level.max() < 10 and len(set(env.level.tolist())) > 1
     assert env.cfg.domain_rand.push_mode == "set" and env.push_interval == 300
+
+
+def _layout(protocol: str, num_envs: int, seed: int = 3):
+    env_cfg, _ = eval_cfgs({"task": "go2_parkour_teacher"}, PROTOCOLS[protocol], "off", None, num_envs, seed)
+    return task_registry.make_env("go2_parkour_teacher", env_cfg, device="cpu")[0]
+
+
+@pytest.mark.parametrize("protocol", ["released", "paper"])
+def test_five_columns_of_four_types_give_parkour_two(protocol):
+    """The paper's "25 terrains of 4 types" as the released evaluate.py builds them (docs/protocols.md,
+    type_assignment): every row repeats the column types parkour, parkour, hurdle, step, gap; under
+    `released` env i runs in column ⌊i·5/N⌋ on a drawn row, under `paper` on tile i mod 25."""
+    env = _layout(protocol, 50)
+    names = [TerrainType(int(v)).name.lower() for v in env.scene.tile_types.view(5, 5)[0]]
+    assert names == ["parkour", "parkour", "hurdle", "step", "gap"]
+    assert (env.scene.tile_types.view(5, 5) == env.scene.tile_types.view(5, 5)[0]).all()
+    if protocol == "released":
+        torch.testing.assert_close(env.column, torch.arange(50) * 5 // 50)
+        assert len(set(env.level.tolist())) > 1
+    else:
+        torch.testing.assert_close(env.tile_ids, torch.arange(50) % 25)
+    assert env.cfg.commands.resampling_time == 60.0 and env.command_interval > env.max_episode_length
+
+
+def test_runs_step_the_same_tiles_with_their_own_env_seed():
+    """Run k keeps the tiles of the protocol's seed and takes env seed seed + 1000·k (protocols.env_seed)."""
+    first, second = (eval_cfgs({"task": "go2_parkour_teacher"}, PROTOCOLS["released"], "off", None, 8, 3, run=k)[0]
+                     for k in (0, 1))
+    assert (first.seed, second.seed) == (3, 1003) and first.terrain.seed == second.terrain.seed == 3
+    tiles = [task_terrain_cfg(cfg.terrain, cfg.seed) for cfg in (first, second)]
+    assert tiles[0] == tiles[1] and tiles[0].seed == 3
+
+
+def test_released_randomisation_is_drawn_once_per_env():
+    """`randomization_draw: "run"`: a reset keeps each env's friction and motor strengths; "episode" redraws them."""
+    env = _layout("released", 4)
+    r = env.scene.randomizer
+    before = (r.friction.clone(), r.kp_scale.clone())
+    env._reset(torch.tensor([True, True, False, False]))
+    assert torch.equal(r.friction, before[0]) and torch.equal(r.kp_scale, before[1])
+    paper = _layout("paper", 4)
+    r = paper.scene.randomizer
+    before = r.friction.clone()
+    paper._reset(torch.tensor([True, True, False, False]))
+    assert (r.friction[:2] != before[:2]).all() and torch.equal(r.friction[2:], before[2:])

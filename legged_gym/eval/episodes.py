@@ -17,18 +17,16 @@ So are episodes the env reset because the simulation diverged (a NaN state): nei
 failure of the policy, they are counted (`num_diverged`) and kept out of every metric.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 
-from terrain import NUM_GOALS, TerrainType
+from terrain import NUM_GOALS
 
 NUM_FEET = 4
 # The released evaluate.py keeps its per-env edge counts in a deque(maxlen=1000), appended every step.
 REFERENCE_EDGE_WINDOW = 1000
-# Terrain types are stored by value (TerrainType.PARKOUR = 15, ...), so tables are indexed by value.
-_TYPE_SLOTS = max(int(t) for t in TerrainType) + 1
 
 
 @dataclass
@@ -46,19 +44,19 @@ class EpisodeSet:
                            the reference code's ADT quantity
       tile                 flat index of the episode's tile (row·cols + col): the bootstrap's cluster
       edge_contacts        summed feet in contact on an edge cell over the episode's steps
+      edge_contacts_sq     the same of the squared per-step counts (MEV's spread over env-steps)
       spell_sum            seconds of the episode's disconnection spells, summed
+      spell_sq             the same of their squares (ADT's spread over spells)
       spell_count          number of the episode's disconnection spells
       env                  the env (world) index the episode ran in
       distance             m from the tile's spawn point, in the plane, before the episode's last step
     Per completed disconnection spell of a finished episode (length S):
       spell_duration       seconds the remote stream stayed disconnected; a spell still open at the
                            episode's end is cut there and counts up to that end
-      spell_terrain        TerrainType value of the episode the spell belongs to
-    Per env-step of the finished episodes:
-      edge_step_hist       (type slots, NUM_FEET + 1): edge_step_hist[t, k] = number of env-steps on
-                           terrain type value t with k feet in contact on an edge cell
     num_unfinished         episodes still running at the end (left out of all the above)
     num_diverged           episodes ended by a simulation divergence (left out of all the above)
+    diverged_tile          flat tile index of each of them (TSR_diverged_as_fall counts them as falls)
+    diverged_terrain       TerrainType value of each of them
     reference_edge_window  the released evaluate.py's MEV buffer: feet in contact on one of its
                            x-edge cells, one value per env and step in env order, the last 1,000
                            of the run (every env, finished episode or not)
@@ -72,11 +70,11 @@ class EpisodeSet:
     time_since_change: np.ndarray
     tile: np.ndarray
     edge_contacts: np.ndarray
+    edge_contacts_sq: np.ndarray
     spell_sum: np.ndarray
+    spell_sq: np.ndarray
     spell_count: np.ndarray
     spell_duration: np.ndarray
-    spell_terrain: np.ndarray
-    edge_step_hist: np.ndarray
     num_unfinished: int
     dt: float
     num_goals: int = NUM_GOALS
@@ -84,28 +82,12 @@ class EpisodeSet:
     env: np.ndarray | None = None
     distance: np.ndarray | None = None
     num_diverged: int = 0
+    diverged_tile: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    diverged_terrain: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
 
     @property
     def num_episodes(self) -> int:
         return int(self.reward_sum.shape[0])
-
-    def subset(self, terrain_type: int) -> "EpisodeSet":
-        """The episodes, spells and env-steps of one terrain type (`num_unfinished` is not split: 0;
-        the reference's edge window, a whole-run quantity, is left out)."""
-        t = int(terrain_type)
-        ep, sp = self.terrain_type == t, self.spell_terrain == t
-        hist = np.zeros_like(self.edge_step_hist)
-        hist[t] = self.edge_step_hist[t]
-        return EpisodeSet(
-            reward_sum=self.reward_sum[ep], failed=self.failed[ep], goal_index=self.goal_index[ep],
-            terrain_type=self.terrain_type[ep], length_steps=self.length_steps[ep],
-            time_since_change=self.time_since_change[ep], tile=self.tile[ep],
-            edge_contacts=self.edge_contacts[ep], spell_sum=self.spell_sum[ep], spell_count=self.spell_count[ep],
-            spell_duration=self.spell_duration[sp], spell_terrain=self.spell_terrain[sp], edge_step_hist=hist,
-            num_unfinished=0, dt=self.dt, num_goals=self.num_goals,
-            env=None if self.env is None else self.env[ep],
-            distance=None if self.distance is None else self.distance[ep],
-        )
 
 
 class _Buffer:
@@ -155,7 +137,6 @@ class EpisodeRecorder:
         self._fresh = torch.ones(n, dtype=torch.bool, device=dev)  # next step starts an episode
         self._edge_hist = torch.zeros(n, NUM_FEET + 1, dtype=torch.long, device=dev)
         self._feet = torch.arange(NUM_FEET + 1, device=dev)  # the histogram's bins: 0..4 feet on an edge
-        self._type_hist = torch.zeros(_TYPE_SLOTS, NUM_FEET + 1, dtype=torch.long, device=dev)
         self._env_ids = torch.arange(n, device=dev)
         # The reference's MEV window: the last ⌈1000 / n⌉ steps' per-env counts, a ring of rows.
         self._reference_edges = torch.zeros(-(-REFERENCE_EDGE_WINDOW // n), n, dtype=torch.long, device=dev)
@@ -163,9 +144,9 @@ class EpisodeRecorder:
         self._episodes = _Buffer(capacity, dev, reward_sum=torch.float64, failed=torch.bool,
                                  goal_index=torch.long, terrain_type=torch.long, length_steps=torch.long,
                                  since_change=torch.long, tile=torch.long, edge_contacts=torch.long,
-                                 env=torch.long, serial=torch.long, diverged=torch.bool, distance=torch.float32)
-        self._spells = _Buffer(capacity, dev, steps=torch.long, terrain=torch.long, env=torch.long,
-                               serial=torch.long)
+                                 edge_contacts_sq=torch.long, env=torch.long, serial=torch.long, diverged=torch.bool,
+                                 distance=torch.float32)
+        self._spells = _Buffer(capacity, dev, steps=torch.long, env=torch.long, serial=torch.long)
 
     @torch.no_grad()
     def step(self, reward, done, failed, goal_index, feet_on_edge_contact, feet_on_reference_edge, connected,
@@ -200,8 +181,7 @@ class EpisodeRecorder:
         # Disconnection spells: a spell ends when the stream is back, or is cut by the episode's end.
         self._spell_len += (~connected).long()
         spell_ends = (self._spell_len > 0) & (connected | done)
-        self._spells.append(spell_ends, steps=self._spell_len, terrain=self._terrain, env=self._env_ids,
-                            serial=self._serial)
+        self._spells.append(spell_ends, steps=self._spell_len, env=self._env_ids, serial=self._serial)
         self._spell_len = torch.where(spell_ends, torch.zeros_like(self._spell_len), self._spell_len)
 
         self._goal = goal_index.long().clamp(0, self.num_goals)
@@ -212,8 +192,8 @@ class EpisodeRecorder:
                               goal_index=self._goal, terrain_type=self._terrain, length_steps=self._length,
                               since_change=self._since_change, tile=self._tile,
                               edge_contacts=(self._edge_hist * self._feet).sum(dim=1),
-                              env=self._env_ids, serial=self._serial, diverged=diverged, distance=self._distance)
-        self._type_hist.index_add_(0, self._terrain, self._edge_hist * (done & ~diverged).long().unsqueeze(1))
+                              edge_contacts_sq=(self._edge_hist * self._feet ** 2).sum(dim=1), env=self._env_ids,
+                              serial=self._serial, diverged=diverged, distance=self._distance)
         self._close(done)
 
     def _close(self, done):
@@ -242,22 +222,23 @@ class EpisodeRecorder:
         num_diverged = int(diverged.sum())
         # A diverged episode's spells go with it.
         gone = _episode_key(ep["serial"][diverged], ep["env"][diverged], self.num_envs)
+        diverged_tile, diverged_terrain = ep["tile"][diverged], ep["terrain_type"][diverged]
         ep = {k: v[~diverged] for k, v in ep.items()}
         # A spell belongs to a finished episode iff that env's episode counter moved past it.
         serial_now = self._serial.cpu().numpy()
         spell_episode = _episode_key(sp["serial"], sp["env"], self.num_envs)
         kept = (sp["serial"] < serial_now[sp["env"]]) & ~np.isin(spell_episode, gone)
-        spell_sum, spell_count = _per_episode_spells(ep, {k: v[kept] for k, v in sp.items()}, self.num_envs)
+        spell_sum, spell_sq, spell_count = _per_episode_spells(ep, {k: v[kept] for k, v in sp.items()},
+                                                               self.num_envs)
         return EpisodeSet(
             reward_sum=ep["reward_sum"], failed=ep["failed"], goal_index=ep["goal_index"],
             terrain_type=ep["terrain_type"], length_steps=ep["length_steps"],
             time_since_change=ep["since_change"] * self.dt, tile=ep["tile"], edge_contacts=ep["edge_contacts"],
-            spell_sum=spell_sum * self.dt, spell_count=spell_count,
-            spell_duration=sp["steps"][kept] * self.dt, spell_terrain=sp["terrain"][kept],
-            edge_step_hist=self._type_hist.cpu().numpy(),
+            edge_contacts_sq=ep["edge_contacts_sq"], spell_sum=spell_sum * self.dt,
+            spell_sq=spell_sq * self.dt ** 2, spell_count=spell_count, spell_duration=sp["steps"][kept] * self.dt,
             num_unfinished=int((self._length > 0).sum()), dt=self.dt, num_goals=self.num_goals,
             reference_edge_window=self._reference_window(), env=ep["env"], distance=ep["distance"],
-            num_diverged=num_diverged,
+            num_diverged=num_diverged, diverged_tile=diverged_tile, diverged_terrain=diverged_terrain,
         )
 
     def _reference_window(self) -> np.ndarray:
@@ -299,12 +280,14 @@ def _episode_key(serial: np.ndarray, env: np.ndarray, num_envs: int) -> np.ndarr
     return serial * num_envs + env
 
 
-def _per_episode_spells(ep: dict, sp: dict, num_envs: int) -> tuple[np.ndarray, np.ndarray]:
-    """Summed steps and count of the disconnection spells of each finished episode (matched by env and
-    the env's episode serial)."""
+def _per_episode_spells(ep: dict, sp: dict, num_envs: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Summed steps, summed squared steps and count of the disconnection spells of each finished episode
+    (matched by env and the env's episode serial)."""
     episode_key = _episode_key(ep["serial"], ep["env"], num_envs)
     slot = {int(k): i for i, k in enumerate(episode_key)}
     index = np.array([slot[int(k)] for k in _episode_key(sp["serial"], sp["env"], num_envs)], dtype=np.int64)
-    total = np.bincount(index, weights=sp["steps"].astype(np.float64), minlength=len(episode_key))
-    return total, np.bincount(index, minlength=len(episode_key))
+    steps = sp["steps"].astype(np.float64)
+    total = np.bincount(index, weights=steps, minlength=len(episode_key))
+    squares = np.bincount(index, weights=steps ** 2, minlength=len(episode_key))
+    return total, squares, np.bincount(index, minlength=len(episode_key))
 

@@ -1,5 +1,6 @@
 """Evaluate one checkpoint under one protocol and mode: build the env, load the deployable policy,
-roll out, record every finished episode, summarise. `evaluate_conditions` evaluates one checkpoint
+roll out, record every finished episode, summarise; `runs` repeats that with the next env seeds on
+the same tiles and summarises the runs' pooled episodes. `evaluate_conditions` evaluates one checkpoint
 under several conditions (RD mode, R_s^e) in one env, one block of the protocol's worlds per
 condition, each block recorded on its own: the R_s grid takes 6 rollouts instead of 36, a combined
 model's three table rows one.
@@ -23,7 +24,7 @@ import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.eval.episodes import EpisodeRecorder, EpisodeSet
-from legged_gym.eval.metrics import summarize
+from legged_gym.eval.metrics import run_stats, summarize_runs
 from legged_gym.eval.protocols import (apply_eval_mode, apply_protocol, eval_settings, get_protocol,
                                       has_remote_camera)
 from legged_gym.sensors.dropout import DropoutMode
@@ -109,15 +110,16 @@ def take_run_configs(env_cfg, train_cfg, config: dict):
     update_from_dict(train_cfg, config.get("train_cfg", {}))
 
 
-def eval_cfgs(config: dict, protocol, rd_mode: str, rs, num_envs, seed, tiles=None):
+def eval_cfgs(config: dict, protocol, rd_mode: str, rs, num_envs, seed, tiles=None, run: int = 0):
     """(env_cfg, train_cfg): the task's registered configs, overwritten by the run's saved ones (so
-    the models and observations are those of training), then the protocol and the evaluation mode.
+    the models and observations are those of training), then the protocol (tiles drawn with `seed`, the
+    env seeded for run `run`: protocols.env_seed) and the evaluation mode.
     tiles = (terrain type, difficulty) puts every tile of the evaluation grid at that type and
     difficulty (the teacher check); None keeps the protocol's mix. rd_mode and/or rs as tuples (of one
     length G) give the env G blocks of the protocol's (or `num_envs`) worlds, one per condition."""
     env_cfg, train_cfg = task_registry.get_cfgs(config["task"])
     take_run_configs(env_cfg, train_cfg, config)
-    apply_protocol(env_cfg, protocol, num_envs=num_envs, seed=seed)
+    apply_protocol(env_cfg, protocol, num_envs=num_envs, seed=seed, run=run)
     apply_eval_mode(env_cfg, rd_mode, rs)
     blocks = {len(x) for x in (rd_mode, rs) if isinstance(x, (list, tuple))}
     if len(blocks) > 1:
@@ -197,7 +199,7 @@ def rollout(env, policy, steps: int, label: str = "", progress: bool = True, blo
 
 # ---- one checkpoint ------------------------------------------------------------------------------
 def build(checkpoint: str, protocol, rd_mode: str = "off", rs: float | None = None, num_envs: int | None = None,
-          seed: int | None = None, device: str = "cpu", quiet: bool = True, tiles=None):
+          seed: int | None = None, device: str = "cpu", quiet: bool = True, tiles=None, run: int = 0):
     """(env, policy, env_cfg, run config) of a resolved checkpoint under a protocol and mode.
 
     quiet hides what building the env and the models prints (model summaries). Raises CheckpointError
@@ -206,7 +208,7 @@ def build(checkpoint: str, protocol, rd_mode: str = "off", rs: float | None = No
     from legged_gym.utils.policy_io import load_policy  # the deployable-policy loader (teacher or student)
 
     config = run_config(checkpoint)
-    env_cfg, train_cfg = eval_cfgs(config, protocol, rd_mode, rs, num_envs, seed, tiles)
+    env_cfg, train_cfg = eval_cfgs(config, protocol, rd_mode, rs, num_envs, seed, tiles, run)
     if torch.device(device).type == "cpu":
         wp.set_device("cpu")
     torch.manual_seed(env_cfg.seed)
@@ -227,24 +229,27 @@ def check_loads(spec: str, expected_tasks=None, device: str = "cpu") -> dict:
 def evaluate_checkpoint(task: str | None, checkpoint: str, protocol: str = "paper", rd_mode: str = "off",
                         rs: float | None = None, num_envs: int | None = None, steps: int | None = None,
                         device: str = "cpu", seed: int | None = None, expected_tasks=None, label: str = "",
-                        progress: bool = True, quiet: bool = True, tiles=None) -> dict:
-    """metrics.summarize() of one evaluation, plus "meta": what was evaluated and how.
+                        progress: bool = True, quiet: bool = True, tiles=None, runs: int = 1,
+                        first_run: int = 0) -> dict:
+    """metrics.summarize_runs() of one evaluation, plus "meta": what was evaluated and how.
 
     task: the task to evaluate the checkpoint as (None: the run's, from its config.json; given, it must
-    be the run's). protocol: "paper" | "reference" or a Protocol; rd_mode: a DropoutMode ("off" |
-    "random" | "full"); rs: R_s^e in m (None: the run's training radius); num_envs / steps / seed:
-    None for the protocol's 256 / 1500 / fixed seed. expected_tasks: the tasks the caller accepts (e.g.
-    a table row's); progress: a progress bar over the steps; quiet: see `build`; tiles: see
-    `eval_cfgs`. Raises CheckpointError for a missing, unreadable or incompatible checkpoint,
+    be the run's). protocol: a name of protocols.PROTOCOLS or a Protocol; rd_mode: a DropoutMode ("off"
+    | "random" | "full"); rs: R_s^e in m (None: the run's training radius); num_envs / steps / seed:
+    None for the protocol's 256 / 1500 / fixed seed (the tiles' seed). runs: how many runs, the first
+    being run `first_run` (its env seed protocols.env_seed(seed, first_run)). expected_tasks: the tasks the
+    caller accepts (e.g. a table row's); progress: a progress bar over the steps; quiet: see `build`;
+    tiles: see `eval_cfgs`. Raises CheckpointError for a missing, unreadable or incompatible checkpoint,
     ValueError for a mode the model cannot have.
     """
     return _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, seed, expected_tasks,
-                     label, progress, quiet, tiles)[0]
+                     label, progress, quiet, tiles, runs, first_run)[0]
 
 
 def evaluate_conditions(checkpoint: str, conditions, protocol: str = "paper", num_envs: int | None = None,
                         steps: int | None = None, device: str = "cpu", seed: int | None = None, expected_tasks=None,
-                        label: str = "", progress: bool = True, quiet: bool = True) -> list[dict]:
+                        label: str = "", progress: bool = True, quiet: bool = True, runs: int = 1,
+                        first_run: int = 0) -> list[dict]:
     """evaluate_checkpoint under each (rd_mode, rs) of `conditions` at once: one env holds one block of
     `num_envs` worlds (the protocol's 256) per condition, so each still gets its own runs over the whole
     tile grid; one summary per condition, in order. rs None keeps the run's radius (then for every
@@ -255,34 +260,46 @@ def evaluate_conditions(checkpoint: str, conditions, protocol: str = "paper", nu
     if None in radii and set(radii) != {None}:
         raise ValueError(f"R_s^e for every condition or for none: {conditions}")
     return _evaluate(None, checkpoint, protocol, modes, None if None in radii else radii, num_envs, steps, device,
-                     seed, expected_tasks, label, progress, quiet, None)
+                     seed, expected_tasks, label, progress, quiet, None, runs, first_run)
 
 
 def _evaluate(task, checkpoint, protocol, rd_mode, rs, num_envs, steps, device, seed, expected_tasks, label,
-              progress, quiet, tiles) -> list[dict]:
+              progress, quiet, tiles, runs, first_run) -> list[dict]:
+    if runs < 1 or first_run < 0:
+        raise ValueError(f"runs must be >= 1 and first_run >= 0, got {runs} and {first_run}")
     proto = get_protocol(protocol)
     info = describe_checkpoint(checkpoint, expected_tasks if task is None else (task,))
     check_task(info["path"], info["task"], expected_tasks)
-    env, policy, env_cfg, config = build(info["path"], proto, rd_mode, rs, num_envs, seed, device, quiet, tiles)
     steps = proto.steps if steps is None else steps
     modes = tuple(DropoutMode.parse(m).value for m in (rd_mode if isinstance(rd_mode, tuple) else (rd_mode,)))
+    block_runs, wall, first = [[] for _ in modes], 0.0, None
+    for run in range(first_run, first_run + runs):
+        env, policy, env_cfg, config = build(info["path"], proto, rd_mode, rs, num_envs, seed, device, quiet, tiles,
+                                             run)
+        if first is None:  # what the summaries' meta records
+            first = (env_cfg, config, env.num_envs // len(modes), getattr(policy, "kind", None))
+        start = time.perf_counter()
+        episodes = rollout(env, policy, steps, (label or config["task"]) + (f" run {run}" if runs > 1 else ""),
+                           progress, blocks=len(modes))
+        wall += time.perf_counter() - start
+        for block, ep in zip(block_runs, episodes, strict=True):
+            block.append(run_stats(ep, env_cfg.seed, env_cfg.terrain.seed))
+        del env, policy  # the next run builds its own
+    env_cfg, config, block_envs, policy_kind = first
     radius = env_cfg.exo_camera.sphere_radius if has_remote_camera(env_cfg) else None
     radii = radius if isinstance(radius, tuple) else (radius,) * len(modes)
-    start = time.perf_counter()
-    block_episodes = rollout(env, policy, steps, label or config["task"], progress, blocks=len(modes))
-    wall = time.perf_counter() - start
     summaries = []
-    for mode, radius, episodes in zip(modes, radii, block_episodes, strict=True):
-        summary = summarize(episodes)
+    for mode, radius, stats in zip(modes, radii, block_runs, strict=True):
+        summary = summarize_runs(stats)
         summary["meta"] = {
-            "task": config["task"], "checkpoint": recorded_path(info["path"]),
-            "policy_kind": getattr(policy, "kind", None),
+            "task": config["task"], "checkpoint": recorded_path(info["path"]), "policy_kind": policy_kind,
             "training_budget": info["training_budget"], "protocol": proto.name, "rd_mode": mode,
             "rs_eval": radius, "rs_train": config.get("env_cfg", {}).get("exo_camera", {}).get("sphere_radius"),
             "ego_pitch_range_deg": list(proto.ego_pitch_range_deg) if env_cfg.env.kind == "student" else None,
-            "steps": steps, "num_envs": env.num_envs // len(modes), "device": str(device),
+            "steps": steps, "num_envs": block_envs, "device": str(device),
             "card": device_card(device), "wall_s": wall,
-            "env_steps_per_s": steps * env.num_envs / wall if wall > 0 else None,
+            "env_steps_per_s": steps * block_envs * len(modes) * runs / wall if wall > 0 else None,
+            "env_seeds": [run["env_seed"] for run in summary["runs"]],
             "settings": eval_settings(env_cfg),
         }
         if len(modes) > 1:  # one env, one block of worlds per condition
@@ -299,4 +316,6 @@ def one_line(summary: dict, label: str) -> str:
             + (f", R_s^e {m['rs_eval']:.1f}" if m["rs_eval"] is not None else "")
             + f" → AER {fmt(o['AER']['mean'])}, TSR {fmt(o['TSR']['mean'])} %, MXD {fmt(o['MXD']['mean'])}, "
               f"MEV {fmt(o['MEV']['mean'])}, ADT {fmt(o['ADT']['mean'])} s over {o['num_episodes']} episodes "
-              f"({summary['num_unfinished']} unfinished) in {m['wall_s']:.1f} s")
+              f"({summary['num_unfinished']} unfinished, {summary.get('num_diverged', 0)} diverged"
+              + (f", {summary['num_runs']} runs" if summary.get("num_runs", 1) > 1 else "")
+              + f") in {m['wall_s']:.1f} s")

@@ -1,9 +1,13 @@
 """Result tables: the paper's "Comparison of vision configurations", the R_s cross-evaluation grid,
 and the teacher check (the reproduction issue's teacher target).
 
-Inputs are `metrics.summarize(...)` dicts; the "overall" block is what the tables show (the JSON
-keeps the whole summary, per terrain included). Every file carries a header dict with at least
-the card, the checkpoints (with their training budgets) and the command that produced it.
+Inputs are `metrics.summarize_runs(...)` dicts; the "overall" block is what the tables show (the JSON
+keeps the whole summary, per terrain and per run included). Every file carries a header dict with at
+least the card, the checkpoints (with their training budgets) and the command that produced it.
+Against the paper every comparison gives z = (ours − paper) / √(SE_ours² + SE_paper²) (metrics.z_score;
+"agrees": |z| < 2); within a table, two cells on the same tiles are compared by a paired bootstrap of
+their difference over the tiles (metrics.paired_difference). A summary written before the runs' tile
+sums were kept (the results of commit a36ef32 and before) has neither: its cells read "—".
 NaN (undefined metric) is written as null in JSON, empty in CSV and "—" in Markdown; a row or cell
 that was not evaluated is written the same way.
 """
@@ -12,8 +16,10 @@ import csv
 import json
 import math
 import os
+import re
 from dataclasses import dataclass
 
+from legged_gym.eval.metrics import DIVERGED_AS_FALL, paired_difference, summarize_runs, z_score
 from legged_gym.sensors.dropout import DropoutMode
 
 REQUIRED_HEADER_KEYS = ("card", "checkpoints", "command")
@@ -48,10 +54,12 @@ COMPARISON_ROWS = (
 # (metric, the paper's column label); preceded by "Model" and "RD (val.)".
 COMPARISON_COLUMNS = (("AER", "AER (↑)"), ("TSR", "TSR (% ↑)"), ("MXD", "MXD (↑)"), ("MEV", "MEV (↓)"),
                       ("ADT", "ADT (s)"))
-# Written to CSV (mean and std each): the paper's columns, then the extra TSR_goal, the released code's
-# quantities, and the 95% intervals of the metrics that have one.
-_EXPORTED = tuple(m for m, _ in COMPARISON_COLUMNS) + ("TSR_goal", "ADT_reference", "MEV_reference", "TSR_reference")
-_WITH_INTERVALS = ("AER", "TSR", "TSR_goal", "MXD", "MEV", "ADT", "ADT_reference")
+# Written to CSV (mean, std and run-to-run SD each): the paper's columns, then the extra TSR_goal and TSR
+# with diverged episodes counted as falls, the released code's quantities; and the 95% intervals, SEs and
+# SEs at the paper's design of the metrics that have them.
+_EXPORTED = tuple(m for m, _ in COMPARISON_COLUMNS) + ("TSR_goal", DIVERGED_AS_FALL, "ADT_reference", "MEV_reference",
+                                                      "TSR_reference")
+_WITH_INTERVALS = ("AER", "TSR", "TSR_goal", DIVERGED_AS_FALL, "MXD", "MEV", "ADT", "ADT_reference")
 
 # The paper's Table "Comparison of vision configurations" (tables/Table_comparison.tex): (mean, std);
 # TSR has no std in the paper; ADT is N/A except under random dropout.
@@ -156,9 +164,16 @@ def _json_safe(x):
     return x
 
 
+# A list of numbers (or nulls) as json.dumps(indent=2) spreads it, one element per line.
+_NUMBER_LIST = re.compile(r"\[\s*(?:(?:-?\d[\d.eE+-]*|null),\s*)*(?:-?\d[\d.eE+-]*|null)\s*\]")
+
+
 def _write_json(path: str, obj):
+    """Strict, indented JSON with every list of numbers on one line (the runs' per-tile sums stay compact)."""
+    text = json.dumps(_json_safe(obj), indent=2, allow_nan=False, ensure_ascii=False)
     with open(path, "w") as f:
-        json.dump(_json_safe(obj), f, indent=2, allow_nan=False, ensure_ascii=False)
+        f.write(_NUMBER_LIST.sub(lambda m: "[" + ", ".join(x.rstrip(",") for x in m.group(0)[1:-1].split()) + "]",
+                                 text))
         f.write("\n")
 
 
@@ -234,6 +249,124 @@ def _md_intervals(results: dict) -> list[str]:
     return _md_grid(labels, rows)
 
 
+# (metric of ours, the paper's column) of the z-scores: the interval columns but MEV, whose figure in the
+# paper is the released code's windowed quantity, which has no tiles to bootstrap.
+Z_COLUMNS = tuple(c for c in INTERVAL_COLUMNS if c[1] != "MEV")
+Z_AGREES = 2.0  # |z| below it: ours and the paper's figure agree
+
+
+def versus_paper(row: ComparisonRow, summary: dict) -> dict:
+    """paper column → {"ours", "paper", "delta", "z", "agrees"} of a row (None where the paper has no
+    figure); z is NaN (agrees None) where ours has no SE (a result written before runs were kept)."""
+    out = {}
+    for metric, paper_key in Z_COLUMNS:
+        paper = PAPER_COMPARISON[row.key][paper_key]
+        if paper is None:
+            out[paper_key] = None
+            continue
+        block = summary["overall"].get(metric, {})
+        mean = block.get("mean", math.nan)
+        z = z_score(mean, block.get("se"), paper[0], block.get("se_paper"))
+        out[paper_key] = {"ours": mean, "paper": paper[0], "delta": mean - paper[0] if _finite(mean) else math.nan,
+                          "z": z, "agrees": abs(z) < Z_AGREES if _finite(z) else None}
+    return out
+
+
+def _z_cell(versus) -> str:
+    if versus is None:
+        return "N/A"
+    z = versus["z"]
+    if not _finite(z):
+        return MISSING
+    return f"{z:+.1f}" if abs(z) < Z_AGREES else f"**{z:+.1f}**"
+
+
+def _md_z(results: dict) -> list[str]:
+    """Each row's z against the paper per column, in bold where |z| ≥ 2 (they differ)."""
+    labels = ["Model", "RD (val.)"] + [f"{paper} z" for _, paper in Z_COLUMNS]
+    rows = []
+    for row in COMPARISON_ROWS:
+        summary = results.get(row.key)
+        versus = versus_paper(row, summary) if summary is not None else None
+        rows.append([row.model, row.rd_val] + [MISSING if versus is None else _z_cell(versus[paper])
+                                               for _, paper in Z_COLUMNS])
+    return _md_grid(labels, rows)
+
+
+# Pairs of rows of the table (a, b, what a − b measures), each on the same tiles: the paper's contrasts.
+PAIRED_ROWS = (
+    ("remote_only", "baseline", "remote-only against onboard-only vision"),
+    ("combined", "baseline", "combined against onboard-only vision"),
+    ("remote_only_rd", "remote_only", "remote-only: RD against no RD"),
+    ("combined_rd", "combined", "combined: RD against no RD"),
+    ("combined_full", "combined", "combined: disconnected against connected"),
+    ("combined_rdtrain_rd", "combined_rdtrain", "RD-trained: RD against no RD"),
+    ("combined_rdtrain_full", "combined_rdtrain", "RD-trained: disconnected against connected"),
+    ("combined_rdtrain", "combined", "trained with RD against without, no RD"),
+    ("combined_rdtrain_rd", "combined_rd", "trained with RD against without, under RD"),
+    ("combined_rdtrain_full", "combined_full", "trained with RD against without, disconnected"),
+)
+PAIRED_METRICS = ("TSR", "MXD", "AER")
+
+
+def paired_rows(results: dict) -> list[dict]:
+    """One dict per pair of PAIRED_ROWS whose two rows were evaluated: {"a", "b", "what", metric:
+    {"delta", "ci95", "se", "paper_delta"} or None (no runs kept, or different tiles)}."""
+    out = []
+    for a, b, what in PAIRED_ROWS:
+        if results.get(a) is None or results.get(b) is None:
+            continue
+        paired = paired_difference(results[a], results[b], PAIRED_METRICS) or {}
+        entry = {"a": a, "b": b, "what": what}
+        for metric in PAIRED_METRICS:
+            paper = PAPER_COMPARISON[a][metric][0] - PAPER_COMPARISON[b][metric][0]
+            entry[metric] = {**paired[metric], "paper_delta": paper} if metric in paired else None
+        out.append(entry)
+    return out
+
+
+def _delta_cell(metric: str, paired, paper=None) -> str:
+    """"Δ [low, high]", with " / paper's Δ" where given; "—" without a paired interval."""
+    if paired is None or not _finite(paired["delta"]) or paired["ci95"] is None:
+        return MISSING
+    digits = 1 if metric == "TSR" else 2
+    low, high = paired["ci95"]
+    cell = f"{paired['delta']:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}]"
+    return cell if paper is None else f"{cell} / {paper:+.{digits}f}"
+
+
+def _md_paired(pairs: list[dict]) -> list[str]:
+    labels = ["a − b", "a", "b"] + [f"{m} Δ [95%] / paper" for m in PAIRED_METRICS]
+    return _md_grid(labels, [[p["what"], p["a"], p["b"]]
+                             + [_delta_cell(m, p[m], None if p[m] is None else p[m]["paper_delta"])
+                                for m in PAIRED_METRICS] for p in pairs])
+
+
+def _run_sd(block: dict, metric: str, digits: int) -> str:
+    sd = block.get(metric, {}).get("run_sd")
+    return f"{sd:.{digits}f}" if _finite(sd) else MISSING
+
+
+def _md_runs(results: dict) -> list[str]:
+    """Each row's runs and episode counts, TSR beside TSR with the diverged episodes counted as falls, and
+    the run-to-run SDs."""
+    labels = ["Model", "RD (val.)", "runs", "episodes", "diverged", "unfinished", "TSR (%)",
+              "TSR, diverged = fall (%)", "TSR run SD", "MXD run SD"]
+    rows = []
+    for row in COMPARISON_ROWS:
+        summary, cells = results.get(row.key), [row.model, row.rd_val]
+        if summary is None:
+            rows.append(cells + [MISSING] * (len(labels) - 2))
+            continue
+        o = summary["overall"]
+        tsr = [o.get(m, {}).get("mean") for m in ("TSR", DIVERGED_AS_FALL)]
+        rows.append(cells + [str(summary.get("num_runs", 1)), str(o["num_episodes"]),
+                             str(summary.get("num_diverged", MISSING)), str(summary["num_unfinished"])]
+                    + [f"{v:.1f}" if _finite(v) else MISSING for v in tsr]
+                    + [_run_sd(o, "TSR", 1), _run_sd(o, "MXD", 2)])
+    return _md_grid(labels, rows)
+
+
 def comparison_markdown(results: dict, header: dict) -> str:
     """Our table (rows and columns of the paper's), the paper's own numbers, then the two side by side."""
     ours = [(row, _ours(row, results.get(row.key))) for row in COMPARISON_ROWS]
@@ -244,38 +377,69 @@ def comparison_markdown(results: dict, header: dict) -> str:
     lines += ["", "With 95% intervals (a bootstrap over tiles), the paper's figure in bold where it lies outside "
               "ours; MEV and ADT are the released code's quantities, which the paper printed "
               "(docs/protocols.md):", ""] + _md_intervals(results)
+    lines += ["", f"Against the paper: z = (ours − paper) / √(SE_ours² + SE_paper²), SE_ours the tile-bootstrap SE "
+              "of our pooled episodes, SE_paper our bootstrap SE of one run at the paper's design (256 runs, 25 "
+              f"tiles); in bold where |z| ≥ {Z_AGREES:g} (ours and the paper's figure differ):", ""] + _md_z(results)
+    lines += ["", "Within the table: a − b of two rows on the same tiles, a paired bootstrap over the tiles "
+              "(95% interval), beside the paper's difference:", ""] + _md_paired(paired_rows(results))
+    lines += ["", "Runs and episodes (diverged: simulations reset for a NaN state, left out of every metric but the "
+              "TSR that counts them as falls):", ""] + _md_runs(results)
     lines += ["", "RD (val.): remote-camera dropout during evaluation; ✓* full disconnect. "
               "Mean ± std over episodes (AER, MXD), env-steps (MEV), disconnection spells (ADT)."]
     return "\n".join(lines) + "\n"
 
 
 def write_comparison(results: dict, out_dir: str, header: dict, stem: str = "comparison") -> dict:
-    """Write `<stem>.md`, `.csv`, `.json` into out_dir; results maps row key → summarize() dict
-    (rows not evaluated may be absent). Returns {"md", "csv", "json"} → path."""
+    """Write `<stem>.md`, `.csv`, `.json` and `<stem>_paired.csv` into out_dir; results maps row key →
+    summary (rows not evaluated may be absent). Returns {"md", "csv", "json", "paired_csv"} → path."""
     _check_header(header)
     os.makedirs(out_dir, exist_ok=True)
     paths = {ext: os.path.join(out_dir, f"{stem}.{ext}") for ext in ("md", "csv", "json")}
+    paths["paired_csv"] = os.path.join(out_dir, f"{stem}_paired.csv")
     with open(paths["md"], "w") as f:
         f.write(comparison_markdown(results, header))
 
     columns = ["key", "model", "rd_val"] + [f"{m}_{s}" for m in _EXPORTED for s in ("mean", "std")]
     columns += [f"{m}_{s}" for m in _WITH_INTERVALS for s in ("ci95_low", "ci95_high")]
+    columns += [f"{m}_{s}" for m in _WITH_INTERVALS for s in ("se", "se_paper")]
+    columns += [f"{m}_run_sd" for m in _EXPORTED] + [f"z_{paper}" for _, paper in Z_COLUMNS]
+    columns += ["runs", "num_episodes", "num_diverged", "num_unfinished"]
     csv_rows = []
     for row in COMPARISON_ROWS:
-        values = _ours(row, results.get(row.key)) or {}
-        overall = (results.get(row.key) or {}).get("overall", {})
+        summary = results.get(row.key)
+        values, overall = _ours(row, summary) or {}, (summary or {}).get("overall", {})
+        versus = versus_paper(row, summary) if summary is not None else {}
         csv_rows.append([row.key, row.model, row.rd_val]
                         + [x for m in _EXPORTED for x in (values.get(m) or (None, None))]
-                        + [x for m in _WITH_INTERVALS for x in (overall.get(m, {}).get("ci95") or (None, None))])
+                        + [x for m in _WITH_INTERVALS for x in (overall.get(m, {}).get("ci95") or (None, None))]
+                        + [overall.get(m, {}).get(s) for m in _WITH_INTERVALS for s in ("se", "se_paper")]
+                        + [overall.get(m, {}).get("run_sd") for m in _EXPORTED]
+                        + [(versus.get(paper) or {}).get("z") for _, paper in Z_COLUMNS]
+                        + ([summary.get("num_runs", 1), overall["num_episodes"], summary.get("num_diverged"),
+                            summary["num_unfinished"]] if summary is not None else [None] * 4))
     _write_csv(paths["csv"], header, columns, csv_rows)
+    pairs = paired_rows(results)
+    _write_csv(paths["paired_csv"], header, ["a", "b", "what"] + [f"{m}_{s}" for m in PAIRED_METRICS
+                                                                   for s in ("delta", "ci95_low", "ci95_high", "se",
+                                                                             "paper_delta")],
+               [[p["a"], p["b"], p["what"]] + [x for m in PAIRED_METRICS for x in _paired_values(p[m])] for p in pairs])
 
     _write_json(paths["json"], {
         "header": header,
         "columns": ["Model", "RD (val.)"] + [label for _, label in COMPARISON_COLUMNS],
         "rows": [{"key": r.key, "model": r.model, "rd_val": r.rd_val, "policy": r.policy, "dropout": r.dropout,
-                  "summary": results.get(r.key), "paper": PAPER_COMPARISON[r.key]} for r in COMPARISON_ROWS],
+                  "summary": results.get(r.key), "paper": PAPER_COMPARISON[r.key],
+                  "versus_paper": versus_paper(r, results[r.key]) if results.get(r.key) is not None else None}
+                 for r in COMPARISON_ROWS],
+        "paired": pairs,
     })
     return paths
+
+
+def _paired_values(paired) -> list:
+    if paired is None:
+        return [None] * 5
+    return [paired["delta"], *(paired["ci95"] or (None, None)), paired["se"], paired.get("paper_delta")]
 
 
 # Settings that make tables written by separate runs one comparison.
@@ -284,31 +448,52 @@ MERGE_KEYS = ("card", "protocol", "num_envs", "steps", "seed", "quick", "sphere_
 
 def merge_results(sources: dict, command: str, what: str = "comparison") -> tuple[dict, dict]:
     """One result from separate runs (e.g. one model per CPU core, as MuJoCo Warp's CPU path uses
-    one): `sources` maps a file name → (its header, {cell key: summary}). Returns (results, header);
-    the header keeps each source's command (a merged source's own sources, so a result can grow by
-    merging new cells into it). A ValueError when two sources differ in a MERGE_KEYS setting, both
-    hold a cell, or name different checkpoints for one model."""
+    one, or one --first_run per process): `sources` maps a file name → (its header, {cell key: summary}).
+    A cell in several sources is one cell of pooled runs (metrics.summarize_runs: its runs need distinct
+    env seeds on the same tiles), so merging N single runs of a cell gives what one `--runs N` gives.
+    Returns (results, header); the header keeps each source's command (a merged source's own sources,
+    so a result can grow by merging new cells or runs into it). A ValueError when two sources differ in a
+    MERGE_KEYS setting, hold a cell whose runs cannot pool (the same run twice, no runs kept), or name
+    different checkpoints for one model."""
     if not sources:
         raise ValueError(f"no {what} to merge")
     (first_name, (first, _)), *_ = sources.items()
-    results, owner, checkpoints, merged_from = {}, {}, {}, []
+    parts, owners, checkpoints, merged_from = {}, {}, {}, []
     for name, (header, cells) in sources.items():
         for key in MERGE_KEYS:
             if header.get(key) != first.get(key):
                 raise ValueError(f"{name} has {key} = {header.get(key)!r} but {first_name} has "
                                  f"{first.get(key)!r}: not one {what}")
         for key, summary in cells.items():
-            if key in results:
-                raise ValueError(f"{_key_label(key)} is in both {owner[key]} and {name}")
-            results[key], owner[key] = summary, name
+            parts.setdefault(key, []).append(summary)
+            owners.setdefault(key, []).append(name)
         for model, info in header["checkpoints"].items():
             if model in checkpoints and checkpoints[model]["path"] != info["path"]:
                 raise ValueError(f"{model} is {checkpoints[model]['path']} in one {what} and {info['path']} in {name}")
             checkpoints[model] = info
         merged_from.extend(header.get("merged_from") or [{"file": name, "command": header["command"]}])
+    results = {key: summaries[0] if len(summaries) == 1 else _pooled(_key_label(key), summaries, owners[key])
+               for key, summaries in parts.items()}
     merged = {"card": first["card"], "command": command, **{k: first.get(k) for k in MERGE_KEYS[1:]},
               "device": first.get("device"), "merged_from": merged_from, "checkpoints": checkpoints}
     return results, merged
+
+
+def _pooled(label: str, summaries: list, owners: list) -> dict:
+    """One cell's summary from the summaries of its runs made apart (the first's meta, every run's seeds)."""
+    where = f"{label} is in both {' and '.join(owners)}"
+    if any("runs" not in summary for summary in summaries):
+        raise ValueError(f"{where}, and one of them keeps no runs to pool (written before runs were kept)")
+    try:
+        pooled = summarize_runs([run for summary in summaries for run in summary["runs"]])
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from err
+    metas = [summary.get("meta") for summary in summaries]
+    if all(metas):  # the first part's, with every part's seeds and time (a throughput is per part)
+        pooled["meta"] = {**{k: v for k, v in metas[0].items() if k != "env_steps_per_s"},
+                          "env_seeds": [run["env_seed"] for run in pooled["runs"]],
+                          "wall_s": sum(meta["wall_s"] for meta in metas)}
+    return pooled
 
 
 def _key_label(key) -> str:
@@ -410,7 +595,9 @@ def _rs_key(x: float) -> float:
     return round(float(x), 3)
 
 
-GRID_STATS = ("mean", "std", "ci_low", "ci_high")  # ci_*: the cell's 95% tile-bootstrap interval
+# ci_*: the cell's 95% tile-bootstrap interval; run_sd: the run-to-run SD of its mean (two runs or more)
+GRID_STATS = ("mean", "std", "ci_low", "ci_high", "run_sd")
+PAIRED_STATS = ("delta", "ci_low", "ci_high")  # a cell against its model's R_s^e = 0 cell
 
 
 def _by_cell(results: dict) -> dict:
@@ -436,10 +623,30 @@ def rs_grid(results: dict) -> dict:
         if stat_name.startswith("ci_"):
             interval = value.get("ci95")
             return float("nan") if interval is None else interval[stat_name == "ci_high"]
-        return value[stat_name]
+        return value.get(stat_name, float("nan"))
 
     return {metric: {s: [[stat(metric, s, t, e) for e in R_S_VALUES] for t in R_S_VALUES] for s in GRID_STATS}
             for metric in GRID_METRICS}
+
+
+def rs_paired(results: dict) -> dict:
+    """{metric: {stat: 6×6}} for PAIRED_STATS: each cell minus the R_s^e = 0 cell of the same model (its row),
+    a paired bootstrap over their shared tiles (metrics.paired_difference); NaN in the R_s^e = 0 column and
+    where either cell is missing or keeps no runs."""
+    by_key = _by_cell(results)
+    nan = float("nan")
+    out = {m: {s: [[nan] * len(R_S_VALUES) for _ in R_S_VALUES] for s in PAIRED_STATS} for m in GRID_METRICS}
+    for i, t in enumerate(R_S_VALUES):
+        base = by_key.get((_rs_key(t), _rs_key(0.0)))
+        for j, e in enumerate(R_S_VALUES):
+            cell = by_key.get((_rs_key(t), _rs_key(e)))
+            if j == 0 or base is None or cell is None:
+                continue
+            for metric, paired in (paired_difference(cell, base, GRID_METRICS) or {}).items():
+                low, high = paired["ci95"] or (nan, nan)
+                for stat, value in zip(PAIRED_STATS, (paired["delta"], low, high), strict=True):
+                    out[metric][stat][i][j] = value
+    return out
 
 
 # The paper's two claims about the grid (Results, "Effect of remote camera displacement"), as
@@ -472,23 +679,33 @@ def rs_claims(results: dict) -> list[dict]:
     return rows
 
 
+def _md_rs_matrix(matrices: dict, stats: tuple, digits: int, signed: bool = False) -> list[str]:
+    """A 6 × 6 markdown table (rows R_s^t, columns R_s^e) of "value [low, high]" cells from the
+    matrices of `stats` = (value, low, high); "—" where the value is NaN."""
+    sign = "+" if signed else ""
+    rows = []
+    for i, t in enumerate(R_S_VALUES):
+        cells = [f"{t:.1f}"]
+        for j in range(len(R_S_VALUES)):
+            value, lo, hi = (matrices[s][i][j] for s in stats)
+            interval = f" [{lo:{sign}.{digits}f}, {hi:{sign}.{digits}f}]" if _finite(lo) else ""
+            cells.append(f"{value:{sign}.{digits}f}{interval}" if _finite(value) else MISSING)
+        rows.append(cells)
+    return _md_grid(["R_s^t \\ R_s^e"] + [f"{e:.1f}" for e in R_S_VALUES], rows)
+
+
 def rs_grid_markdown(results: dict, header: dict) -> str:
-    grid = rs_grid(results)
+    grid, paired = rs_grid(results), rs_paired(results)
     lines = _md_header("Remote-camera displacement cross-evaluation (R_s)", header)
     for metric in GRID_METRICS:
         unit = " (%)" if metric == "TSR" else ""
-        digits = 1 if metric == "TSR" else 2
         lines += [f"## {metric}{unit}, mean [95% interval]: rows R_s^t (training), columns R_s^e (evaluation), "
                   "radii in m", ""]
-        rows = []
-        for i, t in enumerate(R_S_VALUES):
-            cells = [f"{t:.1f}"]
-            for j in range(len(R_S_VALUES)):
-                m, lo, hi = (grid[metric][s][i][j] for s in ("mean", "ci_low", "ci_high"))
-                interval = f" [{lo:.{digits}f}, {hi:.{digits}f}]" if _finite(lo) else ""
-                cells.append(f"{m:.{digits}f}{interval}" if _finite(m) else MISSING)
-            rows.append(cells)
-        lines += _md_grid(["R_s^t \\ R_s^e"] + [f"{e:.1f}" for e in R_S_VALUES], rows) + [""]
+        lines += _md_rs_matrix(grid[metric], ("mean", "ci_low", "ci_high"), 1 if metric == "TSR" else 2) + [""]
+    for metric in GRID_METRICS:
+        if any(_finite(v) for row in paired[metric]["delta"] for v in row):
+            lines += [f"## {metric}: each cell minus its model's R_s^e = 0 cell [95% paired interval over the tiles]",
+                      ""] + _md_rs_matrix(paired[metric], PAIRED_STATS, 1 if metric == "TSR" else 2, True) + [""]
     claims = rs_claims(results)
     if claims:
         lines += ["## The paper's claims, cell by cell (holds / fails: the whole 95% interval on one side of the "
@@ -501,22 +718,24 @@ def rs_grid_markdown(results: dict, header: dict) -> str:
 
 
 def write_rs_grid(results: dict, out_dir: str, header: dict, stem: str = "rs_grid") -> dict:
-    """Write `<stem>.md` (the 6×6 TSR and MXD tables with intervals), `<stem>.csv` (one line per cell)
-    and `<stem>.json` (the matrices, and every evaluated cell's whole summary, which `merge_rs_grids`
-    reads); returns {"md", "csv", "json"} → path."""
+    """Write `<stem>.md` (the 6×6 TSR and MXD tables with intervals, and each cell against its model's
+    R_s^e = 0 cell), `<stem>.csv` (one line per cell) and `<stem>.json` (the matrices, and every evaluated
+    cell's whole summary, which `merge_rs_grids` reads); returns {"md", "csv", "json"} → path."""
     _check_header(header)
     os.makedirs(out_dir, exist_ok=True)
     paths = {ext: os.path.join(out_dir, f"{stem}.{ext}") for ext in ("md", "csv", "json")}
-    grid = rs_grid(results)
+    grid, paired = rs_grid(results), rs_paired(results)
     with open(paths["md"], "w") as f:
         f.write(rs_grid_markdown(results, header))
     columns = ["rs_train", "rs_eval"] + [f"{m}_{s}" for m in GRID_METRICS for s in GRID_STATS]
+    columns += [f"{m}_{s}_vs_e0" for m in GRID_METRICS for s in PAIRED_STATS]
     rows = [[t, e] + [grid[m][s][i][j] for m in GRID_METRICS for s in GRID_STATS]
+            + [paired[m][s][i][j] for m in GRID_METRICS for s in PAIRED_STATS]
             for i, t in enumerate(R_S_VALUES) for j, e in enumerate(R_S_VALUES)]
     _write_csv(paths["csv"], header, columns, rows)
     cells = [{"rs_train": t, "rs_eval": e, "summary": s} for (t, e), s in sorted(results.items())]
     _write_json(paths["json"], {"header": header, "rs_train": R_S_VALUES, "rs_eval": R_S_VALUES, **grid,
-                                "claims": rs_claims(results), "cells": cells})
+                                "vs_e0": paired, "claims": rs_claims(results), "cells": cells})
     return paths
 
 

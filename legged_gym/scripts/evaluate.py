@@ -17,13 +17,22 @@
     python legged_gym/scripts/evaluate.py --rs_displacement GRID_A GRID_B --out DIR
     # how a table moves with the terrain seed: tables of one protocol run with --seed 1, 2, 3
     python legged_gym/scripts/evaluate.py --seed_spread TABLE_S1 TABLE_S2 TABLE_S3 --out DIR
+    # repeated runs: every cell 3 times on the same tiles, or the same made apart and merged
+    python legged_gym/scripts/evaluate.py --table --baseline RUN --runs 3
+    python legged_gym/scripts/evaluate.py --table --baseline RUN --first_run K --out PART_K   (K = 0, 1, 2)
+    python legged_gym/scripts/evaluate.py --merge PART_0 PART_1 PART_2 --out DIR
 
 Each evaluation builds the checkpoint's own task (read from the run's config.json) under the protocol
-(`--protocol paper`: 256 envs, 1500 steps, training randomisation; `reference`: the released code's
-evaluate.py settings; see legged_gym/eval/protocols.py), drives it with the deployable policy and
-writes Markdown, CSV and JSON (with the card, the checkpoints' training budgets and this command) to
---out (default results/, results/quick/ with --quick). `--quick` keeps the code path with 8 envs,
-100 steps and 1 s episodes (so that episodes end and every metric has a value) for CPU smoke runs.
+(`--protocol paper`: the paper's text, 256 envs, 1500 steps, training randomisation; `released`: the
+released evaluate.py as it runs without --headless, the paper's "256 runs across 25 terrains";
+`reference`: the released README's headless command; see legged_gym/eval/protocols.py and
+docs/protocols.md), drives it with the deployable policy and writes Markdown, CSV and JSON (with the
+card, the checkpoints' training budgets and this command) to --out (default results/, results/quick/
+with --quick). `--runs N` evaluates every cell N times on the same tiles (--seed) with the env seeds of
+runs --first_run … --first_run + N − 1 and reports the pooled episodes' means and tile-bootstrap
+intervals, the run-to-run SD, z-scores against the paper and paired differences within a table; runs
+made apart (one --first_run each) merge into the same numbers. `--quick` keeps the code path with 8
+envs, 100 steps and 1 s episodes (so that episodes end and every metric has a value) for CPU smoke runs.
 The row models: --baseline (onboard-only), --remote_only (its RD row uses --remote_only_rd if given,
 e.g. a remote-only policy trained with RD), --combined (trained without RD; evaluated without RD, with
 RD and fully disconnected), --combined_rd (trained with RD; same three).
@@ -39,7 +48,7 @@ import warp as wp
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.plots import export_scalars, plot_rs, plot_rs_displacement, plot_training_curves
-from legged_gym.eval.protocols import QUICK, get_protocol, quick
+from legged_gym.eval.protocols import PROTOCOLS, QUICK, get_protocol, quick
 from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line,
                                    resume_chain)
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
@@ -65,13 +74,17 @@ def evaluate_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     p.add_argument("--device", type=cli._device, default=cli.default_device(), help="cpu or cuda[:N]")
-    p.add_argument("--seed", type=int, help="env seed (default: the protocol's fixed seed)")
+    p.add_argument("--seed", type=int, help="the tiles' seed, and the first run's env seed (default: the protocol's)")
+    p.add_argument("--runs", type=cli._positive_int, default=1,
+                   help="runs of every cell on the same tiles, each with its own env seed (default 1)")
+    p.add_argument("--first_run", type=cli._non_negative_int, default=0,
+                   help="index of the first run (its env seed): runs made apart, merged with --merge")
     p.add_argument("--num_envs", type=cli._positive_int,
                    help="parallel runs (default: the protocol's, 8 with --quick)")
     p.add_argument("--steps", type=cli._positive_int,
                    help=f"control steps (default: 1500, {QUICK['steps']} with --quick)")
     p.add_argument("--headless", action="store_true", help="accepted; evaluation never opens a viewer")
-    p.add_argument("--protocol", choices=("paper", "reference"), default="paper")
+    p.add_argument("--protocol", choices=sorted(PROTOCOLS), default="paper")
     p.add_argument("--quick", action="store_true",
                    help=f"CPU smoke run: {QUICK['num_envs']} envs, {QUICK['steps']} steps, "
                         f"{QUICK['episode_length_s']:g} s episodes, results/quick/")
@@ -150,22 +163,24 @@ class Evaluation:
         default_out = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "quick" if args.quick else "")
         self.out = os.path.normpath(args.out or default_out)
         argv = [checkpoints.recorded_path(a) if os.path.exists(a) else a for a in argv]  # repository paths
+        self.runs, self.first_run = args.runs, args.first_run
         self.header = {"card": device_card(args.device), "command": shlex.join(["python", SCRIPT, *argv]),
                        "protocol": args.protocol, "num_envs": self.num_envs or proto.num_envs, "steps": self.steps,
                        "seed": self.seed, "device": args.device, "quick": args.quick,
-                       "sphere_law": proto.sphere_law}
+                       "sphere_law": proto.sphere_law, "runs": args.runs, "first_run": args.first_run}
 
     def run(self, spec: str, tasks, label: str, rd_mode: str = "off", rs=None, tiles=None) -> dict:
         summary = evaluate_checkpoint(None, spec, self.protocol, rd_mode, rs, self.num_envs, self.steps,
                                       self.device, self.seed, expected_tasks=tasks, label=label,
-                                      progress=self.progress, tiles=tiles)
+                                      progress=self.progress, tiles=tiles, runs=self.runs, first_run=self.first_run)
         print(one_line(summary, label), flush=True)
         return summary
 
     def run_conditions(self, spec: str, tasks, labels, conditions) -> list[dict]:
         """`run` under every (RD mode, R_s^e) of `conditions`, in one env (a block of worlds each)."""
         summaries = evaluate_conditions(spec, conditions, self.protocol, self.num_envs, self.steps, self.device,
-                                        self.seed, expected_tasks=tasks, label=labels[0], progress=self.progress)
+                                        self.seed, expected_tasks=tasks, label=labels[0], progress=self.progress,
+                                        runs=self.runs, first_run=self.first_run)
         for summary, label in zip(summaries, labels, strict=True):
             print(one_line(summary, label), flush=True)
         return summaries

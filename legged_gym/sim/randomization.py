@@ -35,10 +35,13 @@ class DomainRandCfg:
     push_interval_s: float = 8.0
     max_push_vel_xy: float = 0.5
     push_mode: str = "add"  # "add" | "set", see the module docstring
+    resample: str = "episode"  # "episode" | "run", see DomainRandomizer.reset
 
     def __post_init__(self):
         if self.push_mode not in ("add", "set"):
             raise ValueError(f"push_mode must be 'add' or 'set', got {self.push_mode!r}")
+        if self.resample not in ("episode", "run"):
+            raise ValueError(f"resample must be 'episode' or 'run', got {self.resample!r}")
 
 
 def _uniform(shape, low, high, generator, device):
@@ -66,6 +69,13 @@ class DomainRandomizer:
         self.com_offset = torch.zeros(n, 3, device=dev)
         self.kp_scale = torch.ones(n, nu, device=dev)
         self.kd_scale = torch.ones(n, nu, device=dev)
+
+    def reset(self, mask: torch.Tensor, initial: bool):
+        """At an env reset: new parameters for the masked worlds at every reset ("episode", as we train),
+        or only at the env's first ("run": each world keeps its draw, as the released code, which draws
+        them when it creates the envs)."""
+        if initial or self.cfg.resample == "episode":
+            self.resample(mask)
 
     def resample(self, mask: torch.Tensor):
         """Draw new parameters for the masked worlds and write every world's values to the model."""

@@ -16,6 +16,13 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _non_negative_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer ≥ 0, got {text}")
+    return value
+
+
 def _non_negative(text: str) -> float:
     """A finite number ≥ 0 (a radius in metres, a time in seconds)."""
     value = float(text)

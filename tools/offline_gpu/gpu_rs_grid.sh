@@ -9,13 +9,20 @@
 #   bash tools/offline_gpu/gpu_rs_grid.sh PROTOCOL [LIMIT seconds, default 540]
 # RADII (default all six) evaluates only those rows, e.g. RADII="0.4 0.5" for models finished later in
 # the session (rows run earlier on this host stay in the archive). DEVICE (default cuda) and EXTRA
-# (e.g. --quick) make a try-out on the CPU.
+# (e.g. --quick) make a try-out on the CPU. RUNS=N (default 1) evaluates every row N times on the same
+# tiles, one process per run (--first_run K, parts R_runK), which --merge pools cell by cell.
 set -u
 source "$(dirname "$0")/gpu_host_env.sh"
 protocol=$1 limit=${2:-540}
 parts=$HOME/grid_parts_$protocol && mkdir -p "$parts"
-row() {  # R_s^t, its model
-  evaluate_part "$limit" "$parts" "grid_parts_$protocol" "$1" "R_s^t = $1" --rs_grid --rs_models "$1=$2" --protocol "$protocol"
+row() {  # R_s^t, its model: one evaluate.py per run
+  local run tag
+  for run in $(seq 0 $((${RUNS:-1} - 1))); do
+    tag=$1 && [ "${RUNS:-1}" = 1 ] || tag=$1_run$run
+    evaluate_part "$limit" "$parts" "grid_parts_$protocol" "$tag" "R_s^t = $tag" --rs_grid --rs_models "$1=$2" \
+      --protocol "$protocol" --first_run "$run" &
+  done
+  wait
 }
 for radius in ${RADII:-0.0 0.1 0.2 0.3 0.4 0.5}; do
   model=pretrained/go2_multiview_rs$radius

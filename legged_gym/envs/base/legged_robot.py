@@ -345,7 +345,7 @@ class LeggedRobot(VecEnv):
                 self.level = torch.where(mask, new_level, self.level)
         tile_ids = self.scene.tile_index(self.level, self.column)
         self.scene.layout.place(tile_ids, mask)
-        self.scene.randomizer.resample(mask)
+        self.scene.randomizer.reset(mask, initial)
 
         spawn = self.scene.spawn[tile_ids] + self._spawn_offset
         noise = self.cfg.init_state.joint_noise

@@ -45,6 +45,7 @@ class LeggedRobotCfg(BaseConfig):
         # each block takes the tiles a standalone run of its size would, the same in every block, so
         # the conditions are compared on the same tiles (N above is then the block's size).
         condition_blocks = 1
+        seed = None  # the tiles' seed; None: the env's (an evaluation keeps its tiles across runs' env seeds)
 
     class commands:
         lin_vel_x = (0.3, 0.8)  # m/s
@@ -83,6 +84,7 @@ class LeggedRobotCfg(BaseConfig):
         push_interval_s = 8.0
         max_push_vel_xy = 0.5
         push_mode = "add"  # add | set (see legged_gym/sim/randomization.py)
+        resample = "episode"  # episode | run: parameters drawn at every reset, or once per world
 
     class rewards:
         only_positive_rewards = True
