@@ -204,7 +204,8 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
 def test_runs_made_apart_merge_into_the_numbers_of_one_runs_n(runs, tmp_path, capsys):
     """--runs 2 evaluates a cell twice on the same tiles with env seeds 1 and 1001; the same two runs made
     by two processes (--first_run 0 and 1) and merged give the same summary, run-to-run SD included."""
-    base = ["--quick", "--table", "--device", "cpu", "--baseline", runs["go2_multiview_ego"]]
+    base = ["--quick", "--table", "--device", "cpu", "--num_envs", "4", "--steps", "60", "--baseline",
+            runs["go2_multiview_ego"]]
     both = evaluate.main(base + ["--runs", "2", "--out", str(tmp_path / "both")])["table"]
     parts = [evaluate.main(base + ["--first_run", str(k), "--out", str(tmp_path / f"part{k}")])["table"]["json"]
              for k in (0, 1)]
