@@ -10,7 +10,6 @@ Used by legged_gym/scripts/sim2sim.py and benchmarks/sim2sim_compare.py.
 """
 
 import copy
-import os
 from dataclasses import dataclass
 from types import SimpleNamespace
 
@@ -19,8 +18,8 @@ import numpy as np
 import torch
 
 import terrain as terrain_pkg
-from legged_gym.deploy import (ActionMapper, Command, DepthProcessor, Observer, RobotState, StudentRuntime, euler_xyz,
-                               heading_error)
+from legged_gym.deploy import (ActionMapper, Command, DepthProcessor, Observer, RobotState, euler_xyz, heading_error)
+from legged_gym.deploy.onnx import student_runtime, teacher_network
 from legged_gym.envs.base.legged_robot import CONTACT_FORCE_N, FALL_ANGLE, FALL_HEIGHT
 from legged_gym.eval.runner import take_run_configs
 from legged_gym.sensors.depth import DepthPipeline
@@ -122,8 +121,8 @@ class Course:
         d.ctrl[:] = joint_pos
         mujoco.mj_forward(self.model, d)
 
-    def foot_contacts(self) -> np.ndarray:
-        """(4,) bool: each foot's summed contact force above CONTACT_FORCE_N."""
+    def foot_forces(self) -> np.ndarray:
+        """(4,) N: the norm of each foot's summed contact force."""
         m, d = self.model, self.data
         force = np.zeros((4, 3))
         f6 = np.zeros(6)
@@ -134,7 +133,11 @@ class Course:
                 if foot in bodies:
                     mujoco.mj_contactForce(m, d, i, f6)
                     force[k] += c.frame.reshape(3, 3).T @ f6[:3]
-        return np.linalg.norm(force, axis=1) > CONTACT_FORCE_N
+        return np.linalg.norm(force, axis=1)
+
+    def foot_contacts(self) -> np.ndarray:
+        """(4,) bool: each foot's summed contact force above CONTACT_FORCE_N."""
+        return self.foot_forces() > CONTACT_FORCE_N
 
     def robot_state(self) -> RobotState:
         d = self.data
@@ -150,28 +153,13 @@ class Course:
         return np.minimum(np.minimum(h[ix, iy], h[ix + 1, iy]), h[ix, iy + 1])
 
 
-class OnnxModule:
-    """One exported network in onnxruntime: keyword NumPy inputs, in the export's shapes → its outputs."""
-
-    def __init__(self, path: str):
-        import onnxruntime as ort
-
-        if not os.path.isfile(path):
-            raise ValueError(f"{path} not found (play.py exports it beside the metadata)")
-        self.session = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
-        self.inputs = [i.name for i in self.session.get_inputs()]
-
-    def __call__(self, **inputs) -> list:
-        return self.session.run(None, {name: np.asarray(inputs[name], dtype=np.float32) for name in self.inputs})
-
-
 class TeacherController:
     """The scandot teacher: its heading errors and the terrain heights under its scan points as inputs."""
 
     heading = True  # the command carries the heading errors to the waypoints
 
     def __init__(self, metadata_path: str, observer: Observer):
-        self.policy = OnnxModule(os.path.splitext(metadata_path)[0] + ".onnx")
+        self.policy = teacher_network(metadata_path)
         self.observer = observer
 
     def reset(self, course: "Course", seed: int):
@@ -197,10 +185,7 @@ class StudentController:
     heading = False  # the student predicts the heading from depth: its command has none
 
     def __init__(self, metadata_path: str, metadata: dict, run: dict, vision: "VisionProbe"):
-        folder = os.path.dirname(metadata_path)
-        modules = {key: OnnxModule(os.path.join(folder, metadata["modules"][key]["onnx"]))
-                   for key in ("encoder", "actor")}
-        self.runtime = StudentRuntime(metadata, modules["encoder"], modules["actor"])
+        self.runtime = student_runtime(metadata_path, metadata)
         self.metadata, self.run, self.vision = metadata, run, vision
         self.cameras = metadata["depth"]["cameras"]
         self.rig = self.pipeline = None
@@ -278,8 +263,8 @@ class CameraRig:
                              ego_pitch=EgoCameraPitch(self, ego_id, EgoCameraCfg(**c["ego_camera"]), generator),
                              dropout=RemoteDropout(1, dropout, generator))
 
-    def render(self) -> torch.Tensor:
-        """Both cameras at the current state: (1, 2, h, w), normalised as the policy takes them."""
+    def render_raw(self) -> torch.Tensor:
+        """Both cameras at the current state: (1, 2, H, W) planar metres, as mujoco.Renderer gives them."""
         m, d = self.mjm, self.course.data
         m.cam_pos0[:] = self.cam_pos0[0].numpy()
         m.cam_mat0[:] = self.cam_mat0[0].reshape(-1, 9).numpy()
@@ -289,42 +274,77 @@ class CameraRig:
         images = []
         for camera in self.camera_ids:
             self.renderer.update_scene(d, camera=camera, scene_option=self.option)
-            images.append(self.processor.process(self.renderer.render()))
+            images.append(self.renderer.render())
         return torch.from_numpy(np.stack(images))[None]
+
+    def render(self) -> torch.Tensor:
+        """Both cameras at the current state: (1, 2, h, w), normalised as the policy takes them."""
+        return torch.from_numpy(np.stack([self.processor.process(raw) for raw in self.render_raw()[0].numpy()]))[None]
 
     def close(self):
         self.renderer.close()
 
 
-def run_episode(course: Course, controller, observer: Observer, mapper: ActionMapper, metadata: dict,
-                run: dict, speed: float, seconds: float, seed: int, on_step=None,
-                probe: Probe | None = None) -> EpisodeResult:
-    """One episode from a reset with training's joint noise, U(−n, n) rad about the default pose;
-    `controller` (TeacherController or StudentController) turns each observation into an action.
-    `seed` draws the reset noise and sensor noise (NumPy) and the cameras' perturbations and dropout (torch)."""
-    rng = np.random.default_rng(seed)
-    probe = probe or Probe()
-    env, init = run["env_cfg"]["env"], run["env_cfg"]["init_state"]
-    control_dt = float(metadata["control_dt"])
-    decimation = int(round(control_dt / course.model.opt.timestep))
-    num_goals, threshold = int(env["num_goals"]), float(env["next_goal_threshold"])
-    delay_steps = int(round(float(env["reach_goal_delay"]) / control_dt))
+class Progress:
+    """Waypoints and falls, as training counts them: a waypoint is reached once the base has stayed
+    within next_goal_threshold of it for more than reach_goal_delay; a fall is a roll or pitch past
+    FALL_ANGLE or the base below FALL_HEIGHT."""
+
+    def __init__(self, course: Course, run: dict, control_dt: float):
+        env = run["env_cfg"]["env"]
+        self.course, self.num_goals, self.threshold = course, int(env["num_goals"]), float(env["next_goal_threshold"])
+        self.delay_steps = int(round(float(env["reach_goal_delay"]) / control_dt))
+        self.goal, self.timer = 0, 0
+
+    def command(self, speed: float, heading: bool) -> Command:
+        """The command of this step: the speed, and with `heading` the errors to the next two waypoints."""
+        if not heading:
+            return Command(speed)  # the student predicts the heading from depth
+        d, last = self.course.data, self.num_goals - 1
+        base, (_, _, yaw) = d.qpos[0:2], euler_xyz(d.qpos[3:7])
+        cur, nxt = self.course.goals[min(self.goal, last)], self.course.goals[min(self.goal + 1, last)]
+        return Command(speed=speed, delta_yaw=heading_error(cur[:2], base, yaw),
+                       delta_next_yaw=heading_error(nxt[:2], base, yaw))
+
+    def update(self) -> str | None:
+        """After a control step: "fell", "all goals" or None (the episode goes on)."""
+        d, goal = self.course.data, self.course.goals[min(self.goal, self.num_goals - 1)]
+        inside = np.linalg.norm(goal[:2] - d.qpos[0:2]) < self.threshold
+        self.timer = self.timer + 1 if inside and self.goal < self.num_goals else 0
+        if self.timer > self.delay_steps:
+            self.goal, self.timer = self.goal + 1, 0
+        roll, pitch, _ = euler_xyz(d.qpos[3:7])
+        if abs(roll) > FALL_ANGLE or abs(pitch) > FALL_ANGLE or d.qpos[2] < FALL_HEIGHT:
+            return "fell"
+        return "all goals" if self.goal >= self.num_goals else None
+
+
+def reset_course(course: Course, metadata: dict, run: dict, rng: np.random.Generator):
+    """The episode's start: training's joint noise, U(−n, n) rad about the default pose, at its base height."""
+    init = run["env_cfg"]["init_state"]
     noise = float(init["joint_noise"])
     course.reset(np.asarray(metadata["default_joint_angles"]) + rng.uniform(-noise, noise, 12),
                  float(init["base_height"]))
+
+
+def run_episode(course: Course, controller, observer: Observer, mapper: ActionMapper, metadata: dict,
+                run: dict, speed: float, seconds: float, seed: int, on_step=None,
+                probe: Probe | None = None) -> EpisodeResult:
+    """One episode from reset_course; `controller` (TeacherController or StudentController) turns each
+    observation into an action. `seed` draws the reset noise and sensor noise (NumPy) and the cameras'
+    perturbations and dropout (torch)."""
+    rng = np.random.default_rng(seed)
+    probe = probe or Probe()
+    control_dt = float(metadata["control_dt"])
+    decimation = int(round(control_dt / course.model.opt.timestep))
+    reset_course(course, metadata, run, rng)
     observer.reset(), mapper.reset()
     controller.reset(course, seed)
-    goal, timer, d = 0, 0, course.data
+    progress, d = Progress(course, run, control_dt), course.data
     pending = [d.ctrl.copy() for _ in range(probe.action_latency)]  # targets on their way to the motors
     max_steps = int(round(seconds / control_dt))
     for step in range(max_steps):
-        base = d.qpos[0:3].copy()
-        _, _, yaw = euler_xyz(d.qpos[3:7])
-        cur, nxt = course.goals[min(goal, num_goals - 1)], course.goals[min(goal + 1, num_goals - 1)]
-        command = Command(speed)  # the student predicts the heading from depth
-        if controller.heading:
-            command = Command(speed=speed, delta_yaw=heading_error(cur[:2], base[:2], yaw),
-                              delta_next_yaw=heading_error(nxt[:2], base[:2], yaw))
+        command = progress.command(speed, controller.heading)
         obs = observer.observe(noisy(course.robot_state(), probe.obs_noise, rng), command)
         action = controller.act(course, obs, step)
         pending.append(mapper.targets(action))
@@ -334,18 +354,10 @@ def run_episode(course: Course, controller, observer: Observer, mapper: ActionMa
             mujoco.mj_step(course.model, d)
         if on_step is not None:
             on_step(step)
-        # waypoints, as in training: within the threshold for more than the delay
-        inside = np.linalg.norm(course.goals[min(goal, num_goals - 1), :2] - d.qpos[0:2]) < threshold
-        timer = timer + 1 if inside and goal < num_goals else 0
-        if timer > delay_steps:
-            goal, timer = goal + 1, 0
-        roll, pitch, _ = euler_xyz(d.qpos[3:7])
-        if abs(roll) > FALL_ANGLE or abs(pitch) > FALL_ANGLE or d.qpos[2] < FALL_HEIGHT:
-            return EpisodeResult(step + 1, goal, (step + 1) * control_dt, "fell")
-        if goal >= num_goals:
-            return EpisodeResult(step + 1, goal, (step + 1) * control_dt, "all goals")
-    return EpisodeResult(max_steps, goal, max_steps * control_dt, "time-out")
-
+        outcome = progress.update()
+        if outcome is not None:
+            return EpisodeResult(step + 1, progress.goal, (step + 1) * control_dt, outcome)
+    return EpisodeResult(max_steps, progress.goal, max_steps * control_dt, "time-out")
 
 
 def complete(run: dict) -> dict:
