@@ -46,8 +46,11 @@ setup(
     ],
     extras_require={
         "web": ["viser==1.1.1"],  # play.py --viewer web
-        # the web viewer's browser test drives Debian's Chromium (.ci/run installs it) through Playwright
-        "test": ["pytest", "ruff", "viser==1.1.1", "playwright==1.66.1"],
+        "deploy": ["cyclonedds==11.0.1"],  # deploy.py: the Go2's DDS interface (Unitree SDK 2's transport)
+        "realsense": ["pyrealsense2"],  # deploy.py's onboard depth camera on the robot
+        # the web viewer's browser test drives Debian's Chromium (.ci/run installs it) through Playwright;
+        # the deploy tests run the controller and the simulated Go2 over DDS
+        "test": ["pytest", "ruff", "viser==1.1.1", "playwright==1.66.1", "cyclonedds==11.0.1"],
     },
     cmdclass={"build_py": BuildWithRobotModel},
 )
