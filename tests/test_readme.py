@@ -8,11 +8,12 @@ import shlex
 import pytest
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.scripts import evaluate, play, sim2sim
+from legged_gym.scripts import deploy, evaluate, play, sim2sim, sim_go2
 from legged_gym.utils import cli
 
 PARSERS = {"train.py": cli.train_parser, "play.py": play.play_parser, "evaluate.py": evaluate.evaluate_parser,
-           "sim2sim.py": sim2sim.sim2sim_parser}
+           "sim2sim.py": sim2sim.sim2sim_parser, "deploy.py": deploy.deploy_parser,
+           "sim_go2.py": sim_go2.sim_go2_parser}
 DOCS = ["README.md", "pretrained/README.md", "tools/offline_gpu/README.md",
         *(os.path.join("docs", f) for f in sorted(os.listdir(os.path.join(LEGGED_GYM_ROOT_DIR, "docs")))
           if f.endswith(".md"))]  # (docs/images/ holds the README's pictures)

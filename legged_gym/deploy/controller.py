@@ -10,7 +10,8 @@ Phases: stand-up (the joints move from where they are to the default pose), then
 targets clamped to the joint ranges and the torque limits; a watchdog that switches to a damping
 command, held for `hold_s` and then the run ends, when the robot's state stops arriving for
 `state_timeout_s` (host clock), or when the policy's inputs (onboard frames, teacher inputs) are older
-than `input_timeout_s` on the robot's clock. Ctrl-C ends the same way.
+than `input_timeout_s` on the robot's clock. Ctrl-C, a non-finite action or any error in a step end
+the same way.
 
 Time: a robot whose `tick` is a clock (the simulated Go2) is run on it, so that a simulation slower
 than real time is controlled as if it were not; the real Go2 is run on the host's monotonic clock, its
@@ -62,7 +63,7 @@ class Clock:
 class TeacherPolicy:
     """The scandot teacher: its heading errors and terrain heights from the TeacherInputs_ topic."""
 
-    def __init__(self, metadata_path: str, metadata: dict, bus, observer: Observer, clock: Clock):
+    def __init__(self, metadata_path: str, bus, observer: Observer, clock: Clock):
         self.network = teacher_network(metadata_path)
         self.reader = bus.reader(TEACHER_INPUTS_TOPIC, TeacherInputs_)
         self.points = len(observer.scan_points)
@@ -151,7 +152,7 @@ class Controller:
         if "depth" in metadata:
             self.policy = StudentPolicy(metadata_path, metadata, bus, self.clock, onboard)
         else:
-            self.policy = TeacherPolicy(metadata_path, metadata, bus, self.observer, self.clock)
+            self.policy = TeacherPolicy(metadata_path, bus, self.observer, self.clock)
         self.bus = bus  # the participant lives as long as its readers and writers
         self.states = bus.reader(LOW_STATE_TOPIC, LowState_)
         self.commands = bus.writer(LOW_CMD_TOPIC, LowCmd_)
@@ -207,6 +208,8 @@ class Controller:
                     self.clock.observe(state)
         except KeyboardInterrupt:
             return self._damp("interrupted")
+        except Exception as err:  # a failing step must not leave the robot on its last targets
+            return self._damp(f"error: {type(err).__name__}: {err}")
 
     def _act(self, state: LowState_, now: float) -> str | None:
         """One control step at robot time `now`: publishes a command, or returns why it cannot."""

@@ -58,10 +58,6 @@ class Writer:
     def write(self, message):
         self.writer.write(message)
 
-    def acknowledged(self, timeout_s: float) -> bool:
-        """Whether every matched reader holds what was written, waiting at most `timeout_s`."""
-        return bool(self.writer.wait_for_acks(_ns(timeout_s)))
-
     def matched(self) -> int:
         return self.writer.get_publication_matched_status().current_count
 

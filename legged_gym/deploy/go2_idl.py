@@ -21,13 +21,16 @@ LEVEL_LOW = 0xFF  # level_flag: low-level control
 MOTOR_SERVO = 0x01  # MotorCmd_.mode: the motor's PD servo (FOC) mode
 
 
+def idl_message(cls):
+    """A final struct with sequential member ids, as Cyclone DDS's IDL compiler declares one."""
+    return dataclass(annotate.final(annotate.autoid("sequential")(cls)))
+
+
 def _zeros(n: int):
     return field(default_factory=lambda: [0] * n)
 
 
-@dataclass
-@annotate.final
-@annotate.autoid("sequential")
+@idl_message
 class MotorCmd_(idl.IdlStruct, typename="unitree_go.msg.dds_.MotorCmd_"):
     """One motor's command: the driver applies tau + kp (q − q_meas) + kd (dq − dq_meas)."""
 
@@ -40,17 +43,13 @@ class MotorCmd_(idl.IdlStruct, typename="unitree_go.msg.dds_.MotorCmd_"):
     reserve: types.array[types.uint32, 3] = _zeros(3)
 
 
-@dataclass
-@annotate.final
-@annotate.autoid("sequential")
+@idl_message
 class BmsCmd_(idl.IdlStruct, typename="unitree_go.msg.dds_.BmsCmd_"):
     off: types.uint8 = 0
     reserve: types.array[types.uint8, 3] = _zeros(3)
 
 
-@dataclass
-@annotate.final
-@annotate.autoid("sequential")
+@idl_message
 class LowCmd_(idl.IdlStruct, typename="unitree_go.msg.dds_.LowCmd_"):
     head: types.array[types.uint8, 2] = _zeros(2)
     level_flag: types.uint8 = 0
@@ -69,9 +68,7 @@ class LowCmd_(idl.IdlStruct, typename="unitree_go.msg.dds_.LowCmd_"):
     crc: types.uint32 = 0
 
 
-@dataclass
-@annotate.final
-@annotate.autoid("sequential")
+@idl_message
 class IMUState_(idl.IdlStruct, typename="unitree_go.msg.dds_.IMUState_"):
     quaternion: types.array[types.float32, 4] = _zeros(4)  # w, x, y, z
     gyroscope: types.array[types.float32, 3] = _zeros(3)  # rad/s, body frame
@@ -80,9 +77,7 @@ class IMUState_(idl.IdlStruct, typename="unitree_go.msg.dds_.IMUState_"):
     temperature: types.uint8 = 0
 
 
-@dataclass
-@annotate.final
-@annotate.autoid("sequential")
+@idl_message
 class MotorState_(idl.IdlStruct, typename="unitree_go.msg.dds_.MotorState_"):
     mode: types.uint8 = 0
     q: types.float32 = 0.0
@@ -97,9 +92,7 @@ class MotorState_(idl.IdlStruct, typename="unitree_go.msg.dds_.MotorState_"):
     reserve: types.array[types.uint32, 2] = _zeros(2)
 
 
-@dataclass
-@annotate.final
-@annotate.autoid("sequential")
+@idl_message
 class BmsState_(idl.IdlStruct, typename="unitree_go.msg.dds_.BmsState_"):
     version_high: types.uint8 = 0
     version_low: types.uint8 = 0
@@ -112,9 +105,7 @@ class BmsState_(idl.IdlStruct, typename="unitree_go.msg.dds_.BmsState_"):
     cell_vol: types.array[types.uint16, 15] = _zeros(15)
 
 
-@dataclass
-@annotate.final
-@annotate.autoid("sequential")
+@idl_message
 class LowState_(idl.IdlStruct, typename="unitree_go.msg.dds_.LowState_"):
     head: types.array[types.uint8, 2] = _zeros(2)
     level_flag: types.uint8 = 0

@@ -6,20 +6,19 @@ robot and maps the terrain publishes `TeacherInputs_` for the scandot teacher, w
 gives. Stamps are capture times on the robot's clock (see controller.py), in nanoseconds.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import cyclonedds.idl as idl
-import cyclonedds.idl.annotations as annotate
 import cyclonedds.idl.types as types
+
+from legged_gym.deploy.go2_idl import idl_message
 
 EGO_DEPTH_TOPIC = "rt/parkour/ego_depth"
 EXO_DEPTH_TOPIC = "rt/parkour/exo_depth"
 TEACHER_INPUTS_TOPIC = "rt/parkour/teacher_inputs"
 
 
-@dataclass
-@annotate.final
-@annotate.autoid("sequential")
+@idl_message
 class DepthFrame_(idl.IdlStruct, typename="multiview_parkour.msg.dds_.DepthFrame_"):
     """One depth image: planar (camera-z) metres, row-major from the top-left pixel; 0 is no return."""
 
@@ -30,9 +29,7 @@ class DepthFrame_(idl.IdlStruct, typename="multiview_parkour.msg.dds_.DepthFrame
     depth_m: types.sequence[types.float32] = field(default_factory=list)
 
 
-@dataclass
-@annotate.final
-@annotate.autoid("sequential")
+@idl_message
 class TeacherInputs_(idl.IdlStruct, typename="multiview_parkour.msg.dds_.TeacherInputs_"):
     """The scandot teacher's inputs beyond proprioception, in the export's scan-point order."""
 

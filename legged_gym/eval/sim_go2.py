@@ -39,7 +39,6 @@ from legged_gym.eval.sim2sim_world import CameraRig, Course, Progress, VisionPro
 
 TICK_S = SIMULATED_GO2.tick_s
 TRACK_EVERY = 5  # control steps between two samples of the base's progress in the result
-ACK_TIMEOUT_S = 1.0  # lockstep: how long the sensors' readers may take to acknowledge a sample
 
 
 @dataclass
@@ -207,9 +206,7 @@ class SimulatedGo2:
                     self.depth_frames(pipeline, step, t)
                 else:
                     self.inputs_writer.write(self.teacher_inputs(t, progress))
-                if not s.realtime:  # the sensors' samples are in the controller's hands before the state
-                    for writer in self.sensor_writers:
-                        writer.acknowledged(ACK_TIMEOUT_S)
+                if not s.realtime:  # written after the sensors, from the same participant: received after them
                     self.publish_state(t)
                     command = self.newest_command() if self.commands.wait(s.command_timeout_s) else None
                     if command is not None:

@@ -37,25 +37,27 @@ SIM_OPTIONS = ("terrain", "difficulty", "seed", "seconds", "rd", "exo_radius", "
 def deploy_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--policy", required=True, help="an export's metadata, <run>/exported/<name>.json")
+    p.add_argument("--robot", choices=("go2", "sim"), help="go2 (default) or sim: the simulated Go2 of sim_go2.py, "
+                                                           "started by --sim or by hand")
     p.add_argument("--interface", help="network interface wired to the robot (default: Cyclone DDS picks one; "
-                                       "with --sim: lo)")
-    p.add_argument("--domain", type=int, help="DDS domain (default 0, the Go2's; with --sim 1)")
+                                       "with the simulated Go2: lo)")
+    p.add_argument("--domain", type=int, help="DDS domain (default 0, the Go2's; with the simulated Go2 1)")
     p.add_argument("--speed", type=float, help="commanded speed, m/s (default: the middle of training's range, "
                                                "from the run's config.json)")
     p.add_argument("--stand_s", type=float, default=2.0, help="stand-up duration, s")
     p.add_argument("--state_timeout", type=float, help="s without robot state before damping (default 0.1; "
-                                                       "with --sim 1.0: a lockstep simulation runs slower)")
+                                                       "simulated Go2: 1.0, its lockstep may run slower)")
     p.add_argument("--input_timeout", type=float, default=0.5, help="s an onboard frame or the teacher inputs may age")
     p.add_argument("--damping_kd", type=float, default=5.0, help="N·m·s/rad of the damping command")
     p.add_argument("--hold_s", type=float, default=2.0, help="s the damping command is held before the end")
     p.add_argument("--contact_threshold", type=float, help="foot_force reading of a foot contact (the Go2's scale is "
                                                            "uncalibrated here; the simulated Go2 reports newtons: 2)")
     p.add_argument("--onboard", choices=("realsense", "dds"), help="where the onboard depth comes from (default: "
-                                                                   "realsense; with --sim: the simulated Go2's topic)")
+                                                                   "realsense; simulated Go2: its DDS topic)")
     p.add_argument("--camera_fps", type=int, default=30, help="the RealSense's frame rate")
     p.add_argument("--out", help="JSON of the run: the controller's summary and trace, and with --sim the episode")
     sim = p.add_argument_group("--sim: a simulated Go2 as a second process (options of sim_go2.py)")
-    sim.add_argument("--sim", action="store_true")
+    sim.add_argument("--sim", action="store_true", help="start the simulated Go2 (implies --robot sim)")
     sim.add_argument("--terrain", default="gap")
     sim.add_argument("--difficulty", default="0.5")
     sim.add_argument("--seed", default="1")
@@ -112,9 +114,10 @@ def interrupt(signum, frame):
 
 def main(argv=None) -> dict:
     args = deploy_parser().parse_args(argv)
-    domain = args.domain if args.domain is not None else (1 if args.sim else 0)
-    interface = args.interface or ("lo" if args.sim else None)
-    state_timeout = args.state_timeout if args.state_timeout is not None else (1.0 if args.sim else 0.1)
+    simulated = args.sim or args.robot == "sim"
+    domain = args.domain if args.domain is not None else (1 if simulated else 0)
+    interface = args.interface or ("lo" if simulated else None)
+    state_timeout = args.state_timeout if args.state_timeout is not None else (1.0 if simulated else 0.1)
     for name, value in (("stand_s", args.stand_s), ("state_timeout", state_timeout), ("hold_s", args.hold_s),
                         ("input_timeout", args.input_timeout), ("damping_kd", args.damping_kd)):
         if not 0 <= value < float("inf"):
@@ -124,10 +127,10 @@ def main(argv=None) -> dict:
         metadata, run = read_export(args.policy)
         cfg = ControllerCfg(speed=speed_of(args, run), stand_s=args.stand_s, state_timeout_s=state_timeout,
                             input_timeout_s=args.input_timeout, damping_kd=args.damping_kd, hold_s=args.hold_s,
-                            connect_timeout_s=120.0 if args.sim else 30.0, contact_threshold=args.contact_threshold)
+                            connect_timeout_s=120.0 if simulated else 30.0, contact_threshold=args.contact_threshold)
         bus = Bus(domain, interface)
-        profile = SIMULATED_GO2 if args.sim else GO2
-        if "depth" in metadata and (args.onboard or ("dds" if args.sim else "realsense")) == "realsense":
+        profile = SIMULATED_GO2 if simulated else GO2
+        if "depth" in metadata and (args.onboard or ("dds" if simulated else "realsense")) == "realsense":
             from legged_gym.deploy.frames import RealSenseSource
 
             resolution = metadata["depth"]["resolution"]
