@@ -121,6 +121,9 @@ def test_deploy_refuses_a_mismatched_export_in_one_line(tmp_path, capsys):
         deploy.main(["--policy", str(path), "--speed", "0.5", "--domain", "231", "--interface", "lo"])
     message = str(exit_info.value)
     assert message.startswith("error: the export's joints") and "\n" not in message
+    path.write_text(json.dumps(export(observation={})))
+    with pytest.raises(SystemExit, match="error: the Go2's foot_force scale is not known here"):
+        deploy.main(["--policy", str(path), "--speed", "0.5", "--domain", "231", "--interface", "lo"])
     with pytest.raises(SystemExit, match="error: --speed is needed"):
         deploy.main(["--policy", str(path), "--domain", "231", "--interface", "lo"])
     with pytest.raises(SystemExit, match="error: cannot read the export"):

@@ -137,8 +137,13 @@ class Controller:
     """`run()` drives the robot until the watchdog, Ctrl-C or a lost connection ends it; returns a summary."""
 
     def __init__(self, metadata_path: str, metadata: dict, profile: RobotProfile, bus, cfg: ControllerCfg,
-                 onboard=None):
+                 onboard=None, keep_trace: bool = True):
         self.joints = check_export(metadata, profile)
+        threshold = profile.foot_contact_threshold if cfg.contact_threshold is None else cfg.contact_threshold
+        if threshold is None:
+            raise ExportMismatch(f"the {profile.name}'s foot_force scale is not known here: give the reading of a "
+                                 "foot contact (--contact_threshold; compare the robot standing and lifted)")
+        self.contact_threshold = threshold
         self.metadata, self.profile, self.cfg = metadata, profile, cfg
         self.observer, self.mapper = Observer(metadata), ActionMapper(metadata)
         self.kp, self.kd = gains(metadata)
@@ -146,8 +151,6 @@ class Controller:
         self.control_dt = float(metadata["control_dt"])
         self.joint_range = profile.joint_range[self.joints.motor]
         self.torque_limit = profile.torque_limit[self.joints.motor]
-        threshold = cfg.contact_threshold
-        self.contact_threshold = profile.foot_contact_threshold if threshold is None else threshold
         self.clock = Clock(profile.tick_s)
         if "depth" in metadata:
             self.policy = StudentPolicy(metadata_path, metadata, bus, self.clock, onboard)
@@ -156,7 +159,8 @@ class Controller:
         self.bus = bus  # the participant lives as long as its readers and writers
         self.states = bus.reader(LOW_STATE_TOPIC, LowState_)
         self.commands = bus.writer(LOW_CMD_TOPIC, LowCmd_)
-        self.trace, self.bad_crc = [], 0
+        self.trace, self.keep_trace, self.bad_crc = [], keep_trace, 0
+        self.steps = {"stand": 0, "policy": 0}
 
     # ---- the loop ------------------------------------------------------------------------------
     def _newest_state(self):
@@ -224,7 +228,7 @@ class Controller:
                 return stale
         if self.phase == "stand":
             targets = self.stand.targets(now)
-            self.trace.append({"t": now, "phase": "stand"})
+            self.record({"t": now, "phase": "stand"})
         else:
             stale = self.policy.stale(now, self.cfg.input_timeout_s)
             if stale is not None:
@@ -235,12 +239,18 @@ class Controller:
                 return "the policy's action is not finite"
             targets = self.mapper.targets(action)
             self.observer.record_action(self.mapper.clipped(action))
-            self.trace.append({"t": now, "phase": "policy", **info})
+            self.record({"t": now, "phase": "policy", **info})
         targets = clamp_targets(targets, robot.joint_pos, robot.joint_vel, self.kp, self.kd, self.joint_range,
                                 self.torque_limit)
         self.commands.write(low_cmd(self.joints.to_motors(targets), self.joints.to_motors(self.kp),
                                     self.joints.to_motors(self.kd)))
         return None
+
+    def record(self, entry: dict):
+        """One control step in the trace (kept only when asked: a robot runs for hours)."""
+        self.steps[entry["phase"]] += 1
+        if self.keep_trace:
+            self.trace.append(entry)
 
     def _damp(self, reason: str) -> dict:
         """Send the damping command every control step for hold_s (host clock), then end."""
@@ -254,6 +264,5 @@ class Controller:
             if time.monotonic() + self.control_dt > end:
                 break
             time.sleep(self.control_dt)
-        policy_steps = sum(1 for e in self.trace if e["phase"] == "policy")
-        return {"reason": reason, "policy_steps": policy_steps, "stand_steps": len(self.trace) - policy_steps,
+        return {"reason": reason, "policy_steps": self.steps["policy"], "stand_steps": self.steps["stand"],
                 "bad_crc": self.bad_crc, "damping_commands": sent, "policy_start": self.policy_start}

@@ -17,6 +17,7 @@ from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
 MAX_DOMAIN_ID = 232  # the highest domain id the DDS port mapping allows
+DOMAINS = {}  # domain id → (interface, Domain) of this process
 
 
 def _config(interface: str | None) -> str:
@@ -68,7 +69,10 @@ class Bus:
     def __init__(self, domain: int, interface: str | None):
         if not 0 <= domain <= MAX_DOMAIN_ID:
             raise ValueError(f"a DDS domain id is in 0…{MAX_DOMAIN_ID}, got {domain}")
-        self.domain = Domain(domain, _config(interface))
+        if domain not in DOMAINS:  # Cyclone DDS configures a domain once per process
+            DOMAINS[domain] = (interface, Domain(domain, _config(interface)))
+        elif DOMAINS[domain][0] != interface:
+            raise ValueError(f"DDS domain {domain} runs on {DOMAINS[domain][0]} in this process, not {interface}")
         self.participant = DomainParticipant(domain)
         self.topics = {}
 

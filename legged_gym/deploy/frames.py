@@ -65,7 +65,7 @@ class RealSenseSource:
             import pyrealsense2 as rs
         except ImportError:
             raise ValueError("the onboard RealSense needs pyrealsense2: pip install -e \".[realsense]\"") from None
-        self.rs, self.clock, self.count = rs, clock, 0
+        self.clock, self.count = clock, 0
         self.pipeline = rs.pipeline()
         config = rs.config()
         config.enable_stream(rs.stream.depth, width * decimation, height * decimation, rs.format.z16, fps)

@@ -37,7 +37,7 @@ class RobotProfile:
     state_period_s: float  # between two LowState_ messages
     tick_s: float | None  # seconds per LowState_.tick, None: the controller keeps time on its host's clock
     motor_joints: tuple = MOTOR_JOINTS
-    foot_contact_threshold: float = 2.0  # foot_force reading above which a foot is in contact
+    foot_contact_threshold: float | None = None  # foot_force reading of a contact; None: unknown, to be given
 
     @property
     def joint_range(self) -> np.ndarray:
@@ -51,12 +51,12 @@ class RobotProfile:
 
 
 # The real Go2: a 500 Hz low-level loop (Unitree's Go2 examples write every 2 ms); its foot_force scale
-# and tick unit are not documented for the Go2, so the host clock keeps time and the threshold must be
-# set for the robot (--contact_threshold).
+# and tick unit are not in the sources, so the host clock keeps time and the contact threshold must be
+# given for the robot (deploy.py --contact_threshold).
 GO2 = RobotProfile("Go2", state_period_s=0.002, tick_s=None)
 # The simulated Go2 (legged_gym/eval/sim_go2.py): 200 Hz physics, its tick in milliseconds of simulated
 # time, its foot_force the contact force in whole newtons (training's contact threshold is 2 N).
-SIMULATED_GO2 = RobotProfile("simulated Go2", state_period_s=0.005, tick_s=0.001)
+SIMULATED_GO2 = RobotProfile("simulated Go2", state_period_s=0.005, tick_s=0.001, foot_contact_threshold=2.0)
 
 
 class JointMap:

@@ -28,7 +28,6 @@ import time
 from legged_gym.deploy.controller import Controller, ControllerCfg
 from legged_gym.deploy.dds import Bus
 from legged_gym.deploy.go2 import GO2, SIMULATED_GO2
-from legged_gym.deploy.safety import ExportMismatch
 
 SIM_SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "sim_go2.py")
 SIM_OPTIONS = ("terrain", "difficulty", "seed", "seconds", "rd", "exo_radius", "cut_remote_at", "stop_state_at")
@@ -50,8 +49,8 @@ def deploy_parser() -> argparse.ArgumentParser:
     p.add_argument("--input_timeout", type=float, default=0.5, help="s an onboard frame or the teacher inputs may age")
     p.add_argument("--damping_kd", type=float, default=5.0, help="N·m·s/rad of the damping command")
     p.add_argument("--hold_s", type=float, default=2.0, help="s the damping command is held before the end")
-    p.add_argument("--contact_threshold", type=float, help="foot_force reading of a foot contact (the Go2's scale is "
-                                                           "uncalibrated here; the simulated Go2 reports newtons: 2)")
+    p.add_argument("--contact_threshold", type=float, help="foot_force reading of a foot contact: needed on the Go2, "
+                                                           "whose scale is not documented (the simulated Go2's: 2 N)")
     p.add_argument("--onboard", choices=("realsense", "dds"), help="where the onboard depth comes from (default: "
                                                                    "realsense; simulated Go2: its DDS topic)")
     p.add_argument("--camera_fps", type=int, default=30, help="the RealSense's frame rate")
@@ -133,10 +132,14 @@ def main(argv=None) -> dict:
         if "depth" in metadata and (args.onboard or ("dds" if simulated else "realsense")) == "realsense":
             from legged_gym.deploy.frames import RealSenseSource
 
+            per_frame = args.camera_fps / float(metadata["depth"]["update_rate_hz"])
+            if not (per_frame >= 1 and abs(per_frame - round(per_frame)) < 1e-9):
+                raise ValueError(f"--camera_fps {args.camera_fps} is not a whole multiple of the export's "
+                                 f"{metadata['depth']['update_rate_hz']:g} Hz depth frames")
             resolution = metadata["depth"]["resolution"]
             onboard = RealSenseSource(int(resolution["width"]), int(resolution["height"]), args.camera_fps,
                                       time.monotonic)
-        controller = Controller(args.policy, metadata, profile, bus, cfg, onboard)
+        controller = Controller(args.policy, metadata, profile, bus, cfg, onboard, keep_trace=bool(args.out))
     except KeyError as err:
         sys.exit(f"error: the export {args.policy} has no {err.args[0]!r}: export it again with play.py")
     except ValueError as err:
@@ -145,12 +148,14 @@ def main(argv=None) -> dict:
     if args.sim:
         sim_out = tempfile.NamedTemporaryFile(suffix=".json", delete=False).name
         sim = start_sim(args, domain, interface, sim_out)
-    print(f"[deploy] {metadata['task']} {metadata['checkpoint']} on the {profile.name}, DDS domain {domain} on "
+    print(f"[deploy] {metadata.get('task', 'an export')} on the {profile.name}, DDS domain {domain} on "
           f"{interface or 'the default interface'}, {cfg.speed:g} m/s", flush=True)
     try:
         summary = controller.run(lambda: sim is None or sim.poll() is None)
-    except (TimeoutError, ExportMismatch) as err:
+    except TimeoutError as err:
         summary = {"reason": f"error: {err}"}
+    except KeyboardInterrupt:  # before the robot's first state: nothing was commanded
+        summary = {"reason": "interrupted before the robot's first state"}
     finally:
         if onboard is not None:
             onboard.close()
