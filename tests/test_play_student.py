@@ -257,3 +257,27 @@ def test_sim2sim_runs_a_student_export(played, tmp_path):
     assert result.steps == 15 and (tmp_path / "strip.png").is_file()
     recorded = json.loads(out.read_text())["vision"]
     assert recorded == {"rd": "full", "exo_radius": 0.2, "exo_shift": [0.0, 0.0, 0.5]}
+
+
+def _video_frames(path) -> list:
+    cap, frames = cv2.VideoCapture(str(path)), []
+    while (read := cap.read())[0]:
+        frames.append(read[1].astype(np.float32))
+    cap.release()
+    return frames
+
+
+def test_every_frame_of_a_two_episode_sim2sim_video_shows_the_scene(played, tmp_path):
+    """sim2sim's video and camera renderers are made again each episode: the second episode's frames
+    equal those of the same episode run first (episode k is --seed + k's), not a freed framebuffer's noise."""
+    policy, steps = str(played.exported["metadata"]), ["--terrain", "gap", "--seconds", "0.2", "--rd", "off"]
+    both = sim2sim.main(["--policy", policy, *steps, "--episodes", "2", "--video", str(tmp_path / "both.mp4")])
+    (second,) = sim2sim.main(["--policy", policy, *steps, "--seed", "2", "--video", str(tmp_path / "second.mp4")])
+    assert second == both[1]
+    frames, alone = _video_frames(tmp_path / "both.mp4"), _video_frames(tmp_path / "second.mp4")
+    first_episode_frames = (both[0].steps + 1) // 2  # a frame every other control step
+    assert len(frames) == first_episode_frames + len(alone) and alone
+    for k, frame in enumerate(alone):
+        assert frame.std() > 20.0  # the robot on its course
+        gap = np.abs(frames[first_episode_frames + k] - frame).mean()
+        assert gap < 2.0, f"frame {k} of the second episode differs by {gap:.1f} grey levels on average"

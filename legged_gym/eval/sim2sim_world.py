@@ -29,7 +29,7 @@ from legged_gym.sensors.remote_camera import EgoCameraCfg, EgoCameraPitch, ExoCa
 from legged_gym.sim.model_builder import build_spec
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.video import compose, image_slots, light, panel_column
+from legged_gym.utils.video import Renderer, compose, image_slots, light, panel_column
 
 
 # Observation noise per unit of --obs_noise, uniform in ±scale as legged_gym's noise_scales (its
@@ -256,7 +256,7 @@ class CameraRig:
         self.cfg = SimpleNamespace(resize=tuple(depth["resize"]))
         self.env_cfg, self.depth = run["env_cfg"], depth
         m.vis.map.znear, m.vis.map.zfar = 0.01 / m.stat.extent, 2 * self.processor.d_max / m.stat.extent  # 1 cm, 6 m
-        self.renderer = mujoco.Renderer(m, self.processor.height, self.processor.width)
+        self.renderer = Renderer(m, self.processor.height, self.processor.width)
         self.renderer.enable_depth_rendering()
         self.option = mujoco.MjvOption()
         self.option.geomgroup[:] = 0
@@ -364,7 +364,7 @@ class Frames:
     def __init__(self, course: Course, writer, strip=None, panels=lambda height: [], width: int = 480,
                  height: int = 320):
         self.course, self.writer, self.strip, self.panels, self.height = course, writer, strip, panels, height
-        self.renderer = mujoco.Renderer(light(course.model), height, width)
+        self.renderer = Renderer(light(course.model), height, width)
         self.camera = mujoco.MjvCamera()
         self.camera.type, self.camera.trackbodyid = mujoco.mjtCamera.mjCAMERA_TRACKING, course.base_body
         self.camera.distance, self.camera.elevation, self.camera.azimuth = 2.5, -20.0, 120.0

@@ -17,6 +17,19 @@ import mujoco
 import numpy as np
 
 
+class Renderer(mujoco.Renderer):
+    """mujoco.Renderer whose close() frees its GL objects in its own context.
+
+    mujoco.Renderer.close() frees them in whichever GL context is current, i.e. the one that rendered
+    last: with two renderers alive (sim2sim's video and the student's cameras, one of them re-created
+    each episode) it deleted the other renderer's framebuffer, whose frames were noise from then on."""
+
+    def close(self) -> None:
+        if self._gl_context and self._mjr_context:
+            self._gl_context.make_current()
+        super().close()
+
+
 def light(model: mujoco.MjModel) -> mujoco.MjModel:
     """A brighter headlight for videos: the MJCF has no lights and MuJoCo's default headlight is dim."""
     headlight = model.vis.headlight
@@ -138,7 +151,7 @@ class WorldRecorder:
     def __init__(self, mirror: WorldMirror, path: str, fps: float, width: int = 640, height: int = 480):
         self.mirror, self.height = mirror, height
         try:
-            self.renderer = mujoco.Renderer(mirror.model, height, width)
+            self.renderer = Renderer(mirror.model, height, width)
         except Exception as err:
             raise RuntimeError(
                 f"offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r} ({err}); "
