@@ -52,6 +52,10 @@ def test_fall_after_three_waypoints():
     assert metrics.mxd(ep) == (pytest.approx(3 / 7), 0.0)
     assert metrics.tsr(ep)[0] == 0.0 and metrics.tsr_goal(ep)[0] == 0.0
     assert metrics.aer(ep)[0] == pytest.approx(5.0)
+    # play.py and sim2sim.py print an episode's waypoints with the MXD they count for
+    assert metrics.waypoints(3, ep.num_goals) == "3/8 waypoints (MXD 0.43)"
+    assert metrics.waypoints(8, ep.num_goals) == "8/8 waypoints (MXD 1.00)" == metrics.waypoints(8, 8)
+    assert metrics.waypoints(7, 8) == "7/8 waypoints (MXD 1.00)"
 
 
 def test_a_diverged_episode_is_left_out_and_counted():

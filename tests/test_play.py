@@ -208,16 +208,16 @@ def test_sim2sim_runs_the_export_in_plain_mujoco(played, tmp_path):
 
 
 def test_sim2sim_refuses_what_it_cannot_run(played, tmp_path):
-    with pytest.raises(SystemExit, match="cannot read the export .*nope.json"):
+    with pytest.raises(SystemExit, match="nope.json: cannot read the export's metadata"):
         sim2sim.main(["--policy", str(tmp_path / "nope.json")])
-    with pytest.raises(SystemExit, match="--timestep 0.003 s does not divide the control step 0.02 s"):
+    with pytest.raises(SystemExit, match=r"control_dt 0.02 s is not a whole number of 0.003 s physics steps"):
         sim2sim.main(["--policy", str(played.exported["metadata"]), "--timestep", "0.003"])
     metadata = json.loads(played.exported["metadata"].read_text())
     student = tmp_path / "run" / "exported" / "student.json"
     student.parent.mkdir(parents=True)
     student.write_text(json.dumps({**metadata, "depth": {}}))
     (tmp_path / "run" / "config.json").write_text("{}")
-    with pytest.raises(SystemExit, match="is a student export without its modules' metadata"):
+    with pytest.raises(SystemExit, match="student.json: depth.cameras is missing"):
         sim2sim.main(["--policy", str(student)])
     with pytest.raises(SystemExit, match="--rd, --exo_radius and --exo_shift are for student exports"):
         sim2sim.main(["--policy", str(played.exported["metadata"]), "--rd", "off"])

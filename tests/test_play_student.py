@@ -16,9 +16,8 @@ import onnxruntime as ort
 import pytest
 import torch
 
-from legged_gym.deploy import StudentRuntime
+from legged_gym.deploy import OnnxModule, StudentRuntime
 from legged_gym.eval import playback
-from legged_gym.eval.sim2sim_world import OnnxModule
 from legged_gym.scripts import play, sim2sim, train
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.task_registry import task_registry

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+NUM_JOINTS = 12  # the Go2's, in the metadata's joint_order
+
 
 def euler_xyz(quat_wxyz: np.ndarray) -> tuple[float, float, float]:
     """(roll, pitch, yaw) of a unit quaternion q = Rz(yaw)·Ry(pitch)·Rx(roll)."""
@@ -94,7 +96,7 @@ class Observer:
 
     def reset(self):
         """A new episode: no last action, no contact memory, the history refilled at the next frames."""
-        self.last_action = np.zeros(12)
+        self.last_action = np.zeros(NUM_JOINTS)
         self.last_contact = np.zeros(4, dtype=bool)
         self.history = np.zeros((self.history_len, self.num_proprio))
         self.step = 0  # observations since the reset
@@ -151,7 +153,7 @@ class ActionMapper:
         self.reset()
 
     def reset(self):
-        self.queue = np.zeros((self.delay + 1, 12))
+        self.queue = np.zeros((self.delay + 1, NUM_JOINTS))
 
     def clipped(self, action: np.ndarray) -> np.ndarray:
         return np.clip(np.asarray(action, dtype=np.float64), -self.clip, self.clip)

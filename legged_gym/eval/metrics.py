@@ -78,8 +78,19 @@ def mxd(ep: EpisodeSet) -> tuple[float, float]:
 
 
 def _waypoint_share(ep: EpisodeSet) -> np.ndarray:
-    top = ep.num_goals - 1
-    return np.minimum(ep.goal_index, top) / top
+    return waypoint_share(ep.goal_index, ep.num_goals)
+
+
+def waypoint_share(goal_index, num_goals: int):
+    """An episode's MXD term (arrays too): min(g, num_goals − 1) / (num_goals − 1)."""
+    top = num_goals - 1
+    return np.minimum(goal_index, top) / top
+
+
+def waypoints(goal_index: int, num_goals: int) -> str:
+    """One episode's waypoints as play.py and sim2sim.py print them, with the MXD they count for
+    (MXD's scale ends at the next-to-last waypoint: 7 of 8 is 1.0)."""
+    return f"{goal_index}/{num_goals} waypoints (MXD {float(waypoint_share(goal_index, num_goals)):.2f})"
 
 
 def mev(ep: EpisodeSet) -> tuple[float, float]:

@@ -6,11 +6,15 @@ run's saved configs, then `protocols.apply_play` (one env, the evaluation's tile
 then the command line, then the student's vision flags.
 """
 
+import argparse
+import json
+import os
 from dataclasses import dataclass
 
 import torch
 import warp as wp
 
+from legged_gym.envs.export_metadata import policy_metadata
 from legged_gym.eval.protocols import apply_play
 from legged_gym.eval.runner import take_run_configs
 from legged_gym.utils import checkpoints, cli
@@ -61,13 +65,14 @@ def _apply_vision_flags(args, env_cfg):
         env_cfg.exo_camera.sphere_radius = args.rs
 
 
-def make_env_and_policy(args):
-    """(env, env_cfg, DeployedPolicy, checkpoint path); the checkpoint is found before the env is built.
+def make_env_and_policy(args, cfgs=None):
+    """(env, env_cfg, DeployedPolicy, checkpoint path); the checkpoint is found before the env is built
+    (or given: `cfgs`, play_cfgs(args) made already).
 
     With --drop_at the remote link of world 0 is forced off (RemoteDropout.force_disconnect) and the env
     reset once more, so the hold applies from the rollout's very first depth frame.
     """
-    env_cfg, train_cfg, path = play_cfgs(args)
+    env_cfg, train_cfg, path = cfgs or play_cfgs(args)
     if args.device == "cpu":
         wp.set_device("cpu")
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
@@ -77,6 +82,37 @@ def make_env_and_policy(args):
         env.dropout.force_disconnect(world_zero, args.drop_at, lambda: env.episode_length_buf * env.dt)
         env.reset()
     return env, env_cfg, policy, path
+
+
+def export_policy(env, env_cfg, task: str, path: str, policy) -> dict:
+    """The deployable policy of checkpoint `path` and its metadata into <run>/exported/; the written paths."""
+    return policy.export(os.path.join(os.path.dirname(path), "exported"), policy_metadata(env, env_cfg, task, path,
+                                                                                           policy))
+
+
+def export_made_from(checkpoint: str) -> str | None:
+    """<run>/exported/<teacher|student>.json if it was exported from `checkpoint` (and after it was
+    written), else None."""
+    for kind in ("teacher", "student"):
+        path = os.path.join(os.path.dirname(checkpoint), "exported", f"{kind}.json")
+        try:
+            with open(path) as f:
+                made_from = json.load(f).get("checkpoint")
+        except (OSError, ValueError, AttributeError):
+            continue
+        if made_from == os.path.basename(checkpoint) and os.path.getmtime(path) >= os.path.getmtime(checkpoint):
+            return path
+    return None
+
+
+def export_checkpoint(checkpoint: str, device: str = "cpu") -> str:
+    """Export `checkpoint` as play.py does, from a one-env play env of its run's task; the metadata's path."""
+    task = checkpoints.run_config(checkpoint)["task"]
+    args = argparse.Namespace(task=task, load_run=checkpoint, checkpoint=None, num_envs=1, seed=None, terrain=None,
+                              difficulty=None, experiment_name=None, run_name=None, device=device, rd=None, rs=None,
+                              drop_at=None)
+    env, env_cfg, policy, path = make_env_and_policy(args)
+    return str(export_policy(env, env_cfg, task, path, policy)["metadata"])
 
 
 def describe(args, env, env_cfg, policy, path: str) -> str:

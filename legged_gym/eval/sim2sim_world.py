@@ -10,7 +10,6 @@ Used by legged_gym/scripts/sim2sim.py and benchmarks/sim2sim_compare.py.
 """
 
 import copy
-import os
 from dataclasses import dataclass
 from types import SimpleNamespace
 
@@ -19,8 +18,8 @@ import numpy as np
 import torch
 
 import terrain as terrain_pkg
-from legged_gym.deploy import (ActionMapper, Command, DepthProcessor, Observer, RobotState, StudentRuntime, euler_xyz,
-                               heading_error)
+from legged_gym.deploy import (ActionMapper, Command, DepthProcessor, Export, Observer, RobotState, StudentRuntime,
+                               euler_xyz, heading_error)
 from legged_gym.envs.base.legged_robot import CONTACT_FORCE_N, FALL_ANGLE, FALL_HEIGHT
 from legged_gym.eval.runner import take_run_configs
 from legged_gym.sensors.depth import DepthPipeline
@@ -102,6 +101,10 @@ class Course:
         self.foot_bodies = [body(f"{leg}_foot") for leg in ("FL", "FR", "RL", "RR")]
         m = self.model
         joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in metadata["joint_order"]]
+        unknown = [n for n, j in zip(metadata["joint_order"], joints) if j < 0]
+        if unknown:  # mj_name2id's -1 would index the last joint
+            raise ValueError(f"the export's joint_order names {', '.join(unknown)}, which the robot model has no "
+                             "joint of")
         self.joint_qpos = np.array([m.jnt_qposadr[j] for j in joints])
         self.joint_dof = np.array([m.jnt_dofadr[j] for j in joints])
         kp, kd = float(metadata["kp"]), float(metadata["kd"])  # PD: force = kp (target − q) − kd q̇
@@ -150,29 +153,13 @@ class Course:
         return np.minimum(np.minimum(h[ix, iy], h[ix + 1, iy]), h[ix, iy + 1])
 
 
-class OnnxModule:
-    """One exported network in onnxruntime: keyword NumPy inputs, in the export's shapes → its outputs."""
-
-    def __init__(self, path: str):
-        import onnxruntime as ort
-
-        if not os.path.isfile(path):
-            raise ValueError(f"{path} not found (play.py exports it beside the metadata)")
-        self.session = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
-        self.inputs = [i.name for i in self.session.get_inputs()]
-
-    def __call__(self, **inputs) -> list:
-        return self.session.run(None, {name: np.asarray(inputs[name], dtype=np.float32) for name in self.inputs})
-
-
 class TeacherController:
     """The scandot teacher: its heading errors and the terrain heights under its scan points as inputs."""
 
     heading = True  # the command carries the heading errors to the waypoints
 
-    def __init__(self, metadata_path: str, observer: Observer):
-        self.policy = OnnxModule(os.path.splitext(metadata_path)[0] + ".onnx")
-        self.observer = observer
+    def __init__(self, export: Export, observer: Observer):
+        self.policy, self.observer = export.networks["policy"], observer
 
     def reset(self, course: "Course", seed: int):
         pass
@@ -196,11 +183,9 @@ class StudentController:
 
     heading = False  # the student predicts the heading from depth: its command has none
 
-    def __init__(self, metadata_path: str, metadata: dict, run: dict, vision: "VisionProbe"):
-        folder = os.path.dirname(metadata_path)
-        modules = {key: OnnxModule(os.path.join(folder, metadata["modules"][key]["onnx"]))
-                   for key in ("encoder", "actor")}
-        self.runtime = StudentRuntime(metadata, modules["encoder"], modules["actor"])
+    def __init__(self, export: Export, run: dict, vision: "VisionProbe"):
+        metadata = export.metadata
+        self.runtime = StudentRuntime(metadata, export.networks["encoder"], export.networks["actor"])
         self.metadata, self.run, self.vision = metadata, run, vision
         self.cameras = metadata["depth"]["cameras"]
         self.rig = self.pipeline = None
@@ -296,6 +281,16 @@ class CameraRig:
         self.renderer.close()
 
 
+def control_decimation(control_dt: float, timestep: float) -> int:
+    """Physics steps per control step; ValueError unless control_dt is a whole number (≥ 1) of them."""
+    if not timestep > 0:
+        raise ValueError(f"the physics step must be > 0 s, got {timestep:g}")
+    steps = round(control_dt / timestep)
+    if steps < 1 or abs(steps * timestep - control_dt) > 1e-9:
+        raise ValueError(f"control_dt {control_dt:g} s is not a whole number of {timestep:g} s physics steps")
+    return steps
+
+
 def run_episode(course: Course, controller, observer: Observer, mapper: ActionMapper, metadata: dict,
                 run: dict, speed: float, seconds: float, seed: int, on_step=None,
                 probe: Probe | None = None) -> EpisodeResult:
@@ -306,7 +301,7 @@ def run_episode(course: Course, controller, observer: Observer, mapper: ActionMa
     probe = probe or Probe()
     env, init = run["env_cfg"]["env"], run["env_cfg"]["init_state"]
     control_dt = float(metadata["control_dt"])
-    decimation = int(round(control_dt / course.model.opt.timestep))
+    decimation = control_decimation(control_dt, course.model.opt.timestep)
     num_goals, threshold = int(env["num_goals"]), float(env["next_goal_threshold"])
     delay_steps = int(round(float(env["reach_goal_delay"]) / control_dt))
     noise = float(init["joint_noise"])

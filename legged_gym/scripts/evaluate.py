@@ -46,6 +46,7 @@ from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_T
                                    grid_results, merge_rs_grids, seed_spread, write_comparison, write_rs_grid,
                                    write_seed_spread, write_teacher_check)
 from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.outputs import check_folder
 
 SCRIPT = "legged_gym/scripts/evaluate.py"
 # Row model flag → (help, tasks whose checkpoints fit it).
@@ -149,6 +150,7 @@ class Evaluation:
         self.progress = sys.stderr.isatty()
         default_out = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "quick" if args.quick else "")
         self.out = os.path.normpath(args.out or default_out)
+        check_folder(self.out, "--out")
         argv = [checkpoints.recorded_path(a) if os.path.exists(a) else a for a in argv]  # repository paths
         self.header = {"card": device_card(args.device), "command": shlex.join(["python", SCRIPT, *argv]),
                        "protocol": args.protocol, "num_envs": self.num_envs or proto.num_envs, "steps": self.steps,

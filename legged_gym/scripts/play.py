@@ -42,12 +42,13 @@ import mujoco  # noqa: F401  (imported first here, after MUJOCO_GL is set)
 import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
-from legged_gym.envs.export_metadata import policy_metadata
 from legged_gym.eval.episodes import EpisodeRecorder, episode_outcomes
-from legged_gym.eval.playback import describe, make_env_and_policy, world_zero_step
+from legged_gym.eval.metrics import waypoints
+from legged_gym.eval.playback import describe, export_policy, make_env_and_policy, play_cfgs, world_zero_step
 from legged_gym.eval.runner import StepProbe
 from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.outputs import check_file, check_folder
 from legged_gym.utils.video import (STRIP_FORMATS, WorldMirror, WorldRecorder, depth_slots, panel_column,
                                     stack_videos, strip_indices, write_strip)
 from terrain import TerrainType
@@ -111,10 +112,16 @@ def play(args) -> PlayResult:
     if not args.headless and not HAS_DISPLAY:
         raise SystemExit("error: no display for the interactive viewer; pass --headless to only write the video, "
                          "or --viewer web to watch in a browser")
-    env, env_cfg, policy, path = make_env_and_policy(args)
-    student = policy.kind == "student"
-    run_dir, name = os.path.dirname(path), os.path.splitext(os.path.basename(path))[0]
+    cfgs = play_cfgs(args)
+    run_dir, name = os.path.dirname(cfgs[2]), os.path.splitext(os.path.basename(cfgs[2]))[0]
     video = args.video or os.path.join(run_dir, "videos", f"play_{name}.mp4")
+    check_file(video, "--video")
+    if args.strip:
+        check_file(args.strip, "--strip")
+    if not args.no_export:
+        check_folder(os.path.join(run_dir, "exported"), "the export folder (--no_export: none)")
+    env, env_cfg, policy, path = make_env_and_policy(args, cfgs)
+    student = policy.kind == "student"
     print(describe(args, env, env_cfg, policy, path))
 
     mirror = WorldMirror(env.scene, world=0)
@@ -169,14 +176,13 @@ def play(args) -> PlayResult:
     print("[play] episodes:")
     for ep in episodes:
         print(f"  env {ep.env}: {ep.steps} steps ({ep.steps * env.dt:.1f} s), "
-              f"goals {ep.goals}/{env_cfg.env.num_goals}, {ep.distance:.2f} m, {ep.outcome}")
+              f"{waypoints(ep.goals, env_cfg.env.num_goals)}, {ep.distance:.2f} m, {ep.outcome}")
     if finished.num_diverged:
         print(f"[play] {finished.num_diverged} episode(s) reset after the simulation diverged (not listed)")
 
     exported = {}
     if not args.no_export:
-        metadata = policy_metadata(env, env_cfg, args.task, path, policy)
-        exported = policy.export(os.path.join(run_dir, "exported"), metadata)
+        exported = export_policy(env, env_cfg, args.task, path, policy)
         print(f"[play] exported: {', '.join(str(p) for p in exported.values())}")
     return PlayResult(path, video, exported, episodes, args.strip, trace, seconds)
 
@@ -215,6 +221,9 @@ def versus(args) -> VersusResult:
     """Play the --task model, then the --versus model with the same flags (seed, terrain, vision), and
     stack their videos. Each model's own video and export go to its run folder, as a single play's."""
     task, run = args.versus
+    for flag in ("video", "strip"):
+        if getattr(args, flag):
+            check_file(getattr(args, flag), f"--{flag}")
     solo = dict(video=None, strip=None)
     first = play(argparse.Namespace(**{**vars(args), **solo}))
     second = play(argparse.Namespace(**{**vars(args), **solo, "task": task, "load_run": run, "checkpoint": None}))

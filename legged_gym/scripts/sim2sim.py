@@ -33,17 +33,24 @@ import mujoco
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 import terrain as terrain_pkg
-from legged_gym.deploy import ActionMapper, Observer
+from legged_gym.deploy import ActionMapper, Export, ExportError, Observer, load_export
+from legged_gym.eval import playback
+from legged_gym.eval.metrics import waypoints
 from legged_gym.eval.sim2sim_world import (Course, Frames, Probe, StudentController, TeacherController, VisionProbe,
-                                           complete, run_episode, tile_set)
+                                           complete, control_decimation, run_episode, tile_set)
 from legged_gym.sensors.dropout import DropoutMode
+from legged_gym.sim.scene import JOINTS
 from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.outputs import check_file, check_folder
 from legged_gym.utils.video import Mp4Writer, strip_indices, write_strip
+from rsl_rl_ext.modules.student import CAMERAS
 
 
 def sim2sim_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--policy", required=True, help="an export's metadata, <run>/exported/<name>.json")
+    p.add_argument("--policy", required=True,
+                   help="an export's metadata, <run>/exported/<name>.json, or a run folder or model_N.pt "
+                        "(exported to <run>/exported/ first if it has no export of that checkpoint)")
     p.add_argument("--terrain", default="gap", choices=[t.name.lower() for t in terrain_pkg.TerrainType])
     p.add_argument("--difficulty", type=cli._unit_interval, default=0.5)
     p.add_argument("--episodes", type=cli._positive_int, default=1)
@@ -74,52 +81,89 @@ def sim2sim_parser() -> argparse.ArgumentParser:
     return p
 
 
-def load(path: str) -> tuple[dict, dict]:
-    """(the export's metadata, the run's config.json): the export sits in <run>/exported/."""
-    try:
-        with open(path) as f:
-            metadata = json.load(f)
-    except (OSError, json.JSONDecodeError) as err:
-        raise ValueError(f"cannot read the export {path}: {err}") from err
-    if "observation" not in metadata or "joint_order" not in metadata:
-        raise ValueError(f"{path} is not an export's metadata (play.py writes <run>/exported/<name>.json)")
-    if "depth" in metadata:
-        if "modules" not in metadata or "update_interval_steps" not in metadata["depth"]:
-            raise ValueError(f"{path} is a student export without its modules' metadata: export it again with play.py")
-    elif "scandots" not in metadata["observation"]:
-        raise ValueError(f"{path} predates the scandot metadata: export it again with play.py")
-    return metadata, complete(checkpoints.run_config(os.path.dirname(os.path.dirname(os.path.abspath(path)))))
+def load(path: str) -> tuple[Export, dict]:
+    """(the checked export, the run's completed config.json): the export sits in <run>/exported/, and
+    its task must be the run's, with that task's kind of policy and cameras."""
+    export = load_export(path, joint_names=JOINTS)
+    run = complete(checkpoints.run_config(os.path.dirname(os.path.dirname(os.path.abspath(path)))))
+    task = export.metadata["task"]
+    if task != run["task"]:
+        raise ExportError(f"{path}: task is '{task}', but its run ({run_config_path(path)}) trained '{run['task']}'")
+    student = run["train_cfg"].get("student")
+    if (student is None) != (export.kind == "teacher"):
+        raise ExportError(f"{path}: a {export.kind} export, but task '{task}' trains a "
+                          f"{'teacher' if student is None else 'student'}")
+    if student is not None and list(CAMERAS[student["cameras"]]) != export.metadata["depth"]["cameras"]:
+        raise ExportError(f"{path}: depth.cameras is {export.metadata['depth']['cameras']}, but task '{task}' "
+                          f"reads {list(CAMERAS[student['cameras']])}")
+    return export, run
 
 
-def make_controller(args, metadata: dict, run: dict, observer: Observer):
+def run_config_path(export_path: str) -> str:
+    return os.path.join(os.path.dirname(os.path.dirname(export_path)), "config.json")
+
+
+def make_controller(args, export: Export, run: dict, observer: Observer):
     """The teacher's or the student's controller for an export (the student with the vision probe)."""
-    if "depth" not in metadata:
+    if export.kind == "teacher":
         if args.rd is not None or args.exo_radius is not None or args.exo_shift is not None:
             raise ValueError("--rd, --exo_radius and --exo_shift are for student exports; this is a teacher's")
-        return TeacherController(args.policy, observer)
-    if "exo" not in metadata["depth"]["cameras"] and (args.rd or args.exo_radius is not None or args.exo_shift):
+        return TeacherController(export, observer)
+    if "exo" not in export.metadata["depth"]["cameras"] and (args.rd or args.exo_radius is not None
+                                                             or args.exo_shift):
         raise ValueError("--rd, --exo_radius and --exo_shift act on the remote camera; this student reads none")
     vision = VisionProbe(args.rd, args.exo_radius, tuple(args.exo_shift or (0.0, 0.0, 0.0)))
-    return StudentController(args.policy, metadata, run, vision)
+    return StudentController(export, run, vision)
+
+
+def export_of(spec: str) -> str:
+    """The export's metadata for --policy: itself (a .json), or a run folder's or model_N.pt's export,
+    made now (playback.export_checkpoint) unless <run>/exported/ holds one of that checkpoint."""
+    if spec.endswith(".json"):
+        return spec
+    checkpoint = checkpoints.resolve_model(spec)
+    made = playback.export_made_from(checkpoint)
+    if made is not None:
+        return made
+    check_folder(os.path.join(os.path.dirname(checkpoint), "exported"), "the export folder")
+    print(f"[sim2sim] {checkpoint} has no export yet: exporting it to {os.path.dirname(checkpoint)}/exported/")
+    return playback.export_checkpoint(checkpoint)
+
+
+def courses(args, run: dict, metadata: dict, probe: Probe):
+    """Episode k's course: a tile of the run's terrain preset drawn with --seed + k, or tile k of the
+    evaluation set (--course eval)."""
+    t = run["env_cfg"]["terrain"]
+    if args.course == "tile":
+        return lambda k: Course(tile_set(t, t["preset"], args.terrain, args.difficulty, args.seed + k), metadata,
+                                probe=probe)
+    evaluation = tile_set(t, "eval", args.terrain, args.difficulty, args.seed, 5, 5)
+    return lambda k: Course(evaluation, metadata, (k // 5) % 5, k % 5, probe=probe)
 
 
 def main(argv=None) -> list:
     args = sim2sim_parser().parse_args(argv)
     try:
-        metadata, run = load(args.policy)
+        for flag in ("video", "strip", "out"):
+            if getattr(args, flag):
+                check_file(getattr(args, flag), f"--{flag}")
+        args.policy = export_of(args.policy)
+        export, run = load(args.policy)
+        metadata = export.metadata
         observer, mapper = Observer(metadata), ActionMapper(metadata)
-        controller = make_controller(args, metadata, run, observer)
+        controller = make_controller(args, export, run, observer)
+        probe = Probe(args.cone, args.solver_iterations, args.timestep, args.obs_noise, args.action_latency)
+        course_of = courses(args, run, metadata, probe)
+        first = course_of(0)
         control_dt = float(metadata["control_dt"])
-        if args.timestep is not None and not (args.timestep > 0 and abs(round(control_dt / args.timestep)
-                                                                          * args.timestep - control_dt) < 1e-9):
-            raise ValueError(f"--timestep {args.timestep:g} s does not divide the control step {control_dt:g} s")
-    except (ValueError, checkpoints.CheckpointError) as err:
+        try:
+            control_decimation(control_dt, first.model.opt.timestep)
+        except ValueError as err:
+            raise ExportError(f"{args.policy}: {err}{' (--timestep)' if args.timestep is not None else ''}") from None
+    except (ValueError, KeyError, checkpoints.CheckpointError) as err:
         sys.exit(f"error: {err}")
-    t = run["env_cfg"]["terrain"]
-    evaluation = tile_set(t, "eval", args.terrain, args.difficulty, args.seed, 5, 5) if args.course == "eval" else None
     lo, hi = run["env_cfg"]["commands"]["lin_vel_x"]
     speed = 0.5 * (lo + hi) if args.speed is None else args.speed
-    probe = Probe(args.cone, args.solver_iterations, args.timestep, args.obs_noise, args.action_latency)
     writer = None
     if args.video:
         writer = Mp4Writer(args.video, fps=0.5 / control_dt)
@@ -128,11 +172,7 @@ def main(argv=None) -> list:
     results, start = [], time.perf_counter()
     try:
         for k in range(args.episodes):
-            if evaluation is None:
-                course = Course(tile_set(t, t["preset"], args.terrain, args.difficulty, args.seed + k), metadata,
-                                probe=probe)
-            else:
-                course = Course(evaluation, metadata, (k // 5) % 5, k % 5, probe=probe)
+            course = first if k == 0 else course_of(k)
             strip = [] if args.strip and k == 0 else None
             frames = None if writer is None and strip is None else Frames(course, writer, strip, controller.panels)
             try:
@@ -145,9 +185,9 @@ def main(argv=None) -> list:
             if strip:
                 write_strip([strip[i] for i in strip_indices(len(strip), args.strip_frames)], args.strip)
                 print(f"[sim2sim] strip: {args.strip}")
-            where = f"seed {args.seed + k}" if evaluation is None else f"tile {k % 25}"
-            print(f"  episode {k} ({where}): {r.outcome}, "
-                  f"{r.goals}/{run['env_cfg']['env']['num_goals']} waypoints, {r.seconds:.1f} s")
+            where = f"seed {args.seed + k}" if args.course == "tile" else f"tile {k % 25}"
+            print(f"  episode {k} ({where}): {r.outcome}, {waypoints(r.goals, run['env_cfg']['env']['num_goals'])}, "
+                  f"{r.seconds:.1f} s")
     finally:
         controller.close()
         if writer is not None:

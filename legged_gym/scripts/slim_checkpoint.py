@@ -26,6 +26,7 @@ import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.eval.protocols import get_protocol
 from legged_gym.eval.runner import eval_cfgs
 from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, resolve_model, run_config
+from legged_gym.utils.outputs import check_folder
 from legged_gym.utils.policy_io import KINDS, load_policy, policy_kind
 from legged_gym.utils.task_registry import task_registry
 from rsl_rl_ext.runners.atomic_save import save_atomically
@@ -76,6 +77,7 @@ def main(argv=None) -> str:
     args = p.parse_args(argv)
     wp.set_device("cpu")
     try:
+        check_folder(args.out_dir, "out_dir")
         source = resolve_model(args.checkpoint)
         config = run_config(source)
         _, train_cfg = task_registry.get_cfgs(config["task"])

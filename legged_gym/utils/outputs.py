@@ -1,0 +1,32 @@
+"""Output paths checked before a script starts its work, so a bad --out or --video is one line at once
+and not an error after minutes of simulation."""
+
+import os
+
+
+def _nearest_existing(path: str) -> str:
+    path = os.path.abspath(path)
+    while not os.path.exists(path):
+        path = os.path.dirname(path)
+    return path
+
+
+def check_folder(path: str, what: str):
+    """`path` can take files: a folder, or nothing yet under a writable folder (made when written).
+    ValueError naming `what` (e.g. "--out") otherwise."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ValueError(f"{what} {path} is a file, not a folder")
+    base = _nearest_existing(path)
+    if not os.path.isdir(base):
+        raise ValueError(f"{what} {path}: {base} is a file, not a folder")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise ValueError(f"{what} {path}: {base} is not writable")
+
+
+def check_file(path: str, what: str):
+    """`path` can be written as a file: not a folder, writable if it exists, its folder as `check_folder`."""
+    if os.path.isdir(path):
+        raise ValueError(f"{what} {path} is a folder, not a file")
+    if os.path.exists(path) and not os.access(path, os.W_OK):
+        raise ValueError(f"{what} {path} is not writable")
+    check_folder(os.path.dirname(os.path.abspath(path)), what)
