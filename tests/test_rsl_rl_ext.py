@@ -14,6 +14,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+from rsl_rl_ext.algorithms.storage_size import planned_storage, storage_bytes
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 from rsl_rl.env import VecEnv
 from rsl_rl.utils.logger import Logger
@@ -348,6 +349,10 @@ def test_runner_schedule_logging_save_and_resume(tmp_path):
     assert not runner.alg.actor.use_history_latent
     assert any(name.startswith("events.out.tfevents") for name in os.listdir(tmp_path))
     assert not [n for n in os.listdir(tmp_path) if n.endswith(".tmp")]
+    # a checkpoint after every iteration; of those the save_interval (2) multiples and the latest stay
+    assert sorted(n for n in os.listdir(tmp_path) if n.endswith(".pt")) == ["model_0.pt", "model_2.pt", "model_3.pt"]
+    # the storage as sized before allocating: PPO's, with the action distribution rsl-rl adds at the first step
+    assert storage_bytes(planned_storage(env, runner.cfg)) == storage_bytes(runner.alg.storage)
     assert isinstance(runner.logger, DeviceEpisodeLogger)
     assert len(runner.logger.rewbuffer) == env.num_envs  # episodes of 10 steps ended at step 10 of 16
 

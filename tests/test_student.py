@@ -14,6 +14,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+from rsl_rl_ext.algorithms.storage_size import planned_storage, storage_bytes
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 from rsl_rl.env import VecEnv
 from rsl_rl_ext import (
@@ -294,12 +295,14 @@ def collect(alg: DAgger, env: RandomStudentEnv) -> None:
 
 
 def test_storage_keeps_images_in_float16():
-    alg, _ = make_alg(num_steps=10)
+    alg, env = make_alg(num_steps=10)
     obs = alg.storage.observations
     assert obs["depth_ego"].dtype == obs["depth_exo"].dtype == torch.float16
     assert obs["policy"].dtype == torch.float32
     # per env-step: policy 714·4 + images 2·5046·2 + flag, fresh 2·4 + actions, labels 2·12·4 + reward 4 + done 1
     assert storage_bytes_per_env(alg.storage) == 10 * (2856 + 20184 + 8 + 96 + 4 + 1)
+    planned = planned_storage(env, {**train_cfg(10, 5), "multi_gpu": None})  # sized before allocating
+    assert storage_bytes(planned) == storage_bytes(alg.storage) and planned.observations["policy"].is_meta
 
 
 def test_update_loss_is_the_formula_over_the_replayed_rollout():

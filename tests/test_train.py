@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from legged_gym.scripts import train as train_script
-from legged_gym.utils import checkpoints
+from legged_gym.utils import checkpoints, training
 
 
 @pytest.fixture(scope="module")
@@ -139,29 +139,64 @@ def _resumable_copy_resumes(run: str, args: list):
                                rtol=1e-2, atol=1e-8)
 
 
-def test_sigterm_stops_after_the_iteration_in_progress_and_saves_it(log_root, monkeypatch):
-    real_setup = train_script.setup
-    runs = []
+def _signalled_setup(monkeypatch, when: str, at: int):
+    """train.setup, its runner signalled with SIGTERM at its `at`-th env step (when="step") or update
+    (when="update"); returns a dict that gets the run folder and the count of env steps taken."""
+    real_setup, seen = train_script.setup, {"step": 0, "update": 0}
+
+    def counted(call, name: str):
+        def wrapped(*a):
+            seen[name] += 1
+            if name == when and seen[name] == at:
+                os.kill(os.getpid(), signal.SIGTERM)
+            return call(*a)
+        return wrapped
 
     def setup_that_is_signalled(args):
         runner, log_dir, iterations = real_setup(args)
-        runs.append(log_dir)
-        step, steps = runner.env.step, []
-
-        def step_then_signal(actions):
-            steps.append(1)
-            if len(steps) == 30:  # during iteration 1 (24 steps each)
-                os.kill(os.getpid(), signal.SIGTERM)
-            return step(actions)
-
-        runner.env.step = step_then_signal
+        seen["log_dir"] = log_dir
+        for owner, name in ((runner.env, "step"), (runner.alg, "update")):
+            setattr(owner, name, counted(getattr(owner, name), name))
         return runner, log_dir, iterations
 
     monkeypatch.setattr(train_script, "setup", setup_that_is_signalled)
+    return seen
+
+
+def test_sigterm_stops_at_the_next_control_step_and_keeps_the_last_complete_iteration(log_root, monkeypatch, capsys):
+    seen = _signalled_setup(monkeypatch, "step", 30)  # during iteration 1 (24 steps each)
     with pytest.raises(SystemExit) as stopped:
         train_script.train(train_script.cli.train_parser().parse_args(
             ARGS + ["--max_iterations", "5", "--experiment_name", "stopped"]))
     assert stopped.value.code == 128 + signal.SIGTERM
-    assert checkpoints.checkpoint_iterations(runs[0]) == [0, 1]
-    assert torch.load(os.path.join(runs[0], "model_1.pt"), weights_only=False)["iter"] == 1
+    assert seen["step"] == 30 and seen["update"] == 1  # the step that took the signal was the last
+    assert checkpoints.checkpoint_iterations(seen["log_dir"]) == [0]
+    assert torch.load(os.path.join(seen["log_dir"], "model_0.pt"), weights_only=False)["iter"] == 0
+    assert "stopped by SIGTERM: the last complete iteration is 0: kept" in capsys.readouterr().out
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is gone with the run
+
+
+def test_sigterm_during_an_update_saves_that_iteration(log_root, monkeypatch):
+    seen = _signalled_setup(monkeypatch, "update", 2)
+    with pytest.raises(SystemExit):
+        train_script.train(train_script.cli.train_parser().parse_args(
+            ARGS + ["--max_iterations", "5", "--experiment_name", "stopped_update"]))
+    assert seen["step"] == 48  # no step of iteration 2
+    assert checkpoints.checkpoint_iterations(seen["log_dir"]) == [0, 1]
+    assert torch.load(os.path.join(seen["log_dir"], "model_1.pt"), weights_only=False)["iter"] == 1
+
+
+def test_a_cpu_run_sized_for_a_gpu_says_so_and_storage_that_does_not_fit_stops_it(log_root, monkeypatch, capsys):
+    """Before the runner allocates its rollout storage: 65 envs on the CPU are more than a CPU run takes
+    (one line), and a machine with 1 MiB free cannot hold their 4.5 MiB of storage (one error line)."""
+    monkeypatch.setattr(training, "free_memory_bytes", lambda device: 2**20)
+    with pytest.raises(SystemExit) as err:
+        train_script.main(ARGS + ["--num_envs", "65", "--experiment_name", "too_big"])
+    message = str(err.value.code)
+    assert message == ("error: the rollout storage of 65 envs × 24 steps needs 4.5 MiB and this machine has 1.0 MiB "
+                       "free: pass a smaller --num_envs (at most 14 would fit)")
+    out = capsys.readouterr().out
+    assert "go2_parkour_teacher at 65 envs is sized for a GPU" in out and "on a CPU pass --num_envs 4" in out
+    assert not os.path.exists(os.path.join(log_root, "too_big"))  # stopped before anything was written
+    monkeypatch.undo()
+    assert 0 < training.free_memory_bytes("cpu") < 2**50  # this machine's MemAvailable

@@ -1,11 +1,14 @@
 """Train a task: `python legged_gym/scripts/train.py --task go2_parkour_teacher --headless`.
 
-Logs, TensorBoard events, config.json and model_N.pt go to logs/<experiment>/<date_run>/.
-SIGTERM or Ctrl-C stops the run after the iteration in progress and saves it as model_<iteration>.pt
-(exit status 128 + the signal's number), so `--resume` continues from there.
+Logs, TensorBoard events, config.json and model_N.pt go to logs/<experiment>/<date_run>/: a checkpoint
+after every iteration, of which the save_interval multiples and the latest stay. SIGTERM or Ctrl-C
+stops the run at the next control step, keeping the last complete iteration's model_N.pt (exit status
+128 + the signal's number), so `--resume` continues from there; a second one quits at once. A run whose
+rollout storage would not fit in the free memory stops before allocating it.
 """
 
 import os
+import signal
 import sys
 
 import numpy as np
@@ -16,7 +19,8 @@ import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.training import make_runner, save_configs
+from legged_gym.utils.outputs import check_folder
+from legged_gym.utils.training import CPU_ENVS, check_rollout_fits, make_runner, save_configs
 from rsl_rl_ext.runners.graceful_stop import TrainingStopped
 
 TEACHER_EXPERIMENT = "go2_parkour_teacher"
@@ -46,8 +50,15 @@ def setup(args):
     if resume_path is not None:
         _check_resume_keeps_the_run(resume_path, env_cfg)
     teacher_path = _teacher_checkpoint(args, r) if resume_path is None else None
-    env, _ = task_registry.make_env(args.task, env_cfg, device=device)
     log_dir = checkpoints.new_run_dir(r.experiment_name, r.run_name) if rank == 0 else None
+    if log_dir is not None:
+        check_folder(log_dir, "the log folder")
+    if device == "cpu" and env_cfg.env.num_envs > CPU_ENVS:
+        print(f"[train] {args.task} at {env_cfg.env.num_envs} envs is sized for a GPU "
+              f"({env_cfg.env.num_envs * r.num_steps_per_env:,} env-steps per iteration, a CPU makes a few hundred "
+              "a second): on a CPU pass --num_envs 4", flush=True)
+    env, _ = task_registry.make_env(args.task, env_cfg, device=device)
+    check_rollout_fits(env, train_cfg, device)
     runner = make_runner(env, train_cfg, log_dir, device)
     if teacher_path is not None:
         print(f"[train] distilling from the teacher {teacher_path}")
@@ -75,10 +86,14 @@ def train(args):
             runner.learn(num_learning_iterations=iterations, init_at_random_ep_len=True)
     except TrainingStopped as stop:
         if log_dir is not None:
-            path = os.path.join(log_dir, f"model_{runner.current_learning_iteration}.pt")
-            runner.save(path)
+            saved = "nothing saved"
+            if stop.iteration is not None:
+                path = os.path.join(log_dir, f"model_{stop.iteration}.pt")
+                if not os.path.isfile(path):  # stopped after its update, before rsl-rl saved it
+                    runner.save(path)
+                saved = f"kept {path}"
             runner.logger.stop_logging_writer()
-            print(f"[train] {stop}: saved {path}", flush=True)
+            print(f"[train] {stop}: {saved}", flush=True)
         sys.exit(128 + stop.signum)
     finally:
         distributed.leave_process_group()
@@ -131,6 +146,9 @@ def main(argv=None):
         train(args)
     except (checkpoints.CheckpointError, KeyError, ValueError) as err:
         sys.exit(f"error: {err}")
+    except KeyboardInterrupt:  # before the run's stop handler is installed
+        print("[train] interrupted before the first iteration: nothing saved", file=sys.stderr)
+        sys.exit(128 + signal.SIGINT)
 
 
 if __name__ == "__main__":

@@ -55,13 +55,6 @@ def dagger_loss(
     return (student_actions - teacher_actions).norm(dim=-1).mean(), (student_yaw - teacher_yaw).norm(dim=-1).mean()
 
 
-def storage_bytes_per_env(storage: RolloutStorage) -> int:
-    """Bytes the rollout storage holds per env (all steps, all groups, in their dtypes)."""
-    tensors = [*storage.observations.values(), storage.actions, storage.privileged_actions]
-    tensors += [storage.rewards, storage.dones]
-    return sum(t.numel() * t.element_size() for t in tensors) // storage.num_envs
-
-
 class DAgger(Distillation):
     """rsl-rl ``Distillation`` with the paper's loss, the yaw target and truncated BPTT (module docstring)."""
 
@@ -123,13 +116,17 @@ class DAgger(Distillation):
         super().process_env_step(obs, rewards, dones, extras)
 
     @staticmethod
-    def construct_algorithm(obs: TensorDict, env: VecEnv, cfg: dict, device: str) -> DAgger:
-        """rsl-rl's construction from a template whose ``float16_obs_groups`` are float16 (storage dtypes)."""
+    def storage_template(obs: TensorDict, cfg: dict) -> TensorDict:
+        """The observations with the ``float16_obs_groups`` in float16: the storage's dtypes."""
         half = cfg.get("float16_obs_groups", DEFAULT_FLOAT16_OBS_GROUPS)
-        template = TensorDict(
+        return TensorDict(
             {k: v.half() if k in half else v for k, v in obs.items()}, batch_size=obs.batch_size, device=obs.device
         )
-        return Distillation.construct_algorithm(template, env, cfg, device)  # type: ignore
+
+    @staticmethod
+    def construct_algorithm(obs: TensorDict, env: VecEnv, cfg: dict, device: str) -> DAgger:
+        """rsl-rl's construction from the storage template (float16 image groups)."""
+        return Distillation.construct_algorithm(DAgger.storage_template(obs, cfg), env, cfg, device)  # type: ignore
 
     def update(self) -> dict[str, float]:
         """Replay the rollout in order from its start state, per env group; one optimiser step per

@@ -21,8 +21,9 @@ from rsl_rl_ext.runners.graceful_stop import StopRequest
 class DeviceEpisodeLogger(Logger):
     """Logger whose per-step bookkeeping is a few device ops; one host read per ``log()``.
 
-    ``log()`` is rsl-rl's one call per finished iteration, so it is also where a pending stop request
-    (``stop_request``, see graceful_stop.py) ends the run.
+    A pending stop request (``stop_request``, see graceful_stop.py) ends the run at the next call of
+    ``process_env_step`` (every control step of the rollout) or ``log()`` (rsl-rl's one call per
+    finished iteration, after the update), naming the last iteration that finished.
     """
 
     capacity = 100  # rsl-rl's deque length
@@ -36,8 +37,10 @@ class DeviceEpisodeLogger(Logger):
         self._lengths = torch.zeros(self.capacity + 1, device=self.device)
         self._finished = torch.zeros((), dtype=torch.long, device=self.device)
         self.stop_request = StopRequest()
+        self.last_complete_iteration: int | None = None  # in this process
 
     def process_env_step(self, rewards, dones, extras, intrinsic_rewards=None) -> None:
+        self.stop_request.check(self.last_complete_iteration)
         if self.writer is None:
             return
         if "episode" in extras:
@@ -64,7 +67,8 @@ class DeviceEpisodeLogger(Logger):
             self.rewbuffer = deque(self._returns[:n].tolist(), maxlen=self.capacity)
             self.lenbuffer = deque(self._lengths[:n].tolist(), maxlen=self.capacity)
         super().log(*args, **kwargs)
-        self.stop_request.check()
+        self.last_complete_iteration = kwargs["it"]
+        self.stop_request.check(self.last_complete_iteration)
 
 
 class DeviceLogging:

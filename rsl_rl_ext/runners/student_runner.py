@@ -5,7 +5,8 @@
     estimator and history encoder from it; the iteration count stays 0;
   * a student checkpoint (``student_state_dict``): resumes student, teacher, optimiser and iteration.
 A checkpoint that does not fit the models built for this env (another task, obs size or architecture)
-raises ValueError saying so. Checkpoints are written atomically (``TeacherRunner.save``).
+raises ValueError saying so. A checkpoint is written (atomically) after every iteration
+(``IterationCheckpoints``).
 """
 
 from __future__ import annotations
@@ -13,18 +14,17 @@ from __future__ import annotations
 from rsl_rl.env import VecEnv
 from rsl_rl.runners import DistillationRunner
 
-from rsl_rl_ext.algorithms.dagger import DAgger, storage_bytes_per_env
+from rsl_rl_ext.algorithms.dagger import DAgger
+from rsl_rl_ext.algorithms.storage_size import storage_bytes_per_env
+from rsl_rl_ext.runners.atomic_save import IterationCheckpoints
 from rsl_rl_ext.runners.distributed import CpuCapableDistributed
 from rsl_rl_ext.runners.episode_logger import DeviceLogging
-from rsl_rl_ext.runners.teacher_runner import TeacherRunner
 
 
-class StudentRunner(DeviceLogging, CpuCapableDistributed, DistillationRunner):
-    """rsl-rl's ``DistillationRunner`` with clear checkpoint errors and atomic saves."""
+class StudentRunner(IterationCheckpoints, DeviceLogging, CpuCapableDistributed, DistillationRunner):
+    """rsl-rl's ``DistillationRunner`` with clear checkpoint errors and a checkpoint per iteration."""
 
     alg: DAgger
-
-    save = TeacherRunner.save  # write path + ".tmp", then rename
 
     def __init__(self, env: VecEnv, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
         super().__init__(env, train_cfg, log_dir, device)

@@ -5,21 +5,21 @@ hook, so the iteration schedule (history-latent rollout and adaptation update ev
 ``dagger_update_freq`` iterations) lives in ``PPOROA``: this runner seeds it with the iteration it
 starts (or resumes) from, and otherwise keeps rsl-rl's loop and TensorBoard logging (its per-step
 bookkeeping kept on the device: ``DeviceEpisodeLogger``).
-Checkpoints carry the extra optimisers (``PPOROA.save``) and the env's terrain levels, and are
-written atomically.
+Checkpoints carry the extra optimisers (``PPOROA.save``) and the env's terrain levels; one is written
+(atomically) after every iteration (``IterationCheckpoints``).
 """
 
 from __future__ import annotations
 
 from rsl_rl.runners import OnPolicyRunner
 
-from rsl_rl_ext.runners.atomic_save import save_atomically
 from rsl_rl_ext.algorithms.ppo_roa import PPOROA
+from rsl_rl_ext.runners.atomic_save import IterationCheckpoints
 from rsl_rl_ext.runners.distributed import CpuCapableDistributed
 from rsl_rl_ext.runners.episode_logger import DeviceLogging
 
 
-class TeacherRunner(DeviceLogging, CpuCapableDistributed, OnPolicyRunner):
+class TeacherRunner(IterationCheckpoints, DeviceLogging, CpuCapableDistributed, OnPolicyRunner):
     """``OnPolicyRunner`` whose iteration k uses z_hist (and then adapts φ) iff k % dagger_update_freq == 0."""
 
     alg: PPOROA
@@ -29,13 +29,3 @@ class TeacherRunner(DeviceLogging, CpuCapableDistributed, OnPolicyRunner):
         self.alg.set_iteration(self.current_learning_iteration)
         super().learn(num_learning_iterations, init_at_random_ep_len)
         self.alg.get_policy().use_history_latent = False
-
-    def save(self, path: str, infos: dict | None = None) -> None:
-        """Write ``path + ".tmp"`` then rename, so an interrupted save never leaves a torn checkpoint."""
-        checkpoint = self.alg.save()
-        checkpoint["iter"] = self.current_learning_iteration
-        checkpoint["infos"] = infos
-        if hasattr(self.env, "curriculum_state"):  # our envs: the terrain levels, for a resume
-            checkpoint["env_state"] = self.env.curriculum_state()
-        save_atomically(checkpoint, path)
-        self.logger.save_model(path, self.current_learning_iteration)

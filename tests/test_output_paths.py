@@ -1,0 +1,59 @@
+"""Every script checks its output paths before its work starts: a file where a folder is written, a
+folder where a file is, or a path under a file is one line at once, not an error after the run."""
+
+import os
+
+import pytest
+
+from legged_gym import LEGGED_GYM_ROOT_DIR
+from legged_gym.scripts import evaluate, play, sim2sim, slim_checkpoint, train
+from legged_gym.utils import checkpoints
+
+PRETRAINED = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained")
+TEACHER = os.path.join(PRETRAINED, "go2_parkour_teacher")
+
+
+@pytest.fixture
+def a_file(tmp_path):
+    path = tmp_path / "hostname"
+    path.write_text("a file, not a folder\n")
+    return str(path)
+
+
+def _one_line_error(call, *match: str):
+    with pytest.raises(SystemExit) as err:
+        call()
+    message = str(err.value.code)
+    assert message.startswith("error: ") and "\n" not in message and all(m in message for m in match), message
+
+
+def test_evaluate_out_that_is_a_file(a_file):
+    _one_line_error(lambda: evaluate.main(["--quick", "--teacher_check", TEACHER, "--device", "cpu", "--out", a_file]),
+                    f"--out {a_file} is a file, not a folder")
+
+
+def test_play_video_strip_and_export_paths(a_file, tmp_path):
+    argv = ["--load_run", TEACHER, "--device", "cpu", "--headless", "--num_envs", "1", "--steps", "1"]
+    _one_line_error(lambda: play.main([*argv, "--video", str(tmp_path)]), f"--video {tmp_path} is a folder, not a file")
+    _one_line_error(lambda: play.main([*argv, "--video", os.path.join(a_file, "play.mp4")]),
+                    f"--video {a_file} is a file, not a folder")
+    _one_line_error(lambda: play.main([*argv, "--video", str(tmp_path / "v.mp4"), "--strip",
+                                       os.path.join(a_file, "strip.png")]), "--strip")
+
+
+def test_sim2sim_out_video_and_strip(a_file, tmp_path):
+    for flag in ("--out", "--video", "--strip"):
+        _one_line_error(lambda: sim2sim.main(["--policy", TEACHER, flag, str(tmp_path)]),  # noqa: B023
+                        f"{flag} {tmp_path} is a folder, not a file")
+    _one_line_error(lambda: sim2sim.main(["--policy", TEACHER, "--out", os.path.join(a_file, "r.json")]),
+                    f"--out {a_file} is a file, not a folder")
+
+
+def test_train_log_folder_under_a_file(a_file, monkeypatch):
+    monkeypatch.setattr(checkpoints, "LOG_ROOT", a_file)
+    _one_line_error(lambda: train.main(["--num_envs", "2", "--device", "cpu", "--max_iterations", "1"]),
+                    "the log folder", f"{a_file} is a file, not a folder")
+
+
+def test_slim_checkpoint_out_dir_that_is_a_file(a_file):
+    _one_line_error(lambda: slim_checkpoint.main([TEACHER, a_file]), f"out_dir {a_file} is a file, not a folder")
