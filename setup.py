@@ -47,7 +47,8 @@ setup(
     extras_require={
         "web": ["viser==1.1.1"],  # play.py --viewer web
         # the web viewer's browser test drives Debian's Chromium (.ci/run installs it) through Playwright
-        "test": ["pytest", "ruff", "viser==1.1.1", "playwright==1.66.1"],
+        # setuptools >= 70.1 builds wheels itself (the packaging test builds one without build isolation)
+        "test": ["pytest", "ruff", "viser==1.1.1", "playwright==1.66.1", "setuptools>=70.1"],
     },
     cmdclass={"build_py": BuildWithRobotModel},
 )
