@@ -11,6 +11,7 @@ import dataclasses
 import functools
 import json
 import os
+import re
 import shutil
 
 import numpy as np
@@ -210,7 +211,9 @@ def test_quick_table_of_the_pretrained_models_has_numbers_in_every_row(tmp_path,
     for flag, model in models.items():
         argv += [f"--{flag}", os.path.join(pretrained, model)]
     evaluate.main(argv)
-    assert "--quick: 8 envs, 100 steps, 1 s episodes" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "--quick: 8 envs, 100 steps, 1 s episodes" in out
+    assert re.search(r"over \d+ finished episodes \(\d+ more still running, left out\)", out), out
     rows = json.loads((tmp_path / "comparison.json").read_text())["rows"]
     for row in rows:
         overall = row["summary"]["overall"]

@@ -352,11 +352,13 @@ def test_a_busy_port_is_a_one_line_error(driver):
 
 
 @pytest.mark.parametrize("argv, message", [(["--port", "0"], "a port is in 1…65535, got 0"),
+                                           (["--port", "abc"], "argument --port: not a whole number: 'abc'"),
                                            (["--viewer", "vr"], "invalid choice: 'vr'")])
 def test_a_bad_port_or_viewer_is_a_usage_error(argv, message, capsys):
     with pytest.raises(SystemExit):
         play.play_parser().parse_args(argv)
-    assert message in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert message in err and "_port" not in err
 
 
 def test_recording_flags_are_refused_with_the_web_viewer(tmp_path):

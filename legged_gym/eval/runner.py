@@ -298,5 +298,5 @@ def one_line(summary: dict, label: str) -> str:
     return (f"[evaluate] {label}: {m['task']} {os.path.basename(m['checkpoint'])}, {m['protocol']}, RD {m['rd_mode']}"
             + (f", R_s^e {m['rs_eval']:.1f}" if m["rs_eval"] is not None else "")
             + f" → AER {fmt(o['AER']['mean'])}, TSR {fmt(o['TSR']['mean'])} %, MXD {fmt(o['MXD']['mean'])}, "
-              f"MEV {fmt(o['MEV']['mean'])}, ADT {fmt(o['ADT']['mean'])} s over {o['num_episodes']} episodes "
-              f"({summary['num_unfinished']} unfinished) in {m['wall_s']:.1f} s")
+              f"MEV {fmt(o['MEV']['mean'])}, ADT {fmt(o['ADT']['mean'])} s over {o['num_episodes']} finished "
+              f"episodes ({summary['num_unfinished']} more still running, left out) in {m['wall_s']:.1f} s")
