@@ -105,7 +105,7 @@ def _drop(key: str):
     ("teacher", _set("kp", "30"), ["kp must be a number > 0"]),
     ("teacher", _set("observation.scandots.x_points", [0.0, 0.1]), ["observation.slices.scandots", "grid has 22"]),
     ("student", _set("depth.resize", [50, 80]), ["modules.encoder.inputs.ego is [1, 1, 58, 87]", "[1, 1, 50, 80]"]),
-    ("student", _drop("depth"), ["without its depth section"]),
+    ("student", _drop("depth"), ["depth is missing"]),
     ("student", _set("depth.interpolation", "nearest"), ["depth.interpolation must be 'bicubic' or 'bilinear'"]),
     ("student", _set("depth.crop.top", 60), ["depth.crop leaves no pixel"]),
     ("student", _set("task", "go2_multiview_ego"), ["task is 'go2_multiview_ego'", "trained 'go2_multiview'"]),

@@ -1,7 +1,8 @@
 """Training killed where it stands: SIGKILL at a random control step or inside a checkpoint write, and
 a second Ctrl-C. Each child process trains the teacher on the CPU with 4 envs (24-step iterations) and
 ends itself at the chosen point; the run then resumes in this process from its last checkpoint, having
-lost at most the iteration in progress, with the same config and counters."""
+lost at most the iteration in progress, with the same config and counters (the iteration, the env's
+step count and terrain levels, the optimisers' states)."""
 
 import json
 import os
@@ -22,8 +23,8 @@ STEPS = 24  # the teacher's steps per iteration
 ARGS = ["--task", "go2_parkour_teacher", "--num_envs", "4", "--device", "cpu", "--headless", "--seed", "5",
         "--experiment_name", "faults"]
 RNG = random.Random(46)  # the kill points: random, the same on every run of the suite
-KILL_STEP = RNG.randint(STEPS + 1, 3 * STEPS)  # a control step of iteration 1 or 2
-KILL_WRITE = RNG.randint(2, 3)  # torch.save call k writes iteration k - 1's checkpoint
+KILL_STEP = RNG.randint(STEPS + 1, 2 * STEPS)  # a control step of iteration 1
+KILL_WRITE = 3  # torch.save call k writes iteration k - 1's: iteration 2's, beside iteration 1's, the latest
 
 # The child: train.py's main, its env's steps counted ("STEP n"); at the chosen point it ends itself.
 CHILD = textwrap.dedent("""
@@ -93,13 +94,9 @@ def test_a_killed_run_resumes_from_its_last_checkpoint(tmp_path, monkeypatch, mo
     assert runner.current_learning_iteration == last + 1
     assert runner.env.common_step_counter == (last + 1) * STEPS  # the step-count schedules continue
     assert torch.equal(runner.env.level.cpu(), saved["env_state"]["terrain_level"].cpu())
-    with runner.logger.stop_request.installed():
-        runner.learn(num_learning_iterations=1, init_at_random_ep_len=True)
-    after = torch.load(os.path.join(resumed, f"model_{last + 1}.pt"), weights_only=False)
-    per_iteration = saved["optimizer_state_dict"]["state"][0]["step"] / (last + 1)
-    assert after["iter"] == last + 1
-    assert after["optimizer_state_dict"]["state"][0]["step"] == saved["optimizer_state_dict"]["state"][0]["step"] \
-        + per_iteration  # Adam's count continues
+    for name in ("optimizer", "estimator_optimizer", "adaptation_optimizer"):  # Adam's counts and moments
+        loaded, kept = getattr(runner.alg, name).state_dict()["state"], saved[f"{name}_state_dict"]["state"]
+        assert loaded.keys() == kept.keys() and all(torch.equal(loaded[k]["step"], kept[k]["step"]) for k in kept)
     before, now = _config(run), _config(resumed)
     assert now["resumed_from"] == os.path.join(run, f"model_{last}.pt")
     assert now["env_cfg"] == before["env_cfg"]

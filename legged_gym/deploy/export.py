@@ -110,7 +110,8 @@ def load_export(path: str, joint_names=None) -> Export:
     check = MetadataCheck(path, metadata)
     kind = "student" if "modules" in metadata or "depth" in metadata or "student" in metadata else "teacher"
     if kind == "student" and "depth" not in metadata:
-        raise ExportError(f"{path}: a student export (with modules) without its depth section: export it again")
+        raise ExportError(f"{path}: depth is missing, the camera settings of a student export (it has modules): "
+                          "export it again with play.py")
     check.keys({**COMMON_KEYS, **(STUDENT_KEYS if kind == "student" else TEACHER_KEYS)})
     if joint_names is not None:
         unknown = [n for n in metadata["joint_order"] if n not in joint_names]
@@ -128,6 +129,11 @@ def load_export(path: str, joint_names=None) -> Export:
                                         signature)
                     for role, signature in check.student_signatures(num_proprio).items()}
     return Export(path, metadata, kind, networks)
+
+
+def _names(shapes: dict, side: str):
+    """What must match of a network's inputs (fed by name: the set) or outputs (read in order: the list)."""
+    return set(shapes) if side == "inputs" else list(shapes)
 
 
 class MetadataCheck:
@@ -220,7 +226,7 @@ class MetadataCheck:
         against `expected`, then the file's own against the record."""
         for side in ("inputs", "outputs"):
             key, recorded, wanted = f"{prefix}{side}", self.get(f"{prefix}{side}"), expected[side]
-            if set(recorded) != set(wanted):
+            if _names(recorded, side) != _names(wanted, side):
                 self.fail(key, f"names {list(recorded)}, this policy's network takes {list(wanted)}")
             for name, shape in wanted.items():
                 if shape is not None and recorded[name] != shape:
@@ -228,7 +234,7 @@ class MetadataCheck:
         module = OnnxModule(onnx_path)
         for side, found in (("inputs", module.input_shapes), ("outputs", module.output_shapes)):
             recorded = self.get(f"{prefix}{side}")
-            if set(found) != set(recorded):
+            if _names(found, side) != _names(recorded, side):
                 raise ExportError(f"{onnx_path}: its {side} are {list(found)}, {self.path} ({prefix}{side}) "
                                   f"names {list(recorded)}: not this export's network")
             for name, shape in found.items():
