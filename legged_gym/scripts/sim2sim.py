@@ -1,21 +1,23 @@
 """Sim-to-sim: an exported policy walks in plain MuJoCo (the C engine, on the CPU), run by the deploy
 runtime (legged_gym/deploy/) the way a robot would run it.
 
-    python legged_gym/scripts/sim2sim.py --policy pretrained/go2_parkour_teacher/exported/teacher.json \
+    python legged_gym/scripts/sim2sim.py --policy pretrained/go2_parkour_teacher \
         --terrain gap --difficulty 0.5 --episodes 4 --video gap_sim2sim.mp4
 
-The policy is its export (play.py writes `<run>/exported/<name>.json` beside `<name>.onnx`), fed by
-onnxruntime. The world is go2.xml on one tile of the policy's own terrain preset (read from the run's
-config.json; `--course eval`: tile k of the 5 × 5 evaluation set, as play.py's env k), built from
-terrain/'s boxes; PD at the physics rate from the metadata's gains, control at
-its control_dt. Per control step the runtime gets what a robot measures (IMU, joint encoders, foot
-contact forces over 2 N), the commanded speed and, for the teacher, the heading errors to its next
-waypoints and the terrain heights under its scandots (the height grid of the same boxes). A student
-gets no heading: its two depth cameras are rendered by mujoco.Renderer (OpenGL depth) and driven by the
+The policy is its export (`<run>/exported/<name>.json` beside `<name>.onnx`, as play.py writes it; given
+a run folder or model_N.pt, sim2sim exports it there first), checked as the deploy runtime loads it
+(legged_gym/deploy/export.py) and fed by onnxruntime. The world is go2.xml on one tile of the policy's
+own terrain preset (read from the run's config.json; `--course eval`: tile k of the 5 × 5 evaluation
+set, as play.py's env k), built from terrain/'s boxes; PD at the physics rate from the metadata's gains,
+control at its control_dt. Per control step the runtime gets what a robot measures (IMU, joint encoders,
+foot contact forces over 2 N), the commanded speed and, for the teacher, the heading errors to its next
+waypoints and the terrain heights under its scandots (the height grid of the same boxes). A student gets
+no heading: its two depth cameras are rendered by mujoco.Renderer (OpenGL depth) and driven by the
 training's own vision pipeline (legged_gym/sensors/: frames every 5 control steps, 20 ms latency, the
 drone's pose law with the run's R_s, remote dropout); the runtime processes each image as the sensor
-does and runs the encoder on each new frame, the actor every step (legged_gym/deploy/student.py).
-An episode ends at a fall, at the last waypoint or at --seconds; each prints its waypoints, outcome and time.
+does and runs the encoder on each new frame, the actor every step (legged_gym/deploy/student.py). An
+episode ends at a fall, at the last waypoint or at --seconds; each prints its waypoints, outcome and
+time.
 """
 
 import os
@@ -85,10 +87,12 @@ def load(path: str) -> tuple[Export, dict]:
     """(the checked export, the run's completed config.json): the export sits in <run>/exported/, and
     its task must be the run's, with that task's kind of policy and cameras."""
     export = load_export(path, joint_names=JOINTS)
-    run = complete(checkpoints.run_config(os.path.dirname(os.path.dirname(os.path.abspath(path)))))
+    run_dir = os.path.dirname(os.path.dirname(os.path.abspath(path)))
+    run = complete(checkpoints.run_config(run_dir))
     task = export.metadata["task"]
     if task != run["task"]:
-        raise ExportError(f"{path}: task is '{task}', but its run ({run_config_path(path)}) trained '{run['task']}'")
+        raise ExportError(f"{path}: task is '{task}', but its run ({os.path.join(run_dir, 'config.json')}) "
+                          f"trained '{run['task']}'")
     student = run["train_cfg"].get("student")
     if (student is None) != (export.kind == "teacher"):
         raise ExportError(f"{path}: a {export.kind} export, but task '{task}' trains a "
@@ -97,10 +101,6 @@ def load(path: str) -> tuple[Export, dict]:
         raise ExportError(f"{path}: depth.cameras is {export.metadata['depth']['cameras']}, but task '{task}' "
                           f"reads {list(CAMERAS[student['cameras']])}")
     return export, run
-
-
-def run_config_path(export_path: str) -> str:
-    return os.path.join(os.path.dirname(os.path.dirname(export_path)), "config.json")
 
 
 def make_controller(args, export: Export, run: dict, observer: Observer):
