@@ -27,7 +27,8 @@ from legged_gym.deploy.frames import DdsDepthSource, StudentFrames
 from legged_gym.deploy.go2 import RobotProfile, crc_ok, damping_cmd, low_cmd, robot_state
 from legged_gym.deploy.go2_idl import LOW_CMD_TOPIC, LOW_STATE_TOPIC, LowCmd_, LowState_
 from legged_gym.deploy.observations import ActionMapper, Command, Observer
-from legged_gym.deploy.onnx import student_runtime, teacher_network
+from legged_gym.deploy.export import Export
+from legged_gym.deploy.student import StudentRuntime
 from legged_gym.deploy.parkour_idl import EGO_DEPTH_TOPIC, EXO_DEPTH_TOPIC, TEACHER_INPUTS_TOPIC, TeacherInputs_
 from legged_gym.deploy.safety import ExportMismatch, StandUp, Watchdog, check_export, clamp_targets, gains
 
@@ -63,8 +64,8 @@ class Clock:
 class TeacherPolicy:
     """The scandot teacher: its heading errors and terrain heights from the TeacherInputs_ topic."""
 
-    def __init__(self, metadata_path: str, bus, observer: Observer, clock: Clock):
-        self.network = teacher_network(metadata_path)
+    def __init__(self, export: Export, bus, observer: Observer, clock: Clock):
+        self.network = export.networks["policy"]
         self.reader = bus.reader(TEACHER_INPUTS_TOPIC, TeacherInputs_)
         self.points = len(observer.scan_points)
         self.observer, self.clock, self.inputs = observer, clock, None
@@ -101,11 +102,12 @@ class StudentPolicy:
     """The depth student: its encoder on each new onboard frame (with the remote frame of the same
     capture, or b_t = 0), its actor every step."""
 
-    def __init__(self, metadata_path: str, metadata: dict, bus, clock: Clock, onboard=None):
+    def __init__(self, export: Export, bus, clock: Clock, onboard=None):
+        metadata = export.metadata
         if "ego" not in metadata["depth"]["cameras"]:
             raise ExportMismatch("the controller times a student's frames by its onboard camera; this export "
                                  f"reads only {metadata['depth']['cameras']}")
-        self.runtime = student_runtime(metadata_path, metadata)
+        self.runtime = StudentRuntime(metadata, export.networks["encoder"], export.networks["actor"])
         self.frames = StudentFrames(metadata["depth"])
         arrival = clock if clock.tick_s is None else None  # a host clock stamps frames as they come
         self.onboard = onboard or DdsDepthSource(bus, EGO_DEPTH_TOPIC, arrival)
@@ -136,8 +138,9 @@ class StudentPolicy:
 class Controller:
     """`run()` drives the robot until the watchdog, Ctrl-C or a lost connection ends it; returns a summary."""
 
-    def __init__(self, metadata_path: str, metadata: dict, profile: RobotProfile, bus, cfg: ControllerCfg,
-                 onboard=None, keep_trace: bool = True):
+    def __init__(self, export: Export, profile: RobotProfile, bus, cfg: ControllerCfg, onboard=None,
+                 keep_trace: bool = True):
+        metadata = export.metadata
         self.joints = check_export(metadata, profile)
         threshold = profile.foot_contact_threshold if cfg.contact_threshold is None else cfg.contact_threshold
         if threshold is None:
@@ -153,9 +156,9 @@ class Controller:
         self.torque_limit = profile.torque_limit[self.joints.motor]
         self.clock = Clock(profile.tick_s)
         if "depth" in metadata:
-            self.policy = StudentPolicy(metadata_path, metadata, bus, self.clock, onboard)
+            self.policy = StudentPolicy(export, bus, self.clock, onboard)
         else:
-            self.policy = TeacherPolicy(metadata_path, bus, self.observer, self.clock)
+            self.policy = TeacherPolicy(export, bus, self.observer, self.clock)
         self.bus = bus  # the participant lives as long as its readers and writers
         self.states = bus.reader(LOW_STATE_TOPIC, LowState_)
         self.commands = bus.writer(LOW_CMD_TOPIC, LowCmd_)

@@ -57,8 +57,19 @@ def _waypoint_share(ep: EpisodeSet) -> np.ndarray:
     """MXD's, in [0, 1]: min(g, num_goals − 1) / (num_goals − 1), g = goals reached at the last step.
     With 8 goals per tile this is the reference's `cur_goal_idx / 7`, clamped so that all 8 goals also
     give 1; a fall after 3 goals gives 3/7, whatever the termination."""
-    top = ep.num_goals - 1
-    return np.minimum(ep.goal_index, top) / top
+    return waypoint_share(ep.goal_index, ep.num_goals)
+
+
+def waypoint_share(goal_index, num_goals: int):
+    """An episode's MXD term (arrays too): min(g, num_goals − 1) / (num_goals − 1)."""
+    top = num_goals - 1
+    return np.minimum(goal_index, top) / top
+
+
+def waypoints(goal_index: int, num_goals: int) -> str:
+    """One episode's waypoints as play.py and sim2sim.py print them, with the MXD they count for
+    (MXD's scale ends at the next-to-last waypoint: 7 of 8 is 1.0)."""
+    return f"{goal_index}/{num_goals} waypoints (MXD {float(waypoint_share(goal_index, num_goals)):.2f})"
 
 
 def episode_ratios(ep: EpisodeSet) -> dict:

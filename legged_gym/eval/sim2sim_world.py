@@ -18,8 +18,8 @@ import numpy as np
 import torch
 
 import terrain as terrain_pkg
-from legged_gym.deploy import (ActionMapper, Command, DepthProcessor, Observer, RobotState, euler_xyz, heading_error)
-from legged_gym.deploy.onnx import student_runtime, teacher_network
+from legged_gym.deploy import (ActionMapper, Command, DepthProcessor, Export, Observer, RobotState, StudentRuntime,
+                               euler_xyz, heading_error)
 from legged_gym.envs.base.legged_robot import CONTACT_FORCE_N, FALL_ANGLE, FALL_HEIGHT
 from legged_gym.eval.runner import take_run_configs
 from legged_gym.sensors.depth import DepthPipeline
@@ -28,7 +28,7 @@ from legged_gym.sensors.remote_camera import EgoCameraCfg, EgoCameraPitch, ExoCa
 from legged_gym.sim.model_builder import build_spec
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.video import compose, image_slots, light, panel_column
+from legged_gym.utils.video import Renderer, compose, image_slots, light, panel_column
 
 
 # Observation noise per unit of --obs_noise, uniform in ±scale as legged_gym's noise_scales (its
@@ -101,6 +101,10 @@ class Course:
         self.foot_bodies = [body(f"{leg}_foot") for leg in ("FL", "FR", "RL", "RR")]
         m = self.model
         joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in metadata["joint_order"]]
+        unknown = [n for n, j in zip(metadata["joint_order"], joints) if j < 0]
+        if unknown:  # mj_name2id's -1 would index the last joint
+            raise ValueError(f"the export's joint_order names {', '.join(unknown)}, which the robot model has no "
+                             "joint of")
         self.joint_qpos = np.array([m.jnt_qposadr[j] for j in joints])
         self.joint_dof = np.array([m.jnt_dofadr[j] for j in joints])
         kp, kd = float(metadata["kp"]), float(metadata["kd"])  # PD: force = kp (target − q) − kd q̇
@@ -158,9 +162,8 @@ class TeacherController:
 
     heading = True  # the command carries the heading errors to the waypoints
 
-    def __init__(self, metadata_path: str, observer: Observer):
-        self.policy = teacher_network(metadata_path)
-        self.observer = observer
+    def __init__(self, export: Export, observer: Observer):
+        self.policy, self.observer = export.networks["policy"], observer
 
     def reset(self, course: "Course", seed: int):
         pass
@@ -184,8 +187,9 @@ class StudentController:
 
     heading = False  # the student predicts the heading from depth: its command has none
 
-    def __init__(self, metadata_path: str, metadata: dict, run: dict, vision: "VisionProbe"):
-        self.runtime = student_runtime(metadata_path, metadata)
+    def __init__(self, export: Export, run: dict, vision: "VisionProbe"):
+        metadata = export.metadata
+        self.runtime = StudentRuntime(metadata, export.networks["encoder"], export.networks["actor"])
         self.metadata, self.run, self.vision = metadata, run, vision
         self.cameras = metadata["depth"]["cameras"]
         self.rig = self.pipeline = None
@@ -241,7 +245,7 @@ class CameraRig:
         self.cfg = SimpleNamespace(resize=tuple(depth["resize"]))
         self.env_cfg, self.depth = run["env_cfg"], depth
         m.vis.map.znear, m.vis.map.zfar = 0.01 / m.stat.extent, 2 * self.processor.d_max / m.stat.extent  # 1 cm, 6 m
-        self.renderer = mujoco.Renderer(m, self.processor.height, self.processor.width)
+        self.renderer = Renderer(m, self.processor.height, self.processor.width)
         self.renderer.enable_depth_rendering()
         self.option = mujoco.MjvOption()
         self.option.geomgroup[:] = 0
@@ -283,6 +287,16 @@ class CameraRig:
 
     def close(self):
         self.renderer.close()
+
+
+def control_decimation(control_dt: float, timestep: float) -> int:
+    """Physics steps per control step; ValueError unless control_dt is a whole number (≥ 1) of them."""
+    if not timestep > 0:
+        raise ValueError(f"the physics step must be > 0 s, got {timestep:g}")
+    steps = round(control_dt / timestep)
+    if steps < 1 or abs(steps * timestep - control_dt) > 1e-9:
+        raise ValueError(f"control_dt {control_dt:g} s is not a whole number of {timestep:g} s physics steps")
+    return steps
 
 
 class Progress:
@@ -336,7 +350,7 @@ def run_episode(course: Course, controller, observer: Observer, mapper: ActionMa
     rng = np.random.default_rng(seed)
     probe = probe or Probe()
     control_dt = float(metadata["control_dt"])
-    decimation = int(round(control_dt / course.model.opt.timestep))
+    decimation = control_decimation(control_dt, course.model.opt.timestep)
     reset_course(course, metadata, run, rng)
     observer.reset(), mapper.reset()
     controller.reset(course, seed)
@@ -376,7 +390,7 @@ class Frames:
     def __init__(self, course: Course, writer, strip=None, panels=lambda height: [], width: int = 480,
                  height: int = 320):
         self.course, self.writer, self.strip, self.panels, self.height = course, writer, strip, panels, height
-        self.renderer = mujoco.Renderer(light(course.model), height, width)
+        self.renderer = Renderer(light(course.model), height, width)
         self.camera = mujoco.MjvCamera()
         self.camera.type, self.camera.trackbodyid = mujoco.mjtCamera.mjCAMERA_TRACKING, course.base_body
         self.camera.distance, self.camera.elevation, self.camera.azimuth = 2.5, -20.0, 120.0

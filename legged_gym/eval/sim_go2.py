@@ -35,7 +35,8 @@ from legged_gym.deploy.crc import crc
 from legged_gym.deploy.observations import Observer, euler_xyz
 from legged_gym.deploy.parkour_idl import (EGO_DEPTH_TOPIC, EXO_DEPTH_TOPIC, TEACHER_INPUTS_TOPIC, DepthFrame_,
                                            TeacherInputs_)
-from legged_gym.eval.sim2sim_world import CameraRig, Course, Progress, VisionProbe, reset_course, tile_set
+from legged_gym.eval.sim2sim_world import (CameraRig, Course, Progress, VisionProbe, control_decimation,
+                                           reset_course, tile_set)
 
 TICK_S = SIMULATED_GO2.tick_s
 TRACK_EVERY = 5  # control steps between two samples of the base's progress in the result
@@ -78,7 +79,7 @@ class SimulatedGo2:
         self.metadata, self.run_cfg, self.scenario = metadata, run, scenario
         m = self.course.model
         self.control_dt = float(metadata["control_dt"])
-        self.decimation = int(round(self.control_dt / m.opt.timestep))
+        self.decimation = control_decimation(self.control_dt, m.opt.timestep)
         names = SIMULATED_GO2.motor_joints
         joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
         self.qpos = np.array([m.jnt_qposadr[j] for j in joints])

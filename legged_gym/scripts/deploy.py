@@ -27,7 +27,8 @@ import time
 
 from legged_gym.deploy.controller import Controller, ControllerCfg
 from legged_gym.deploy.dds import Bus
-from legged_gym.deploy.go2 import GO2, SIMULATED_GO2
+from legged_gym.deploy.export import Export, load_export
+from legged_gym.deploy.go2 import GO2, SIMULATED_GO2, RobotProfile
 
 SIM_SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "sim_go2.py")
 SIM_OPTIONS = ("terrain", "difficulty", "seed", "seconds", "rd", "exo_radius", "cut_remote_at", "stop_state_at")
@@ -68,21 +69,15 @@ def deploy_parser() -> argparse.ArgumentParser:
     return p
 
 
-def read_export(path: str) -> tuple[dict, dict | None]:
-    """(the export's metadata, the run's config.json beside <run>/exported/, or None)."""
-    try:
-        with open(path) as f:
-            metadata = json.load(f)
-    except (OSError, json.JSONDecodeError) as err:
-        raise ValueError(f"cannot read the export {path}: {err}") from err
-    if not isinstance(metadata, dict) or "joint_order" not in metadata or "observation" not in metadata:
-        raise ValueError(f"{path} is not an export's metadata (play.py writes <run>/exported/<name>.json)")
+def read_export(path: str, profile: RobotProfile) -> tuple[Export, dict | None]:
+    """(the export, checked against the robot's joints; the run's config.json beside <run>/exported/, or None)."""
+    export = load_export(path, joint_names=list(profile.motor_joints))
     config = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(path))), "config.json")
     try:
         with open(config) as f:
-            return metadata, json.load(f)
+            return export, json.load(f)
     except (OSError, json.JSONDecodeError):
-        return metadata, None
+        return export, None
 
 
 def speed_of(args, run: dict | None) -> float:
@@ -123,12 +118,13 @@ def main(argv=None) -> dict:
             sys.exit(f"error: --{name} must be a number ≥ 0, got {value}")
     sim, sim_out, onboard = None, None, None
     try:
-        metadata, run = read_export(args.policy)
+        profile = SIMULATED_GO2 if simulated else GO2
+        export, run = read_export(args.policy, profile)
+        metadata = export.metadata
         cfg = ControllerCfg(speed=speed_of(args, run), stand_s=args.stand_s, state_timeout_s=state_timeout,
                             input_timeout_s=args.input_timeout, damping_kd=args.damping_kd, hold_s=args.hold_s,
                             connect_timeout_s=120.0 if simulated else 30.0, contact_threshold=args.contact_threshold)
         bus = Bus(domain, interface)
-        profile = SIMULATED_GO2 if simulated else GO2
         if "depth" in metadata and (args.onboard or ("dds" if simulated else "realsense")) == "realsense":
             from legged_gym.deploy.frames import RealSenseSource
 
@@ -139,7 +135,7 @@ def main(argv=None) -> dict:
             resolution = metadata["depth"]["resolution"]
             onboard = RealSenseSource(int(resolution["width"]), int(resolution["height"]), args.camera_fps,
                                       time.monotonic)
-        controller = Controller(args.policy, metadata, profile, bus, cfg, onboard, keep_trace=bool(args.out))
+        controller = Controller(export, profile, bus, cfg, onboard, keep_trace=bool(args.out))
     except KeyError as err:
         sys.exit(f"error: the export {args.policy} has no {err.args[0]!r}: export it again with play.py")
     except ValueError as err:

@@ -61,7 +61,8 @@ def scenario(args) -> Scenario:
 def main(argv=None) -> dict:
     args = sim_go2_parser().parse_args(argv)
     try:
-        metadata, run = load(args.policy)
+        export, run = load(args.policy)
+        metadata = export.metadata
         if "depth" not in metadata and (args.rd or args.exo_radius is not None or args.cut_remote_at is not None):
             raise ValueError("--rd, --exo_radius and --cut_remote_at are for student exports; this is a teacher's")
         robot = SimulatedGo2(metadata, run, Bus(args.domain, args.interface), scenario(args))
