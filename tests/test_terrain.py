@@ -285,6 +285,21 @@ def test_raster_general_rotation():
     assert np.allclose(z_top, expected, atol=1e-12) and np.all(idx == 0)
 
 
+def test_raster_is_the_highest_box_top_at_every_cell_centre():
+    """The raster (a slice per unrotated box, the slab test for the others) equals the point query over
+    every box, bit for bit, with boxes overlapping, reaching past the grid and one tilted."""
+    rng = np.random.default_rng(5)
+    low, size = rng.uniform(-0.3, 1.6, (12, 3)), rng.uniform(0.05, 0.8, (12, 3))
+    boxes = [aabb_box(x, x + dx, y, y + dy, z - 1.0, z) for (x, y, z), (dx, dy, _) in zip(low, size)]
+    tilted = np.array([0.7, 0.6, 0.1, 0.3, 0.2, 0.15, np.cos(0.2), np.sin(0.2), 0.0, 0.0])
+    boxes = np.stack([*boxes, tilted])
+    grid = Grid(x0=0.0, y0=0.0, hs=0.05, nx=30, ny=28)
+    xs, ys = grid.centers()
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    expected, _ = surface_heights(boxes, gx.ravel(), gy.ravel(), -2.0)
+    np.testing.assert_array_equal(raster_heights(boxes, grid, -2.0), expected.reshape(grid.shape))
+
+
 def _step_scene():
     return np.stack([
         aabb_box(0.0, 3.0, -1.0, 1.0, -1.5, 0.0),  # ground
