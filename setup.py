@@ -50,8 +50,10 @@ setup(
         "realsense": ["pyrealsense2"],  # deploy.py's onboard depth camera on the robot
         # the web viewer's browser test drives Debian's Chromium (.ci/run installs it) through Playwright;
         # the deploy tests run the controller and the simulated Go2 over DDS; setuptools >= 70.1 builds
-        # wheels itself (the packaging test builds one without build isolation)
-        "test": ["pytest", "ruff", "viser==1.1.1", "playwright==1.66.1", "cyclonedds==11.0.1", "setuptools>=70.1"],
+        # wheels itself (the packaging test builds one without build isolation); pytest-xdist runs the
+        # suite on two workers (pytest.ini)
+        "test": ["pytest", "pytest-xdist>=3.5", "ruff", "viser==1.1.1", "playwright==1.66.1", "cyclonedds==11.0.1",
+                 "setuptools>=70.1"],
     },
     cmdclass={"build_py": BuildWithRobotModel},
 )

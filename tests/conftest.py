@@ -3,11 +3,16 @@
 import os
 
 import pytest
+import torch
 import warp as wp
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 wp.config.log_level = wp.LOG_WARNING  # no per-module load lines
 wp.set_device("cpu")
+# One thread per test process: the suite's tensors are small, so a second intra-op thread only adds
+# synchronisation (a teacher's training test took 30% less time here), and pytest-xdist's two workers
+# (pytest.ini) each take one of CI's two cores.
+torch.set_num_threads(1)
 
 
 @pytest.fixture(scope="session")

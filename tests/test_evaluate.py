@@ -165,16 +165,24 @@ def test_full_disconnect_keeps_bt_zero_for_whole_episodes():
 
 
 # ---- the CLI -------------------------------------------------------------------------------------
-def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
+def test_quick_table_of_the_pretrained_models_writes_the_nine_rows(runs, tmp_path, capsys):
+    """A user's first evaluation: --quick on the shipped students (and a tiny remote-only RD run, which
+    does not ship) fills the nine rows; its episodes end (1 s), so every row shows a TSR and an MXD,
+    each with its bootstrap interval."""
     out = tmp_path / "results"
+    pretrained = os.path.join(os.path.dirname(__file__), "..", "pretrained")
     argv = ["--quick", "--table", "--device", "cpu", "--headless", "--out", str(out),
-            "--baseline", runs["go2_multiview_ego"], "--remote_only", runs["go2_multiview_exo"],
-            "--remote_only_rd", runs["go2_multiview_exo_rd"], "--combined", runs["go2_multiview_nord"],
-            "--combined_rd", runs["go2_multiview"]]
+            "--remote_only_rd", runs["go2_multiview_exo_rd"]]
+    for flag, model in {"baseline": "go2_multiview_ego", "remote_only": "go2_multiview_exo",
+                        "combined": "go2_multiview_nord", "combined_rd": "go2_multiview"}.items():
+        argv += [f"--{flag}", os.path.join(pretrained, model)]
     written = evaluate.main(argv)["table"]
     assert sorted(os.listdir(out)) == ["comparison.csv", "comparison.json", "comparison.md", "comparison_paired.csv"]
     assert written["csv"] == str(out / "comparison.csv")
-    assert capsys.readouterr().out.count("[evaluate] ") == 1 + 9 + 1  # the quick notice, a line per row, the files
+    printed = capsys.readouterr().out
+    assert printed.count("[evaluate] ") == 1 + 9 + 1  # the quick notice, a line per row, the files
+    assert "--quick: 8 envs, 100 steps, 1 s episodes" in printed
+    assert re.search(r"over \d+ finished episodes \(\d+ more still running, left out\)", printed), printed
 
     rows = _csv_rows(out / "comparison.csv")
     assert [r["key"] for r in rows] == [r.key for r in COMPARISON_ROWS]
@@ -184,11 +192,10 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     table = json.loads((out / "comparison.json").read_text())
     header = table["header"]
     assert header["card"] == "cpu" and header["command"].startswith("python legged_gym/scripts/evaluate.py --quick")
-    budget = header["checkpoints"]["combined_rd"]["training_budget"]
+    budget = header["checkpoints"]["remote_only_rd"]["training_budget"]
     assert budget == {"iteration": 0, "iterations": 1, "num_steps_per_env": 120, "num_envs": 2, "env_steps": 240}
     assert header["checkpoints"]["baseline"]["task"] == "go2_multiview_ego"
     by_key = {r["key"]: r["summary"] for r in table["rows"]}
-    assert all(s is not None for s in by_key.values())
     modes = [by_key[k]["meta"]["rd_mode"] for k in ("combined", "combined_rd", "combined_full")]
     assert modes == ["off", "random", "full"]
     # a model's rows share one env, a block of worlds per row
@@ -197,6 +204,12 @@ def test_quick_table_writes_the_nine_rows(runs, tmp_path, capsys):
     assert by_key["remote_only_rd"]["meta"]["task"] == "go2_multiview_exo_rd"
     assert by_key["baseline"]["meta"]["steps"] == 100 and by_key["baseline"]["meta"]["settings"]["num_envs"] == 8
     assert by_key["baseline"]["meta"]["settings"]["episode_length_s"] == 1.0
+    for key, summary in by_key.items():
+        overall = summary["overall"]
+        assert overall["num_episodes"] >= 8, key
+        for metric in ("TSR", "MXD"):
+            low, high = overall[metric]["ci95"]
+            assert np.isfinite(overall[metric]["mean"]) and low <= overall[metric]["mean"] <= high, (key, metric)
     md = (out / "comparison.md").read_text()
     # ours, the paper's, side by side, intervals, z-scores, runs
     assert md.count("| Combined vision (RD during learning) |") == 6 * 3
@@ -222,28 +235,6 @@ def test_runs_made_apart_merge_into_the_numbers_of_one_runs_n(runs, tmp_path, ca
     shutil.copytree(tmp_path / "part0", tmp_path / "part0_copy")
     with pytest.raises(SystemExit, match="row baseline is in both .* distinct env seeds"):  # the same run twice
         evaluate.main(["--merge", parts[0], str(tmp_path / "part0_copy"), "--out", str(tmp_path / "twice")])
-
-
-def test_quick_table_of_the_pretrained_models_has_numbers_in_every_row(tmp_path, capsys):
-    """A user's first evaluation: --quick on the shipped students ends episodes (1 s), so every row shows
-    a TSR and an MXD, each with its bootstrap interval."""
-    pretrained = os.path.join(os.path.dirname(__file__), "..", "pretrained")
-    models = {"baseline": "go2_multiview_ego", "remote_only": "go2_multiview_exo", "combined": "go2_multiview_nord",
-              "combined_rd": "go2_multiview"}
-    argv = ["--quick", "--table", "--device", "cpu", "--out", str(tmp_path)]
-    for flag, model in models.items():
-        argv += [f"--{flag}", os.path.join(pretrained, model)]
-    evaluate.main(argv)
-    out = capsys.readouterr().out
-    assert "--quick: 8 envs, 100 steps, 1 s episodes" in out
-    assert re.search(r"over \d+ finished episodes \(\d+ more still running, left out\)", out), out
-    rows = json.loads((tmp_path / "comparison.json").read_text())["rows"]
-    for row in rows:
-        overall = row["summary"]["overall"]
-        assert overall["num_episodes"] >= 8, row["key"]
-        for metric in ("TSR", "MXD"):
-            low, high = overall[metric]["ci95"]
-            assert np.isfinite(overall[metric]["mean"]) and low <= overall[metric]["mean"] <= high, (row["key"], metric)
 
 
 def test_table_groups_one_env_per_checkpoint():
@@ -294,7 +285,7 @@ def test_quick_rs_grid_writes_tables_and_plots(runs, tmp_path, capsys):
     out = tmp_path / "grid"
     run = runs["go2_multiview"]
     evaluate.main(["--quick", "--rs_grid", "--rs_models", f"0.0={run}", f"0.3={run}", "--device", "cpu",
-                   "--out", str(out)])
+                   "--num_envs", "2", "--steps", "60", "--out", str(out)])
     assert {"rs_grid.md", "rs_grid.csv", "rs_grid.json", "rs_tsr.png", "rs_mxd.png", "rs_displacement.png"} <= set(
         os.listdir(out))
     assert all((out / f).stat().st_size > 1000 for f in ("rs_tsr.png", "rs_mxd.png"))
