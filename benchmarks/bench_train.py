@@ -27,6 +27,7 @@ from legged_gym.utils.checkpoints import resolve_checkpoint
 from legged_gym.utils import cli
 from legged_gym.utils.cli import default_device
 from legged_gym.utils.config import set_value
+from legged_gym.runs import RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, runner_cfg
 
@@ -49,7 +50,7 @@ def main():
     args = p.parse_args()
     if args.device == "cpu":
         wp.set_device("cpu")
-    env_cfg, train_cfg = task_registry.get_cfgs(args.task)
+    env_cfg, train_cfg, _ = compose(RunSpec(task=args.task))
     env_cfg.env.num_envs = args.num_envs
     if args.num_mini_batches is not None:
         train_cfg.algorithm.num_mini_batches = args.num_mini_batches

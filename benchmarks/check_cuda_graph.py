@@ -21,6 +21,7 @@ import tempfile
 import torch
 
 import legged_gym.envs  # noqa: F401
+from legged_gym.runs import RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner
 
@@ -73,7 +74,7 @@ def main():
     args = p.parse_args()
     if not args.device.startswith("cuda"):
         raise SystemExit("check_cuda_graph.py needs a CUDA device: the graphs exist only there")
-    env_cfg, train_cfg = task_registry.get_cfgs("go2_parkour_teacher")
+    env_cfg, train_cfg, _ = compose(RunSpec(task="go2_parkour_teacher"))
     env_cfg.env.num_envs = args.num_envs
     env, _ = task_registry.make_env("go2_parkour_teacher", env_cfg, device=args.device)
     with tempfile.TemporaryDirectory() as log_dir:

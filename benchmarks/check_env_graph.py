@@ -18,6 +18,7 @@ import torch
 
 import legged_gym.envs  # noqa: F401
 from legged_gym.utils.step_graph import GraphedStep, StateSlots
+from legged_gym.runs import RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
@@ -73,7 +74,7 @@ def main():
     args = p.parse_args()
     if not args.device.startswith("cuda"):
         raise SystemExit("check_env_graph.py needs a CUDA device: the graphs exist only there")
-    env_cfg, _ = task_registry.get_cfgs(args.task)
+    env_cfg, _, _ = compose(RunSpec(task=args.task))
     env_cfg.env.num_envs = args.num_envs
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     graphed = env._post_physics

@@ -24,6 +24,7 @@ from torch.profiler import ProfilerActivity, profile, record_function
 
 import legged_gym.envs  # noqa: F401
 from legged_gym.utils.cli import default_device
+from legged_gym.runs import RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
@@ -47,7 +48,7 @@ def main():
     cuda = args.device.startswith("cuda")
     if not cuda:
         wp.set_device("cpu")
-    env_cfg, _ = task_registry.get_cfgs(args.task)
+    env_cfg, _, _ = compose(RunSpec(task=args.task))
     env_cfg.env.num_envs = args.num_envs
     env_cfg.sim.graph_env_step = not args.eager
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)

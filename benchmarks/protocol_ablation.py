@@ -20,7 +20,8 @@ import shlex
 import sys
 
 from legged_gym.eval import protocols
-from legged_gym.eval.runner import device_card, evaluate_conditions
+from legged_gym.eval.runner import Rollouts, device_card, evaluate
+from legged_gym.runs import Condition, Evaluation
 from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.utils import cli
 
@@ -55,8 +56,8 @@ def main(argv=None):
     results = {}
     for name in args.variants:
         swapped, protocol = VARIANTS[name]
-        summary = evaluate_conditions(args.checkpoint, [(args.rd, None)], protocol, args.num_envs, args.steps,
-                                      args.device, progress=False)[0]
+        summary = evaluate(args.checkpoint, Evaluation(protocol, (Condition(args.rd),), args.num_envs),
+                           Rollouts(args.steps, args.device, progress=False))[0]
         overall = summary["overall"]
         results[name] = {"swapped_in": swapped, "num_episodes": overall["num_episodes"],
                          **{m: overall[m] for m in METRICS},

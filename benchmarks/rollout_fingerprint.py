@@ -15,12 +15,13 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401
+from legged_gym.runs import RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
 
 
 def rollout(task: str, num_envs: int, steps: int) -> dict:
     wp.set_device("cpu")
-    env_cfg, _ = task_registry.get_cfgs(task)
+    env_cfg, _, _ = compose(RunSpec(task=task))
     env_cfg.env.num_envs = num_envs
     env_cfg.seed = 1
     env, _ = task_registry.make_env(task, env_cfg, device="cpu")

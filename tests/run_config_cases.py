@@ -1,6 +1,8 @@
 """The configurations that train (resume), play, evaluate and sim2sim build for every shipped run, as
-flat JSON: `python tests/run_config_cases.py` writes tests/data/run_configs.json, which
-tests/test_runs.py compares with what the scripts build now.
+flat JSON. tests/data/run_configs.json holds them as the scripts built them before legged_gym.runs
+composed them (commit 3ca8462, each script's own assembly); tests/test_runs.py checks that the
+scripts build the same now. `python tests/run_config_cases.py` rewrites the file from this checkout,
+after an intended change of a config.
 
 Per shipped run the file holds the run's composed config once ("base": the registered task under its
 config.json) and, per case, only the keys that differ from it, so the whole stays small.
@@ -56,7 +58,7 @@ def play_argvs(run: str, task: str) -> dict:
     base = ["--task", task, "--load_run", os.path.join(PRETRAINED, run), "--headless"]
     flags = ["--terrain", "gap", "--difficulty", "0.5", "--num_envs", "4", "--seed", "3"]
     if task != "go2_parkour_teacher":
-        flags += ["--rd", "full", "--rs", "0.2"]
+        flags += ["--rd", "full", "--sphere_radius", "0.2"]  # recorded as --rs 0.2, play's name for it then
     return {"play": base, "play_flags": base + flags}
 
 
@@ -84,40 +86,30 @@ def evaluation_cases(task: str) -> dict:
 
 
 def build_cases(run: str) -> dict:
-    """case name → flat configs, as the scripts of this checkout build them."""
+    """case name → flat configs, as the scripts of this checkout build them (legged_gym.runs.compose)."""
     import legged_gym.envs  # noqa: F401
     from legged_gym.eval import playback
     from legged_gym.eval.protocols import get_protocol, quick
-    from legged_gym.eval.runner import eval_cfgs, take_run_configs
     from legged_gym.eval.sim2sim_world import complete
+    from legged_gym.runs import Condition, Evaluation, RunSpec, compose
     from legged_gym.scripts.play import play_parser
-    from legged_gym.utils import checkpoints, cli
-    from legged_gym.utils.task_registry import task_registry
+    from legged_gym.utils import cli
 
     path = os.path.join(ROOT, PRETRAINED, run)
-    config = checkpoints.run_config(path)
-    task = config["task"]
-    env_cfg, train_cfg = task_registry.get_cfgs(task)
-    take_run_configs(env_cfg, train_cfg, config)
+    env_cfg, train_cfg, provenance = compose(RunSpec(checkpoint=path))  # the run as trained
+    task = provenance["task"]
     out = {"base": plain(env_cfg, train_cfg)}
     args = cli.train_parser().parse_args(train_argv(run))
-    env_cfg, train_cfg = task_registry.get_cfgs(args.task)
-    cli.apply_overrides(args, env_cfg, train_cfg)
-    out["train_resume"] = plain(env_cfg, train_cfg)
+    out["train_resume"] = plain(*compose(RunSpec(task=args.task, args=args))[:2])  # as train.py's setup
     for name, argv in play_argvs(run, task).items():
         env_cfg, train_cfg, _ = playback.play_cfgs(play_parser().parse_args(argv))
         out[name] = plain(env_cfg, train_cfg)
     for name, (protocol, conditions, tiles, num_envs, run_index) in evaluation_cases(task).items():
         proto = quick(get_protocol("paper")) if protocol == "quick" else get_protocol(protocol)
-        modes = tuple(m for m, _ in conditions)
-        radii = tuple(r for _, r in conditions)
-        if len(conditions) == 1:
-            modes, radii = modes[0], radii[0]
-        elif None in radii:
-            radii = None
-        env_cfg, train_cfg = eval_cfgs(config, proto, modes, radii, num_envs, proto.seed, tiles, run_index)
-        out[f"evaluate_{name}"] = plain(env_cfg, train_cfg)
-    done = complete(config)
+        evaluation = Evaluation(proto, tuple(Condition(*c) for c in conditions), num_envs, proto.seed, run_index,
+                                tiles)
+        out[f"evaluate_{name}"] = plain(*compose(RunSpec(checkpoint=path, variant=evaluation))[:2])  # runner.build's
+    done = complete(path)
     out["sim2sim"] = flatten(json.loads(json.dumps({"env": done["env_cfg"], "train": done["train_cfg"]})))
     return out
 

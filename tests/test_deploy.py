@@ -18,7 +18,7 @@ from legged_gym.deploy import ActionMapper, Command, Observer, RobotState, euler
 from legged_gym.envs.base.legged_robot import CONTACT_FORCE_N
 from legged_gym.envs.export_metadata import export_metadata
 from legged_gym.eval.protocols import PROTOCOLS
-from legged_gym.eval.runner import eval_cfgs
+from legged_gym.runs import Evaluation, RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
 
 STEPS = 24
@@ -26,7 +26,7 @@ STEPS = 24
 
 def _env(task: str, num_envs: int):
     wp.set_device("cpu")
-    env_cfg, _ = eval_cfgs({"task": task}, PROTOCOLS["paper"], "off", None, num_envs, 0)
+    env_cfg, _ = compose(RunSpec(task=task, variant=Evaluation(PROTOCOLS["paper"], num_envs=num_envs, seed=0)))[:2]
     env, _ = task_registry.make_env(task, env_cfg, device="cpu")
     return env, env_cfg
 

@@ -141,11 +141,11 @@ def test_finished_episodes_log_their_per_term_sums_per_second():
 
 
 def test_delay_flag_gives_the_one_step_delay_from_the_start():
+    from legged_gym.runs import RunSpec, compose
     from legged_gym.utils import cli
 
-    env_cfg, train_cfg = task_registry.get_cfgs("go2_parkour_teacher")
     args = cli.train_parser().parse_args(["--task", "go2_parkour_teacher", "--delay"])
-    cli.apply_overrides(args, env_cfg, train_cfg)
+    env_cfg, _, _ = compose(RunSpec(task=args.task, args=args))
     assert (env_cfg.control.action_delay, env_cfg.control.delay_switch_env_steps) == (1, None)
     env_cfg.env.num_envs, env_cfg.terrain.num_rows, env_cfg.terrain.num_cols = 2, 2, 5
     env = make_env(env_cfg)
@@ -205,25 +205,26 @@ def test_a_task_overrides_its_sensor_sections_in_the_class_body():
 
 
 def test_a_run_saved_before_the_sensor_sections_loads_into_them(tmp_path):
-    """config.json of a run saved with the camera and dropout settings under `depth` reads into the
-    sections; a key no config has is an error, not an attribute the code never reads."""
-    from legged_gym.eval.runner import take_run_configs
-    from legged_gym.utils.checkpoints import run_config
+    """config.json of a run saved with the camera and dropout settings under `depth` (and the decimation
+    under `control`) reads into today's sections; a key no config has is an error, not an attribute the
+    code never reads."""
+    from legged_gym.runs import RunSpec, compose
     from legged_gym.utils.config import class_to_dict
 
-    env_cfg, train_cfg = task_registry.get_cfgs("go2_multiview")
-    saved = class_to_dict(env_cfg)
+    saved = class_to_dict(task_registry.get_cfgs("go2_multiview")[0])
     for section in ("exo_camera", "ego_camera", "remote_dropout"):
         del saved[section]
     saved["depth"].update(sphere_radius=0.3, exo_angle_noise_deg=4.0, exo_resample="run", dropout_mode="off",
                           ego_pitch_range_deg=[-1.0, 1.0], dropout_law="reference")
+    saved["control"]["decimation"] = saved["sim"].pop("decimation") + 1
     (tmp_path / "config.json").write_text(json.dumps({"task": "go2_multiview", "env_cfg": saved}))
-    config = run_config(str(tmp_path))
-    take_run_configs(env_cfg, train_cfg, config)
+    env_cfg, _, _ = compose(RunSpec(checkpoint=str(tmp_path)))
     exo = env_cfg.exo_camera
     assert (exo.sphere_radius, exo.angle_range_deg, exo.resample) == (0.3, [4.0] * 3, "run")
     assert (env_cfg.remote_dropout.mode, env_cfg.remote_dropout.law) == ("off", "reference")
     assert env_cfg.ego_camera.pitch_range_deg == [-1.0, 1.0] and not hasattr(env_cfg.depth, "sphere_radius")
-    config["env_cfg"]["depth"]["sphere_raduis"] = 0.1
+    assert env_cfg.sim.decimation == 5 and not hasattr(env_cfg.control, "decimation")
+    saved["depth"]["sphere_raduis"] = 0.1
+    (tmp_path / "config.json").write_text(json.dumps({"task": "go2_multiview", "env_cfg": saved}))
     with pytest.raises(KeyError, match="depth.sphere_raduis"):
-        take_run_configs(env_cfg, train_cfg, config)
+        compose(RunSpec(checkpoint=str(tmp_path)))

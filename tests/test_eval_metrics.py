@@ -498,7 +498,7 @@ def test_curves_follow_a_resumed_run(tmp_path):
     from torch.utils.tensorboard import SummaryWriter
 
     from legged_gym.eval import plots
-    from legged_gym.eval.runner import resume_chain
+    from legged_gym.runs.checkpoints import resume_chain
 
     exp = tmp_path / "logs" / "teacher"
     spans = {"Dec13_a": (0, 10, None), "Dec13_b": (9, 20, "/elsewhere/teacher/Dec13_a/model_9.pt"),

@@ -19,8 +19,9 @@ import pytest
 import torch
 
 from legged_gym.eval.episodes import EpisodeRecorder
-from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, apply_protocol, get_protocol
-from legged_gym.eval.runner import StepProbe, build, eval_cfgs, rollout
+from legged_gym.eval.protocols import PROTOCOLS, apply_protocol, get_protocol
+from legged_gym.eval.runner import StepProbe, build, rollout
+from legged_gym.runs import Condition, Evaluation, RunSpec, compose
 from legged_gym.eval.tables import COMPARISON_ROWS, R_S_VALUES
 from legged_gym.scripts import evaluate, train
 from legged_gym.utils import checkpoints, cli
@@ -92,25 +93,35 @@ def test_get_protocol_takes_a_name_or_a_protocol():
         get_protocol("nope")
 
 
-def test_eval_modes():
-    env_cfg, _ = task_registry.get_cfgs("go2_multiview")
-    assert apply_eval_mode(env_cfg, "random", 0.3).remote_dropout.mode == "random"
+def _evaluated(task: str, *conditions, num_envs=None, seed=None):
+    """The env config an evaluation of `task`'s registered configs under the paper protocol builds."""
+    evaluation = Evaluation(PROTOCOLS["paper"], conditions or (Condition(),), num_envs, seed)
+    return compose(RunSpec(task=task, variant=evaluation))[0]
+
+
+def test_eval_conditions():
+    env_cfg = _evaluated("go2_multiview", Condition("random", 0.3))
+    assert env_cfg.remote_dropout.mode == "random"
     assert (env_cfg.exo_camera.sphere_radius, env_cfg.exo_camera.resample) == (0.3, "frame")
-    assert apply_eval_mode(env_cfg, "full").remote_dropout.mode == "full"
-    assert apply_eval_mode(env_cfg, "off").exo_camera.sphere_radius == 0.3  # None keeps the radius
+    assert PROTOCOLS["paper"].exo_resample_at_radius == "frame"  # a radius given redraws the pose per frame
+    trained = _evaluated("go2_multiview", Condition("full")).exo_camera
+    assert (trained.sphere_radius, trained.resample) == (0.0, "frame")  # None keeps the run's radius and law
+    assert _evaluated("go2_multiview_ego").remote_dropout.mode == "off"
     for task in ("go2_parkour_teacher", "go2_multiview_ego"):
-        cfg, _ = task_registry.get_cfgs(task)
-        apply_eval_mode(cfg, "off")
         with pytest.raises(ValueError, match="remote camera"):
-            apply_eval_mode(cfg, "random")
+            _evaluated(task, Condition("random"))
+        with pytest.raises(ValueError, match="remote camera"):
+            _evaluated(task, Condition("off", 0.2))
     with pytest.raises(ValueError, match=r"unknown remote-dropout mode 'rd'; choose from \['random', 'full', 'off'\]"):
-        apply_eval_mode(env_cfg, "rd")
+        Condition("rd")
+    with pytest.raises(ValueError, match="R_s\\^e for every condition or for none"):
+        _evaluated("go2_multiview", Condition("off", 0.1), Condition("off"))
 
 
 # ---- what the recorder is fed ---------------------------------------------------------------------
 def _env(task: str, rd_mode: str = "off", num_envs: int = 4):
-    env_cfg, _ = eval_cfgs({"task": task}, PROTOCOLS["paper"], rd_mode, None, num_envs, 0)
-    env, _ = task_registry.make_env(task, env_cfg, device="cpu")
+    env, _ = task_registry.make_env(task, _evaluated(task, Condition(rd_mode), num_envs=num_envs, seed=0),
+                                    device="cpu")
     return env
 
 
@@ -261,12 +272,14 @@ def test_every_condition_block_runs_on_the_tiles_of_a_standalone_run(protocol):
     """Conditions side by side (a table's RD rows, the grid's R_s^e) are compared on the same tiles: each
     block of worlds gets what a run of the block's size alone would get (with types by column, the
     released assignment over the whole env would give each block other tile types)."""
-    def tiles(rd_mode):
-        env_cfg, _ = eval_cfgs({"task": "go2_parkour_teacher"}, PROTOCOLS[protocol], rd_mode, None, 12, 0)
+    def tiles(blocks):
+        evaluation = Evaluation(PROTOCOLS[protocol], (Condition(),) * blocks, 12, 0)
+        env_cfg, _, provenance = compose(RunSpec(task="go2_parkour_teacher", variant=evaluation))
+        assert (provenance["block_envs"], env_cfg.env.num_envs) == (12, 12 * blocks)
         env, _ = task_registry.make_env("go2_parkour_teacher", env_cfg, device="cpu")
         return env.tile_ids.view(-1, 12), env.scene.tile_types[env.tile_ids].view(-1, 12)
 
-    (alone, alone_types), (blocks, block_types) = tiles("off"), tiles(("off", "off", "off"))
+    (alone, alone_types), (blocks, block_types) = tiles(1), tiles(3)
     assert blocks.shape == (3, 12) and (blocks == alone).all() and (block_types == alone_types).all()
     assert len(set(alone_types.flatten().tolist())) > 1  # a mix of types within each block
 
@@ -275,12 +288,12 @@ def test_radii_in_blocks_split_one_rollout_by_world(runs):
     """evaluate_radii's env: one block of worlds per R_s^e, each with its radius; recorded per block, the
     rollout's episodes are exactly those of the same rollout recorded as one block."""
     path = checkpoints.resolve_checkpoint("", runs["go2_multiview"])
-    proto = PROTOCOLS["paper"]
-    env, policy, env_cfg, _ = build(path, proto, "off", (0.0, 0.4), num_envs=4, seed=2)
+    evaluation = Evaluation(PROTOCOLS["paper"], (Condition("off", 0.0), Condition("off", 0.4)), 4, 2)
+    env, policy, env_cfg, _ = build(path, evaluation)
     assert env.num_envs == 8 and env_cfg.exo_camera.sphere_radius == (0.0, 0.4)
     assert env.depth.exo_pose.radius.view(-1).tolist() == pytest.approx([0.0] * 4 + [0.4] * 4)
     blocks = rollout(env, policy, 150, progress=False, blocks=2)
-    env, policy, _, _ = build(path, proto, "off", (0.0, 0.4), num_envs=4, seed=2)
+    env, policy, _, _ = build(path, evaluation)
     (whole,) = rollout(env, policy, 150, progress=False)
     assert whole.num_episodes > 0
     assert sum(b.num_episodes for b in blocks) == whole.num_episodes

@@ -1,4 +1,6 @@
-"""Dependencies point one way: terrain ← legged_gym.utils ← sim ← sensors ← envs ← eval ← viewer ← scripts, and
+"""Dependencies point one way: terrain ← legged_gym.utils ← sim ← sensors ← envs ← eval.protocols ← runs ← eval ←
+viewer ← scripts (runs composes a run's configs from the env configs and the protocols, and the evaluation
+builds its envs through it), and
 rsl_rl_ext (the learning library) imports nothing of legged_gym or terrain. Read from the sources'
 import statements, at module level and inside functions alike."""
 
@@ -11,9 +13,11 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGES = ("terrain", "legged_gym", "rsl_rl_ext")
-# Lower layers first; a module may import its own layer and the ones before it.
+# Lower layers first; a module may import its own layer and the ones before it. A module is in the layer
+# of the longest prefix that names it (legged_gym.eval.protocols sits below legged_gym.runs, the rest of
+# legged_gym.eval above).
 LAYERS = ("terrain", "legged_gym", "legged_gym.utils", "legged_gym.sim", "legged_gym.sensors", "legged_gym.envs",
-          "legged_gym.eval", "legged_gym.viewer", "legged_gym.scripts")
+          "legged_gym.eval.protocols", "legged_gym.runs", "legged_gym.eval", "legged_gym.viewer", "legged_gym.scripts")
 
 
 def modules() -> dict:
@@ -39,7 +43,7 @@ def modules() -> dict:
 def layer(module: str) -> int | None:
     """Index in LAYERS of the longest prefix of `module`; None for rsl_rl_ext."""
     matches = [i for i, prefix in enumerate(LAYERS) if module == prefix or module.startswith(prefix + ".")]
-    return max(matches) if matches else None
+    return max(matches, key=lambda i: len(LAYERS[i])) if matches else None
 
 
 GRAPH = modules()
@@ -58,6 +62,12 @@ def test_learning_library_needs_nothing_of_legged_gym(module):
 def test_imports_point_down_the_layers(module):
     upward = sorted(m for m in GRAPH[module] if layer(m) is not None and layer(m) > layer(module))
     assert not upward, f"{module} imports {upward}, above it in {LAYERS}"
+
+
+def test_the_runs_package_sits_between_the_protocols_and_the_evaluation():
+    assert layer("legged_gym.eval.protocols") < layer("legged_gym.runs.compose") < layer("legged_gym.eval.runner")
+    assert "legged_gym.runs" in GRAPH["legged_gym.eval.runner"] and "legged_gym.eval.protocols" in GRAPH[
+        "legged_gym.runs.variants"]
 
 
 def test_base_env_does_not_import_the_task_package():

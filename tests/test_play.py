@@ -219,5 +219,5 @@ def test_sim2sim_refuses_what_it_cannot_run(played, tmp_path):
     (tmp_path / "run" / "config.json").write_text("{}")
     with pytest.raises(SystemExit, match="student.json: depth.cameras is missing"):
         sim2sim.main(["--policy", str(student)])
-    with pytest.raises(SystemExit, match="--rd, --exo_radius and --exo_shift are for student exports"):
+    with pytest.raises(SystemExit, match="--rd, --sphere_radius and --exo_shift are for student exports"):
         sim2sim.main(["--policy", str(played.exported["metadata"]), "--rd", "off"])

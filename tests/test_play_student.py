@@ -181,7 +181,7 @@ def test_a_checkpoint_of_another_student_variant_names_its_task(runs):
 def test_student_flags_on_the_teacher_task_are_an_error(runs):
     with pytest.raises(SystemExit) as err:
         play.main(play_argv(runs[0], "--rd", "random", task="go2_parkour_teacher"))
-    assert "--rd" in str(err.value) and "student tasks only" in str(err.value)
+    assert "--rd is for student tasks" in str(err.value)
 
 
 def test_versus_plays_both_models_in_the_same_worlds_and_stacks_them(runs, tmp_path):
@@ -251,11 +251,11 @@ def test_sim2sim_runs_a_student_export(played, tmp_path):
     """A student export in C MuJoCo with its cameras, under the remote-camera probes; the JSON records them."""
     out = tmp_path / "student.json"
     (result,) = sim2sim.main(["--policy", str(played.exported["metadata"]), "--terrain", "step", "--seconds", "0.3",
-                              "--rd", "full", "--exo_radius", "0.2", "--exo_shift", "0", "0", "0.5",
+                              "--rd", "full", "--sphere_radius", "0.2", "--exo_shift", "0", "0", "0.5",
                               "--strip", str(tmp_path / "strip.png"), "--out", str(out)])
     assert result.steps == 15 and (tmp_path / "strip.png").is_file()
     recorded = json.loads(out.read_text())["vision"]
-    assert recorded == {"rd": "full", "exo_radius": 0.2, "exo_shift": [0.0, 0.0, 0.5]}
+    assert recorded == {"rd": "full", "sphere_radius": 0.2, "exo_shift": [0.0, 0.0, 0.5]}
 
 
 def _video_frames(path) -> list:

@@ -8,6 +8,7 @@ import pytest
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym import LEGGED_GYM_ROOT_DIR
+from legged_gym.runs.checkpoints import saved_run
 from legged_gym.utils.checkpoints import checkpoint_kind, read_checkpoint, resolve_model, run_config
 from legged_gym.utils.task_registry import task_registry
 
@@ -53,7 +54,7 @@ def _strings(value):
 
 @pytest.mark.parametrize("model", [m for m in MODELS if re.fullmatch(r"go2_multiview_rs0\.\d", m)])
 def test_rs_students_were_trained_at_their_radius(model):
-    env_cfg = run_config(resolve_model(os.path.join(PRETRAINED, model)))["env_cfg"]
+    env_cfg = saved_run(resolve_model(os.path.join(PRETRAINED, model)))["env_cfg"]  # in today's sections
     depth, exo, dropout = env_cfg["depth"], env_cfg["exo_camera"], env_cfg["remote_dropout"]
     assert exo["sphere_radius"] == pytest.approx(float(model.rsplit("rs", 1)[1]))
     assert (exo["sphere_law"], exo["resample"], depth["cameras"]) == ("paper", "frame", "both")

@@ -10,9 +10,8 @@ import pytest
 import torch
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.protocols import PROTOCOLS, apply_eval_mode, get_protocol
-from legged_gym.eval.runner import eval_cfgs
-from legged_gym.utils.checkpoints import run_config
+from legged_gym.eval.protocols import PROTOCOLS, get_protocol
+from legged_gym.runs import Condition, Evaluation, RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
 from terrain import TerrainType, task_terrain_cfg
 
@@ -33,8 +32,8 @@ def documented(protocol: str) -> dict:
 def built(protocol: str, model: str) -> dict:
     """The same settings, read off the env config the protocol builds for a pretrained model."""
     proto = get_protocol(protocol)
-    config = run_config(os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", model))
-    env_cfg, _ = eval_cfgs(config, proto, "off", None, None, None)
+    run = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", model)
+    env_cfg, _, _ = compose(RunSpec(checkpoint=run, variant=Evaluation(proto)))
     t, dr = task_terrain_cfg(env_cfg.terrain, env_cfg.seed), env_cfg.domain_rand
     out = {
         "env_count": env_cfg.env.num_envs, "steps": proto.steps, "seed": env_cfg.seed,
@@ -59,7 +58,8 @@ def built(protocol: str, model: str) -> dict:
         out.update(depth_latency_steps=depth.latency_steps, ego_pitch_deg=tuple(env_cfg.ego_camera.pitch_range_deg),
                    exo_angles_deg=exo.angle_range_deg[0], exo_pose_table=exo.resample,
                    dropout_law=env_cfg.remote_dropout.law, sphere_law=exo.sphere_law,
-                   exo_pose_grid=apply_eval_mode(env_cfg, "off", 0.1).exo_camera.resample)
+                   exo_pose_grid=compose(RunSpec(checkpoint=run, variant=Evaluation(proto, (Condition("off", 0.1),))))[
+                       0].exo_camera.resample)
     return out
 
 
@@ -76,10 +76,16 @@ def test_protocol_builds_what_its_table_says(protocol, kind):
         assert actual[setting] == value, f"{protocol} / {kind}: {setting}"
 
 
+def _evaluated(task: str, protocol: str, num_envs: int, seed: int, run: int = 0):
+    """The env config an evaluation of `task`'s registered configs builds under `protocol`."""
+    evaluation = Evaluation(PROTOCOLS[protocol], num_envs=num_envs, seed=seed, run=run)
+    return compose(RunSpec(task=task, variant=evaluation))[0]
+
+
 def test_reference_terrain_and_envs_go_by_column():
     """The released evaluation's layout: tile types by column (5 parkour, 4 hurdle, 1 flat, 4 step,
     4 gap, 2 demo of 20), envs in column ⌊i·20/N⌋ on a drawn row, pushes that set the velocity."""
-    env_cfg, _ = eval_cfgs({"task": "go2_multiview_ego"}, PROTOCOLS["reference"], "off", None, 40, 3)
+    env_cfg = _evaluated("go2_multiview_ego", "reference", 40, 3)
     env, _ = task_registry.make_env("go2_multiview_ego", env_cfg, device="cpu")
     types = env.scene.tile_types.view(10, 20)
     assert (types == types[0]).all(), "every row repeats the column types"
@@ -92,7 +98,7 @@ def test_reference_terrain_and_envs_go_by_column():
 
 
 def _layout(protocol: str, num_envs: int, seed: int = 3):
-    env_cfg, _ = eval_cfgs({"task": "go2_parkour_teacher"}, PROTOCOLS[protocol], "off", None, num_envs, seed)
+    env_cfg = _evaluated("go2_parkour_teacher", protocol, num_envs, seed)
     return task_registry.make_env("go2_parkour_teacher", env_cfg, device="cpu")[0]
 
 
@@ -115,7 +121,7 @@ def test_five_columns_of_four_types_give_parkour_two(protocol):
 
 def test_runs_step_the_same_tiles_with_their_own_env_seed():
     """Run k keeps the tiles of the protocol's seed and takes env seed seed + 1000·k (protocols.env_seed)."""
-    first, second = (eval_cfgs({"task": "go2_parkour_teacher"}, PROTOCOLS["released"], "off", None, 8, 3, run=k)[0]
+    first, second = (_evaluated("go2_parkour_teacher", "released", 8, 3, run=k)
                      for k in (0, 1))
     assert (first.seed, second.seed) == (3, 1003) and first.terrain.seed == second.terrain.seed == 3
     tiles = [task_terrain_cfg(cfg.terrain, cfg.seed) for cfg in (first, second)]

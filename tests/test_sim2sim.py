@@ -9,7 +9,7 @@ import warp as wp
 
 from legged_gym.deploy import RobotState
 from legged_gym.envs.export_metadata import depth_metadata
-from legged_gym.eval.protocols import apply_play
+from legged_gym.runs import Play
 from legged_gym.eval.sim2sim_world import NOISE_SCALES, CameraRig, Course, Probe, noisy, tile_set
 from legged_gym.sim.scene import JOINTS
 from legged_gym.utils.config import class_to_dict
@@ -54,7 +54,7 @@ def test_the_camera_rig_renders_what_the_training_sensor_renders():
     MuJoCo Warp's ray-cast sensor, for the same robot state, tile and camera poses."""
     wp.set_device("cpu")
     env_cfg, _ = task_registry.get_cfgs("go2_multiview")
-    apply_play(env_cfg, "step", 0.5)
+    Play("step", 0.5).apply(env_cfg)
     env_cfg.env.num_envs = 2
     env, _ = task_registry.make_env("go2_multiview", env_cfg, device="cpu")
     for _ in range(8):

@@ -16,7 +16,7 @@ from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.envs.export_metadata import depth_metadata
 from legged_gym.eval import playback
 from legged_gym.eval.protocols import eval_settings, get_protocol
-from legged_gym.eval.runner import eval_cfgs
+from legged_gym.runs import Evaluation, RunSpec, compose
 from legged_gym.eval.sim2sim_world import complete
 from legged_gym.scripts import play, train
 from legged_gym.sensors.dropout import RemoteDropout
@@ -36,8 +36,7 @@ GRID_RADIUS = 0.3  # m, an R_s model's R_s^t
 def student_cfgs(laws: str, sphere_radius: float | None = None):
     """(env_cfg, train_cfg) as train.py builds them for `--laws laws [--sphere_radius R]`."""
     argv = ["--task", TASK, "--laws", laws] + ([] if sphere_radius is None else ["--sphere_radius", str(sphere_radius)])
-    env_cfg, train_cfg = task_registry.get_cfgs(TASK)
-    cli.apply_overrides(cli.train_parser().parse_args(argv), env_cfg, train_cfg)
+    env_cfg, train_cfg, _ = compose(RunSpec(task=TASK, args=cli.train_parser().parse_args(argv)))
     return env_cfg, train_cfg
 
 
@@ -233,8 +232,7 @@ def test_play_evaluate_and_sim2sim_take_the_law_set_from_the_run(tmp_path):
     env_cfg, train_cfg = student_cfgs("reference")
     save_configs(str(tmp_path), env_cfg, train_cfg, {"task": TASK})  # as train.py writes config.json
     shutil.copy(os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", TASK, "model_234.pt"), tmp_path)
-    config = run_config(str(tmp_path))
-    assert config["env_cfg"]["env"]["training_laws"] == "reference"
+    assert run_config(str(tmp_path))["env_cfg"]["env"]["training_laws"] == "reference"
     laws = lambda c: (c.env.training_laws, c.remote_dropout.law, c.exo_camera.angle_law, c.exo_camera.sphere_law,
                       c.exo_camera.resample, c.depth.latency_steps)
     trained = ("reference", "reference", "reference", "reference", "run", 5)
@@ -244,10 +242,10 @@ def test_play_evaluate_and_sim2sim_take_the_law_set_from_the_run(tmp_path):
         ["--task", TASK, "--load_run", str(tmp_path), "--device", "cpu", "--headless"]))
     assert laws(played) == trained
     # The paper protocol sets its own dropout, angle and sphere laws, and keeps the run's pose law and latency.
-    evaluated, _ = eval_cfgs(config, get_protocol("paper"), "off", None, None, None)
+    evaluated, _, _ = compose(RunSpec(checkpoint=str(tmp_path), variant=Evaluation(get_protocol("paper"))))
     assert laws(evaluated) == ("reference", "paper", "paper", "paper", "run", 5)
     assert eval_settings(evaluated)["depth"]["training_laws"] == "reference"
     # sim2sim builds the student's vision pipeline from the completed run config (sim2sim_world.CameraRig).
-    run = complete(config)["env_cfg"]
+    run = complete(str(tmp_path))["env_cfg"]
     assert run["env"]["training_laws"] == "reference" and run["exo_camera"]["resample"] == "run"
     assert (run["remote_dropout"]["law"], run["exo_camera"]["angle_law"]) == ("reference", "reference")

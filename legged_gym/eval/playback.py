@@ -2,8 +2,8 @@
 
 play.py (video, MuJoCo's viewer, the side-by-side comparison) and any other front end that steps a
 policy for a person to see build the env here, so they all play a checkpoint as it was trained: the
-run's saved configs, then `protocols.apply_play` (one env, the evaluation's tiles, no randomisation),
-then the command line, then the student's vision flags.
+run's saved configs, then the `Play` variant (one env, the evaluation's tiles, no randomisation), then
+the command line (legged_gym/runs/).
 """
 
 import argparse
@@ -15,54 +15,23 @@ import torch
 import warp as wp
 
 from legged_gym.envs.export_metadata import policy_metadata
-from legged_gym.eval.protocols import apply_play
-from legged_gym.eval.runner import take_run_configs
-from legged_gym.utils import checkpoints, cli
+from legged_gym.runs import Play, RunSpec, compose
+from legged_gym.runs.command_line import checkpoint_of
+from legged_gym.utils import checkpoints
 from legged_gym.utils.policy_io import load_policy
 from legged_gym.utils.task_registry import task_registry
 
-STUDENT_FLAGS = ("rd", "drop_at", "rs")
-
-
 def play_cfgs(args):
-    """(env_cfg, train_cfg, checkpoint path) for play.py's arguments."""
-    env_cfg, train_cfg = task_registry.get_cfgs(args.task)
-    cli.apply_overrides(args, env_cfg, train_cfg)  # here only to find the checkpoint (--load_run ...)
-    r = train_cfg.runner
-    path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint)
-    _take_training_settings(path, args.task, env_cfg, train_cfg)
-    apply_play(env_cfg, args.terrain, args.difficulty)
-    cli.apply_overrides(args, env_cfg, train_cfg)  # the command line over the run's configs and play's
-    _apply_vision_flags(args, env_cfg)
+    """(env_cfg, train_cfg, checkpoint path) for play.py's arguments: the checkpoint the flags name, its
+    run's configs (legged_gym.runs: the task, the run's config.json, `Play`, the command line). A
+    checkpoint without a readable config.json, or of another task, plays with the task's registered
+    configs (`load_policy` then refuses another task's weights and names the task they were trained for)."""
+    path = checkpoint_of(args)
+    env_cfg, train_cfg, provenance = compose(RunSpec(args.task, path, Play(args.terrain, args.difficulty), args,
+                                                     strict=False))
+    if provenance["note"]:
+        print(f"[play] {provenance['note']}: playing with the registered configs of {args.task}")
     return env_cfg, train_cfg, path
-
-
-def _take_training_settings(path: str, task: str, env_cfg, train_cfg):
-    """Overlay the run's saved configs (config.json beside the checkpoint), so the policy plays as it
-    was trained (action delay, R_s, dropout law, network sizes); without one, the task's registered
-    configs stay. A run of another task keeps them too: `load_policy` then refuses its weights and
-    names the task they were trained for."""
-    try:
-        saved = checkpoints.run_config(path)
-    except checkpoints.CheckpointError as err:
-        print(f"[play] {err}: playing with the registered configs of {task}")
-        return
-    if saved["task"] != task:
-        return
-    take_run_configs(env_cfg, train_cfg, saved)
-
-
-def _apply_vision_flags(args, env_cfg):
-    """--rd and --rs onto a student task's sensor configs (--drop_at acts on the built env)."""
-    given = [f"--{f}" for f in STUDENT_FLAGS if getattr(args, f, None) is not None]
-    if env_cfg.env.kind != "student":
-        if given:
-            raise ValueError(f"{', '.join(given)}: for student tasks only; '{args.task}' has no cameras")
-        return
-    if args.rd is not None:
-        env_cfg.remote_dropout.mode = args.rd
-    if args.rs is not None:
-        env_cfg.exo_camera.sphere_radius = args.rs
 
 
 def make_env_and_policy(args, cfgs=None):
@@ -109,8 +78,8 @@ def export_checkpoint(checkpoint: str, device: str = "cpu") -> str:
     """Export `checkpoint` as play.py does, from a one-env play env of its run's task; the metadata's path."""
     task = checkpoints.run_config(checkpoint)["task"]
     args = argparse.Namespace(task=task, load_run=checkpoint, checkpoint=None, num_envs=1, seed=None, terrain=None,
-                              difficulty=None, experiment_name=None, run_name=None, device=device, rd=None, rs=None,
-                              drop_at=None)
+                              difficulty=None, experiment_name=None, run_name=None, device=device, rd=None,
+                              sphere_radius=None, drop_at=None)
     env, env_cfg, policy, path = make_env_and_policy(args)
     return str(export_policy(env, env_cfg, task, path, policy)["metadata"])
 

@@ -1,4 +1,4 @@
-"""Evaluation protocols and modes, as edits of a task's env config.
+"""Evaluation protocols, as edits of a task's env config (layered by legged_gym.runs.Evaluation).
 
 A protocol fixes everything that must be the same for every model of a comparison: the terrain
 (the evaluation grid, curriculum off so every env keeps its tile for the whole run), the domain
@@ -32,11 +32,11 @@ second episodes that finish in time are mostly early falls, which lowers TSR and
 first-episode-only count; the numbers are comparable with the released code's, not with a
 first-episode protocol.
 
-An evaluation mode then picks the remote-camera condition of one table cell: the remote-dropout
-mode (sensors.dropout.DropoutMode: "off", "random", "full" = never connected; remote-camera
-students only) and R_s^e, the radius of the exo camera's displacement sphere. An R_s^e evaluation
-(the grid) redraws the exo pose at every depth frame under every protocol, as the released code's
-R_s models are run.
+A condition (legged_gym.runs.Condition) then picks the remote-camera condition of one table cell: the
+remote-dropout mode (sensors.dropout.DropoutMode: "off", "random", "full" = never connected;
+remote-camera students only) and R_s^e, the radius of the exo camera's displacement sphere. An R_s^e
+evaluation (the grid) draws the exo pose as the protocol's `exo_resample_at_radius` says: at every
+depth frame under every protocol, as the released code's R_s models are run.
 
 Runs: a protocol's `seed` draws the tiles; run k of an evaluation (evaluate.py --runs) steps the same
 tiles with env seed `env_seed(seed, k)` (its randomisation, commands, pushes, dropout and resets), so
@@ -47,7 +47,6 @@ import dataclasses
 from dataclasses import asdict, dataclass, field
 
 import terrain as terrain_pkg
-from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.sim.randomization import DomainRandCfg
 
 DOMAIN_RAND_KEYS = tuple(DomainRandCfg.__dataclass_fields__)
@@ -90,7 +89,8 @@ class Protocol:
     ego_pitch_range_deg: tuple = (-5.0, 5.0)
     exo_angle_noise_deg: float = 5.0
     exo_angle_law: str = "paper"
-    exo_resample: str = TRAINED  # table evaluations; R_s^e evaluations redraw at every frame
+    exo_resample: str = TRAINED  # table evaluations: when the exo pose is drawn
+    exo_resample_at_radius: str = "frame"  # an evaluation at a given R_s^e (the grid): at every depth frame
     dropout_law: str = "paper"
     sphere_law: str = "paper"
 
@@ -182,48 +182,6 @@ def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, see
         env_cfg.remote_dropout.law, exo.sphere_law = protocol.dropout_law, protocol.sphere_law
         if protocol.exo_resample != TRAINED:
             exo.resample = protocol.exo_resample
-    return env_cfg
-
-
-def apply_play(env_cfg, only_type: str | None = None, difficulty: float | None = None):
-    """play.py's variant of a run's configs (in place): one env by default, the evaluation's fixed 5 × 5
-    tile set without curriculum (env i stays on tile i), optionally every tile of one type and one
-    difficulty, and no randomisation or pushes, so a rollout shows the policy, not the perturbations."""
-    env_cfg.env.num_envs = 1
-    t = env_cfg.terrain
-    t.preset, t.curriculum = "eval", False
-    t.only_type, t.difficulty = only_type, difficulty
-    dr = env_cfg.domain_rand
-    dr.randomize_friction = dr.randomize_base_mass = dr.randomize_base_com = dr.randomize_motor = False
-    dr.push_robots = False
-    return env_cfg
-
-
-def apply_eval_mode(env_cfg, rd_mode="off", rs=None):
-    """Set the remote-camera condition on env_cfg (in place): RD mode and R_s^e (None: the run's own).
-    Either may be a tuple, one value per equal block of worlds (legged_gym/sensors/world_blocks.py):
-    one env then evaluates every block's condition at once.
-
-    Raises ValueError for a condition the model cannot have: RD or R_s^e without a remote camera
-    (the teacher, the onboard-only baseline).
-    """
-    per_block_modes = isinstance(rd_mode, (list, tuple))
-    modes = tuple(DropoutMode.parse(m).value for m in (rd_mode if per_block_modes else (rd_mode,)))
-    if not modes:
-        raise ValueError("no remote-dropout mode given")
-    if not has_remote_camera(env_cfg):
-        if set(modes) != {DropoutMode.OFF.value} or rs is not None:
-            raise ValueError(f"remote dropout {rd_mode!r} and R_s^e need a remote camera; this model has none")
-        return env_cfg
-    exo = env_cfg.exo_camera
-    env_cfg.remote_dropout.mode = modes if per_block_modes else modes[0]
-    if rs is not None:
-        per_block_radii = isinstance(rs, (list, tuple))
-        radii = tuple(map(float, rs)) if per_block_radii else (float(rs),)
-        if not radii or min(radii) < 0:
-            raise ValueError(f"R_s^e must be >= 0 m, got {rs}")
-        exo.sphere_radius = radii if per_block_radii else radii[0]
-        exo.resample = "frame"  # position and angles drawn anew at every depth frame
     return env_cfg
 
 

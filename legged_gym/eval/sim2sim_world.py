@@ -21,13 +21,13 @@ import terrain as terrain_pkg
 from legged_gym.deploy import (ActionMapper, Command, DepthProcessor, Export, Observer, RobotState, StudentRuntime,
                                euler_xyz, heading_error)
 from legged_gym.envs.base.legged_robot import CONTACT_FORCE_N, FALL_ANGLE, FALL_HEIGHT
-from legged_gym.eval.runner import take_run_configs
 from legged_gym.sensors.depth import DepthPipeline
 from legged_gym.sensors.dropout import RemoteDropout, RemoteDropoutCfg
 from legged_gym.sensors.remote_camera import EgoCameraCfg, EgoCameraPitch, ExoCameraCfg, ExoCameraPose
+from legged_gym import runs
 from legged_gym.sim.model_builder import build_spec
+from legged_gym.utils.checkpoints import run_config
 from legged_gym.utils.config import class_to_dict
-from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.video import Renderer, compose, image_slots, light, panel_column
 
 
@@ -220,7 +220,7 @@ class VisionProbe:
     """The remote camera against training: its dropout mode, R_s, and a shift of its nominal pose."""
 
     rd: str | None = None  # random | off | full (default: the run's training mode)
-    exo_radius: float | None = None  # R_s, m (default: the run's R_s^t)
+    sphere_radius: float | None = None  # R_s, m (default: the run's R_s^t)
     exo_shift: tuple = (0.0, 0.0, 0.0)  # m, added to the nominal world-frame offset from the base
 
 
@@ -257,8 +257,8 @@ class CameraRig:
         c, ego_id, exo_id = self.env_cfg, *self.camera_ids
         exo = ExoCameraCfg(**c["exo_camera"])
         exo.offset = tuple(np.add(exo.offset, probe.exo_shift))
-        if probe.exo_radius is not None:
-            exo.sphere_radius = probe.exo_radius
+        if probe.sphere_radius is not None:
+            exo.sphere_radius = probe.sphere_radius
         dropout = RemoteDropoutCfg(**c["remote_dropout"])
         if probe.rd is not None:
             dropout.mode = probe.rd
@@ -374,12 +374,13 @@ def run_episode(course: Course, controller, observer: Observer, mapper: ActionMa
     return EpisodeResult(max_steps, progress.goal, max_steps * control_dt, "time-out")
 
 
-def complete(run: dict) -> dict:
-    """The run's config with every section: the task's registered configs under the run's saved values
-    (a run saved before a section existed gets its defaults), as the training env would build it."""
-    env_cfg, train_cfg = task_registry.get_cfgs(run["task"])
-    take_run_configs(env_cfg, train_cfg, run)
-    return {**run, "env_cfg": class_to_dict(env_cfg), "train_cfg": class_to_dict(train_cfg)}
+def complete(run_dir: str) -> dict:
+    """The run's config.json with every section: the task's registered configs under the run's saved
+    values (runs.compose; a run saved before a section existed gets its defaults), as the training env
+    would build it."""
+    env_cfg, train_cfg, provenance = runs.compose(runs.RunSpec(checkpoint=run_dir))
+    return {**run_config(run_dir), "task": provenance["task"], "env_cfg": class_to_dict(env_cfg),
+            "train_cfg": class_to_dict(train_cfg)}
 
 
 class Frames:

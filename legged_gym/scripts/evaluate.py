@@ -49,11 +49,12 @@ import warp as wp
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.plots import export_scalars, plot_rs, plot_rs_displacement, plot_training_curves
 from legged_gym.eval.protocols import PROTOCOLS, QUICK, get_protocol, quick
-from legged_gym.eval.runner import (check_loads, device_card, evaluate_checkpoint, evaluate_conditions, one_line,
-                                   resume_chain)
+from legged_gym.eval.runner import Rollouts, check_loads, device_card, evaluate, one_line
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
                                    grid_results, merge_rs_grids, seed_spread, write_comparison, write_rs_grid,
                                    write_seed_spread, write_teacher_check)
+from legged_gym.runs import Condition, Evaluation
+from legged_gym.runs.checkpoints import resume_chain, saved_run
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.outputs import check_folder
 
@@ -147,7 +148,7 @@ def _validate(args):
     return models
 
 
-class Evaluation:
+class Invocation:
     """The settings shared by every evaluation of one invocation, and the result header they give."""
 
     def __init__(self, args, argv):
@@ -171,18 +172,11 @@ class Evaluation:
                        "seed": self.seed, "device": args.device, "quick": args.quick,
                        "sphere_law": proto.sphere_law, "runs": args.runs, "first_run": args.first_run}
 
-    def run(self, spec: str, tasks, label: str, rd_mode: str = "off", rs=None, tiles=None) -> dict:
-        summary = evaluate_checkpoint(None, spec, self.protocol, rd_mode, rs, self.num_envs, self.steps,
-                                      self.device, self.seed, expected_tasks=tasks, label=label,
-                                      progress=self.progress, tiles=tiles, runs=self.runs, first_run=self.first_run)
-        print(one_line(summary, label), flush=True)
-        return summary
-
-    def run_conditions(self, spec: str, tasks, labels, conditions) -> list[dict]:
-        """`run` under every (RD mode, R_s^e) of `conditions`, in one env (a block of worlds each)."""
-        summaries = evaluate_conditions(spec, conditions, self.protocol, self.num_envs, self.steps, self.device,
-                                        self.seed, expected_tasks=tasks, label=labels[0], progress=self.progress,
-                                        runs=self.runs, first_run=self.first_run)
+    def run(self, spec: str, tasks, labels, conditions, tiles=None) -> list[dict]:
+        """One summary per Condition of `conditions`, evaluated in one env (a block of worlds each)."""
+        evaluation = Evaluation(self.protocol, tuple(conditions), self.num_envs, self.seed, tiles=tiles)
+        rollouts = Rollouts(self.steps, self.device, self.runs, self.first_run, labels[0], self.progress)
+        summaries = evaluate(spec, evaluation, rollouts, expected_tasks=tasks)
         for summary, label in zip(summaries, labels, strict=True):
             print(one_line(summary, label), flush=True)
         return summaries
@@ -212,33 +206,33 @@ def table_groups(paths: dict) -> dict:
     return groups
 
 
-def run_table(ev: Evaluation, models: dict) -> dict:
+def run_table(ev: Invocation, models: dict) -> dict:
     """The comparison table's rows whose model was given; the writer's paths."""
     if "remote_only" in models:
         models.setdefault("remote_only_rd", models["remote_only"])
     described = {flag: ev.check(f"--{flag}", spec, ROW_MODELS[flag][1]) for flag, spec in models.items()}
     results = {}
     for path, (flag, rows) in table_groups({flag: info["path"] for flag, info in described.items()}).items():
-        conditions = [(row.dropout, None) for row in rows]
-        summaries = ev.run_conditions(path, ROW_MODELS[flag][1], [r.key for r in rows], conditions)
+        conditions = [Condition(row.dropout.value) for row in rows]
+        summaries = ev.run(path, ROW_MODELS[flag][1], [r.key for r in rows], conditions)
         results.update({row.key: summary for row, summary in zip(rows, summaries, strict=True)})
     paths = write_comparison(results, ev.out, {**ev.header, "checkpoints": recorded(described)})
     print(f"[evaluate] table: {', '.join(paths.values())}")
     return paths
 
 
-def run_rs_grid(ev: Evaluation, items) -> dict:
+def run_rs_grid(ev: Invocation, items) -> dict:
     """Each R_s^t model at every R_s^e without RD; the grid files and the two figures."""
     models = parse_rs_models(items)
     described = {rs_t: ev.check(f"--rs_models {rs_t}", spec, RS_TASKS) for rs_t, spec in models.items()}
     for rs_t, info in described.items():
-        trained = checkpoints.run_config(info["path"]).get("env_cfg", {}).get("exo_camera", {}).get("sphere_radius")
+        trained = saved_run(info["path"]).get("env_cfg", {}).get("exo_camera", {}).get("sphere_radius")
         if trained is not None and round(trained, 3) != rs_t:
             print(f"[evaluate] warning: {info['path']} was trained with R_s = {trained} m, listed as R_s^t = {rs_t}")
     results = {}
     for rs_t, info in described.items():
-        row = ev.run_conditions(info["path"], RS_TASKS, [f"R_s^t {rs_t:.1f}"] * len(R_S_VALUES),
-                                [("off", rs_e) for rs_e in R_S_VALUES])
+        row = ev.run(info["path"], RS_TASKS, [f"R_s^t {rs_t:.1f}"] * len(R_S_VALUES),
+                     [Condition("off", rs_e) for rs_e in R_S_VALUES])
         results.update({(rs_t, rs_e): summary for rs_e, summary in zip(R_S_VALUES, row, strict=True)})
     header = {**ev.header, "checkpoints": recorded({f"R_s^t={rs_t:.1f}": info for rs_t, info in described.items()})}
     return write_grid(results, header, ev.out, "R_s grid")
@@ -261,7 +255,7 @@ def write_grid(results: dict, header: dict, out: str, what: str) -> dict:
     return paths
 
 
-def run_curves(ev: Evaluation, items) -> dict:
+def run_curves(ev: Invocation, items) -> dict:
     """The training-reward figure and its CSV from the runs' TensorBoard events; a run resumed from
     checkpoints is drawn from all its folders (the chain of `resumed_from` in their config.json)."""
     runs = {}
@@ -316,7 +310,7 @@ def result_kind(path: str, result: dict) -> str:
     raise ValueError(f"{path} is neither a comparison table (--table) nor an R_s grid (--rs_grid)")
 
 
-def run_merge(ev: Evaluation, items) -> dict:
+def run_merge(ev: Invocation, items) -> dict:
     """One comparison table from separate --table runs (tables.merge_comparisons), or one R_s grid from
     separate --rs_grid runs (tables.merge_rs_grids), with the card, settings and commands of theirs,
     not of this machine. A folder stands for the comparison.json or rs_grid.json inside it."""
@@ -336,7 +330,7 @@ def run_merge(ev: Evaluation, items) -> dict:
     return paths
 
 
-def run_rs_displacement(ev: Evaluation, items) -> str:
+def run_rs_displacement(ev: Invocation, items) -> str:
     """The grids' TSR and MXD against the remote camera's mean actual displacement, one figure."""
     grids = {}
     for path, grid in read_results(items, "rs_displacement", "rs_grid.json").items():
@@ -349,7 +343,7 @@ def run_rs_displacement(ev: Evaluation, items) -> str:
     return path
 
 
-def run_seed_spread(ev: Evaluation, items) -> dict:
+def run_seed_spread(ev: Invocation, items) -> dict:
     """The tables of one protocol under several terrain seeds, row by row (tables.seed_spread)."""
     loaded = read_results(items, "seed_spread", "comparison.json")
     for path, table in loaded.items():
@@ -361,12 +355,12 @@ def run_seed_spread(ev: Evaluation, items) -> dict:
     return paths
 
 
-def run_teacher_check(ev: Evaluation, spec: str) -> dict:
+def run_teacher_check(ev: Invocation, spec: str) -> dict:
     """The teacher on every tile type of TEACHER_CHECK_TILES at its difficulty, under the protocol's
     randomisation, horizon and env count; the check's files and whether it passed."""
     info = ev.check("--teacher_check", spec, TEACHER_TASKS)
-    results = {terrain: ev.run(info["path"], TEACHER_TASKS, f"teacher {terrain} {difficulty}",
-                               tiles=(terrain, difficulty)) for terrain, difficulty in TEACHER_CHECK_TILES}
+    results = {terrain: ev.run(info["path"], TEACHER_TASKS, [f"teacher {terrain} {difficulty}"], [Condition()],
+                               tiles=(terrain, difficulty))[0] for terrain, difficulty in TEACHER_CHECK_TILES}
     written = write_teacher_check(results, ev.out, {**ev.header, "checkpoints": recorded({"teacher": info})})
     print(f"[evaluate] teacher check {'passed' if written['passed'] else 'failed'}: {written['md']}, {written['json']}")
     return written
@@ -378,7 +372,7 @@ def main(argv=None) -> dict:
     wp.config.log_level = wp.LOG_WARNING  # no Warp banner or per-module load lines
     try:
         models = _validate(args)
-        ev = Evaluation(args, argv)
+        ev = Invocation(args, argv)
         written = {}
         if args.table:
             written["table"] = run_table(ev, models)

@@ -15,7 +15,7 @@ Student tasks (go2_multiview*) show the ego and exo depth images the policy rece
 view, labelled with the remote link's state, and take the rollout's vision settings:
     --rd random|full|off  remote dropout (RD): the dropout law (as in RD training), never connected, or off
     --drop_at S        world 0's remote camera is cut from S seconds into each of its episodes
-    --rs R             exo camera position noise: uniform in a sphere of radius R_s = R m
+    --sphere_radius R  exo camera position noise: uniform in a sphere of radius R_s = R m
 `--strip PATH` also writes --strip_frames evenly spaced frames of the video side by side as one image
 (PNG, or JPEG for a .jpg path).
 
@@ -92,8 +92,8 @@ def play_parser() -> argparse.ArgumentParser:
                               "or off; default: the task's training setting")
     student.add_argument("--drop_at", type=cli._non_negative, metavar="SECONDS",
                          help="cut world 0's remote camera from this time into each of its episodes on")
-    student.add_argument("--rs", type=cli._non_negative, metavar="R",
-                         help="exo camera sphere radius R_s in m (default: the task's)")
+    cli.sphere_radius_flag(student, "R_s (m), the radius of the exo camera's position sphere (default: the run's)")
+    cli.add_renamed(student, "--rs", "--sphere_radius")
     return p
 
 

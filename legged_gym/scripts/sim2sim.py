@@ -74,7 +74,8 @@ def sim2sim_parser() -> argparse.ArgumentParser:
     vision = p.add_argument_group("student exports: the remote camera (training: the run's dropout mode, R_s and pose)")
     vision.add_argument("--rd", choices=[m.value for m in DropoutMode],
                         help="remote dropout: random (the dropout law), full (never connected) or off")
-    vision.add_argument("--exo_radius", type=cli._non_negative, metavar="R", help="R_s of the drone's position, m")
+    cli.sphere_radius_flag(vision, "R_s (m), the radius of the drone's position sphere (default: the run's)")
+    cli.add_renamed(vision, "--exo_radius", "--sphere_radius")
     vision.add_argument("--exo_shift", type=float, nargs=3, metavar=("DX", "DY", "DZ"),
                         help="move the drone's nominal pose by this much (m, world frame)")
     p.add_argument("--strip", help="the first episode as --strip_frames frames side by side (.png or .jpg)")
@@ -88,7 +89,7 @@ def load(path: str) -> tuple[Export, dict]:
     its task must be the run's, with that task's kind of policy and cameras."""
     export = load_export(path, joint_names=JOINTS)
     run_dir = os.path.dirname(os.path.dirname(os.path.abspath(path)))
-    run = complete(checkpoints.run_config(run_dir))
+    run = complete(run_dir)
     task = export.metadata["task"]
     if task != run["task"]:
         raise ExportError(f"{path}: task is '{task}', but its run ({os.path.join(run_dir, 'config.json')}) "
@@ -106,13 +107,13 @@ def load(path: str) -> tuple[Export, dict]:
 def make_controller(args, export: Export, run: dict, observer: Observer):
     """The teacher's or the student's controller for an export (the student with the vision probe)."""
     if export.kind == "teacher":
-        if args.rd is not None or args.exo_radius is not None or args.exo_shift is not None:
-            raise ValueError("--rd, --exo_radius and --exo_shift are for student exports; this is a teacher's")
+        if args.rd is not None or args.sphere_radius is not None or args.exo_shift is not None:
+            raise ValueError("--rd, --sphere_radius and --exo_shift are for student exports; this is a teacher's")
         return TeacherController(export, observer)
-    if "exo" not in export.metadata["depth"]["cameras"] and (args.rd or args.exo_radius is not None
+    if "exo" not in export.metadata["depth"]["cameras"] and (args.rd or args.sphere_radius is not None
                                                              or args.exo_shift):
-        raise ValueError("--rd, --exo_radius and --exo_shift act on the remote camera; this student reads none")
-    vision = VisionProbe(args.rd, args.exo_radius, tuple(args.exo_shift or (0.0, 0.0, 0.0)))
+        raise ValueError("--rd, --sphere_radius and --exo_shift act on the remote camera; this student reads none")
+    vision = VisionProbe(args.rd, args.sphere_radius, tuple(args.exo_shift or (0.0, 0.0, 0.0)))
     return StudentController(export, run, vision)
 
 

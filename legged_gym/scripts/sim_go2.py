@@ -46,7 +46,8 @@ def add_scenario_args(p: argparse.ArgumentParser):
     g.add_argument("--seed", type=int, default=1, help="the tile and the reset noise (sim2sim's first episode)")
     g.add_argument("--seconds", type=cli._non_negative, default=22.0, help="simulated seconds, stand-up included")
     g.add_argument("--rd", choices=[m.value for m in DropoutMode], help="remote dropout (default: the run's)")
-    g.add_argument("--exo_radius", type=cli._non_negative, metavar="R", help="R_s of the drone's position, m")
+    cli.sphere_radius_flag(g, "R_s (m), the radius of the drone's position sphere (default: the run's)")
+    cli.add_renamed(g, "--exo_radius", "--sphere_radius")
     g.add_argument("--realtime", action="store_true", help="pace the physics to the wall clock instead of lockstep")
     g.add_argument("--cut_remote_at", type=cli._non_negative, metavar="S", help="no remote depth frame from S s on")
     g.add_argument("--stop_state_at", type=cli._non_negative, metavar="S", help="no robot state from S s on")
@@ -54,7 +55,7 @@ def add_scenario_args(p: argparse.ArgumentParser):
 
 def scenario(args) -> Scenario:
     return Scenario(terrain=args.terrain, difficulty=args.difficulty, seed=args.seed, seconds=args.seconds,
-                    vision=VisionProbe(args.rd, args.exo_radius), realtime=args.realtime,
+                    vision=VisionProbe(args.rd, args.sphere_radius), realtime=args.realtime,
                     cut_remote_at=args.cut_remote_at, stop_state_at=args.stop_state_at)
 
 
@@ -63,8 +64,8 @@ def main(argv=None) -> dict:
     try:
         export, run = load(args.policy)
         metadata = export.metadata
-        if "depth" not in metadata and (args.rd or args.exo_radius is not None or args.cut_remote_at is not None):
-            raise ValueError("--rd, --exo_radius and --cut_remote_at are for student exports; this is a teacher's")
+        if "depth" not in metadata and (args.rd or args.sphere_radius is not None or args.cut_remote_at is not None):
+            raise ValueError("--rd, --sphere_radius and --cut_remote_at are for student exports; this is a teacher's")
         robot = SimulatedGo2(metadata, run, Bus(args.domain, args.interface), scenario(args))
     except (ValueError, checkpoints.CheckpointError) as err:
         sys.exit(f"error: {err}")

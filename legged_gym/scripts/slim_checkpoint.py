@@ -24,7 +24,7 @@ import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.eval.protocols import get_protocol
-from legged_gym.eval.runner import eval_cfgs
+from legged_gym.runs import Evaluation, RunSpec, compose
 from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, resolve_model, run_config
 from legged_gym.utils.outputs import check_folder
 from legged_gym.utils.policy_io import KINDS, load_policy, policy_kind
@@ -51,9 +51,9 @@ def resumable(saved: dict) -> dict:
 def action_gap(checkpoint: str, candidate: str, steps: int) -> float:
     """max |a(candidate) − a(checkpoint)| over `steps` control steps of the checkpoint's task, the env
     driven by the checkpoint's policy (4 envs, CPU, the paper protocol's terrain and randomisation)."""
-    config = run_config(checkpoint)
-    env_cfg, train_cfg = eval_cfgs(config, get_protocol("paper"), "off", None, 4, None)
-    env, _ = task_registry.make_env(config["task"], env_cfg, device="cpu")
+    env_cfg, train_cfg, provenance = compose(RunSpec(checkpoint=checkpoint,
+                                                     variant=Evaluation(get_protocol("paper"), num_envs=4)))
+    env, _ = task_registry.make_env(provenance["task"], env_cfg, device="cpu")
     reference, other = load_policy(checkpoint, env, train_cfg), load_policy(candidate, env, train_cfg)
     gap, obs = 0.0, env.get_observations()
     for _ in range(steps):

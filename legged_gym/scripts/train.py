@@ -18,6 +18,8 @@ import warp as wp
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym import LEGGED_GYM_ROOT_DIR
+from legged_gym.runs import RunSpec, compose
+from legged_gym.runs.checkpoints import saved_run
 from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.task_registry import task_registry
@@ -34,8 +36,7 @@ SHIPPED_TEACHER = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_parkour_t
 
 def setup(args):
     """Configs, env and runner of a run (checkpoints loaded); returns (runner, log_dir, max_iterations)."""
-    env_cfg, train_cfg = task_registry.get_cfgs(args.task)
-    cli.apply_overrides(args, env_cfg, train_cfg)
+    env_cfg, train_cfg, _ = compose(RunSpec(task=args.task, args=args))
     world, rank, local_rank = distributed.ranks()
     device = distributed.rank_device(args.device, local_rank)
     env_cfg.seed = train_cfg.seed = train_cfg.seed + rank  # each rank collects different data
@@ -110,7 +111,7 @@ def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):
     the action delay (--delay) and the learning settings (--backbone, --set) must repeat the run's (its
     config.json beside the checkpoint; unchecked without one)."""
     try:
-        run = checkpoints.run_config(resume_path)
+        run = saved_run(resume_path)
     except checkpoints.CheckpointError:
         return
     saved = run.get("env_cfg", {})

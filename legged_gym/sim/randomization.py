@@ -38,6 +38,10 @@ class DomainRandCfg:
     resample: str = "episode"  # "episode" | "run", see DomainRandomizer.reset
 
     def __post_init__(self):
+        self.check()
+
+    def check(self):
+        """ValueError for a mode this randomiser does not have."""
         if self.push_mode not in ("add", "set"):
             raise ValueError(f"push_mode must be 'add' or 'set', got {self.push_mode!r}")
         if self.resample not in ("episode", "run"):

@@ -9,7 +9,6 @@ from datetime import datetime
 import torch
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.utils.config import migrate_env_cfg
 
 LOG_ROOT = os.environ.get("LEGGED_GYM_LOG_ROOT", os.path.join(LEGGED_GYM_ROOT_DIR, "logs"))
 _MODEL_RE = re.compile(r"^model_(\d+)\.pt$")
@@ -102,9 +101,9 @@ def resolve_model(spec: str) -> str:
 
 
 def run_config(checkpoint: str) -> dict:
-    """The run's config.json (written by train.py next to its checkpoints): task, env and train configs,
-    the env config's keys where today's configs have them (`config.migrate_env_cfg`). `checkpoint` is a
-    model_N.pt or the run folder itself."""
+    """The run's config.json (written by train.py next to its checkpoints) as saved: task, env and train
+    configs (legged_gym.runs.checkpoints.saved_run has them in today's keys). `checkpoint` is a model_N.pt
+    or the run folder itself."""
     run_dir = checkpoint if os.path.isdir(checkpoint) else os.path.dirname(os.path.abspath(checkpoint))
     path = os.path.join(run_dir, "config.json")
     try:
@@ -117,6 +116,4 @@ def run_config(checkpoint: str) -> dict:
         raise CheckpointError(f"checkpoint {checkpoint}: its config.json is not valid JSON ({err})") from err
     if "task" not in config:
         raise CheckpointError(f"checkpoint {checkpoint}: its config.json names no task")
-    if isinstance(config.get("env_cfg"), dict):
-        config["env_cfg"] = migrate_env_cfg(config["env_cfg"])
     return config

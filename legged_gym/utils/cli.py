@@ -1,12 +1,12 @@
-"""Command-line flags of legged_gym's scripts, and how they override the task configs."""
+"""Command-line flags of legged_gym's scripts (legged_gym/runs/command_line.py applies them to the configs)."""
 
 import argparse
 import json
+import sys
 
 import torch
 
-from legged_gym.utils.config import set_value
-from legged_gym.utils.training_laws import TRAINING_LAWS, apply_training_laws
+from legged_gym.utils.training_laws import TRAINING_LAWS
 
 
 def default_device() -> str:
@@ -94,6 +94,27 @@ def _device(text: str) -> str:
     return text
 
 
+class RenamedFlag(argparse.Action):
+    """A flag that was renamed: using it stops with a one-line error naming the new one."""
+
+    def __init__(self, option_strings, dest, new: str, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, help=argparse.SUPPRESS, **kwargs)
+        self.new = new
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        sys.exit(f"error: {option_string} is now {self.new} (one name per concept across the scripts)")
+
+
+def add_renamed(parser: argparse.ArgumentParser, old: str, new: str):
+    """`old` on `parser` as a RenamedFlag pointing at `new` (its value, if any, is an unknown argument)."""
+    parser.add_argument(old, action=RenamedFlag, new=new, dest=f"renamed_{old.lstrip('-')}")
+
+
+def sphere_radius_flag(parser, help_text: str):
+    """--sphere_radius R: R_s, the radius (m) of the remote camera's position sphere, in every script."""
+    parser.add_argument("--sphere_radius", type=_non_negative, metavar="R_S", help=help_text)
+
+
 def base_parser(description: str, default_task: str) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--task", default=default_task, help="registered task name")
@@ -118,8 +139,7 @@ def train_parser() -> argparse.ArgumentParser:
     p.add_argument("--delay", action="store_true",
                    help="one control step of action delay from the first step (the teacher otherwise "
                         "switches it on after 8k iterations; the students always have it)")
-    p.add_argument("--sphere_radius", type=_non_negative, metavar="R_S",
-                   help="student only: R_s^t (m), the radius of the remote camera's position perturbation")
+    sphere_radius_flag(p, "student only: R_s^t (m), the radius of the remote camera's position perturbation")
     p.add_argument("--backbone", choices=("compact", "pooled", "baseline"),
                    help="student only: the CNN per camera (default: the task's; rsl_rl_ext.modules.student)")
     p.add_argument("--set", dest="assignments", type=assignment, action="append", default=[],
@@ -131,37 +151,3 @@ def train_parser() -> argparse.ArgumentParser:
                         "released code's training); docs/protocols.md, 'Training laws'")
     return p
 
-
-def apply_overrides(args, env_cfg, train_cfg):
-    """Copy the flags that were given onto the configs (unset flags keep the task's values)."""
-    if args.num_envs is not None:
-        env_cfg.env.num_envs = args.num_envs
-    if args.seed is not None:
-        env_cfg.seed = train_cfg.seed = args.seed
-    r = train_cfg.runner
-    for flag in ("experiment_name", "run_name", "load_run", "checkpoint"):
-        if getattr(args, flag, None) is not None:
-            setattr(r, flag, getattr(args, flag))
-    if getattr(args, "max_iterations", None) is not None:
-        r.max_iterations = args.max_iterations
-    if getattr(args, "resume", False):
-        r.resume = True
-    if getattr(args, "logger", None) is not None:
-        r.logger = args.logger
-    if getattr(args, "delay", False):
-        env_cfg.control.action_delay = 1
-        env_cfg.control.delay_switch_env_steps = None
-    if getattr(args, "sphere_radius", None) is not None:
-        if env_cfg.env.kind != "student":
-            raise ValueError(f"--sphere_radius is for student tasks; '{args.task}' has no remote camera")
-        env_cfg.exo_camera.sphere_radius = args.sphere_radius
-    if getattr(args, "laws", None) is not None:  # after R_s^t, on which the reference exo pose law depends
-        if env_cfg.env.kind != "student":
-            raise ValueError(f"--laws is for student tasks; '{args.task}' trains without cameras")
-        apply_training_laws(env_cfg, args.laws)
-    if getattr(args, "backbone", None) is not None:
-        if env_cfg.env.kind != "student":
-            raise ValueError(f"--backbone is for student tasks; '{args.task}' has no depth encoder")
-        train_cfg.student.backbone = args.backbone
-    for key, value in getattr(args, "assignments", []):
-        set_value(train_cfg, key, value)

@@ -87,27 +87,3 @@ def set_value(cfg, dotted: str, value):
         raise ValueError(f"{dotted}: expected a {type(current).__name__} like its default {current!r}, got {value!r}")
     setattr(obj, key, value)
 
-
-# Env-config keys that moved since runs were saved: (section, key) then → (section, key, conversion) now.
-# The sensors' configs became task sections (exo_camera, ego_camera, remote_dropout) beside `depth`.
-MOVED_ENV_KEYS = {
-    ("depth", "exo_offset"): ("exo_camera", "offset", None),
-    ("depth", "exo_angle_noise_deg"): ("exo_camera", "angle_range_deg", lambda a: [a] * 3),
-    ("depth", "exo_angle_law"): ("exo_camera", "angle_law", None),
-    ("depth", "sphere_radius"): ("exo_camera", "sphere_radius", None),
-    ("depth", "sphere_law"): ("exo_camera", "sphere_law", None),
-    ("depth", "exo_resample"): ("exo_camera", "resample", None),
-    ("depth", "ego_pitch_range_deg"): ("ego_camera", "pitch_range_deg", None),
-    ("depth", "dropout_mode"): ("remote_dropout", "mode", None),
-    ("depth", "dropout_law"): ("remote_dropout", "law", None),
-}
-
-
-def migrate_env_cfg(saved: dict) -> dict:
-    """A saved env config (a run's config.json) with its keys where today's configs have them."""
-    out = {section: dict(values) if isinstance(values, dict) else values for section, values in saved.items()}
-    for (section, key), (new_section, new_key, convert) in MOVED_ENV_KEYS.items():
-        if isinstance(out.get(section), dict) and key in out[section]:
-            value = out[section].pop(key)
-            out.setdefault(new_section, {})[new_key] = value if convert is None else convert(value)
-    return out

@@ -16,8 +16,6 @@ from legged_gym.envs.base import parkour
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 from legged_gym.envs.base.rewards import RewardState, check_scales, total_reward
 from legged_gym.sensors.scandots import SCAN_CLIP, SCAN_HEIGHT_OFFSET, ScandotSensor
-from legged_gym.sim.backend import SimCfg
-from legged_gym.sim.randomization import DomainRandCfg
 from legged_gym.sim.scene import JOINTS, Go2Scene
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.math import euler_xyz_from_quat, quat_rotate_inverse
@@ -58,15 +56,12 @@ class LeggedRobot(VecEnv):
         self.device = torch.device(device)
         self.num_envs = cfg.env.num_envs
         self.num_actions = cfg.env.num_actions
-        self.dt = cfg.sim.dt * cfg.control.decimation
+        self.dt = cfg.sim.dt * cfg.sim.decimation
         self.max_episode_length = int(math.ceil(cfg.env.episode_length_s / self.dt))
 
         self.terrain = terrain_pkg.build_terrain(terrain_pkg.task_terrain_cfg(cfg.terrain, cfg.seed))
-        sim_cfg = SimCfg(dt=cfg.sim.dt, decimation=cfg.control.decimation, nconmax=cfg.sim.nconmax,
-                         njmax=cfg.sim.njmax, use_cuda_graph=cfg.sim.use_cuda_graph)
-        dr = cfg.domain_rand
-        dr_cfg = DomainRandCfg(**{k: getattr(dr, k) for k in DomainRandCfg.__dataclass_fields__})
-        self.scene = Go2Scene(self.terrain, self.num_envs, device, sim_cfg, dr_cfg, seed=cfg.seed)
+        cfg.domain_rand.check()  # the protocol or the command line may have set a field after construction
+        self.scene = Go2Scene(self.terrain, self.num_envs, device, cfg.sim, cfg.domain_rand, seed=cfg.seed)
         self.sim = self.scene.sim
         self.gen = self.scene.generator
         self._set_nominal_gains()

@@ -4,6 +4,8 @@ Numbers follow the paper, then the extreme-parkour baseline (docs/references.md,
 """
 
 from legged_gym.sensors.scandots import ScandotCfg
+from legged_gym.sim.backend import SimCfg
+from legged_gym.sim.randomization import DomainRandCfg
 from legged_gym.utils.config import BaseConfig
 
 
@@ -64,27 +66,15 @@ class LeggedRobotCfg(BaseConfig):
         stiffness = 30.0  # Kp, N·m/rad
         damping = 0.6  # Kd, N·m·s/rad
         action_scale = 0.25
-        clip_actions = 4.8  # = 1.2 rad / action_scale, as the baseline
-        decimation = 4
+        clip_actions = 4.8  # = 1.2 rad / action_scale, as the baseline (physics steps per action: sim.decimation)
         action_delay = 0  # control steps (0 or 1)
         # The baseline's teacher switches the delay 0 → 1 after 8000 iterations of 24 steps;
         # None keeps action_delay for the whole run.
         delay_switch_env_steps = 24 * 8000
 
-    class domain_rand:
-        randomize_friction = True
-        friction_range = (0.6, 2.0)
-        randomize_base_mass = True
-        added_mass_range = (0.0, 3.0)
-        randomize_base_com = True
-        com_displacement_range = (-0.2, 0.2)
-        randomize_motor = True
-        motor_strength_range = (0.8, 1.2)
-        push_robots = True
-        push_interval_s = 8.0
-        max_push_vel_xy = 0.5
-        push_mode = "add"  # add | set (see legged_gym/sim/randomization.py)
-        resample = "episode"  # episode | run: parameters drawn at every reset, or once per world
+    class domain_rand(DomainRandCfg):
+        """The domain randomisation (the randomiser's own config, legged_gym/sim/randomization.py: override a
+        field here)."""
 
     class rewards:
         only_positive_rewards = True
@@ -113,11 +103,10 @@ class LeggedRobotCfg(BaseConfig):
         dof_vel = 0.05
         clip_observations = 100.0
 
-    class sim:
-        dt = 0.005
-        nconmax = 32
-        njmax = 128
-        use_cuda_graph = True  # the physics of a control step as one Warp graph
+    class sim(SimCfg):
+        """The simulator's config (legged_gym/sim/backend.py: physics step, control decimation, contact
+        pools, CUDA graph; override a field here), and the env's own choice below."""
+
         # On a GPU, replay the post-physics step (observations, rewards, resets) as one CUDA graph;
         # benchmarks/check_env_graph.py compares it with the eager step.
         graph_env_step = True

@@ -1,0 +1,82 @@
+"""Run folders as the scripts read them: the saved run (config.json, migrated), a resumed training's
+chain of folders, the training budget behind a checkpoint, and the check that a checkpoint is of a
+task the caller accepts (every checkpoint error found before any rollout)."""
+
+import os
+
+from legged_gym.runs.migrate import migrate_run
+from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, resolve_model, run_config
+
+
+def saved_run(checkpoint: str) -> dict:
+    """The run's config.json beside `checkpoint` (a model_N.pt or the run folder), its env config's keys
+    where today's configs have them (runs/migrate.py)."""
+    return migrate_run(run_config(checkpoint))
+
+
+def resume_chain(run_dir: str) -> list:
+    """The run folders of a training that was resumed from checkpoints, oldest first, ending with
+    `run_dir`: each run's config.json names the checkpoint it resumed from (`resumed_from`). That
+    path may belong to another machine, so a missing folder is looked up by name beside `run_dir`.
+    A parent that is a copy without TensorBoard events (a pretrained/ folder) stands for the one run
+    beside `run_dir` that wrote the same model_N.pt. The chain stops at a run that was not resumed
+    or whose parent is not here."""
+    chain = [os.path.normpath(run_dir)]
+    while True:
+        try:
+            parent = run_config(chain[0]).get("resumed_from")
+        except CheckpointError:
+            break
+        if not parent:
+            break
+        parent_dir = os.path.dirname(os.path.normpath(parent))
+        if not os.path.isdir(parent_dir):
+            parent_dir = os.path.join(os.path.dirname(chain[0]), os.path.basename(parent_dir))
+        elif not _has_events(parent_dir):
+            parent_dir = _run_that_wrote(os.path.dirname(chain[0]), os.path.basename(parent)) or parent_dir
+        parent_dir = os.path.normpath(parent_dir)
+        if not os.path.isdir(parent_dir) or parent_dir in chain:
+            break
+        chain.insert(0, parent_dir)
+    return chain
+
+
+def _has_events(folder: str) -> bool:
+    return any(f.startswith("events.out.tfevents") for f in os.listdir(folder))
+
+
+def _run_that_wrote(experiment_dir: str, checkpoint_name: str) -> str | None:
+    """The only run folder in `experiment_dir` holding `checkpoint_name` and TensorBoard events, else None."""
+    runs = [d for d in (os.path.join(experiment_dir, r) for r in sorted(os.listdir(experiment_dir)))
+            if os.path.isfile(os.path.join(d, checkpoint_name)) and _has_events(d)]
+    return runs[0] if len(runs) == 1 else None
+
+
+def training_budget(checkpoint: str, config: dict) -> dict:
+    """Iterations × steps per env × envs of the training that produced the checkpoint.
+
+    `iter` is the checkpoint's last completed iteration (0-based); env steps assume the run's
+    config.json env count and rollout length held for all of them (a resumed run keeps its last).
+    """
+    it = int(read_checkpoint(checkpoint, mmap=True).get("iter", 0))
+    steps = config.get("train_cfg", {}).get("runner", {}).get("num_steps_per_env")
+    envs = config.get("env_cfg", {}).get("env", {}).get("num_envs")
+    budget = {"iteration": it, "iterations": it + 1, "num_steps_per_env": steps, "num_envs": envs}
+    budget["env_steps"] = (it + 1) * steps * envs if steps and envs else None
+    return budget
+
+
+def check_task(checkpoint: str, task: str, expected) -> None:
+    """CheckpointError unless `task` (the run's) is one of `expected` (what the caller evaluates it as)."""
+    if expected and task not in expected:
+        raise CheckpointError(f"checkpoint {checkpoint} was trained for task '{task}', "
+                              f"but this evaluation needs one of: {', '.join(expected)}")
+
+
+def describe_checkpoint(spec: str, expected_tasks=None) -> dict:
+    """{"path", "task", "training_budget"} of a run folder or model_N.pt, checked against the tasks the
+    caller accepts: everything a result header records, and every checkpoint error, before any rollout."""
+    path = resolve_model(spec)
+    config = run_config(path)
+    check_task(path, config["task"], expected_tasks)
+    return {"path": os.path.abspath(path), "task": config["task"], "training_budget": training_budget(path, config)}

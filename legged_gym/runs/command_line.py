@@ -1,0 +1,59 @@
+"""The command line over a run's configs (layer 4 of `compose`), applied once: the flags that were
+given (an unset flag keeps what the layers below set), and the checkpoint those flags name."""
+
+from legged_gym.utils.checkpoints import resolve_checkpoint
+from legged_gym.utils.config import set_value
+from legged_gym.utils.task_registry import task_registry
+from legged_gym.utils.training_laws import apply_training_laws
+
+RUNNER_FLAGS = ("experiment_name", "run_name", "load_run", "checkpoint", "max_iterations", "logger")
+# Student-only flags and what a teacher task lacks for them.
+STUDENT_FLAGS = {"sphere_radius": "has no remote camera", "rd": "has no remote camera",
+                 "drop_at": "has no remote camera", "laws": "trains without cameras",
+                 "backbone": "has no depth encoder"}
+
+
+def apply_command_line(args, env_cfg, train_cfg) -> list:
+    """Copy the flags of `args` that were given onto the configs; the flags applied, in order.
+    ValueError for a student-only flag on a teacher task, KeyError or ValueError for a bad --set."""
+    given = [flag for flag in STUDENT_FLAGS if getattr(args, flag, None) is not None]
+    if env_cfg.env.kind != "student" and given:
+        raise ValueError(f"--{given[0]} is for student tasks; '{args.task}' {STUDENT_FLAGS[given[0]]}")
+    applied = []
+    if getattr(args, "num_envs", None) is not None:
+        env_cfg.env.num_envs = args.num_envs
+        applied.append("num_envs")
+    if getattr(args, "seed", None) is not None:
+        env_cfg.seed = train_cfg.seed = args.seed
+        applied.append("seed")
+    for flag in RUNNER_FLAGS:
+        if getattr(args, flag, None) is not None:
+            setattr(train_cfg.runner, flag, getattr(args, flag))
+            applied.append(flag)
+    if getattr(args, "resume", False):
+        train_cfg.runner.resume = True
+        applied.append("resume")
+    if getattr(args, "delay", False):
+        env_cfg.control.action_delay = 1
+        env_cfg.control.delay_switch_env_steps = None
+        applied.append("delay")
+    if "rd" in given:
+        env_cfg.remote_dropout.mode = args.rd
+    if "sphere_radius" in given:
+        env_cfg.exo_camera.sphere_radius = args.sphere_radius
+    if "laws" in given:  # after R_s^t, on which the reference exo pose law depends
+        apply_training_laws(env_cfg, args.laws)
+    if "backbone" in given:
+        train_cfg.student.backbone = args.backbone
+    for key, value in getattr(args, "assignments", []):
+        set_value(train_cfg, key, value)
+        applied.append(f"set {key}")
+    return applied + [flag for flag in given if flag != "drop_at"]
+
+
+def checkpoint_of(args) -> str:
+    """The model_N.pt the flags name (--experiment_name, --load_run, --checkpoint), each unset one the
+    task's own (its latest run and last iteration by default)."""
+    runner = task_registry.get_cfgs(args.task)[1].runner
+    pick = lambda flag: getattr(runner, flag) if getattr(args, flag, None) is None else getattr(args, flag)  # noqa: E731
+    return resolve_checkpoint(pick("experiment_name"), pick("load_run"), pick("checkpoint"))

@@ -1,0 +1,38 @@
+"""Saved runs in today's names: a run's config.json written by an older version keeps loading.
+
+Each entry says where a key of a saved env config lives now, so play, evaluate and sim2sim run the
+shipped models (pretrained/) and every older run folder as they were trained.
+"""
+
+# (section, key) then → (section, key, conversion) now.
+MOVED_ENV_KEYS = {
+    # The sensors' configs became task sections (exo_camera, ego_camera, remote_dropout) beside `depth`.
+    ("depth", "exo_offset"): ("exo_camera", "offset", None),
+    ("depth", "exo_angle_noise_deg"): ("exo_camera", "angle_range_deg", lambda a: [a] * 3),
+    ("depth", "exo_angle_law"): ("exo_camera", "angle_law", None),
+    ("depth", "sphere_radius"): ("exo_camera", "sphere_radius", None),
+    ("depth", "sphere_law"): ("exo_camera", "sphere_law", None),
+    ("depth", "exo_resample"): ("exo_camera", "resample", None),
+    ("depth", "ego_pitch_range_deg"): ("ego_camera", "pitch_range_deg", None),
+    ("depth", "dropout_mode"): ("remote_dropout", "mode", None),
+    ("depth", "dropout_law"): ("remote_dropout", "law", None),
+    # The physics steps per control step belong to the simulator's section (sim.backend.SimCfg).
+    ("control", "decimation"): ("sim", "decimation", None),
+}
+
+
+def migrate_env_cfg(saved: dict) -> dict:
+    """A saved env config (a run's config.json) with its keys where today's configs have them."""
+    out = {section: dict(values) if isinstance(values, dict) else values for section, values in saved.items()}
+    for (section, key), (new_section, new_key, convert) in MOVED_ENV_KEYS.items():
+        if isinstance(out.get(section), dict) and key in out[section]:
+            value = out[section].pop(key)
+            out.setdefault(new_section, {})[new_key] = value if convert is None else convert(value)
+    return out
+
+
+def migrate_run(config: dict) -> dict:
+    """A run's config.json (task, env and train configs, ...) with its env config migrated."""
+    if isinstance(config.get("env_cfg"), dict):
+        return {**config, "env_cfg": migrate_env_cfg(config["env_cfg"])}
+    return config

@@ -1,0 +1,77 @@
+"""legged_gym.runs: every script's configs come from `compose`, the same as each script built them
+before (tests/data/run_configs.json, see tests/run_config_cases.py), save the differences named here."""
+
+import json
+
+import pytest
+
+from run_config_cases import DATA, build_cases, shipped_runs
+
+# Intended differences from the recorded configs, each with why:
+# - control.decimation is now sim.decimation: the physics steps per control step are the simulator's
+#   (sim.backend.SimCfg), and the env config's `sim` section is that dataclass; the value is unchanged.
+MOVED = {"env.control.decimation": "env.sim.decimation"}
+# - sim.max_qvel appears: the divergence bound the simulator used all along (SimCfg's default), now a
+#   field of the section instead of a value the env config could not see or set.
+ADDED = {"env.sim.max_qvel": 1000.0}
+
+with open(DATA) as f:
+    RECORDED = json.load(f)
+
+
+def expected(run: str, case: str) -> dict:
+    base, diff = RECORDED[run]["base"], RECORDED[run]["cases"].get(case, {})
+    out = {**base, **{k: v for k, v in diff.items() if k != "<absent>"}}
+    for key in diff.get("<absent>", []):
+        del out[key]
+    for old, new in MOVED.items():
+        if old in out:
+            out[new] = out.pop(old)
+    return {**out, **ADDED}
+
+
+@pytest.fixture(scope="module", params=shipped_runs())
+def built(request):
+    return request.param, build_cases(request.param)
+
+
+def test_every_shipped_run_is_recorded():
+    assert sorted(RECORDED) == shipped_runs()
+
+
+def test_compose_builds_the_recorded_configs(built):
+    run, cases = built
+    assert sorted(cases) == sorted(["base", *RECORDED[run]["cases"]])
+    for case, cfg in cases.items():
+        want = expected(run, "" if case == "base" else case)
+        differ = {k: (want.get(k, "<absent>"), cfg.get(k, "<absent>")) for k in set(want) | set(cfg)
+                  if want.get(k, "<absent>") != cfg.get(k, "<absent>")}
+        assert not differ, f"{run} {case}: (recorded, now) {differ}"
+
+
+@pytest.mark.parametrize("script, old", [("play", "--rs"), ("sim2sim", "--exo_radius"), ("sim_go2", "--exo_radius")])
+def test_a_renamed_flag_names_the_new_one(script, old):
+    """R_s is --sphere_radius in every script; the old names stop with one line naming it."""
+    import importlib
+
+    module = importlib.import_module(f"legged_gym.scripts.{script}")
+    parser = getattr(module, f"{script}_parser")()
+    with pytest.raises(SystemExit) as err:
+        parser.parse_args(["--policy", "x.json", old, "0.2"] if script != "play" else [old, "0.2"])
+    assert str(err.value) == f"error: {old} is now --sphere_radius (one name per concept across the scripts)"
+    assert parser.parse_args(["--policy", "x.json", "--sphere_radius", "0.2"] if script != "play"
+                             else ["--sphere_radius", "0.2"]).sphere_radius == 0.2
+
+
+def test_the_command_line_is_applied_once_over_the_variant(tmp_path):
+    """Play sets one env; --num_envs over it wins, and the provenance lists the flags applied."""
+    from legged_gym.runs import Play, RunSpec, compose
+    from legged_gym.scripts.play import play_parser
+    from legged_gym.utils.checkpoints import CheckpointError
+
+    args = play_parser().parse_args(["--task", "go2_multiview", "--num_envs", "3", "--rd", "full"])
+    env_cfg, _, provenance = compose(RunSpec("go2_multiview", str(tmp_path), Play(), args, strict=False))
+    assert (env_cfg.env.num_envs, env_cfg.remote_dropout.mode) == (3, "full")
+    assert provenance["flags"] == ["num_envs", "rd"] and "config.json" in provenance["note"]
+    with pytest.raises(CheckpointError, match="config.json"):
+        compose(RunSpec("go2_multiview", str(tmp_path), Play(), args))  # strict: a run needs its config.json
