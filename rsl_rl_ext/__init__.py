@@ -4,10 +4,10 @@ from .algorithms import DAgger, PPOROA, dagger_loss, latent_distance, priv_reg_c
 from .export import export_teacher
 from .export_student import export_student
 from .modules import (
-    DeployStudent,
-    DeployStudentActor,
-    DeployStudentEncoder,
-    DeployTeacher,
+    ExportedStudent,
+    ExportedStudentActor,
+    ExportedStudentEncoder,
+    ExportedTeacher,
     MultiViewDepthEncoder,
     MultiViewStudent,
     ParkourTeacher,
@@ -18,10 +18,10 @@ from .runners import StudentRunner, TeacherRunner
 __all__ = [
     "DAgger",
     "PPOROA",
-    "DeployStudent",
-    "DeployStudentActor",
-    "DeployStudentEncoder",
-    "DeployTeacher",
+    "ExportedStudent",
+    "ExportedStudentActor",
+    "ExportedStudentEncoder",
+    "ExportedTeacher",
     "MultiViewDepthEncoder",
     "MultiViewStudent",
     "ParkourTeacher",

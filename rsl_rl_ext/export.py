@@ -46,7 +46,7 @@ def export_module(module: nn.Module, out_dir: Path, stem: str) -> dict:
 def export_teacher(
     actor: ParkourTeacher, out_dir: str | Path, metadata: dict, name: str = "teacher"
 ) -> dict[str, Path]:
-    """Export ``actor.act_deploy``; returns the paths under keys ``jit``, ``onnx``, ``metadata``.
+    """Export ``actor.act_inference``; returns the paths under keys ``jit``, ``onnx``, ``metadata``.
 
     ``metadata`` (joint order, gains, action scale, clip, obs layout, ...) must be JSON-serialisable
     and may not use the keys ``inputs``/``outputs``, which this function fills in.

@@ -18,7 +18,8 @@ import json
 from pathlib import Path
 
 from rsl_rl_ext.export import export_module
-from rsl_rl_ext.modules.student import DeployStudent, DeployStudentActor, DeployStudentEncoder, MultiViewStudent
+from rsl_rl_ext.modules.student import MultiViewStudent
+from rsl_rl_ext.modules.student_export import ExportedStudent, ExportedStudentActor, ExportedStudentEncoder
 
 
 def export_student(
@@ -35,9 +36,9 @@ def export_student(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     modules = {
-        "policy": (DeployStudent(student), name),
-        "encoder": (DeployStudentEncoder(student), f"{name}_encoder"),
-        "actor": (DeployStudentActor(student), f"{name}_actor"),
+        "policy": (ExportedStudent(student), name),
+        "encoder": (ExportedStudentEncoder(student), f"{name}_encoder"),
+        "actor": (ExportedStudentActor(student), f"{name}_actor"),
     }
     entries = {key: export_module(module, out_dir, stem) for key, (module, stem) in modules.items()}
     info = {"cameras": list(student.cameras), "use_remote_flag": student.use_remote_flag}

@@ -174,11 +174,11 @@ def test_history_source_ignores_priv_latent():
     assert torch.equal(actor(td), actor(td_perturbed))
 
 
-def test_act_deploy_matches_history_source_forward():
+def test_act_inference_matches_history_source_forward():
     actor = make_actor(use_history_latent=True)
     obs = torch.randn(4, LAYOUT.num_obs)
     expected = actor(TensorDict({"policy": obs}, [4]))
-    deployed = actor.act_deploy(obs[:, LAYOUT.proprio], obs[:, LAYOUT.history], obs[:, LAYOUT.scan])
+    deployed = actor.act_inference(obs[:, LAYOUT.proprio], obs[:, LAYOUT.history], obs[:, LAYOUT.scan])
     assert torch.allclose(deployed, expected, atol=1e-6)
 
 
@@ -381,7 +381,7 @@ def test_runner_schedule_logging_save_and_resume(tmp_path):
 
 
 # --- export ----------------------------------------------------------------------------------------
-def test_export_matches_act_deploy(tmp_path):
+def test_export_matches_act_inference(tmp_path):
     actor = make_actor()
     metadata = {"joint_order": ["FL_hip_joint"], "action_scale": 0.25, "clip_actions": 4.8}
     paths = export_teacher(actor, tmp_path, metadata)
@@ -390,7 +390,7 @@ def test_export_matches_act_deploy(tmp_path):
     gen = torch.Generator().manual_seed(1)
     proprio, history, scandots = (torch.randn(1, n, generator=gen) for n in (50, 500, 132))
     with torch.no_grad():
-        expected = actor.act_deploy(proprio, history, scandots)
+        expected = actor.act_inference(proprio, history, scandots)
     assert expected.shape == (1, NUM_ACTIONS)
 
     scripted = torch.jit.load(str(paths["jit"]))
@@ -418,7 +418,7 @@ def test_runner_jit_export_uses_deployable_policy(tmp_path):
     scripted = torch.jit.load(str(tmp_path / "policy.pt"))
     inputs = [torch.randn(2, n) for n in (50, 500, 132)]
     with torch.no_grad():
-        assert torch.allclose(scripted(*inputs), runner.alg.actor.act_deploy(*inputs), atol=1e-5)
+        assert torch.allclose(scripted(*inputs), runner.alg.actor.act_inference(*inputs), atol=1e-5)
 
 
 def test_sync_free_gaussian_samples_the_distributions_law():

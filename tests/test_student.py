@@ -382,7 +382,7 @@ def test_env_is_driven_by_the_student_and_labelled_by_the_deployable_teacher():
     with torch.inference_mode():
         actions = alg.act(obs)
         x = obs["policy"]
-        expected = alg.teacher.act_deploy(x[:, LAYOUT.proprio], x[:, LAYOUT.history], x[:, LAYOUT.scan])
+        expected = alg.teacher.act_inference(x[:, LAYOUT.proprio], x[:, LAYOUT.history], x[:, LAYOUT.scan])
         alg.student.reset()
         assert torch.equal(actions, alg.student(obs))  # DAgger: the student's (mean) action is applied
     assert torch.allclose(alg.transition.privileged_actions, expected, atol=1e-6)

@@ -66,7 +66,7 @@ def _apply_vision_flags(args, env_cfg):
 
 
 def make_env_and_policy(args, cfgs=None):
-    """(env, env_cfg, DeployedPolicy, checkpoint path); the checkpoint is found before the env is built
+    """(env, env_cfg, InferencePolicy, checkpoint path); the checkpoint is found before the env is built
     (or given: `cfgs`, play_cfgs(args) made already).
 
     With --drop_at the remote link of world 0 is forced off (RemoteDropout.force_disconnect) and the env

@@ -1,10 +1,10 @@
 """Load a trained policy from model_N.pt as it would run on the robot, for play and evaluation.
 
-One entry point, `load_policy(checkpoint_path, env, train_cfg) -> DeployedPolicy`, for both phases:
-  * teacher (PPO checkpoint, `actor_state_dict`): `act_deploy(proprio, history, scandots)`, i.e. the
+One entry point, `load_policy(checkpoint_path, env, train_cfg) -> InferencePolicy`, for both phases:
+  * teacher (PPO checkpoint, `actor_state_dict`): `act_inference(proprio, history, scandots)`, i.e. the
     history encoder and velocity estimator instead of any privileged input;
   * student (DAgger checkpoint, `student_state_dict`): the multi-view student's deterministic forward on
-    its observation groups, its recurrent state kept inside the DeployedPolicy.
+    its observation groups, its recurrent state kept inside the InferencePolicy.
 The kind is the task's (a train config with a `student` section plays a student); a checkpoint of the
 other kind, or one whose weights do not fit the models this env builds, is a CheckpointError that names
 the task the checkpoint was trained for (from the run's config.json).
@@ -29,7 +29,7 @@ from rsl_rl_ext import export_student, export_teacher
 KINDS = {"teacher": ("actor", "actor_state_dict"), "student": ("student", "student_state_dict")}
 
 
-class DeployedPolicy:
+class InferencePolicy:
     """A trained policy fed only what a robot has; `act` and `reset` run under `torch.inference_mode()`.
 
     `kind` is "teacher" or "student", `model` the network (ParkourTeacher or MultiViewStudent, eval mode),
@@ -61,18 +61,18 @@ class DeployedPolicy:
         raise NotImplementedError
 
 
-class TeacherPolicy(DeployedPolicy):
+class TeacherPolicy(InferencePolicy):
     kind = "teacher"
 
     def _act(self, obs: TensorDict, frames_may_arrive: bool | None) -> torch.Tensor:
         x, lay = obs["policy"], self.model.layout
-        return self.model.act_deploy(x[:, lay.proprio], x[:, lay.history], x[:, lay.scan])
+        return self.model.act_inference(x[:, lay.proprio], x[:, lay.history], x[:, lay.scan])
 
     def export(self, out_dir, metadata):
         return export_teacher(self.model, out_dir, metadata)
 
 
-class StudentPolicy(DeployedPolicy):
+class StudentPolicy(InferencePolicy):
     """The student with its GRU state; the policy group reaches it with everything but proprio and history zeroed.
 
     The env's policy group also carries the teacher's inputs (scandots, privileged terms, the true Δψ);
@@ -137,7 +137,7 @@ def build_model(env, train_cfg, kind: str) -> torch.nn.Module:
     return model_class(obs, groups, section, env.num_actions, **model_cfg).to(env.device)
 
 
-def load_policy(checkpoint_path: str, env, train_cfg) -> DeployedPolicy:
+def load_policy(checkpoint_path: str, env, train_cfg) -> InferencePolicy:
     """The checkpoint's policy for `env` (kind from `train_cfg`), in eval mode on the env's device.
 
     Raises CheckpointError when the file is missing or unreadable, when it holds the other kind of

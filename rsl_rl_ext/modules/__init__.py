@@ -1,13 +1,15 @@
 """Network modules: the scandot teacher and the multi-view depth student."""
 
-from .student import DeployStudent, DeployStudentActor, DeployStudentEncoder, MultiViewDepthEncoder, MultiViewStudent
-from .teacher import DeployTeacher, ParkourTeacher, StateHistoryEncoder
+from .depth_encoder import MultiViewDepthEncoder
+from .student import MultiViewStudent
+from .student_export import ExportedStudent, ExportedStudentActor, ExportedStudentEncoder
+from .teacher import ExportedTeacher, ParkourTeacher, StateHistoryEncoder
 
 __all__ = [
-    "DeployStudent",
-    "DeployStudentActor",
-    "DeployStudentEncoder",
-    "DeployTeacher",
+    "ExportedStudent",
+    "ExportedStudentActor",
+    "ExportedStudentEncoder",
+    "ExportedTeacher",
     "MultiViewDepthEncoder",
     "MultiViewStudent",
     "ParkourTeacher",

@@ -48,17 +48,17 @@ distillation; see ``_head_yaw``); in eval mode, as deployed, it always takes Δ�
 from __future__ import annotations
 
 import contextlib
-import copy
 
 import torch
 import torch.nn as nn
 from tensordict import TensorDict
 
-from rsl_rl_ext.modules.obs_layout import ObsLayout
 from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
-from rsl_rl.utils import resolve_nn_activation
 
+from rsl_rl_ext.modules.depth_encoder import BACKBONES, MultiViewDepthEncoder
+from rsl_rl_ext.modules.obs_layout import ObsLayout
+from rsl_rl_ext.modules.student_export import ExportedStudent
 from rsl_rl_ext.modules.teacher import StateHistoryEncoder
 
 POLICY_GROUP = "policy"
@@ -66,7 +66,6 @@ IMAGE_GROUPS = {"ego": "depth_ego", "exo": "depth_exo"}
 FLAG_GROUP = "remote_flag"
 FRESH_GROUP = "depth_fresh"
 CAMERAS = {"both": ("ego", "exo"), "ego": ("ego",), "exo": ("exo",)}
-YAW_SCALE = 1.5  # Δψ̂ = 1.5 · tanh(·), as EP
 # The base velocity the head reads: the teacher's frozen estimator v̂ (deployable), or the simulator's true
 # one from the policy observation, as the released code's student reads it in training and evaluation.
 HEAD_VELOCITIES = ("estimated", "true")
@@ -76,127 +75,6 @@ def frame_steps_of(fresh: torch.Tensor) -> list[bool]:
     """Per step of ``depth_fresh`` (K, N, 1): did some world get a new frame? One host read, for
     callers without the env's schedule (``extras["frames_may_arrive"]``)."""
     return (fresh > 0).flatten(1).any(dim=1).tolist()
-
-
-def baseline_backbone(image_shape: tuple[int, int, int], latent_dim: int, activation: str) -> nn.Sequential:
-    """EP's ``DepthOnlyFCBackbone58x87``: for (1, 58, 87) images
-
-    Conv(1→32, k5) 32×54×83 → MaxPool 2 → 32×27×41 → ELU → Conv(32→64, k3) 64×25×39 → ELU
-    → flatten 62,400 → Linear 128 → ELU → Linear latent_dim → ELU       (8.0 M parameters)
-    """
-    convs = nn.Sequential(
-        nn.Conv2d(image_shape[0], 32, kernel_size=5),
-        nn.MaxPool2d(2),
-        resolve_nn_activation(activation),
-        nn.Conv2d(32, 64, kernel_size=3),
-        resolve_nn_activation(activation),
-        nn.Flatten(),
-    )
-    return nn.Sequential(*convs, *MLP(_flat_dim(convs, image_shape), latent_dim, [128], activation, activation))
-
-
-def compact_backbone(image_shape: tuple[int, int, int], latent_dim: int, activation: str) -> nn.Sequential:
-    """Strided CNN with the baseline's output: for (1, 58, 87) images
-
-    Conv(1→16, k5, s2, p2) 16×29×44 → Conv(16→32, k3, s2, p1) 32×15×22 → Conv(32→32, k3, s2, p1) 32×8×11
-    → Conv(32→32, k3, s2, p1) 32×4×6 → flatten 768 → Linear latent_dim → ELU, ELU after every conv
-    (48,160 parameters; keeps the whole checkpoint with Adam state under 16 MB).
-    """
-    layers = []
-    channels = [image_shape[0], 16, 32, 32, 32]
-    for i, (c_in, c_out) in enumerate(zip(channels[:-1], channels[1:])):
-        kernel = 5 if i == 0 else 3
-        layers += [nn.Conv2d(c_in, c_out, kernel, stride=2, padding=kernel // 2), resolve_nn_activation(activation)]
-    convs = nn.Sequential(*layers, nn.Flatten())
-    head = nn.Sequential(nn.Linear(_flat_dim(convs, image_shape), latent_dim), resolve_nn_activation(activation))
-    return nn.Sequential(*convs, *head)
-
-
-def pooled_backbone(image_shape: tuple[int, int, int], latent_dim: int, activation: str) -> nn.Sequential:
-    """The baseline's unstrided first layer and max-pooling, one more conv stage, a small flatten: for
-    (1, 58, 87) images
-
-    Conv(1→32, k5) 32×54×83 → MaxPool 2 → ELU → Conv(32→64, k3) 64×25×39 → MaxPool 2 → ELU
-    → Conv(64→64, k3) 64×10×17 → MaxPool 2 → ELU → flatten 2,560 → Linear 128 → ELU → Linear latent_dim → ELU
-    (388,192 parameters: the baseline's receptive field and pooling at 1/20 of its size; its
-    62,400-wide flatten holds 99.8% of the baseline's weights).
-    """
-    act = resolve_nn_activation
-    convs = nn.Sequential(
-        nn.Conv2d(image_shape[0], 32, kernel_size=5), nn.MaxPool2d(2), act(activation),
-        nn.Conv2d(32, 64, kernel_size=3), nn.MaxPool2d(2), act(activation),
-        nn.Conv2d(64, 64, kernel_size=3), nn.MaxPool2d(2), act(activation),
-        nn.Flatten(),
-    )
-    return nn.Sequential(*convs, *MLP(_flat_dim(convs, image_shape), latent_dim, [128], activation, activation))
-
-
-BACKBONES = {"compact": compact_backbone, "pooled": pooled_backbone, "baseline": baseline_backbone}
-
-
-def _flat_dim(convs: nn.Module, image_shape: tuple[int, int, int]) -> int:
-    with torch.no_grad():
-        return convs(torch.zeros(1, *image_shape)).shape[-1]
-
-
-class MultiViewDepthEncoder(nn.Module):
-    """One step of the recurrent multi-view encoder (formulas in the module docstring).
-
-    ``forward(ego, exo, proprio, remote_flag, hidden) → (z, Δψ̂, h')`` is also the exported 10 Hz
-    encoder; an image of a camera this encoder does not use, and b_t when ``use_remote_flag`` is off,
-    are not read.
-    """
-
-    def __init__(
-        self,
-        cameras: tuple[str, ...],
-        use_remote_flag: bool,
-        backbone: str,
-        image_shape: tuple[int, int, int],
-        layout: ObsLayout,
-        latent_dim: int,
-        activation: str,
-        fusion_dim: int = 128,
-        gru_dim: int = 512,
-    ) -> None:
-        super().__init__()
-        self.backbones = nn.ModuleDict({c: BACKBONES[backbone](image_shape, latent_dim, activation) for c in cameras})
-        self.use_remote_flag = use_remote_flag
-        self.yaw_start, self.yaw_stop = layout.yaw_slice
-        self.latent_dim = latent_dim
-        self.yaw_scale = YAW_SCALE
-        fusion_in = latent_dim * len(cameras) + layout.n_proprio + int(use_remote_flag)
-        self.fusion = MLP(fusion_in, latent_dim, [fusion_dim], activation)
-        self.gru = nn.GRU(latent_dim, gru_dim)
-        self.output = nn.Sequential(nn.Linear(gru_dim, latent_dim + 2), nn.Tanh())
-
-    def forward(
-        self,
-        ego: torch.Tensor,
-        exo: torch.Tensor,
-        proprio: torch.Tensor,
-        remote_flag: torch.Tensor,
-        hidden: torch.Tensor,
-    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Images (B, 1, H, W), proprio (B, 50), b_t (B, 1), h (1, B, 512) → z (B, 32), Δψ̂ (B, 2), h'."""
-        out, hidden = self.gru(self.fuse(ego, exo, proprio, remote_flag).unsqueeze(0), hidden)
-        return (*self.readout(out.squeeze(0)), hidden)
-
-    def fuse(self, ego: torch.Tensor, exo: torch.Tensor, proprio: torch.Tensor,
-             remote_flag: torch.Tensor) -> torch.Tensor:
-        """u = fusion([f_ego | f_exo | p₀ | b_t]) (B, 32): everything before the GRU, batched over frames."""
-        images = {"ego": ego, "exo": exo}
-        features = [backbone(images[camera]) for camera, backbone in self.backbones.items()]
-        a, b = self.yaw_start, self.yaw_stop
-        features.append(torch.cat([proprio[:, :a], torch.zeros_like(proprio[:, a:b]), proprio[:, b:]], dim=-1))
-        if self.use_remote_flag:
-            features.append(remote_flag)
-        return self.fusion(torch.cat(features, dim=-1))
-
-    def readout(self, hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """GRU output (..., 512) → z (..., 32), Δψ̂ (..., 2)."""
-        y = self.output(hidden)
-        return y[..., : self.latent_dim], self.yaw_scale * y[..., self.latent_dim :]
 
 
 class ActorInput(nn.Module):
@@ -455,13 +333,13 @@ class MultiViewStudent(MLPModel):
 
     def as_jit(self) -> nn.Module:
         """The one-step deployable policy (new frame + action), for ``export_policy_to_jit``."""
-        return DeployStudent(self)
+        return ExportedStudent(self)
 
     def as_onnx(self, verbose: bool = False) -> nn.Module:
         """Same module for ``export_policy_to_onnx`` (``verbose`` is the rsl-rl hook's argument)."""
-        return DeployStudent(self)
+        return ExportedStudent(self)
 
-    def deploy_shapes(self) -> dict[str, tuple[int, ...]]:
+    def export_shapes(self) -> dict[str, tuple[int, ...]]:
         """Batch-1 shapes of every deployable input and intermediate, by name."""
         lay, gru = self.layout, self.depth_encoder.gru
         return {
@@ -474,68 +352,3 @@ class MultiViewStudent(MLPModel):
             "depth_latent": (1, self.depth_encoder.latent_dim),
             "yaw": (1, 2),
         }
-
-
-class _Deployable(nn.Module):
-    """CPU, eval-mode export wrapper: names its inputs/outputs and makes zero dummy inputs."""
-
-    input_names: list[str]
-    output_names: list[str]
-
-    def __init__(self, student: MultiViewStudent) -> None:
-        super().__init__()
-        if student.head_velocity != "estimated":
-            raise ValueError(f"a student whose head reads the {student.head_velocity} base velocity cannot be "
-                             "deployed: a robot has only the estimator's")
-        self.input_shapes = [student.deploy_shapes()[n] for n in self.input_names]
-
-    def get_dummy_inputs(self) -> tuple[torch.Tensor, ...]:
-        return tuple(torch.zeros(shape) for shape in self.input_shapes)
-
-
-class DeployStudentEncoder(_Deployable):
-    """10 Hz: (ego, exo, proprio, b_t, h) → (z, Δψ̂, h'). Run it on every new frame."""
-
-    input_names = ["ego", "exo", "proprio", "remote_flag", "hidden"]
-    output_names = ["depth_latent", "yaw", "hidden_out"]
-
-    def __init__(self, student: MultiViewStudent) -> None:
-        super().__init__(student)
-        self.encoder = copy.deepcopy(student.depth_encoder).cpu()
-        self.eval()
-
-    def forward(self, ego, exo, proprio, remote_flag, hidden) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        return self.encoder(ego, exo, proprio, remote_flag, hidden)
-
-
-class DeployStudentActor(_Deployable):
-    """50 Hz: (proprio, history, z, Δψ̂) → action, with the latest frame's z and Δψ̂."""
-
-    input_names = ["proprio", "history", "depth_latent", "yaw"]
-    output_names = ["actions"]
-
-    def __init__(self, student: MultiViewStudent) -> None:
-        super().__init__(student)
-        self.actor_input = copy.deepcopy(student.actor_input).cpu()
-        self.mlp = copy.deepcopy(student.mlp).cpu()
-        self.eval()
-
-    def forward(self, proprio, history, depth_latent, yaw) -> torch.Tensor:
-        return self.mlp(self.actor_input(proprio, history, depth_latent, yaw))
-
-
-class DeployStudent(_Deployable):
-    """One step with a new frame: (proprio, history, ego, exo, b_t, h) → (action, h')."""
-
-    input_names = ["proprio", "history", "ego", "exo", "remote_flag", "hidden"]
-    output_names = ["actions", "hidden_out"]
-
-    def __init__(self, student: MultiViewStudent) -> None:
-        super().__init__(student)
-        self.encoder = DeployStudentEncoder(student)
-        self.actor = DeployStudentActor(student)
-        self.eval()
-
-    def forward(self, proprio, history, ego, exo, remote_flag, hidden) -> tuple[torch.Tensor, torch.Tensor]:
-        depth_latent, yaw, hidden = self.encoder(ego, exo, proprio, remote_flag, hidden)
-        return self.actor(proprio, history, depth_latent, yaw), hidden

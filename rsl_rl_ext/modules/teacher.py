@@ -128,7 +128,7 @@ class ParkourTeacher(MLPModel):
         own = {id(p) for m in (self.estimator, self.history_encoder) for p in m.parameters()}
         return [p for p in self.parameters() if id(p) not in own]
 
-    def act_deploy(self, proprio: torch.Tensor, history: torch.Tensor, scandots: torch.Tensor) -> torch.Tensor:
+    def act_inference(self, proprio: torch.Tensor, history: torch.Tensor, scandots: torch.Tensor) -> torch.Tensor:
         """Deterministic (mean) action from deployable inputs only: z = φ(history), velocity = v̂(proprio).
 
         Differentiable end to end, so the student can fine-tune a copy through it.
@@ -152,15 +152,15 @@ class ParkourTeacher(MLPModel):
 
     def as_jit(self) -> nn.Module:
         """Deployable policy (proprio, history, scandots) → actions; what ``export_policy_to_jit`` scripts."""
-        return DeployTeacher(self)
+        return ExportedTeacher(self)
 
     def as_onnx(self, verbose: bool = False) -> nn.Module:
         """Same deployable policy for ``export_policy_to_onnx`` (``verbose`` is the rsl-rl hook's argument)."""
-        return DeployTeacher(self)
+        return ExportedTeacher(self)
 
 
-class DeployTeacher(nn.Module):
-    """CPU copy of ``ParkourTeacher.act_deploy`` with no privileged input, scriptable and ONNX-exportable.
+class ExportedTeacher(nn.Module):
+    """CPU copy of ``ParkourTeacher.act_inference`` with no privileged input, scriptable and ONNX-exportable.
 
     Only the deployable sub-networks are copied (the live model's cached action distribution may hold
     autograd graph tensors, which cannot be deep-copied).
