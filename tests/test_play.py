@@ -1,7 +1,7 @@
 """play.py end to end on the CPU: a 2-iteration checkpoint trained into a tmp log root, played headless.
 
 Checks the video (frames, not blank), the mirror of world 0 (its tile), the export (TorchScript and ONNX
-Runtime equal the checkpoint's act_deploy on a real observation) and the checkpoint errors.
+Runtime equal the checkpoint's act_inference on a real observation) and the checkpoint errors.
 The student side of play.py is tested in tests/test_play_student.py.
 """
 
@@ -21,7 +21,8 @@ from legged_gym.eval.runner import StepProbe
 from legged_gym.scripts import play, sim2sim, train
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.policy_io import load_policy
-from legged_gym.utils.video import WorldMirror, compose, write_strip
+from legged_gym.sim.mirror import WorldMirror
+from legged_gym.utils.video import compose, write_strip
 
 PLAY_STEPS = 30
 
@@ -119,7 +120,7 @@ def test_export_matches_the_checkpoint_actor(played, env_and_policy):
     obs = env.obs_buf
     inputs = (obs[:, lay.proprio], obs[:, lay.history], obs[:, lay.scan])
     with torch.no_grad():
-        expected = policy.model.act_deploy(*inputs).numpy()
+        expected = policy.model.act_inference(*inputs).numpy()
         jit = torch.jit.load(str(played.exported["jit"]))(*inputs).numpy()
     np.testing.assert_allclose(policy.act(env.get_observations()).numpy(), expected, atol=1e-6)
     graph_inputs = [i.name for i in onnx.load(str(played.exported["onnx"])).graph.input]

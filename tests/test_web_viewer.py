@@ -187,7 +187,7 @@ def canvas_pixels(page) -> np.ndarray:
 def test_the_mirror_holds_the_camera_poses_of_its_world(student):
     """The frustums are drawn where the followed world's depth images are taken from: the exo camera at
     the base plus that world's perturbed offset, in its perturbed orientation."""
-    from legged_gym.utils.video import WorldMirror
+    from legged_gym.sim.mirror import WorldMirror
 
     env, _, _ = student
     env.depth.exo_pose.set_radius(0.3)  # every world a different pose

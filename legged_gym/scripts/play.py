@@ -1,7 +1,7 @@
 """Play a trained policy: `python legged_gym/scripts/play.py --task go2_parkour_teacher --terrain gap --headless`.
 
 Loads logs/<experiment>/<run>/model_N.pt (latest run and iteration unless --load_run/--checkpoint),
-drives the env with the deployable policy (`policy_io.load_policy`: the teacher's `act_deploy`, or the
+drives the env with the deployable policy (`policy_io.load_policy`: the teacher's `act_inference`, or the
 depth student with its recurrent state; no privileged input), records world 0 to
 <run>/videos/play_model_N.mp4, prints every episode's goals, distance and outcome, and exports the
 deployable policy to <run>/exported/. Without --headless, MuJoCo's interactive viewer shows world 0 too.
@@ -47,10 +47,11 @@ from legged_gym.eval.metrics import waypoints
 from legged_gym.eval.playback import describe, export_policy, make_env_and_policy, play_cfgs, world_zero_step
 from legged_gym.eval.runner import StepProbe
 from legged_gym.sensors.dropout import DropoutMode
+from legged_gym.sim.mirror import WorldMirror
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.outputs import check_file, check_folder
-from legged_gym.utils.video import (STRIP_FORMATS, WorldMirror, WorldRecorder, depth_slots, panel_column,
-                                    stack_videos, strip_indices, write_strip)
+from legged_gym.utils.video import (STRIP_FORMATS, WorldRecorder, depth_slots, panel_column, stack_videos,
+                                    strip_indices, write_strip)
 from terrain import TerrainType
 
 FRAME_EVERY = 2  # control steps per video frame: 50 Hz control → 25 fps, real time

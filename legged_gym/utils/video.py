@@ -1,15 +1,14 @@
-"""Look at one world of the batched MuJoCo Warp sim: a C MuJoCo mirror of it, offscreen frames, MP4, frame strips.
+"""Look at one world of the batched MuJoCo Warp sim: offscreen frames, MP4, frame strips.
 
-MuJoCo Warp has no renderer, so world w is copied into a C `MjModel`/`MjData` that
-`mujoco.Renderer` and `mujoco.viewer` can draw. Headless rendering needs MUJOCO_GL=egl (or
-osmesa) set before mujoco is first imported; play.py sets egl by default.
+MuJoCo Warp has no renderer, so world w is drawn from its C `MjModel`/`MjData` copy (a WorldMirror,
+legged_gym/sim/mirror.py). Headless rendering needs MUJOCO_GL=egl (or osmesa) set before mujoco is
+first imported; play.py sets egl by default.
 
 Extra panels beside the robot view show what a student policy receives (its depth images, labelled),
 as the paper's qualitative figures; `write_strip` puts evenly spaced frames of a rollout into one image
 (PNG or JPEG, by the path's extension).
 """
 
-import copy
 import os
 
 import cv2
@@ -35,47 +34,6 @@ def light(model: mujoco.MjModel) -> mujoco.MjModel:
     headlight = model.vis.headlight
     headlight.ambient[:], headlight.diffuse[:], headlight.specular[:] = 0.45, 0.6, 0.1
     return model
-
-
-class WorldMirror:
-    """C MuJoCo copy of world `world`: its joint state, the terrain tile in its slot geoms and its camera
-    poses. `world` may be changed between syncs (the web viewer follows another world so)."""
-
-    def __init__(self, scene, world: int = 0):
-        self.model = light(copy.deepcopy(scene.mjm))  # the sim's own model stays as compiled
-        self.data = mujoco.MjData(self.model)
-        self.sim, self.world, self.slots = scene.sim, world, scene.layout.slots
-        self.base_body = scene.base_body
-
-    def sync(self):
-        """Copy world `world` in and run mj_forward.
-
-        The slot geoms sit on the world body, whose geom poses C MuJoCo recomputes from the model's
-        geom_pos/geom_quat in mj_kinematics, so the tile is written into the model, not the data. The
-        cameras' per-world fields (the exo camera's perturbed pose, the ego camera's pitch) go there
-        too, so that `data.cam_xpos` / `cam_xmat` are the poses that world's depth images are taken from.
-        """
-        sim, w, s, m = self.sim, self.world, self.slots, self.model
-        m.geom_pos[s] = sim.geom_xpos[w, s].cpu().numpy()
-        for quat, mat in zip(m.geom_quat[s], sim.geom_xmat[w, s].cpu().double().numpy()):
-            mujoco.mju_mat2Quat(quat, mat.reshape(9))
-        m.geom_size[s] = sim.geom_size[w, s].cpu().numpy()
-        m.geom_rbound[s] = sim.geom_rbound[w, s].cpu().numpy()
-        m.geom_aabb[s] = sim.geom_aabb[w, s].flatten(1).cpu().numpy()
-        m.cam_pos0[:] = sim.cam_pos0[w].cpu().numpy()
-        m.cam_mat0[:] = sim.cam_mat0[w].flatten(1).cpu().numpy()
-        m.cam_quat[:] = sim.cam_quat[w].cpu().numpy()
-        self.data.qpos[:] = sim.qpos[w].cpu().numpy()
-        mujoco.mj_forward(m, self.data)
-
-    def open_viewer(self):
-        """MuJoCo's passive viewer on this mirror (needs a display), its camera following the base."""
-        import mujoco.viewer
-
-        viewer = mujoco.viewer.launch_passive(self.model, self.data)
-        viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        viewer.cam.trackbodyid = self.base_body
-        return viewer
 
 
 def _panel_rgb(panel, height: int) -> np.ndarray:
@@ -146,9 +104,9 @@ class Mp4Writer:
 
 
 class WorldRecorder:
-    """Offscreen frames of a WorldMirror from a camera tracking the base, written to an MP4."""
+    """Offscreen frames of a WorldMirror (legged_gym/sim/mirror.py) from a camera tracking the base, to an MP4."""
 
-    def __init__(self, mirror: WorldMirror, path: str, fps: float, width: int = 640, height: int = 480):
+    def __init__(self, mirror, path: str, fps: float, width: int = 640, height: int = 480):
         self.mirror, self.height = mirror, height
         try:
             self.renderer = Renderer(mirror.model, height, width)

@@ -16,7 +16,8 @@ import torch
 import viser
 
 from legged_gym.sensors.dropout import DropoutMode
-from legged_gym.utils.video import GREEN, RED, WorldMirror, depth_slots
+from legged_gym.sim.mirror import WorldMirror
+from legged_gym.utils.video import GREEN, RED, depth_slots
 from legged_gym.viewer.page import ControlPanel
 from legged_gym.viewer.scene import GOAL_LIFT, MirrorScene
 
