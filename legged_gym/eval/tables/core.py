@@ -1,0 +1,139 @@
+"""What every result table shares: the header every file carries, how cells and Markdown tables are written,
+strict JSON and commented CSV, and the merge of tables written by separate runs into one."""
+
+import csv
+import json
+import math
+import re
+
+from legged_gym.eval.metrics import summarize_runs
+
+REQUIRED_HEADER_KEYS = ("card", "checkpoints", "command")
+MISSING = "—"
+
+
+def finite(x) -> bool:
+    return x is not None and not (isinstance(x, float) and math.isnan(x))
+
+
+def md_cell(metric: str, mean, std) -> str:
+    """Markdown cell in the paper's style: "m ± s", TSR as "m %" (the paper gives TSR no std)."""
+    if not finite(mean):
+        return MISSING
+    if metric == "TSR":
+        return f"{mean:.2f} %"
+    return f"{mean:.2f} ± {std:.2f}" if finite(std) else f"{mean:.2f}"
+
+
+def md_grid(labels: list[str], rows) -> list[str]:
+    """A markdown table: the header line of `labels`, its rule, then a line per row of cells."""
+    def line(cells):
+        return "| " + " | ".join(cells) + " |"
+    return [line(labels), "|" + "---|" * len(labels)] + [line(cells) for cells in rows]
+
+
+def md_header(title: str, header: dict) -> list[str]:
+    lines = [f"# {title}", ""]
+    for k, v in header.items():
+        lines.append(f"- {k}: {v if isinstance(v, str) else json.dumps(v)}")
+    return lines + [""]
+
+
+def check_header(header: dict):
+    missing = [k for k in REQUIRED_HEADER_KEYS if k not in header]
+    if missing:
+        raise ValueError(f"result header lacks {missing} (needs {REQUIRED_HEADER_KEYS})")
+
+
+def _json_safe(x):
+    """NaN → None, tuples → lists, recursively (strict JSON)."""
+    if isinstance(x, dict):
+        return {str(k): _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and math.isnan(x):
+        return None
+    if hasattr(x, "tolist"):  # numpy scalars and arrays
+        return _json_safe(x.tolist())
+    return x
+
+
+# A list of numbers (or nulls) as json.dumps(indent=2) spreads it, one element per line.
+_NUMBER_LIST = re.compile(r"\[\s*(?:(?:-?\d[\d.eE+-]*|null),\s*)*(?:-?\d[\d.eE+-]*|null)\s*\]")
+
+
+def write_json(path: str, obj):
+    """Strict, indented JSON with every list of numbers on one line (the runs' per-tile sums stay compact)."""
+    text = json.dumps(_json_safe(obj), indent=2, allow_nan=False, ensure_ascii=False)
+    with open(path, "w") as f:
+        f.write(_NUMBER_LIST.sub(lambda m: "[" + ", ".join(x.rstrip(",") for x in m.group(0)[1:-1].split()) + "]",
+                                 text))
+        f.write("\n")
+
+
+def write_csv(path: str, header: dict, columns: list[str], rows: list[list]):
+    with open(path, "w", newline="") as f:
+        for k, v in header.items():
+            f.write(f"# {k}: {v if isinstance(v, str) else json.dumps(v)}\n")
+        w = csv.writer(f)
+        w.writerow(columns)
+        for r in rows:
+            w.writerow(["" if not finite(v) else v for v in r])
+
+
+# Settings that make tables written by separate runs one comparison.
+MERGE_KEYS = ("card", "protocol", "num_envs", "steps", "seed", "quick", "sphere_law")
+
+
+def merge_results(sources: dict, command: str, what: str = "comparison") -> tuple[dict, dict]:
+    """One result from separate runs (e.g. one model per CPU core, as MuJoCo Warp's CPU path uses
+    one, or one --first_run per process): `sources` maps a file name → (its header, {cell key: summary}).
+    A cell in several sources is one cell of pooled runs (metrics.summarize_runs: its runs need distinct
+    env seeds on the same tiles), so merging N single runs of a cell gives what one `--runs N` gives.
+    Returns (results, header); the header keeps each source's command (a merged source's own sources,
+    so a result can grow by merging new cells or runs into it). A ValueError when two sources differ in a
+    MERGE_KEYS setting, hold a cell whose runs cannot pool (the same run twice, no runs kept), or name
+    different checkpoints for one model."""
+    if not sources:
+        raise ValueError(f"no {what} to merge")
+    (first_name, (first, _)), *_ = sources.items()
+    parts, owners, checkpoints, merged_from = {}, {}, {}, []
+    for name, (header, cells) in sources.items():
+        for key in MERGE_KEYS:
+            if header.get(key) != first.get(key):
+                raise ValueError(f"{name} has {key} = {header.get(key)!r} but {first_name} has "
+                                 f"{first.get(key)!r}: not one {what}")
+        for key, summary in cells.items():
+            parts.setdefault(key, []).append(summary)
+            owners.setdefault(key, []).append(name)
+        for model, info in header["checkpoints"].items():
+            if model in checkpoints and checkpoints[model]["path"] != info["path"]:
+                raise ValueError(f"{model} is {checkpoints[model]['path']} in one {what} and {info['path']} in {name}")
+            checkpoints[model] = info
+        merged_from.extend(header.get("merged_from") or [{"file": name, "command": header["command"]}])
+    results = {key: summaries[0] if len(summaries) == 1 else _pooled(_key_label(key), summaries, owners[key])
+               for key, summaries in parts.items()}
+    merged = {"card": first["card"], "command": command, **{k: first.get(k) for k in MERGE_KEYS[1:]},
+              "device": first.get("device"), "merged_from": merged_from, "checkpoints": checkpoints}
+    return results, merged
+
+
+def _pooled(label: str, summaries: list, owners: list) -> dict:
+    """One cell's summary from the summaries of its runs made apart (the first's meta, every run's seeds)."""
+    where = f"{label} is in both {' and '.join(owners)}"
+    if any("runs" not in summary for summary in summaries):
+        raise ValueError(f"{where}, and one of them keeps no runs to pool (written before runs were kept)")
+    try:
+        pooled = summarize_runs([run for summary in summaries for run in summary["runs"]])
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from err
+    metas = [summary.get("meta") for summary in summaries]
+    if all(metas):  # the first part's, with every part's seeds and time (a throughput is per part)
+        pooled["meta"] = {**{k: v for k, v in metas[0].items() if k != "env_steps_per_s"},
+                          "env_seeds": [run["env_seed"] for run in pooled["runs"]],
+                          "wall_s": sum(meta["wall_s"] for meta in metas)}
+    return pooled
+
+
+def _key_label(key) -> str:
+    return f"cell R_s^t = {key[0]}, R_s^e = {key[1]}" if isinstance(key, tuple) else f"row {key}"
