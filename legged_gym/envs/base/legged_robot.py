@@ -99,25 +99,9 @@ class LeggedRobot(VecEnv):
         z = lambda *shape, dtype=torch.float32: torch.zeros(*shape, device=dev, dtype=dtype)  # noqa: E731
         self.default_dof_pos = torch.tensor([self.cfg.init_state.default_joint_angles[j] for j in JOINTS], device=dev)
         self.hip_ids = torch.tensor([0, 3, 6, 9], device=dev)
-        rows, cols = self.terrain.tile_types.shape
-        self.num_levels = rows
-        blocks = self.cfg.terrain.condition_blocks
-        if blocks < 1 or n % blocks:
-            raise ValueError(f"terrain.condition_blocks = {blocks} must be ≥ 1 and divide num_envs = {n}")
-        size = n // blocks  # each block of worlds takes the tiles of a standalone run of `size` envs
-        local = torch.arange(n, device=dev) % size
-        self.column = torch.div(local * cols, size, rounding_mode="floor")
-        if self.cfg.terrain.curriculum:
-            max_init = min(self.cfg.terrain.max_init_terrain_level, rows - 1)
-            self.level = torch.randint(0, max_init + 1, (n,), generator=self.gen, device=dev)
-        elif self.cfg.terrain.env_assignment == "by_column":  # the released evaluation's: rows drawn
-            self.level = torch.randint(0, rows, (size,), generator=self.gen, device=dev).repeat(blocks)
-        elif self.cfg.terrain.env_assignment == "in_turn":  # evaluation: every tile gets envs in turn
-            flat = local % (rows * cols)
-            self.level, self.column = flat // cols, flat % cols
-        else:
-            raise ValueError(f"terrain.env_assignment must be 'in_turn' or 'by_column', "
-                             f"got {self.cfg.terrain.env_assignment!r}")
+        tiles_shape = self.terrain.tile_types.shape
+        self.num_levels = tiles_shape[0]
+        self.level, self.column = parkour.assign_tiles(n, tiles_shape, self.cfg.terrain, self.gen, dev)
         self.episode_length_buf = z(n, dtype=torch.long)
         self.common_step_counter = 0
         self.reset_buf = z(n, dtype=torch.bool)
@@ -313,20 +297,10 @@ class LeggedRobot(VecEnv):
         return {"terrain_level": self.level.cpu()}
 
     def restore_curriculum(self, state: dict):
-        """Take the saved levels and reset every env onto its tile. Env i of N takes saved entry
-        ⌊i·M/N⌋ of M, so a resume with another num_envs keeps each column's share of the levels."""
+        """Take the saved levels (parkour.restored_levels) and reset every env onto its tile."""
         if not self.cfg.terrain.curriculum:
             return
-        saved = torch.as_tensor(state["terrain_level"], device=self.device).long()
-        if saved.ndim != 1 or saved.numel() == 0:
-            raise ValueError("checkpoint terrain levels must be a non-empty 1-D tensor, "
-                             f"got shape {tuple(saved.shape)}")
-        if int(saved.min()) < 0 or int(saved.max()) >= self.num_levels:
-            raise ValueError(f"checkpoint terrain levels span {int(saved.min())}…{int(saved.max())}, but this "
-                             f"terrain has levels 0…{self.num_levels - 1} (terrain config changed?)")
-        index = torch.div(torch.arange(self.num_envs, device=self.device) * saved.numel(), self.num_envs,
-                          rounding_mode="floor")
-        self.level = saved[index]
+        self.level = parkour.restored_levels(state["terrain_level"], self.num_envs, self.num_levels, self.device)
         self.reset()
 
     # ---- reset -------------------------------------------------------------------------------

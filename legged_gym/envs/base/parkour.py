@@ -1,4 +1,5 @@
-"""Parkour task logic that is pure tensor math: waypoints, heading targets, commands, curriculum."""
+"""Parkour task logic that is pure tensor math: which tile each env runs on, waypoints, heading targets,
+commands, the terrain curriculum."""
 
 import torch
 
@@ -45,3 +46,40 @@ def update_levels(level, distance, command, episode_length_s: float, up_ratio: f
     level = level + (distance > up_ratio * threshold).long() - (distance < down_ratio * threshold).long()
     random_level = torch.randint(0, num_levels, level.shape, generator=generator, device=level.device)
     return torch.where(level >= num_levels, random_level, level.clamp(min=0))
+
+
+def assign_tiles(n: int, shape: tuple[int, int], terrain_cfg, generator, device) -> tuple[torch.Tensor, torch.Tensor]:
+    """(level, column) (N,) of each env on the rows × cols tiles of `shape`, by the terrain config: with the
+    curriculum a random level up to max_init_terrain_level; else `env_assignment` "by_column" (the released
+    evaluation's: rows drawn) or "in_turn" (every tile gets envs in turn). The worlds split into
+    `condition_blocks` blocks, each taking the tiles of a standalone run of its size."""
+    rows, cols = shape
+    blocks = terrain_cfg.condition_blocks
+    if blocks < 1 or n % blocks:
+        raise ValueError(f"terrain.condition_blocks = {blocks} must be ≥ 1 and divide num_envs = {n}")
+    size = n // blocks
+    local = torch.arange(n, device=device) % size
+    column = torch.div(local * cols, size, rounding_mode="floor")
+    if terrain_cfg.curriculum:
+        max_init = min(terrain_cfg.max_init_terrain_level, rows - 1)
+        return torch.randint(0, max_init + 1, (n,), generator=generator, device=device), column
+    if terrain_cfg.env_assignment == "by_column":
+        return torch.randint(0, rows, (size,), generator=generator, device=device).repeat(blocks), column
+    if terrain_cfg.env_assignment == "in_turn":
+        flat = local % (rows * cols)
+        return flat // cols, flat % cols
+    raise ValueError(f"terrain.env_assignment must be 'in_turn' or 'by_column', got {terrain_cfg.env_assignment!r}")
+
+
+def restored_levels(saved, num_envs: int, num_levels: int, device) -> torch.Tensor:
+    """Each env's level from a checkpoint's saved levels (M,): env i of N takes entry ⌊i·M/N⌋, so a resume
+    with another num_envs keeps each column's share of the levels. A ValueError for levels this terrain
+    has not."""
+    saved = torch.as_tensor(saved, device=device).long()
+    if saved.ndim != 1 or saved.numel() == 0:
+        raise ValueError(f"checkpoint terrain levels must be a non-empty 1-D tensor, got shape {tuple(saved.shape)}")
+    if int(saved.min()) < 0 or int(saved.max()) >= num_levels:
+        raise ValueError(f"checkpoint terrain levels span {int(saved.min())}…{int(saved.max())}, but this "
+                         f"terrain has levels 0…{num_levels - 1} (terrain config changed?)")
+    index = torch.div(torch.arange(num_envs, device=device) * saved.numel(), num_envs, rounding_mode="floor")
+    return saved[index]
