@@ -9,7 +9,7 @@ iteration and once as a history-latent one (whose eager adaptation update follow
 parameter, buffer, optimiser state and the learning rate, the gap between the two results must
 stay within --rtol of the change the update made to that tensor (exit 1 otherwise; 0 when both
 paths run the same kernels bit for bit). Each path is then timed on that rollout --repeats times.
-JSON: benchmarks/results/check_cuda_graph_<card>_<envs>.json, where env_steps_per_s is the
+JSON: results/benchmarks/check_cuda_graph_<card>_<envs>.json, where env_steps_per_s is the
 learning phase's (rollout env-steps / graphed update seconds).
 """
 

@@ -7,7 +7,7 @@ steps it under random actions. At each of --check_steps steps it runs the physic
 every tensor of the env's state and the RNG, runs the post-physics step eagerly, restores, and
 replays the graph; every state tensor must then match (exit 1 otherwise). Resets happen along
 the way (random actions fall). Then it times --steps env steps (the whole `env.step`) with the
-graph and eagerly. JSON: benchmarks/results/check_env_graph_<card>_<envs>.json.
+graph and eagerly. JSON: results/benchmarks/check_env_graph_<card>_<envs>.json.
 """
 
 import argparse

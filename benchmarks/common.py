@@ -7,7 +7,7 @@ import time
 
 import torch
 
-RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+RESULTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "benchmarks")
 
 
 def commit() -> str:
@@ -33,7 +33,7 @@ def command_line(script: str, args) -> str:
 
 
 def write_result(prefix: str, result: dict, suffix: str = "") -> str:
-    """benchmarks/results/<prefix>_<card>_<num_envs><suffix>.json"""
+    """results/benchmarks/<prefix>_<card>_<num_envs><suffix>.json"""
     os.makedirs(RESULTS, exist_ok=True)
     card = result["device"].replace(" ", "_")
     path = os.path.join(RESULTS, f"{prefix}_{card}_{result['num_envs']}{suffix}.json")

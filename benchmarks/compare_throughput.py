@@ -1,6 +1,6 @@
 """Ratios of this tree's throughput to a baseline tree's, from benchmarks/compare_throughput.sh's runs.
 
-    python benchmarks/compare_throughput.py benchmarks/results/compare [--tolerance 0.03]
+    python benchmarks/compare_throughput.py results/benchmarks/compare [--tolerance 0.03]
 
 Each benchmark's figure is the mean over the rounds of each tree; the ratio is this tree's over the
 baseline's, the spread the largest relative gap between two rounds of one tree (the noise the

@@ -2,8 +2,8 @@
 # Env-step and training throughput of this tree against a baseline tree, on one card in one call:
 # the same benchmarks run in both trees, baseline first, as round ROUND (one round fits a 10-minute
 # call on an H100; run rounds back to back so a drift of the card or the host shows in both). Each run's JSON goes to
-# benchmarks/results/compare/<tree>_<round>/; compare_throughput.py prints the ratios and writes
-# benchmarks/results/compare_throughput_<card>.json.
+# results/benchmarks/compare/<tree>_<round>/; compare_throughput.py prints the ratios and writes
+# results/benchmarks/compare_throughput_<card>.json.
 #   BASE_COMMIT=73dd1cb BENCH_COMMIT=<this commit> bash benchmarks/compare_throughput.sh BASELINE_DIR TEACHER [ROUND]
 # BASELINE_DIR: the baseline commit's tree (git archive BASE_COMMIT | tar x -C BASELINE_DIR);
 # TEACHER: a teacher run folder both trees can load (the student benchmark distils from it).
@@ -19,15 +19,16 @@ suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to D
   mkdir -p "$dest"
   (
     cd "$tree" && export BENCH_COMMIT=$commit PYTHONPATH=$tree:${PYTHONPATH#"$here":}
-    mkdir -p benchmarks/results && touch "$dest/.started"
+    # results/benchmarks/ here, benchmarks/results/ in a tree from before the move (a36ef32 and older)
+    mkdir -p results/benchmarks benchmarks/results && touch "$dest/.started"
     timeout 200 python benchmarks/bench_sim.py --device $dev --num_envs $n
     timeout 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations $it --warmup 3
     [ "${STUDENT:-1}" = 0 ] || timeout 300 python benchmarks/bench_student.py --device $dev --num_envs $n \
       --iterations $((it / 2)) --warmup 2 --teacher "$teacher"
-    find benchmarks/results -maxdepth 1 -name '*.json' -newer "$dest/.started" -exec mv {} "$dest/" \;
+    find results/benchmarks benchmarks/results -maxdepth 1 -name '*.json' -newer "$dest/.started" -exec mv {} "$dest/" \;
   ) > "$dest/log.txt" 2>&1
   echo "$(basename "$dest"): $(ls "$dest" | grep -c json) results"
 }
-suite "$base" "$BASE_COMMIT" "$here/benchmarks/results/compare/base_$round"
-suite "$here" "$BENCH_COMMIT" "$here/benchmarks/results/compare/head_$round"
-python benchmarks/compare_throughput.py benchmarks/results/compare
+suite "$base" "$BASE_COMMIT" "$here/results/benchmarks/compare/base_$round"
+suite "$here" "$BENCH_COMMIT" "$here/results/benchmarks/compare/head_$round"
+python benchmarks/compare_throughput.py results/benchmarks/compare

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The GPU benchmark suite in one command: physics-only (both control laws, four sizes, and the
 # shared-terrain layout), teacher training, and student training with both cameras.
-# JSON and a Markdown summary go to benchmarks/results/ (and, as bench_results.tar, to $OUT when set).
+# JSON and a Markdown summary go to results/benchmarks/ (and, as bench_results.tar, to $OUT when set).
 #   bash benchmarks/run_gpu_suite.sh [physics|teacher|student|all] [teacher run or model_N.pt]
 # Each part fits one 10-minute command on an H100 once Warp's kernels are cached (~150 s to build).
 set -uo pipefail
@@ -15,7 +15,7 @@ started=$(mktemp)  # only results written by this run go back (a step that times
 # One archive, rewritten after each step: the device tool brings back at most 8 files per call.
 keep() {
   [ -n "${OUT:-}" ] || return 0
-  find benchmarks/results -name '*NVIDIA*' -newer "$started" -print0 | tar cf "$OUT/bench_results.tar" --null -T -
+  find results/benchmarks -name '*NVIDIA*' -newer "$started" -print0 | tar cf "$OUT/bench_results.tar" --null -T -
 }
 run() {
   echo "+ $*"; timeout "$@" >"$step_log" 2>&1; local rc=$?

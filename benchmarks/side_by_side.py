@@ -9,7 +9,7 @@ interpolated between its iteration ends), beside the mean GPU utilisation nvidia
 
     python benchmarks/side_by_side.py DIR [DIR ...] --card "NVIDIA H100 80GB HBM3"
     # DIR: where NAME.tar and gpu.tar of one call were unpacked; writes
-    # benchmarks/results/side_by_side_<card>.json and prints the table
+    # results/benchmarks/side_by_side_<card>.json and prints the table
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import sys
 
 import numpy as np
 
-RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+RESULTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "benchmarks")
 TOTAL_STEPS = re.compile(r"Total steps:\s+(\d+)")
 NUM_ENVS = re.compile(r"\[train\] rank 0/\d+: task \S+, (\d+) envs")
 
@@ -90,7 +90,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("dirs", nargs="+", help="folders each holding one call's NAME.log files and gpu.csv")
     p.add_argument("--card", required=True, help="the GPU's name, as nvidia-smi prints it")
-    p.add_argument("--out", help="JSON path (default: benchmarks/results/side_by_side_<card>.json)")
+    p.add_argument("--out", help="JSON path (default: results/benchmarks/side_by_side_<card>.json)")
     args = p.parse_args(argv)
     calls, num_envs = [], set()
     for d in args.dirs:

@@ -582,11 +582,11 @@ def test_reference_tsr_equals_ours_up_to_a_thousand_episodes():
 
 
 def _coverage_benchmark():
-    """benchmarks/bootstrap_coverage.py, which builds the synthetic evaluations."""
+    """experiments/bootstrap_coverage.py, which builds the synthetic evaluations."""
     import importlib.util
     import os
 
-    path = os.path.join(os.path.dirname(__file__), "..", "benchmarks", "bootstrap_coverage.py")
+    path = os.path.join(os.path.dirname(__file__), "..", "experiments", "bootstrap_coverage.py")
     spec = importlib.util.spec_from_file_location("bootstrap_coverage", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

@@ -187,7 +187,7 @@ def bootstrap_intervals(ep: EpisodeSet, resamples: int = RESAMPLES, level: float
     episodes alone leaves out; the episodes' own spread is carried by the tiles' means. Resampling the
     episodes within the drawn tiles as well would count that spread twice: on a binomial with no tile
     effect such a two-stage interval covers 99% for a nominal 95%, this one 94%
-    (benchmarks/bootstrap_coverage.py; tests/test_eval_metrics.py checks this one's coverage).
+    (experiments/bootstrap_coverage.py; tests/test_eval_metrics.py checks this one's coverage).
     Metrics with no value are absent."""
     ids, sums = _pool([run_stats(ep)])
     return {m: _interval(v, level) for m, v in _replicates(sums, ids.size, resamples, seed).items()}

@@ -3,7 +3,7 @@
 The teacher's post-physics step (observations, rewards, terminations, resets) is about 560 small
 kernels. Captured once, it replays in a single launch and leaves the host free to run ahead: on
 an H200 at 4,096 envs it took 1.18 ms per step instead of 1.56 ms
-(benchmarks/results/check_env_graph_NVIDIA_H200_4096.json).
+(results/benchmarks/check_env_graph_NVIDIA_H200_4096.json).
 
 The step is plain torch code: it reads tensor attributes and rebinds them to new tensors
 (``self.x = torch.where(...)``). A graph always reads and writes the addresses of its capture, so

@@ -4,7 +4,7 @@
 # finished two iterations, or, written `after`, once the model before it has ended (one at a time); all
 # are stopped by SIGTERM at the call's deadline (train.py saves the iteration in progress). On an H100
 # a second or third training beside the first adds only 5% env-steps/s
-# (benchmarks/results/side_by_side_NVIDIA_H100_80GB_HBM3.json), so `after` finishes models soonest. Every log line is stamped with the wall time, so that
+# (results/benchmarks/side_by_side_NVIDIA_H100_80GB_HBM3.json), so `after` finishes models soonest. Every log line is stamped with the wall time, so that
 # benchmarks/side_by_side.py can read the aggregate env-steps/s of each stretch with 1, 2 or 3 models
 # running. Each model trains the iterations left to TOTAL (235), resuming, in this order: the newest
 # run folder *_NAME on this host (a leg earlier in this session), the resumable checkpoint of an

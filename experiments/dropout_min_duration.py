@@ -7,9 +7,9 @@ spell. Both give a spell of k frames the hazard p·P(T ≤ 0.1·k) at its k-th f
 released code and mixed over one T for ours, so the spell lengths differ only in the window where
 the normal's CDF moves. Prints the exact mean spell length of both (a spell is a stretch of one
 state; both states follow the same law, so half the time is disconnected under both), and our law's
-empirical mean from RemoteDropout itself; writes benchmarks/results/dropout_min_duration.json.
+empirical mean from RemoteDropout itself; writes results/experiments/dropout_min_duration.json.
 
-    python benchmarks/dropout_min_duration.py
+    python experiments/dropout_min_duration.py
 """
 
 import argparse
@@ -22,7 +22,7 @@ import torch
 
 from legged_gym.sensors.dropout import RemoteDropout, RemoteDropoutCfg
 
-RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+RESULTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "experiments")
 HORIZON = 4000  # frames: the survival past it is below 1e-150 at p = 0.1
 
 
@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     with open(args.out, "w") as f:
         settings = {k: v for k, v in vars(args).items() if k != "out"}
         json.dump({"benchmark": "dropout_min_duration", "device": "cpu", **settings, **row,
-                   "command": "python benchmarks/dropout_min_duration.py"}, f, indent=1)
+                   "command": "python experiments/dropout_min_duration.py"}, f, indent=1)
     print(f"wrote {args.out}")
     return 0
 

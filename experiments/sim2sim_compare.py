@@ -3,8 +3,8 @@ on tile k of the 5 × 5 evaluation set of --seed, no randomisation or pushes) an
 the deploy runtime, episode k on tile k; past 25, the tiles again with other reset noise). Each env's first
 episode, side by side; prints a table and writes JSON.
 
-    python benchmarks/sim2sim_compare.py --terrains gap step --difficulty 1.0 --envs 32 --out teacher.json
-    python benchmarks/sim2sim_compare.py --run pretrained/go2_multiview --envs 32 --out student.json
+    python experiments/sim2sim_compare.py --terrains gap step --difficulty 1.0 --envs 32 --out teacher.json
+    python experiments/sim2sim_compare.py --run pretrained/go2_multiview --envs 32 --out student.json
 
 The commands differ: play.py's envs draw their speed from training's range (and redraw it every 6 s),
 sim2sim commands the middle of that range. The reset noise has the same law, other draws; so have a
@@ -83,7 +83,7 @@ def main():
               f"{b['all_goals']} / {b['fell']} of {b['episodes']} | {r['same_outcome']} |")
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
-        command = (f"python benchmarks/sim2sim_compare.py --run {args.run} --terrains {' '.join(args.terrains)} "
+        command = (f"python experiments/sim2sim_compare.py --run {args.run} --terrains {' '.join(args.terrains)} "
                    f"--difficulty {args.difficulty:g} --envs {args.envs} --seed {args.seed} --out {args.out}")
         json.dump({"command": command, "task": task, "steps": STEPS, "rows": rows}, f, indent=1)
     print(f"[compare] {args.out}")

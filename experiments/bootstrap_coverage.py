@@ -5,9 +5,9 @@ per-tile effect N(0, tile_sd), and asks whether the TSR interval holds 100·p. T
 cluster bootstrap the tables use (`legged_gym.eval.metrics.bootstrap_intervals`: tiles drawn with
 replacement, each with all of its episodes) and a two-stage one (the episodes of each drawn tile
 drawn again), which counts the episodes' spread twice. Prints a line per setting and writes
-benchmarks/results/bootstrap_coverage.json.
+results/experiments/bootstrap_coverage.json.
 
-    python benchmarks/bootstrap_coverage.py
+    python experiments/bootstrap_coverage.py
 """
 
 import argparse
@@ -20,7 +20,7 @@ import numpy as np
 from legged_gym.eval import metrics
 from legged_gym.eval.episodes import EpisodeSet
 
-RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+RESULTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "experiments")
 
 
 def synthetic(rng, tiles: int, episodes: int, p: float, tile_sd: float) -> EpisodeSet:
@@ -74,7 +74,7 @@ def main(argv=None) -> int:
     with open(args.out, "w") as f:
         settings = {k: v for k, v in vars(args).items() if k != "out"}
         json.dump({"benchmark": "bootstrap_coverage", "device": "cpu", "nominal": 0.95, **settings, "rows": rows,
-                   "command": "python benchmarks/bootstrap_coverage.py"}, f, indent=1)
+                   "command": "python experiments/bootstrap_coverage.py"}, f, indent=1)
     print(f"wrote {args.out}")
     return 0
 

@@ -8,7 +8,7 @@ camera laws: the exo pose held for the run, the released angle, dropout and sphe
 the reference protocol, in one RD mode. Prints a line per variant and writes ablation.json and
 ablation.md to --out.
 
-    python benchmarks/protocol_ablation.py pretrained/go2_multiview --rd full --device cpu \
+    python experiments/protocol_ablation.py pretrained/go2_multiview --rd full --device cpu \
         --num_envs 48 --out results/protocol_ablation_cpu
 """
 
@@ -65,7 +65,7 @@ def main(argv=None):
               f"over {overall['num_episodes']} episodes  ({swapped})", flush=True)
     header = {"card": device_card(args.device), "checkpoint": args.checkpoint, "rd": args.rd,
               "num_envs": args.num_envs, "steps": args.steps,
-              "command": shlex.join(["python", "benchmarks/protocol_ablation.py", *(argv or sys.argv[1:])])}
+              "command": shlex.join(["python", "experiments/protocol_ablation.py", *(argv or sys.argv[1:])])}
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "ablation.json"), "w") as f:
         json.dump({"header": header, "variants": results}, f, indent=1)
