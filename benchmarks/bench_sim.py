@@ -19,7 +19,7 @@ import torch
 import warp as wp
 
 import terrain
-from legged_gym.envs.base.legged_robot_config import LeggedRobotCfg
+from legged_gym.envs.base.legged_robot_config import Go2ParkourCfg
 from legged_gym.sim.backend import SimCfg, WarpSim
 from legged_gym.sim.model_builder import build_spec
 from legged_gym.sim.randomization import DomainRandCfg
@@ -59,7 +59,7 @@ def main():
     if args.device == "cpu":
         wp.set_device("cpu")
 
-    cfg = LeggedRobotCfg()
+    cfg = Go2ParkourCfg()
     tiles = terrain.build_terrain(terrain.teacher_terrain_cfg())
     q0 = torch.tensor([cfg.init_state.default_joint_angles[j] for j in JOINTS], device=args.device)
     sim_cfg = SimCfg(decimation=1 if args.control == "torch" else 4)

@@ -9,7 +9,7 @@ import torch
 import warp as wp
 from scipy import stats
 
-from legged_gym.envs.base.legged_robot_config import LeggedRobotCfg
+from legged_gym.envs.base.legged_robot_config import Go2ParkourCfg
 from legged_gym.sensors.depth import (
     DelayedFrameBuffer,
     DepthCameraCfg,
@@ -38,7 +38,7 @@ NO_RANDOMISATION = DomainRandCfg(
     randomize_friction=False, randomize_base_mass=False, randomize_base_com=False, randomize_motor=False,
     push_robots=False,
 )
-DEFAULT_Q = torch.tensor([LeggedRobotCfg.init_state.default_joint_angles[j] for j in JOINTS])
+DEFAULT_Q = torch.tensor([Go2ParkourCfg.init_state.default_joint_angles[j] for j in JOINTS])
 BASE_Z = 0.34
 EGO_MOUNT = (0.32715, -0.00003, 0.04297)
 EXO_OFFSET = (0.27, 0.0, 1.03)

@@ -11,7 +11,7 @@ import warp as wp
 from mujoco_warp._src.types import vec6
 from scipy import stats
 
-from legged_gym.envs.base.legged_robot_config import LeggedRobotCfg
+from legged_gym.envs.base.legged_robot_config import Go2ParkourCfg
 from legged_gym.sensors.scandots import ScandotCfg, ScandotSensor
 from legged_gym.sim.backend import SimCfg, WarpSim
 from legged_gym.sim.model_builder import geom_ids_with_prefix
@@ -23,7 +23,7 @@ NO_RANDOMISATION = DomainRandCfg(
     randomize_friction=False, randomize_base_mass=False, randomize_base_com=False, randomize_motor=False,
     push_robots=False,
 )
-DEFAULT_Q = torch.tensor([LeggedRobotCfg.init_state.default_joint_angles[j] for j in JOINTS])
+DEFAULT_Q = torch.tensor([Go2ParkourCfg.init_state.default_joint_angles[j] for j in JOINTS])
 STEPS_PER_S = 50
 
 

@@ -1,4 +1,5 @@
-"""Defaults of the parkour env and its PPO training, legged_gym style (subclass to override).
+"""The Go2 parkour task's configuration: the scandot teacher's env and PPO training, legged_gym style. The
+student tasks (envs/go2/go2_multiview_config.py) subclass it.
 
 Numbers follow the paper, then the extreme-parkour baseline (docs/references.md, T5).
 """
@@ -7,7 +8,7 @@ from legged_gym.sensors.scandots import ScandotCfg
 from legged_gym.utils.config import BaseConfig
 
 
-class LeggedRobotCfg(BaseConfig):
+class Go2ParkourCfg(BaseConfig):
     seed = 1
 
     class env:
@@ -123,7 +124,7 @@ class LeggedRobotCfg(BaseConfig):
         graph_env_step = True
 
 
-class LeggedRobotCfgPPO(BaseConfig):
+class Go2ParkourCfgPPO(BaseConfig):
     seed = 1
     runner_class_name = "rsl_rl_ext.runners.teacher_runner:TeacherRunner"
 

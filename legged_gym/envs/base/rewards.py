@@ -1,7 +1,7 @@
 """The paper's 13 reward terms, one function each, on a `RewardState` snapshot of the env.
 
 The per-step reward is dt · Σ wᵢ rᵢ, clipped at 0 (only_positive_rewards), weights in
-LeggedRobotCfg.rewards.scales. Each function returns one value per env (N,) and is registered by
+Go2ParkourCfg.rewards.scales. Each function returns one value per env (N,) and is registered by
 `@reward_term` where it is defined; `check_scales` holds a task's scales to the registry when the env
 is built. A new term: the function here (and a `RewardState` field if it needs new state, filled by
 `LeggedRobot._reward_state`), and its weight in the config's `rewards.scales` (0 switches it off).

@@ -12,7 +12,7 @@ paper's laws or the released code's (`env.training_laws`, set by train.py --laws
 legged_gym/utils/training_laws.py).
 """
 
-from legged_gym.envs.go2.go2_parkour_config import Go2ParkourCfg, Go2ParkourCfgPPO
+from legged_gym.envs.base.legged_robot_config import Go2ParkourCfg, Go2ParkourCfgPPO
 from legged_gym.sensors.depth import DepthCameraCfg
 from legged_gym.sensors.dropout import RemoteDropoutCfg
 from legged_gym.sensors.remote_camera import EgoCameraCfg, ExoCameraCfg
