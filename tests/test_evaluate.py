@@ -419,7 +419,7 @@ def test_slim_checkpoint_keeps_the_deployable_weights_in_float16(runs, tmp_path,
     """The finished model holds only the played network (float16: its actions match float32 within
     --atol on a short rollout); it loads for play and evaluation; train.py refuses to resume it."""
     from legged_gym.scripts import slim_checkpoint
-    from legged_gym.utils.policy_io import KINDS
+    from legged_gym.eval.policy_io import KINDS
 
     out = slim_checkpoint.main([runs[task], str(tmp_path / "slim"), "--steps", "10"])
     saved = torch.load(out, weights_only=False)

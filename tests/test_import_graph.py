@@ -46,7 +46,9 @@ GRAPH = modules()
 
 
 def test_the_graph_covers_the_project():
-    assert {"legged_gym.envs.base.legged_robot", "rsl_rl_ext.modules.student", "terrain.generators"} <= set(GRAPH)
+    assert {"legged_gym.envs.base.legged_robot", "rsl_rl_ext.modules.student", "rsl_rl_ext.modules.student_export",
+            "legged_gym.sim.mirror", "legged_gym.eval.tables.core", "legged_gym.eval.sim2sim_world.episode",
+            "terrain.generators"} <= set(GRAPH)
 
 
 @pytest.mark.parametrize("module", sorted(m for m in GRAPH if m.startswith("rsl_rl_ext")))

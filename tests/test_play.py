@@ -20,7 +20,7 @@ from legged_gym.eval.episodes import EpisodeRecorder, episode_outcomes
 from legged_gym.eval.runner import StepProbe
 from legged_gym.scripts import play, sim2sim, train
 from legged_gym.utils import checkpoints, cli
-from legged_gym.utils.policy_io import load_policy
+from legged_gym.eval.policy_io import load_policy
 from legged_gym.sim.mirror import WorldMirror
 from legged_gym.utils.video import compose, write_strip
 

@@ -18,7 +18,7 @@ from legged_gym.envs.export_metadata import policy_metadata
 from legged_gym.eval.protocols import apply_play
 from legged_gym.eval.runner import take_run_configs
 from legged_gym.utils import checkpoints, cli
-from legged_gym.utils.policy_io import load_policy
+from legged_gym.eval.policy_io import load_policy
 from legged_gym.utils.task_registry import task_registry
 
 STUDENT_FLAGS = ("rd", "drop_at", "rs")

@@ -205,7 +205,7 @@ def build(checkpoint: str, protocol, rd_mode: str = "off", rs: float | None = No
     quiet hides what building the env and the models prints (model summaries). Raises CheckpointError
     when the weights do not fit the models the run's task builds, ValueError for an impossible mode.
     """
-    from legged_gym.utils.policy_io import load_policy  # the deployable-policy loader (teacher or student)
+    from legged_gym.eval.policy_io import load_policy  # the deployable-policy loader (teacher or student)
 
     config = run_config(checkpoint)
     env_cfg, train_cfg = eval_cfgs(config, protocol, rd_mode, rs, num_envs, seed, tiles, run)
