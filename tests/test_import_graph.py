@@ -63,7 +63,8 @@ def test_imports_point_down_the_layers(module):
 
 
 def test_base_env_does_not_import_the_task_package():
-    """envs/base holds the parkour env; the Go2 tasks (configs, the multi-view env) build on it, never the reverse."""
+    """envs/base holds the Go2 parkour env and the teacher task's config; the student tasks (envs/go2: configs, the
+    multi-view env) build on it, never the reverse."""
     for module, imported in GRAPH.items():
         if module.startswith("legged_gym.envs.base"):
             assert not {m for m in imported if m.startswith("legged_gym.envs.go2")}, module
