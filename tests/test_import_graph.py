@@ -50,7 +50,9 @@ GRAPH = modules()
 
 
 def test_the_graph_covers_the_project():
-    assert {"legged_gym.envs.base.legged_robot", "rsl_rl_ext.modules.student", "terrain.generators"} <= set(GRAPH)
+    assert {"legged_gym.envs.base.legged_robot", "rsl_rl_ext.modules.student", "rsl_rl_ext.modules.student_export",
+            "legged_gym.sim.mirror", "legged_gym.eval.tables.core", "legged_gym.eval.sim2sim_world.episode",
+            "terrain.generators"} <= set(GRAPH)
 
 
 @pytest.mark.parametrize("module", sorted(m for m in GRAPH if m.startswith("rsl_rl_ext")))
@@ -71,7 +73,8 @@ def test_the_runs_package_sits_between_the_protocols_and_the_evaluation():
 
 
 def test_base_env_does_not_import_the_task_package():
-    """envs/base holds the parkour env; the Go2 tasks (configs, the multi-view env) build on it, never the reverse."""
+    """envs/base holds the Go2 parkour env and the teacher task's config; the student tasks (envs/go2: configs, the
+    multi-view env) build on it, never the reverse."""
     for module, imported in GRAPH.items():
         if module.startswith("legged_gym.envs.base"):
             assert not {m for m in imported if m.startswith("legged_gym.envs.go2")}, module

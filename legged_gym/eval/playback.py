@@ -15,10 +15,10 @@ import torch
 import warp as wp
 
 from legged_gym.envs.export_metadata import policy_metadata
+from legged_gym.eval.policy_io import load_policy
 from legged_gym.runs import Play, RunSpec, compose
 from legged_gym.runs.command_line import checkpoint_of
 from legged_gym.utils import checkpoints
-from legged_gym.utils.policy_io import load_policy
 from legged_gym.utils.task_registry import task_registry
 
 def play_cfgs(args):
@@ -35,7 +35,7 @@ def play_cfgs(args):
 
 
 def make_env_and_policy(args, cfgs=None):
-    """(env, env_cfg, DeployedPolicy, checkpoint path); the checkpoint is found before the env is built
+    """(env, env_cfg, InferencePolicy, checkpoint path); the checkpoint is found before the env is built
     (or given: `cfgs`, play_cfgs(args) made already).
 
     With --drop_at the remote link of world 0 is forced off (RemoteDropout.force_disconnect) and the env

@@ -121,7 +121,7 @@ def build(checkpoint: str, evaluation: Evaluation, device: str = "cpu", quiet: b
     Raises CheckpointError when the weights do not fit the models the run's task builds, ValueError for a
     condition the model cannot have.
     """
-    from legged_gym.utils.policy_io import load_policy  # the deployable-policy loader (teacher or student)
+    from legged_gym.eval.policy_io import load_policy  # the deployable-policy loader (teacher or student)
 
     env_cfg, train_cfg, provenance = compose(RunSpec(checkpoint=checkpoint, variant=evaluation))
     if torch.device(device).type == "cpu":

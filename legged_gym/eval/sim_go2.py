@@ -1,5 +1,5 @@
 """A simulated Go2 that speaks the real one's DDS interface: sim2sim's world (one tile of terrain/'s
-boxes with the Go2 in C MuJoCo, sim2sim_world.py) publishes the robot's low-level state on
+boxes with the Go2 in C MuJoCo, sim2sim_world/) publishes the robot's low-level state on
 `rt/lowstate`, a student's two depth streams and the teacher's inputs, and applies the joint commands
 it receives on `rt/lowcmd`, at the robot's rates in simulated time: 200 Hz physics, 50 Hz control
 steps of the export, 10 Hz depth frames delivered with training's 20 ms latency.
