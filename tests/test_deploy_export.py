@@ -158,3 +158,25 @@ def test_a_good_export_loads_with_its_networks(exported):
     assert teacher.kind == "teacher" and teacher.networks["policy"].input_shapes["scandots"] == [1, 132]
     with pytest.raises(ExportError, match="FR_hip_joint, which the robot has no joint of"):
         load_export(teacher.path, joint_names=[n for n in JOINTS if n != "FR_hip_joint"])
+
+
+def test_deploy_refuses_an_export_the_robot_cannot_run_in_one_line(exported, tmp_path):
+    """deploy.py, before any DDS traffic: a joint the Go2 does not have, the real Go2 without its foot
+    contact threshold, no --speed with no config.json beside the export, a missing file: one line each."""
+    from legged_gym.scripts import deploy
+
+    bus = ["--domain", "231", "--interface", "lo"]
+    wrong = broken(exported, "teacher", tmp_path, _set("joint_order", ["FL_elbow_joint", *JOINTS[1:]]))
+    with pytest.raises(SystemExit) as err:
+        deploy.main(["--policy", wrong, "--speed", "0.5", *bus])
+    message = str(err.value.code)
+    assert message.startswith(f"error: {wrong}") and "FL_elbow_joint" in message and "\n" not in message, message
+    good = os.path.join(exported["teacher"], "exported", "teacher.json")
+    with pytest.raises(SystemExit, match="error: the Go2's foot_force scale is not known here"):
+        deploy.main(["--policy", good, "--speed", "0.5", *bus])
+    alone = tmp_path / "alone" / "exported"
+    shutil.copytree(os.path.dirname(good), alone)
+    with pytest.raises(SystemExit, match="error: --speed is needed"):
+        deploy.main(["--policy", str(alone / "teacher.json"), *bus])
+    with pytest.raises(SystemExit, match="cannot read the export"):
+        deploy.main(["--policy", str(tmp_path / "nope.json")])

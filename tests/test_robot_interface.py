@@ -2,7 +2,6 @@
 CRC (checked against values computed independently of crc.py), the joint mapping by name, the checks
 that refuse an export, the safety clamps and stand-up, and the student's frame streams."""
 
-import json
 import random
 import subprocess
 import sys
@@ -15,7 +14,6 @@ from legged_gym.deploy.frames import Frame, StudentFrames, frame_from_message, f
 from legged_gym.deploy.go2 import GO2, MOTOR_JOINTS, SIMULATED_GO2, JointMap, damping_cmd, low_cmd, robot_state
 from legged_gym.deploy.go2_idl import LowCmd_, LowState_
 from legged_gym.deploy.safety import ExportMismatch, StandUp, Watchdog, check_export, clamp_targets
-from legged_gym.scripts import deploy
 from legged_gym.sim.scene import JOINTS
 
 DEFAULT = [0.1, 0.8, -1.5, -0.1, 0.8, -1.5, 0.1, 1.0, -1.5, -0.1, 1.0, -1.5]  # FL FR RL RR (training's order)
@@ -111,23 +109,6 @@ def test_an_export_that_does_not_fit_the_robot_is_refused(changes, message):
     with pytest.raises(ExportMismatch, match=message):
         check_export(export(**changes), GO2)
     assert check_export(export(), SIMULATED_GO2) is not None
-
-
-def test_deploy_refuses_a_mismatched_export_in_one_line(tmp_path, capsys):
-    path = tmp_path / "run" / "exported" / "teacher.json"
-    path.parent.mkdir(parents=True)
-    path.write_text(json.dumps(export(observation={}, joint_order=list(JOINTS[:11]))))
-    with pytest.raises(SystemExit) as exit_info:
-        deploy.main(["--policy", str(path), "--speed", "0.5", "--domain", "231", "--interface", "lo"])
-    message = str(exit_info.value)
-    assert message.startswith("error: the export's joints") and "\n" not in message
-    path.write_text(json.dumps(export(observation={})))
-    with pytest.raises(SystemExit, match="error: the Go2's foot_force scale is not known here"):
-        deploy.main(["--policy", str(path), "--speed", "0.5", "--domain", "231", "--interface", "lo"])
-    with pytest.raises(SystemExit, match="error: --speed is needed"):
-        deploy.main(["--policy", str(path), "--domain", "231", "--interface", "lo"])
-    with pytest.raises(SystemExit, match="error: cannot read the export"):
-        deploy.main(["--policy", str(tmp_path / "nope.json")])
 
 
 # ---- safety -----------------------------------------------------------------------------------------

@@ -299,8 +299,10 @@ def test_the_server_stops_cleanly(driver, student):
     driver.check_port(viewer.port)  # free again: nothing listens on it
 
 
-def test_exit_on_close_stops_when_the_last_page_closes(driver, browser, student):
+def test_exit_on_close_stops_when_the_last_page_closes(driver, browser, student, monkeypatch):
     env, policy, _ = student
+    # a reload on the suite's two loaded cores (two test workers, Chromium) has taken over the 5 s grace
+    monkeypatch.setattr(driver, "EXIT_GRACE_S", 15.0)
     viewer, stop, thread = serve_in_thread(driver, env, policy, exit_on_close=True)
     page = open_page(browser, viewer.url)
     page.reload()  # a reload is not a close
