@@ -49,7 +49,8 @@ def test_compose_builds_the_recorded_configs(built):
         assert not differ, f"{run} {case}: (recorded, now) {differ}"
 
 
-@pytest.mark.parametrize("script, old", [("play", "--rs"), ("sim2sim", "--exo_radius"), ("sim_go2", "--exo_radius")])
+@pytest.mark.parametrize("script, old", [("play", "--rs"), ("sim2sim", "--exo_radius"), ("sim_go2", "--exo_radius"),
+                                         ("deploy", "--exo_radius")])
 def test_a_renamed_flag_names_the_new_one(script, old):
     """R_s is --sphere_radius in every script; the old names stop with one line naming it."""
     import importlib
@@ -59,8 +60,8 @@ def test_a_renamed_flag_names_the_new_one(script, old):
     with pytest.raises(SystemExit) as err:
         parser.parse_args(["--policy", "x.json", old, "0.2"] if script != "play" else [old, "0.2"])
     assert str(err.value) == f"error: {old} is now --sphere_radius (one name per concept across the scripts)"
-    assert parser.parse_args(["--policy", "x.json", "--sphere_radius", "0.2"] if script != "play"
-                             else ["--sphere_radius", "0.2"]).sphere_radius == 0.2
+    assert float(parser.parse_args(["--policy", "x.json", "--sphere_radius", "0.2"] if script != "play"
+                                   else ["--sphere_radius", "0.2"]).sphere_radius) == 0.2  # deploy passes it on
 
 
 def test_the_command_line_is_applied_once_over_the_variant(tmp_path):

@@ -29,6 +29,7 @@ from legged_gym.deploy.controller import Controller, ControllerCfg
 from legged_gym.deploy.dds import Bus
 from legged_gym.deploy.export import Export, load_export
 from legged_gym.deploy.go2 import GO2, SIMULATED_GO2, RobotProfile
+from legged_gym.utils.renamed_flags import add_renamed
 
 SIM_SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "sim_go2.py")
 SIM_OPTIONS = ("terrain", "difficulty", "seed", "seconds", "rd", "sphere_radius", "cut_remote_at", "stop_state_at")
@@ -64,6 +65,7 @@ def deploy_parser() -> argparse.ArgumentParser:
     sim.add_argument("--seconds", help="simulated seconds (default: 20 s of policy after the stand-up)")
     sim.add_argument("--rd")
     sim.add_argument("--sphere_radius")
+    add_renamed(sim, "--exo_radius", "--sphere_radius")
     sim.add_argument("--cut_remote_at")
     sim.add_argument("--stop_state_at")
     return p

@@ -50,6 +50,7 @@ from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.sim.mirror import WorldMirror
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.outputs import check_file, check_folder
+from legged_gym.utils.renamed_flags import add_renamed
 from legged_gym.utils.video import (STRIP_FORMATS, WorldRecorder, depth_slots, panel_column, stack_videos,
                                     strip_indices, write_strip)
 from terrain import TerrainType
@@ -94,7 +95,7 @@ def play_parser() -> argparse.ArgumentParser:
     student.add_argument("--drop_at", type=cli._non_negative, metavar="SECONDS",
                          help="cut world 0's remote camera from this time into each of its episodes on")
     cli.sphere_radius_flag(student, "R_s (m), the radius of the exo camera's position sphere (default: the run's)")
-    cli.add_renamed(student, "--rs", "--sphere_radius")
+    add_renamed(student, "--rs", "--sphere_radius")
     return p
 
 

@@ -44,6 +44,7 @@ from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.sim.scene import JOINTS
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.outputs import check_file, check_folder
+from legged_gym.utils.renamed_flags import add_renamed
 from legged_gym.utils.video import Mp4Writer, strip_indices, write_strip
 from rsl_rl_ext.modules.student import CAMERAS
 
@@ -75,7 +76,7 @@ def sim2sim_parser() -> argparse.ArgumentParser:
     vision.add_argument("--rd", choices=[m.value for m in DropoutMode],
                         help="remote dropout: random (the dropout law), full (never connected) or off")
     cli.sphere_radius_flag(vision, "R_s (m), the radius of the drone's position sphere (default: the run's)")
-    cli.add_renamed(vision, "--exo_radius", "--sphere_radius")
+    add_renamed(vision, "--exo_radius", "--sphere_radius")
     vision.add_argument("--exo_shift", type=float, nargs=3, metavar=("DX", "DY", "DZ"),
                         help="move the drone's nominal pose by this much (m, world frame)")
     p.add_argument("--strip", help="the first episode as --strip_frames frames side by side (.png or .jpg)")

@@ -26,6 +26,7 @@ from legged_gym.eval.sim_go2 import Scenario, SimulatedGo2
 from legged_gym.scripts.sim2sim import load
 from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.renamed_flags import add_renamed
 
 
 def sim_go2_parser() -> argparse.ArgumentParser:
@@ -47,7 +48,7 @@ def add_scenario_args(p: argparse.ArgumentParser):
     g.add_argument("--seconds", type=cli._non_negative, default=22.0, help="simulated seconds, stand-up included")
     g.add_argument("--rd", choices=[m.value for m in DropoutMode], help="remote dropout (default: the run's)")
     cli.sphere_radius_flag(g, "R_s (m), the radius of the drone's position sphere (default: the run's)")
-    cli.add_renamed(g, "--exo_radius", "--sphere_radius")
+    add_renamed(g, "--exo_radius", "--sphere_radius")
     g.add_argument("--realtime", action="store_true", help="pace the physics to the wall clock instead of lockstep")
     g.add_argument("--cut_remote_at", type=cli._non_negative, metavar="S", help="no remote depth frame from S s on")
     g.add_argument("--stop_state_at", type=cli._non_negative, metavar="S", help="no robot state from S s on")
