@@ -2,12 +2,15 @@
 
 The env, the policy and the mirror are stepped in the caller's thread alone; the page's controls
 queue requests (page.ControlPanel) that the loop applies between control steps. The rollout runs at
-real time at most (one control step per env.dt). Ctrl-C stops the server and returns; a closed page
+real time at most (one control step per env.dt). Ctrl-C stops the loop at its next turn and the server
+with it (a second Ctrl-C raises KeyboardInterrupt at once); a closed page
 leaves it serving (the next page opened picks up the live rollout) unless `exit_on_close`, which
 stops once no page has been open for EXIT_GRACE_S (a reload is not a close).
 """
 
+import contextlib
 import math
+import signal
 import socket
 import threading
 import time
@@ -181,10 +184,36 @@ def serve(env, policy, port: int = 8080, exit_on_close: bool = False, stop: thre
     viewer = WebViewer(env, policy, port, exit_on_close=exit_on_close)
     print(f"[viewer] serving {viewer.url}; from another machine: ssh -L {port}:localhost:{port} USER@HOST, "
           f"then open {viewer.url} there. Ctrl-C stops")
+    stop = stop or threading.Event()
     try:
-        viewer.run(stop or threading.Event())
-    except KeyboardInterrupt:
-        print("[viewer] Ctrl-C: stopping")
+        with ctrl_c_sets(stop) as interrupted:
+            viewer.run(stop)
+        if interrupted.is_set():
+            print("[viewer] Ctrl-C: stopping")
+    except KeyboardInterrupt:  # the second Ctrl-C
+        print("[viewer] Ctrl-C again: stopping at once")
     finally:
         viewer.close()
     return viewer.steps
+
+
+@contextlib.contextmanager
+def ctrl_c_sets(stop: threading.Event):
+    """While the block runs in the main thread, Ctrl-C sets `stop` (and the event yielded) instead of raising
+    KeyboardInterrupt, which, raised inside a finaliser (a Warp array's, say), is lost; the next Ctrl-C
+    raises as usual. In another thread (no handler may be set there) it changes nothing."""
+    interrupted = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield interrupted
+        return
+
+    def first_ctrl_c(signum, frame):
+        interrupted.set()
+        stop.set()
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+    previous = signal.signal(signal.SIGINT, first_ctrl_c)
+    try:
+        yield interrupted
+    finally:
+        signal.signal(signal.SIGINT, previous)
