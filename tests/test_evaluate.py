@@ -248,6 +248,31 @@ def test_runs_made_apart_merge_into_the_numbers_of_one_runs_n(runs, tmp_path, ca
         evaluate.main(["--merge", parts[0], str(tmp_path / "part0_copy"), "--out", str(tmp_path / "twice")])
 
 
+def test_set_changes_the_evaluated_policy_and_is_recorded(runs, tmp_path):
+    """--set (issue 42's true-velocity probe): the evaluated student's head reads the true base velocity,
+    the table's header and every cell record the assignment as typed, a table made with it does not merge
+    with one made without, and a key the run's config lacks stops with one line before any rollout."""
+    ego = runs["go2_multiview_ego"]
+    model = checkpoints.resolve_checkpoint("", ego)
+    probe = (("student.head_velocity", True),)  # as cli.assignment parses "true"
+    _, policy, _, provenance = build(model, Evaluation(get_protocol("paper"), num_envs=1, assignments=probe))
+    assert policy.model.head_velocity == "true" and provenance["assignments"] == ["student.head_velocity=true"]
+    _, plain, _, _ = build(model, Evaluation(get_protocol("paper"), num_envs=1))
+    assert plain.model.head_velocity == "estimated"
+
+    base = ["--quick", "--table", "--device", "cpu", "--num_envs", "2", "--steps", "20", "--baseline", ego]
+    with_set = evaluate.main(base + ["--set", "student.head_velocity=true", "--out", str(tmp_path / "probe")])
+    table = json.loads(open(with_set["table"]["json"]).read())
+    assert table["header"]["assignments"] == ["student.head_velocity=true"]
+    assert table["rows"][0]["summary"]["meta"]["assignments"] == ["student.head_velocity=true"]
+    without = evaluate.main(base + ["--out", str(tmp_path / "plain")])
+    assert "assignments" not in json.loads(open(without["table"]["json"]).read())["header"]
+    with pytest.raises(SystemExit, match="assignments"):
+        evaluate.main(["--merge", with_set["table"]["json"], without["table"]["json"], "--out", str(tmp_path / "m")])
+    with pytest.raises(SystemExit, match=r"^error: student.nokey: the config has no such key$"):
+        evaluate.main(base + ["--set", "student.nokey=1", "--out", str(tmp_path / "bad")])
+
+
 def test_table_groups_one_env_per_checkpoint():
     groups = evaluate.table_groups({"remote_only": "exo.pt", "remote_only_rd": "exo.pt", "combined": "nord.pt"})
     assert {path: (flag, [r.key for r in rows]) for path, (flag, rows) in groups.items()} == {

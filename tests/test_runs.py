@@ -14,6 +14,9 @@ MOVED = {"env.control.decimation": "env.sim.decimation"}
 # - sim.max_qvel appears: the divergence bound the simulator used all along (SimCfg's default), now a
 #   field of the section instead of a value the env config could not see or set.
 ADDED = {"env.sim.max_qvel": 1000.0}
+# - a student's student.head_velocity appears: the constructor's default all along, now a config key that
+#   evaluate.py --set can change (the true-velocity probe of issue 42).
+STUDENT_ADDED = {"train.student.head_velocity": "estimated"}
 
 with open(DATA) as f:
     RECORDED = json.load(f)
@@ -27,7 +30,8 @@ def expected(run: str, case: str) -> dict:
     for old, new in MOVED.items():
         if old in out:
             out[new] = out.pop(old)
-    return {**out, **ADDED}
+    student = any(key.startswith("train.student.") for key in out)
+    return {**out, **ADDED, **(STUDENT_ADDED if student else {})}
 
 
 @pytest.fixture(scope="module", params=shipped_runs())

@@ -133,11 +133,12 @@ def build(checkpoint: str, evaluation: Evaluation, device: str = "cpu", quiet: b
     return env, policy, env_cfg, provenance
 
 
-def check_loads(spec: str, expected_tasks=None, device: str = "cpu") -> dict:
-    """describe_checkpoint, and the policy loaded into a one-env build of its task: every checkpoint
-    error of a long evaluation, found before its first rollout."""
+def check_loads(spec: str, expected_tasks=None, device: str = "cpu", assignments: tuple = ()) -> dict:
+    """describe_checkpoint, and the policy loaded into a one-env build of its task (with the
+    evaluation's training-config assignments): every checkpoint or --set error of a long evaluation,
+    found before its first rollout."""
     info = describe_checkpoint(spec, expected_tasks)
-    build(info["path"], Evaluation(get_protocol("paper"), num_envs=1), device=device)
+    build(info["path"], Evaluation(get_protocol("paper"), num_envs=1, assignments=assignments), device=device)
     return info
 
 
@@ -175,7 +176,8 @@ def evaluate(checkpoint: str, evaluation: Evaluation, rollouts: Rollouts = Rollo
             "training_budget": info["training_budget"], "protocol": provenance["protocol"],
             "rs_train": saved_run(info["path"]).get("env_cfg", {}).get("exo_camera", {}).get("sphere_radius"),
             "ego_pitch_range_deg": list(env_cfg.ego_camera.pitch_range_deg) if env_cfg.env.kind == "student" else None,
-            "steps": steps, "num_envs": block_envs, "device": str(device), "card": device_card(device), "wall_s": wall,
+            "assignments": provenance["assignments"], "steps": steps, "num_envs": block_envs, "device": str(device),
+            "card": device_card(device), "wall_s": wall,
             "env_steps_per_s": steps * block_envs * blocks * rollouts.runs / wall if wall > 0 else None,
             "settings": eval_settings(env_cfg)}
     if blocks > 1:  # one env, one block of worlds per condition

@@ -7,7 +7,7 @@ from legged_gym.runs.checkpoints import saved_run
 from legged_gym.runs.command_line import apply_command_line
 from legged_gym.runs.variants import TRAIN
 from legged_gym.utils.checkpoints import CheckpointError, recorded_path
-from legged_gym.utils.config import update_from_dict
+from legged_gym.utils.config import set_value, update_from_dict
 from legged_gym.utils.task_registry import task_registry
 
 
@@ -42,6 +42,8 @@ def compose(spec: RunSpec):
         update_from_dict(train_cfg, saved.get("train_cfg", {}))
     provenance = {"task": task, "checkpoint": spec.checkpoint and recorded_path(spec.checkpoint),
                   "saved_run": saved is not None, "note": note, **spec.variant.apply(env_cfg)}
+    for key, value in getattr(spec.variant, "assignments", ()):  # an evaluation's --set
+        set_value(train_cfg, key, value)
     provenance["flags"] = [] if spec.args is None else apply_command_line(spec.args, env_cfg, train_cfg)
     return env_cfg, train_cfg, provenance
 

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from legged_gym.eval.protocols import Protocol, apply_protocol, has_remote_camera
 from legged_gym.sensors.dropout import DropoutMode
+from legged_gym.utils.config import assignment_text
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,9 @@ class Evaluation:
     `num_envs` worlds each (None: the protocol's count for the model's cameras), evaluated in one env
     on the same tiles (drawn with `seed`, None: the protocol's); the env seeded for run `run`
     (protocols.env_seed). tiles = (terrain type, difficulty) puts every tile at that type and difficulty
-    (the teacher check)."""
+    (the teacher check). assignments: (SECTION.KEY, value) pairs set on the run's training config before
+    its policy is built, as train.py's --set (e.g. student.head_velocity=true: a probe, not the
+    deployable policy); compose applies them with the command line's."""
 
     protocol: Protocol
     conditions: tuple = (Condition(),)
@@ -68,6 +71,7 @@ class Evaluation:
     seed: int | None = None
     run: int = 0
     tiles: tuple | None = None
+    assignments: tuple = ()
 
     def apply(self, env_cfg) -> dict:
         if not self.conditions:
@@ -80,7 +84,8 @@ class Evaluation:
         if self.tiles is not None:
             env_cfg.terrain.only_type, env_cfg.terrain.difficulty = self.tiles
         return {"variant": "evaluation", "protocol": self.protocol.name, "block_envs": block_envs,
-                "conditions": [(c.rd_mode, c.sphere_radius) for c in self.conditions]}
+                "conditions": [(c.rd_mode, c.sphere_radius) for c in self.conditions],
+                "assignments": [assignment_text(key, value) for key, value in self.assignments]}
 
     def _apply_conditions(self, env_cfg):
         """The conditions' RD modes and radii on the sensors' configs: one value, or one per block of

@@ -21,6 +21,10 @@
     python legged_gym/scripts/evaluate.py --table --baseline RUN --runs 3
     python legged_gym/scripts/evaluate.py --table --baseline RUN --first_run K --out PART_K   (K = 0, 1, 2)
     python legged_gym/scripts/evaluate.py --merge PART_0 PART_1 PART_2 --out DIR
+    # a probe: the models with a training-config value changed, e.g. the head fed the true base
+    # velocity as the released student's is (recorded in every result; such a table merges only with
+    # tables of the same --set)
+    python legged_gym/scripts/evaluate.py --table --baseline RUN --set student.head_velocity=true
 
 Each evaluation builds the checkpoint's own task (read from the run's config.json) under the protocol
 (`--protocol paper`: the paper's text, 256 envs, 1500 steps, training randomisation; `released`: the
@@ -56,6 +60,7 @@ from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_T
 from legged_gym.runs import Condition, Evaluation
 from legged_gym.runs.checkpoints import resume_chain, saved_run
 from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.config import assignment_text
 from legged_gym.utils.outputs import check_folder
 
 SCRIPT = "legged_gym/scripts/evaluate.py"
@@ -91,6 +96,11 @@ def evaluate_parser() -> argparse.ArgumentParser:
                    help=f"CPU smoke run: {QUICK['num_envs']} envs, {QUICK['steps']} steps, "
                         f"{QUICK['episode_length_s']:g} s episodes, results/quick/")
     p.add_argument("--out", help="output folder (default: results/)")
+    p.add_argument("--set", dest="assignments", type=cli.assignment, action="append", default=[],
+                   metavar="SECTION.KEY=VALUE",
+                   help="set a training-config value of every evaluated model before its policy is built, e.g. "
+                        "student.head_velocity=true (the released student's true base velocity; a probe, not "
+                        "the deployable policy); recorded in the results (repeatable)")
     p.add_argument("--table", action="store_true", help="the comparison of vision configurations (9 rows)")
     for flag, (text, tasks) in ROW_MODELS.items():
         p.add_argument(f"--{flag}", metavar="RUN_OR_PT", help=f"{text}: task {' or '.join(tasks)}")
@@ -167,14 +177,18 @@ class Invocation:
         check_folder(self.out, "--out")
         argv = [checkpoints.recorded_path(a) if os.path.exists(a) else a for a in argv]  # repository paths
         self.runs, self.first_run = args.runs, args.first_run
+        self.assignments = tuple(args.assignments)
         self.header = {"card": device_card(args.device), "command": shlex.join(["python", SCRIPT, *argv]),
                        "protocol": args.protocol, "num_envs": self.num_envs or proto.num_envs, "steps": self.steps,
                        "seed": self.seed, "device": args.device, "quick": args.quick,
                        "sphere_law": proto.sphere_law, "runs": args.runs, "first_run": args.first_run}
+        if self.assignments:  # a probe's results say so, and merge only with the same probe's
+            self.header["assignments"] = [assignment_text(key, value) for key, value in self.assignments]
 
     def run(self, spec: str, tasks, labels, conditions, tiles=None) -> list[dict]:
         """One summary per Condition of `conditions`, evaluated in one env (a block of worlds each)."""
-        evaluation = Evaluation(self.protocol, tuple(conditions), self.num_envs, self.seed, tiles=tiles)
+        evaluation = Evaluation(self.protocol, tuple(conditions), self.num_envs, self.seed, tiles=tiles,
+                                assignments=self.assignments)
         rollouts = Rollouts(self.steps, self.device, self.runs, self.first_run, labels[0], self.progress)
         summaries = evaluate(spec, evaluation, rollouts, expected_tasks=tasks)
         for summary, label in zip(summaries, labels, strict=True):
@@ -184,7 +198,7 @@ class Invocation:
     def check(self, flag: str, spec: str, tasks) -> dict:
         """runner.check_loads on this device, its errors prefixed by the flag that named the checkpoint."""
         try:
-            return check_loads(spec, tasks, self.device)
+            return check_loads(spec, tasks, self.device, self.assignments)
         except checkpoints.CheckpointError as err:
             raise checkpoints.CheckpointError(f"{flag}: {err}") from err
 
@@ -390,7 +404,7 @@ def main(argv=None) -> dict:
             written["seed_spread"] = run_seed_spread(ev, args.seed_spread)
         return written
     except (checkpoints.CheckpointError, KeyError, ValueError) as err:
-        sys.exit(f"error: {err}")
+        sys.exit(f"error: {cli.error_line(err)}")
 
 
 if __name__ == "__main__":

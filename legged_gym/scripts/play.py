@@ -246,7 +246,7 @@ def main(argv=None):
             return web(args)
         return versus(args) if args.versus else play(args)
     except (checkpoints.CheckpointError, KeyError, ValueError) as err:
-        sys.exit(f"error: {err}")
+        sys.exit(f"error: {cli.error_line(err)}")
 
 
 if __name__ == "__main__":

@@ -163,7 +163,7 @@ def main(argv=None) -> list:
         except ValueError as err:
             raise ExportError(f"{args.policy}: {err}{' (--timestep)' if args.timestep is not None else ''}") from None
     except (ValueError, KeyError, checkpoints.CheckpointError) as err:
-        sys.exit(f"error: {err}")
+        sys.exit(f"error: {cli.error_line(err)}")
     lo, hi = run["env_cfg"]["commands"]["lin_vel_x"]
     speed = 0.5 * (lo + hi) if args.speed is None else args.speed
     writer = None

@@ -25,6 +25,7 @@ import warp as wp
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.eval.protocols import get_protocol
 from legged_gym.runs import Evaluation, RunSpec, compose
+from legged_gym.utils import cli
 from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, resolve_model, run_config
 from legged_gym.utils.outputs import check_folder
 from legged_gym.eval.policy_io import KINDS, load_policy, policy_kind
@@ -86,7 +87,7 @@ def main(argv=None) -> str:
         if key not in saved:
             raise CheckpointError(f"{source} holds no {key} (task {config['task']})")
     except (CheckpointError, KeyError, ValueError) as err:
-        sys.exit(f"error: {err}")
+        sys.exit(f"error: {cli.error_line(err)}")
     if args.resumable:
         if saved.get("weights_only"):
             sys.exit(f"error: {source} is already weights only: nothing to resume")

@@ -166,7 +166,7 @@ def main(argv=None):
     try:
         train(args)
     except (checkpoints.CheckpointError, KeyError, ValueError) as err:
-        sys.exit(f"error: {err}")
+        sys.exit(f"error: {cli.error_line(err)}")
     except KeyboardInterrupt:  # before the run's stop handler is installed
         print("[train] interrupted before the first iteration: nothing saved", file=sys.stderr)
         sys.exit(128 + signal.SIGINT)

@@ -8,6 +8,11 @@ import torch
 from legged_gym.utils.training_laws import TRAINING_LAWS
 
 
+def error_line(err: Exception) -> str:
+    """The one line a script stops with: the message itself (a KeyError's str() adds quotes)."""
+    return str(err.args[0]) if isinstance(err, KeyError) and err.args else str(err)
+
+
 def default_device() -> str:
     return "cuda:0" if torch.cuda.is_available() else "cpu"
 

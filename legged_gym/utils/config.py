@@ -8,6 +8,7 @@ the log folder (`config.json`) take.
 
 import dataclasses
 import inspect
+import json
 
 
 class BaseConfig:
@@ -68,9 +69,15 @@ def update_from_dict(obj, values: dict, path: str = ""):
             setattr(obj, key, value)
 
 
+def assignment_text(dotted: str, value) -> str:
+    """SECTION.KEY=VALUE as typed on a command line (JSON for what is not a string), for records."""
+    return f"{dotted}={value if isinstance(value, str) else json.dumps(value)}"
+
+
 def set_value(cfg, dotted: str, value):
     """``cfg.<section>.<key> = value`` for a key the config has, keeping its default's type (an int
-    stays an int, an int given for a float becomes a float). KeyError or ValueError naming the key."""
+    stays an int, an int given for a float becomes a float, a string key takes a number or a boolean as
+    its text). KeyError or ValueError naming the key."""
     *sections, key = dotted.split(".")
     obj = cfg
     for i, section in enumerate(sections):
@@ -80,6 +87,8 @@ def set_value(cfg, dotted: str, value):
     if not sections or not hasattr(obj, key) or callable(getattr(obj, key)):
         raise KeyError(f"{dotted}: the config has no such key")
     current = getattr(obj, key)
+    if isinstance(current, str) and isinstance(value, (bool, int, float)):
+        value = json.dumps(value)  # a string key takes the text as typed (head_velocity=true)
     if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if current is not None and type(value) is not type(current) and not (

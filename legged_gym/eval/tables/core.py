@@ -81,8 +81,9 @@ def write_csv(path: str, header: dict, columns: list[str], rows: list[list]):
             w.writerow(["" if not finite(v) else v for v in r])
 
 
-# Settings that make tables written by separate runs one comparison.
-MERGE_KEYS = ("card", "protocol", "num_envs", "steps", "seed", "quick", "sphere_law")
+# Settings that make tables written by separate runs one comparison; "assignments" (evaluate.py --set)
+# is in a header only where some were given.
+MERGE_KEYS = ("card", "protocol", "num_envs", "steps", "seed", "quick", "sphere_law", "assignments")
 
 
 def merge_results(sources: dict, command: str, what: str = "comparison") -> tuple[dict, dict]:
@@ -113,7 +114,8 @@ def merge_results(sources: dict, command: str, what: str = "comparison") -> tupl
         merged_from.extend(header.get("merged_from") or [{"file": name, "command": header["command"]}])
     results = {key: summaries[0] if len(summaries) == 1 else _pooled(_key_label(key), summaries, owners[key])
                for key, summaries in parts.items()}
-    merged = {"card": first["card"], "command": command, **{k: first.get(k) for k in MERGE_KEYS[1:]},
+    merged = {"card": first["card"], "command": command,
+              **{k: first.get(k) for k in MERGE_KEYS[1:] if k != "assignments" or k in first},
               "device": first.get("device"), "merged_from": merged_from, "checkpoints": checkpoints}
     return results, merged
 
