@@ -2,7 +2,8 @@
 flat JSON. tests/data/run_configs.json holds them as the scripts built them before legged_gym.runs
 composed them (commit 3ca8462, each script's own assembly); tests/test_runs.py checks that the
 scripts build the same now. `python tests/run_config_cases.py` rewrites the file from this checkout,
-after an intended change of a config.
+after an intended change of a config; `python tests/run_config_cases.py --add RUN [RUN ...]` records
+newly shipped runs (pretrained/RUN) and keeps every other run's record as it is.
 
 Per shipped run the file holds the run's composed config once ("base": the registered task under its
 config.json) and, per case, only the keys that differ from it, so the whole stays small.
@@ -114,9 +115,9 @@ def build_cases(run: str) -> dict:
     return out
 
 
-def dump() -> dict:
+def dump(runs) -> dict:
     out = {}
-    for run in shipped_runs():
+    for run in runs:
         built = build_cases(run)
         base = built.pop("base")
         cases = {name: {k: v for k, v in cfg.items() if base.get(k, "<absent>") != v} for name, cfg in built.items()}
@@ -129,7 +130,20 @@ def dump() -> dict:
 
 
 if __name__ == "__main__":
+    import argparse
+
     sys.path.insert(0, ROOT)
+    p = argparse.ArgumentParser(description="record the configs the scripts build for the shipped runs")
+    p.add_argument("--add", nargs="+", metavar="RUN", help="record these pretrained/ runs only, keeping the others'")
+    args = p.parse_args()
+    unknown = sorted(set(args.add or ()) - set(shipped_runs()))
+    if unknown:
+        sys.exit(f"error: not shipped runs (pretrained/RUN/config.json): {', '.join(unknown)}")
+    recorded = {}
+    if args.add:
+        with open(DATA) as f:
+            recorded = json.load(f)
+    recorded.update(dump(args.add or shipped_runs()))
     with open(DATA, "w") as f:
-        json.dump(dump(), f, indent=0, sort_keys=True)
+        json.dump(recorded, f, indent=0, sort_keys=True)
     print(f"wrote {DATA} ({os.path.getsize(DATA) / 1024:.0f} KB)")
