@@ -155,14 +155,21 @@ def test_delay_flag_gives_the_one_step_delay_from_the_start():
 
 
 def test_student_env_reports_when_frames_may_arrive():
+    """extras: whether a frame may arrive (frame steps and deliveries 20 ms later), and the frame slot that
+    pairs them (a frame's render step and its delivery share one)."""
     env_cfg, _ = task_registry.get_cfgs("go2_multiview")
     env_cfg.env.num_envs, env_cfg.terrain.num_rows, env_cfg.terrain.num_cols = 2, 2, 5
     env, _ = task_registry.make_env("go2_multiview", env_cfg, device="cpu")
+    slots = {}
     for _ in range(12):
         obs, _, _, extras = env.step(torch.zeros(2, 12))
         hint = extras["frames_may_arrive"]
-        assert hint is (env.common_step_counter % 5 in (0, 1))  # frame steps and deliveries (20 ms later)
+        assert hint is (env.common_step_counter % 5 in (0, 1))
         assert hint or not obs["depth_fresh"].any()
+        assert (extras["frame_slot"] is None) is not hint
+        slots[env.common_step_counter] = extras["frame_slot"]
+    renders = [k for k in slots if k % 5 == 0 and k + 1 in slots]
+    assert len(renders) == 2 and all(slots[k] == slots[k + 1] != slots[k + 5] for k in renders[:1])
 
 
 def test_sensor_configs_are_set_from_the_task_and_saved_with_the_run():

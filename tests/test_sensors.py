@@ -570,6 +570,27 @@ def test_a_world_reset_between_render_and_delivery_never_sees_the_old_frame():
     assert fresh[0] == [True, True] and not any(any(f) for f in fresh[1:6])  # first frame: at once, once
 
 
+@pytest.mark.parametrize("delay", [0, 1, 3, 5])
+def test_an_arrival_slot_delivers_each_world_at_most_one_frame(delay):
+    """arrival_slot (host int) is None exactly where may_be_fresh is False; the steps that share one
+    (a frame's render step and its delivery `delay` steps later) give each world at most one fresh
+    frame between them, so a replay may encode them as one step."""
+    gen = torch.Generator().manual_seed(5)
+    buf = DelayedFrameBuffer(16, (1,), update_interval=5, delay=delay)
+    fresh_per_slot, steps_per_slot = {}, {}
+    for k in range(80):
+        buf.reset(torch.rand(16, generator=gen) < 0.15)
+        buf.step(k, torch.full((16, 1), float(k)) if buf.is_frame_step(k) else None)
+        assert (buf.arrival_slot is None) == (not buf.may_be_fresh), k
+        if buf.arrival_slot is not None:
+            slot = buf.arrival_slot
+            fresh_per_slot[slot] = fresh_per_slot.get(slot, 0) + buf.fresh.long()
+            steps_per_slot.setdefault(slot, []).append(k)
+    assert all(int(count.max()) <= 1 for count in fresh_per_slot.values())
+    shared = 0 < delay < 5  # the render step and the delivery step are two steps of one slot
+    assert all(len(steps) == (2 if shared else 1) for steps in list(steps_per_slot.values())[1:-1])
+
+
 def test_may_be_fresh_is_set_whenever_a_world_is_fresh_and_clear_between_frames():
     """The host-side hint a consumer may skip its encoder on: never False while some world is fresh."""
     gen = torch.Generator().manual_seed(3)

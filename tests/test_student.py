@@ -14,6 +14,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+from legged_gym.sensors.depth import DelayedFrameBuffer
 from rsl_rl_ext.algorithms.storage_size import planned_storage, storage_bytes
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 from rsl_rl.env import VecEnv
@@ -457,6 +458,74 @@ def test_env_frame_hints_skip_host_reads_without_changing_the_training(monkeypat
     # Unhinted: each rollout step after the first (one step each), each replayed window (5 steps each).
     assert plain_reads == [1] * 9 + [5, 5] + [1] * 10 + [5, 5]
     assert hinted_reads == [5]  # the first window of the first replay, whose first step no env step reported
+
+
+class BufferedStudentEnv(RandomStudentEnv):
+    """RandomStudentEnv whose images reach the worlds as MultiViewParkour's do: through a DelayedFrameBuffer
+    (a frame every 5th step, 1 step of latency, a new episode's first frame at once), with its host-side
+    schedule in extras; `slots=False` leaves extras["frame_slot"] out."""
+
+    def __init__(self, num_envs: int = 6, episode_length: int = 7, slots: bool = True) -> None:
+        self.slots = slots
+        self.buffer = DelayedFrameBuffer(num_envs, (2, *IMAGE), update_interval=FRAME_PERIOD, delay=1)
+        super().__init__(num_envs, episode_length)
+
+    def _observe(self, fresh: bool) -> TensorDict:
+        obs = super()._observe(fresh)
+        delivered = self.buffer.step(self.counter, torch.stack(self._images, 1) if fresh else None)
+        obs["depth_ego"], obs["depth_exo"] = delivered[:, 0].clone(), delivered[:, 1].clone()
+        obs["depth_fresh"] = self.buffer.fresh.float().unsqueeze(1)
+        return obs
+
+    def step(self, actions: torch.Tensor):
+        self.counter += 1
+        self.episode_length_buf += 1
+        dones = self.episode_length_buf >= self.max_episode_length
+        self.episode_length_buf[dones] = 0
+        self.buffer.reset(dones)
+        self._obs = self._observe(fresh=self.counter % FRAME_PERIOD == 0)
+        extras = {"time_outs": dones.clone(), "frames_may_arrive": self.buffer.may_be_fresh}
+        if self.slots:
+            extras["frame_slot"] = self.buffer.arrival_slot
+        return self._obs, -actions.pow(2).mean(dim=-1), dones.long(), extras
+
+
+def test_frames_of_one_slot_replay_as_one_gru_step_with_the_same_training():
+    """With the env's frame slots the replay encodes a frame's render and delivery steps together (half
+    the GRU steps of a rollout with 1 step of latency): the same actions and end state from the same start,
+    and the same training up to float rounding (Adam steps on gradients summed in another order)."""
+    results = []
+    for slots in (False, True):
+        alg, _ = make_alg(num_envs=6, num_steps=20, gradient_length=10)
+        env = BufferedStudentEnv(6, slots=slots)
+        gru_steps = []
+        hook = alg.student.depth_encoder.gru.register_forward_hook(lambda m, a, o, steps=gru_steps: steps.append(1))
+        losses = []
+        for _ in range(2):
+            collect(alg, env)
+            gru_steps.clear()
+            losses.append(alg.update())
+        hook.remove()
+        results.append((losses, [p.detach().clone() for p in alg.student.parameters()], len(gru_steps)))
+    (plain_losses, plain_weights, plain_steps), (slot_losses, slot_weights, slot_steps) = results
+    assert plain_steps == 8 and slot_steps == 4  # 2 windows × (4 frame steps | 2 slots) of 10 steps
+    for plain, slotted in zip(plain_losses, slot_losses):
+        assert slotted == pytest.approx(plain, rel=1e-5)
+    for a, b in zip(plain_weights, slot_weights):
+        assert torch.allclose(a, b, atol=1e-5)
+
+    collect(alg, env)  # the last (slotted) run's next rollout, replayed both ways from its start state
+    storage, student = alg.storage, alg.student
+    obs, dones = storage.observations[:10], storage.dones[:10]
+    hints, slots = alg._rollout_frames_hints[:10], alg._rollout_frame_slots[:10]
+    assert slots[0] == slots[1] and slots[0] is not None and (storage.observations["depth_fresh"][:2].sum(1) > 0).all()
+    replays = []
+    with torch.no_grad():
+        for frame_slots in (None, slots):
+            student.reset(hidden_state=alg.last_hidden_states[0])
+            replays.append((student.forward_sequence(obs, dones, hints, frame_slots), *student.get_hidden_state()))
+    for plain, slotted in zip(*replays):
+        assert torch.allclose(plain, slotted, atol=1e-6)
 
 
 def test_windowed_replay_takes_the_steps_of_a_step_by_step_tbptt():

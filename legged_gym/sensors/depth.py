@@ -146,7 +146,10 @@ class DelayedFrameBuffer:
     `fresh` (N,) bool marks the worlds that received a new frame at the last `step()` (the student's
     encoder steps exactly then); each delivered frame counts as fresh once per world. `may_be_fresh`
     (host bool) is False at the steps where no world can be fresh: a consumer can skip its encoder
-    then without reading `fresh` back from the GPU.
+    then without reading `fresh` back from the GPU. `arrival_slot` (host int, None where `may_be_fresh`
+    is False) is the same at the steps that deliver one frame (the step it is rendered at, for the
+    worlds that had none, and `delay` steps later for the others): between them each world gets it at
+    most once, so a replay can encode them together.
     `step()` returns the delivery buffer itself, updated in place (clone it to keep a copy).
     """
 
@@ -165,6 +168,7 @@ class DelayedFrameBuffer:
         self._frames_rendered = 0  # id of the next frame (host int: all worlds render together)
         self._release = None  # control step at which `pending` is delivered
         self.may_be_fresh = False
+        self.arrival_slot: int | None = None
         self._bcast = (num_worlds,) + (1,) * len(frame_shape)
 
     def is_frame_step(self, step: int) -> bool:
@@ -197,6 +201,7 @@ class DelayedFrameBuffer:
             self._release = step + self.delay
             self._deliver_pending(step)
         self.fresh = self.delivered_id != before
+        self.arrival_slot = self._frames_rendered if self.may_be_fresh else None  # the latest frame rendered
         return self.delivered
 
     def reset(self, mask: torch.Tensor):

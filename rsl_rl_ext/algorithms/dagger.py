@@ -105,14 +105,19 @@ class DAgger(Distillation):
         # and per stored step, so neither the rollout nor its replay reads depth_fresh back per step.
         self._next_frames_hint: bool | None = None
         self._rollout_frames_hints: list = []
+        # ... and extras["frame_slot"]: the frame steps that deliver one frame replay as one encoder step.
+        self._next_frame_slot = None
+        self._rollout_frame_slots: list = []
 
     def act(self, obs: TensorDict) -> torch.Tensor:
         self._rollout_frames_hints.append(self._next_frames_hint)
+        self._rollout_frame_slots.append(self._next_frame_slot)
         with self._raw_student.frames_hint(self._next_frames_hint):
             return super().act(obs)
 
     def process_env_step(self, obs: TensorDict, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
         self._next_frames_hint = extras.get("frames_may_arrive")
+        self._next_frame_slot = extras.get("frame_slot")
         super().process_env_step(obs, rewards, dones, extras)
 
     @staticmethod
@@ -143,7 +148,7 @@ class DAgger(Distillation):
             self.student.reset(hidden_state=self._merge_states(groups, end_states))
         self.last_hidden_states = (self.student.get_hidden_state(), None)
         self.storage.clear()
-        self._rollout_frames_hints = []
+        self._rollout_frames_hints, self._rollout_frame_slots = [], []
         replays = self.num_learning_epochs * len(groups) * self.storage.num_transitions_per_env
         action, yaw = (totals / replays).tolist()
         return {"action": action, "yaw": yaw}
@@ -167,7 +172,8 @@ class DAgger(Distillation):
         for start in range(0, storage.num_transitions_per_env, length):
             window = slice(start, start + length)
             obs, dones = pick(storage.observations[window]), pick(storage.dones[window])
-            actions = self._raw_student.forward_sequence(obs, dones, self._frame_steps(window, obs))
+            actions = self._raw_student.forward_sequence(obs, dones, self._frame_steps(window, obs),
+                                                         self._rollout_frame_slots[window])
             terms = dagger_loss(
                 actions, pick(storage.privileged_actions[window]), self._raw_student.predicted_yaw,
                 obs["policy"][..., yaw_slice],

@@ -31,7 +31,7 @@ gets, since there is no frame to hold yet. ``reset(dones)`` zeroes h of the done
 never reset it); their held (z, Δψ̂) stays until their next frame, from which their GRU restarts at zero.
 
 ``forward`` is one control step; ``forward_sequence`` runs K stored steps at once (the DAgger replay),
-with only the GRU stepping in order over the frame steps. One step is a sequence of one, so both
+with only the GRU stepping in order over the frames (one step per frame slot). One step is a sequence of one, so both
 share the code.
 
 Parameter counts (cameras="both", use_remote_flag=True):
@@ -208,52 +208,67 @@ class MultiViewStudent(MLPModel):
         self.predicted_yaw = yaw[0]
         return latent[0]
 
-    def forward_sequence(self, obs: TensorDict, dones: torch.Tensor, frame_steps: list[bool]) -> torch.Tensor:
+    def forward_sequence(self, obs: TensorDict, dones: torch.Tensor, frame_steps: list[bool],
+                         frame_slots: list | None = None) -> torch.Tensor:
         """Actions (K, N, A) of K consecutive control steps (``obs`` batch (K, N)) in one pass; the same as K
         ``forward`` calls with ``reset(dones[t])`` after each step but the last (which, as after ``forward``,
         is the caller's). ``frame_steps[t]``: some world's frame may be fresh at step t (``frame_steps_of``).
+        ``frame_slots[t]`` (the env's ``extras["frame_slot"]``, None: every frame step its own): frame
+        steps of one slot deliver each world at most one frame between them (a frame reaches a world reset
+        just before it at once, every other world after the latency), so they take one encoder pass and
+        one GRU step, each world's inputs read at its own fresh step.
 
-        Only the GRU steps in order, over the frame steps; the CNNs, the fusion, the read-out and the actor
-        run batched over all frames and steps (what makes the DAgger replay fast on a GPU). Sets
+        Only the GRU steps in order, over the slots; the CNNs, the fusion, the read-out and the actor run
+        batched over all frames and steps (what makes the DAgger replay fast on a GPU). Sets
         ``predicted_yaw`` (K, N, 2)."""
-        latent, self.predicted_yaw = self._sequence_latent(obs, dones, frame_steps)
+        latent, self.predicted_yaw = self._sequence_latent(obs, dones, frame_steps, frame_slots)
         return self.mlp(latent)
 
     def _sequence_latent(
-        self, obs: TensorDict, dones: torch.Tensor | None, frame_steps: list[bool]
+        self, obs: TensorDict, dones: torch.Tensor | None, frame_steps: list[bool], frame_slots: list | None = None
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Head inputs (K, N, D) and held Δψ̂ (K, N, 2) of K steps; advances the recurrent state."""
         policy = obs[POLICY_GROUP]
         num_steps, num_envs = policy.shape[:2]
         proprio = policy[..., self.layout.proprio]
         fresh = obs[FRESH_GROUP][..., 0] > 0
+        slots = list(range(num_steps)) if frame_slots is None else list(frame_slots)
         if self.hidden_state is None:  # no frame to hold yet: the first step encodes whatever it gets
             gru = self.depth_encoder.gru
             hidden = proprio.new_zeros(gru.num_layers, num_envs, gru.hidden_size)
             frame = proprio.new_zeros(num_envs, self.depth_encoder.latent_dim + 2)
             fresh = torch.cat([torch.ones_like(fresh[:1]), fresh[1:]])
-            frame_steps = [True, *frame_steps[1:]]
+            frame_steps, slots[0] = [True, *frame_steps[1:]], object()  # every world fresh: a slot of its own
         else:
             hidden, frame = self.hidden_state
         keep = None if dones is None else (dones.view(num_steps, num_envs) == 0).to(hidden.dtype)
         steps = [t for t, may_arrive in enumerate(frame_steps) if may_arrive]
+        groups = {}  # slot → its frame steps (a frame step without a slot is a slot of its own)
+        for t in steps:
+            groups.setdefault(("step", t) if slots[t] is None else slots[t], []).append(t)
+        groups = list(groups.values())
         held = [frame]  # the (z, Δψ̂) held from each frame step on
-        if steps:
-            images = {c: obs[IMAGE_GROUPS[c]][steps].flatten(0, 1).float() for c in self.cameras}  # stored as float16
+        if groups:
+            at = torch.stack([self._fresh_step(fresh, group) for group in groups])  # (G, N): each world's step
+            envs = torch.arange(num_envs, device=at.device)
+            images = {c: obs[IMAGE_GROUPS[c]][at, envs].flatten(0, 1).float() for c in self.cameras}  # float16 stored
             ego, exo = images.get("ego", images.get("exo")), images.get("exo", images.get("ego"))  # unused slot: any
-            flag = obs[FLAG_GROUP][steps].flatten(0, 1).float() if self.use_remote_flag else None
-            u = self.depth_encoder.fuse(ego, exo, proprio[steps].flatten(0, 1), flag).view(len(steps), num_envs, -1)
+            flag = obs[FLAG_GROUP][at, envs].flatten(0, 1).float() if self.use_remote_flag else None
+            u = self.depth_encoder.fuse(ego, exo, proprio[at, envs].flatten(0, 1), flag).view(len(groups), num_envs, -1)
             outputs, reset_through = [], 0
-            for i, t in enumerate(steps):
+            for i, group in enumerate(groups):
+                t = group[0]
                 if keep is not None and t > reset_through:  # h ← 0 for the worlds done at steps reset_through..t−1
                     hidden = hidden * keep[reset_through:t].prod(dim=0).view(1, -1, 1)
                     reset_through = t
                 out, new_hidden = self.depth_encoder.gru(u[i : i + 1], hidden)
                 outputs.append(out[0])
-                hidden = torch.where(fresh[t].view(1, -1, 1), new_hidden, hidden)
+                updated = fresh[group].any(dim=0) if len(group) > 1 else fresh[t]
+                hidden = torch.where(updated.view(1, -1, 1), new_hidden, hidden)
             depth_latent, yaw = self.depth_encoder.readout(torch.stack(outputs))
-            for i, t in enumerate(steps):
-                held.append(torch.where(fresh[t].view(-1, 1), torch.cat([depth_latent[i], yaw[i]], dim=-1), held[-1]))
+            encoded = torch.cat([depth_latent, yaw], dim=-1)  # (G, N, 34)
+            for t, i in sorted((t, i) for i, group in enumerate(groups) for t in group):
+                held.append(torch.where(fresh[t].view(-1, 1), encoded[i], held[-1]))
         if keep is not None and num_steps - 1 > reset_through:
             hidden = hidden * keep[reset_through : num_steps - 1].prod(dim=0).view(1, -1, 1)
         self.hidden_state = (hidden, held[-1])
@@ -267,6 +282,14 @@ class MultiViewStudent(MLPModel):
             velocity,
         )
         return head_input.view(num_steps, num_envs, -1), yaw.view(num_steps, num_envs, 2)
+
+    @staticmethod
+    def _fresh_step(fresh: torch.Tensor, group: list) -> torch.Tensor:
+        """(N,) per world the step of `group` at which it is fresh (its first step where it is at none)."""
+        at = torch.full(fresh.shape[1:], group[0], dtype=torch.long, device=fresh.device)
+        for t in group[1:]:
+            at = torch.where(fresh[t], t, at)
+        return at
 
     def _head_yaw(self, policy: torch.Tensor, predicted_yaw: torch.Tensor) -> torch.Tensor:
         """The Δψ the head acts on: Δψ̂, except in training where the true heading error is large

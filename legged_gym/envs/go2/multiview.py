@@ -60,4 +60,5 @@ class MultiViewParkour(LeggedRobot):
         extras["episode"] = {**extras["episode"], **self.dropout.log_dict()}
         # Host bool: can any world's depth_fresh be set? (lets the student skip its encoder unread)
         extras["frames_may_arrive"] = self.depth.images.may_be_fresh
+        extras["frame_slot"] = self.depth.images.arrival_slot  # groups the frame steps of one frame (DAgger's replay)
         return obs, rew, dones, extras
