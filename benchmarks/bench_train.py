@@ -32,7 +32,7 @@ from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner, runner_cfg
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, write_result  # noqa: E402
+from common import command_line, commit, device_name, per_call_ms, timed_regions, update_breakdown, write_result  # noqa: E402
 
 
 def main():
@@ -75,7 +75,8 @@ def main():
         learn_total = learn_s[0]  # before the sync count's extra iteration
         syncs = host_syncs(runner) if args.device.startswith("cuda") else None
         breakdown = collection_breakdown(runner, env, args.device.startswith("cuda"))
-        update_split = update_breakdown(runner, args.device.startswith("cuda")) if student else None
+        cuda = args.device.startswith("cuda")
+        update_split = update_breakdown(runner.alg, lambda: learn_without_saves(runner, 1), cuda) if student else None
     steps = args.iterations * train_cfg.runner.num_steps_per_env * args.num_envs
     render = render_ms(env, sync) if student else None
     peak_gb = torch.cuda.max_memory_allocated() / 1e9 if args.device.startswith("cuda") else None  # render included
@@ -159,52 +160,7 @@ COLLECTION_REGIONS = {  # region → (object, method) of one rollout step, in th
     "sensors": ("env", "_update_sensors"),
     "storage": ("alg", "process_env_step"),
 }
-UPDATE_REGIONS = {  # the DAgger update's parts, per Adam step: the window's student pass, then the step
-    "forward_sequence": ("student", "forward_sequence"),
-    "backward_and_step": ("alg", "_gradient_step"),
-}
 
-
-def timed_regions(regions: dict, owners: dict, run, cuda: bool) -> dict:
-    """Run `run()` with each region's method wrapped; per region the list of its calls' (host s, start
-    event, end event), the events recorded on the stream around the call on CUDA (else None)."""
-    calls = {name: [] for name in regions}
-
-    def timed(name, fn):
-        def call(*args, **kwargs):
-            events = ((torch.cuda.Event(enable_timing=True), torch.cuda.Event(enable_timing=True)) if cuda
-                      else (None, None))
-            if cuda:
-                events[0].record()
-            t0 = time.perf_counter()
-            out = fn(*args, **kwargs)
-            host = time.perf_counter() - t0
-            if cuda:
-                events[1].record()
-            calls[name].append((host, *events))
-            return out
-        return call
-
-    own = {name: owners[o].__dict__.get(m) for name, (o, m) in regions.items()}  # instance attributes
-    for name, (o, m) in regions.items():
-        setattr(owners[o], m, timed(name, getattr(owners[o], m)))
-    try:
-        run()
-    finally:
-        for name, (o, m) in regions.items():
-            if own[name] is None:
-                delattr(owners[o], m)  # the class's method again
-            else:
-                setattr(owners[o], m, own[name])
-    if cuda:
-        torch.cuda.synchronize()
-    return calls
-
-
-def per_call_ms(calls: list, count: int, cuda: bool) -> dict:
-    """Host and GPU milliseconds of `calls` summed and divided by `count`."""
-    return {"host": 1e3 * sum(h for h, _, _ in calls) / count,
-            "gpu": sum(a.elapsed_time(b) for _, a, b in calls) / count if cuda else None}
 
 
 def collection_breakdown(runner, env, cuda: bool) -> dict:
@@ -220,40 +176,6 @@ def collection_breakdown(runner, env, cuda: bool) -> dict:
     if cuda:
         span = timed_calls["policy"][0][1].elapsed_time(timed_calls["storage"][-1][2])
         out["gpu_outside_regions"] = span / n - sum(v["gpu"] for v in out.values())
-    return out
-
-
-def update_breakdown(runner, cuda: bool) -> dict:
-    """Milliseconds per iteration of each part of the DAgger update (UPDATE_REGIONS) over one more
-    iteration, with `adam_steps` and the whole update's time; `other` is the update's rest (the
-    rollout's gathers per env group, the loss, the state merge)."""
-    alg = runner.alg
-    owners = {"alg": alg, "student": alg._raw_student}
-    total = []
-    update = alg.update
-
-    def timed_update():
-        t0 = time.perf_counter()
-        losses = update()
-        if cuda:
-            torch.cuda.synchronize()
-        total.append(time.perf_counter() - t0)
-        return losses
-
-    own = alg.__dict__.get("update")  # time_updates' wrapper, if any
-    alg.update = timed_update
-    try:
-        calls = timed_regions(UPDATE_REGIONS, owners, lambda: learn_without_saves(runner, 1), cuda)
-    finally:
-        if own is None:
-            del alg.update
-        else:
-            alg.update = own
-    out = {name: per_call_ms(c, 1, cuda) for name, c in calls.items()}
-    out["adam_steps"] = len(calls["backward_and_step"])
-    out["update_ms"] = 1e3 * total[0]
-    clock = "gpu" if cuda else "host"
-    out["other_ms"] = out["update_ms"] - sum(out[name][clock] for name in UPDATE_REGIONS)
     return out
 
 

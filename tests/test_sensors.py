@@ -11,13 +11,13 @@ from scipy import stats
 
 from legged_gym.envs.base.legged_robot_config import Go2ParkourCfg
 from legged_gym.sensors.depth import (
-    DelayedFrameBuffer,
     DepthCameraCfg,
     DepthPipeline,
     DepthSensor,
     metric_depth,
     process_depth,
 )
+from legged_gym.sensors.frame_buffer import DelayedFrameBuffer
 from legged_gym.sensors.dropout import RemoteDropout, RemoteDropoutCfg
 from legged_gym.sensors.remote_camera import (
     EgoCameraCfg,

@@ -14,7 +14,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from legged_gym.sensors.depth import DelayedFrameBuffer
+from legged_gym.sensors.frame_buffer import DelayedFrameBuffer
 from rsl_rl_ext.algorithms.storage_size import planned_storage, storage_bytes
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 from rsl_rl.env import VecEnv

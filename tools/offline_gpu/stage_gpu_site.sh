@@ -7,9 +7,23 @@
 # 64 MiB, so each part is as big as the tracked tree (and, in the first transfer, the saved Warp kernel
 # cache) leaves room for.
 #   bash tools/offline_gpu/stage_gpu_site.sh      # in the project root; prints the commands of the calls
+# With SITE=learning, only what the learning code needs (rsl-rl, tensordict and theirs: no simulator),
+# one small archive .devsite/learn/site.tar.xz that a single call carries and unpacks, for the benchmarks
+# that run without MuJoCo Warp (benchmarks/bench_dagger_update.py).
 set -euo pipefail
-PINS=(mujoco==3.17.0 mujoco-warp==3.17.0 warp-lang==1.19.0 rsl-rl-lib==5.5.1 tensordict==0.15.7 trimesh==5.2.4
-      etils glfw pyopengl orjson pyvers importlib_metadata importlib_resources GitPython gitdb smmap)
+LEARNING=(rsl-rl-lib==5.5.1 tensordict==0.15.7 orjson pyvers importlib_metadata zipp cloudpickle GitPython gitdb smmap)
+PINS=(mujoco==3.17.0 mujoco-warp==3.17.0 warp-lang==1.19.0 trimesh==5.2.4 etils glfw pyopengl importlib_resources
+      "${LEARNING[@]}")
+if [ "${SITE:-all}" = learning ]; then
+  python3 -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --implementation cp \
+    --platform manylinux_2_17_x86_64 --platform manylinux2014_x86_64 --platform manylinux_2_28_x86_64 \
+    -d .devwheels/learning "${LEARNING[@]}"
+  tmp=$(mktemp -d) && mkdir -p "$tmp/site" .devsite/learn
+  for wheel in .devwheels/learning/*.whl; do unzip -q -o "$wheel" -d "$tmp/site"; done
+  tar cf - -C "$tmp" site | xz -T0 -9e > .devsite/learn/site.tar.xz && rm -rf "$tmp"
+  echo "one call, carry .devsite/learn:  tar xJf .devsite/learn/site.tar.xz -C \$HOME && export PYTHONPATH=\$PWD:\$HOME/site"
+  exit 0
+fi
 if ! ls .devwheels/*.whl > /dev/null 2>&1; then
   platforms=()
   for tag in manylinux_2_17 manylinux2014 manylinux_2_24 manylinux_2_27 manylinux_2_28 manylinux_2_31 \

@@ -1,0 +1,222 @@
+"""The student's DAgger update alone, without the simulator: what a training iteration spends after
+its rollout, measured on any machine with torch, rsl-rl and tensordict (no MuJoCo Warp to stage).
+
+    python benchmarks/bench_dagger_update.py --run pretrained/go2_multiview --num_envs 4096 --device cuda:0
+
+The run's config.json gives the update: the student, teacher and algorithm sections, the rollout length,
+TF32, and the depth frames' schedule (env_cfg.depth.update_interval, latency_steps). The rollout is
+collected by DAgger.act from random observations of the student env's shapes, the images delivered
+through the env's own DelayedFrameBuffer (a frame every update_interval steps, latency_steps later, a
+new episode's first frame at once) and episodes ending at random (`--reset_rate` per step). The
+update's work depends on the shapes, the frame schedule and the resets, not on the values.
+
+Variants (`--variants`, each from the same seed):
+- slots: the env reports extras["frame_slot"], so a frame's render and delivery steps replay as one
+  encoder pass and GRU step (the training's path);
+- frame_steps: without it, one encoder pass and GRU step per frame step (the replay before slots);
+- slots_bf16: slots under torch.autocast(bfloat16), a probe of what mixed precision would give (DAgger
+  trains in float32; on CUDA only).
+Per variant: seconds per update (mean and SD over `--repeats`), its split (the windows' student passes,
+backward and Adam steps, the rest), Adam steps, GRU steps and peak memory.
+"""
+
+import argparse
+import contextlib
+import json
+import os
+import statistics
+import sys
+import time
+
+import torch
+from tensordict import TensorDict
+
+from legged_gym.sensors.frame_buffer import DelayedFrameBuffer
+from rsl_rl.env import VecEnv
+from rsl_rl_ext.algorithms.dagger import DAgger
+from rsl_rl_ext.modules.obs_layout import ObsLayout
+
+sys.path.insert(0, __file__.rsplit("/", 1)[0])
+from common import command_line, commit, device_name, update_breakdown, write_result  # noqa: E402
+
+VARIANTS = {"slots": (True, False), "frame_steps": (False, False), "slots_bf16": (True, True)}  # (slots, bf16)
+IMAGE_SHAPE = (58, 87)  # DepthCameraCfg.resize: the network's input
+
+
+class ScheduledStudentEnv(VecEnv):
+    """Random observations in the student env's groups, images through a DelayedFrameBuffer as the env
+    delivers them, its host-side schedule in extras, episodes ending with probability `reset_rate`."""
+
+    def __init__(self, num_envs: int, num_actions: int, update_interval: int, delay: int, reset_rate: float,
+                 slots: bool, device: str, seed: int) -> None:
+        self.num_envs, self.num_actions, self.device, self.cfg = num_envs, num_actions, device, {}
+        self.max_episode_length = 1000
+        self.episode_length_buf = torch.zeros(num_envs, dtype=torch.long, device=device)
+        self.update_interval, self.reset_rate, self.slots = update_interval, reset_rate, slots
+        self.gen = torch.Generator(device=device).manual_seed(seed)
+        self.images = DelayedFrameBuffer(num_envs, (2, *IMAGE_SHAPE), update_interval, delay, device, torch.float16)
+        self.num_obs = ObsLayout().num_obs
+        self.counter = 0
+        self.obs = self._observe()
+
+    def _rand(self, *shape) -> torch.Tensor:
+        return torch.rand(*shape, generator=self.gen, device=self.device)
+
+    def _observe(self) -> TensorDict:
+        frame = None
+        if self.images.is_frame_step(self.counter):
+            frame = (self._rand(self.num_envs, 2, *IMAGE_SHAPE) - 0.5).half()
+        delivered = self.images.step(self.counter, frame)
+        n = self.num_envs
+        return TensorDict({
+            "policy": 2.0 * self._rand(n, self.num_obs) - 1.0,
+            "depth_ego": delivered[:, :1].float(),
+            "depth_exo": delivered[:, 1:].float(),
+            "remote_flag": (self._rand(n, 1) > 0.3).float(),
+            "depth_fresh": self.images.fresh.float().unsqueeze(1),
+        }, batch_size=[n], device=self.device)
+
+    def get_observations(self) -> TensorDict:
+        return self.obs
+
+    def step(self, actions: torch.Tensor):
+        self.counter += 1
+        dones = self._rand(self.num_envs) < self.reset_rate
+        self.images.reset(dones)
+        self.obs = self._observe()
+        extras = {"time_outs": torch.zeros_like(dones), "frames_may_arrive": self.images.may_be_fresh}
+        if self.slots:
+            extras["frame_slot"] = self.images.arrival_slot
+        return self.obs, torch.zeros(self.num_envs, device=self.device), dones.long(), extras
+
+
+def load_run_config(run: str) -> tuple[dict, dict]:
+    """(train_cfg, env_cfg) of a run folder's config.json; one line and exit 2 where it has none."""
+    path = os.path.join(run, "config.json")
+    try:
+        with open(path) as f:
+            saved = json.load(f)
+        return saved["train_cfg"], saved["env_cfg"]
+    except (OSError, ValueError, KeyError) as err:
+        sys.exit(f"bench_dagger_update.py: error: {path} is not a run's config ({type(err).__name__}: {err})")
+
+
+def runner_dict(train_cfg: dict) -> dict:
+    """The flat dict DAgger.construct_algorithm reads (the runner's keys beside the sections)."""
+    return {**train_cfg["runner"], "algorithm": dict(train_cfg["algorithm"]), "student": dict(train_cfg["student"]),
+            "teacher": dict(train_cfg["teacher"]), "multi_gpu": None}
+
+
+def collect(alg: DAgger, env: ScheduledStudentEnv) -> None:
+    """One rollout into the algorithm's storage, the student acting (the update's input, untimed)."""
+    obs = env.get_observations()
+    with torch.inference_mode():
+        for _ in range(alg.storage.num_transitions_per_env):
+            transition = env.step(alg.act(obs))
+            alg.process_env_step(*transition)
+            obs = transition[0]
+
+
+def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
+    slots, bf16 = VARIANTS[variant]
+    cuda = args.device.startswith("cuda")
+    if bf16 and not cuda:
+        return {"skipped": "bfloat16 autocast is probed on CUDA only"}
+    torch.manual_seed(args.seed)
+    depth = env_cfg["depth"]
+    env = ScheduledStudentEnv(args.num_envs, env_cfg["env"]["num_actions"], depth["update_interval"],
+                              depth["latency_steps"], args.reset_rate, slots, args.device, args.seed)
+    cfg = runner_dict(train_cfg)
+    if args.num_mini_batches is not None:
+        cfg["algorithm"]["num_mini_batches"] = args.num_mini_batches
+    alg = DAgger.construct_algorithm(env.get_observations(), env, cfg, args.device)
+    gru_steps = []
+    alg.student.depth_encoder.gru.register_forward_hook(lambda *_: gru_steps.append(1))
+    autocast = torch.autocast("cuda", dtype=torch.bfloat16) if bf16 else contextlib.nullcontext()
+
+    def iteration():
+        collect(alg, env)
+        gru_steps.clear()
+        with autocast:
+            alg.update()
+
+    for _ in range(args.warmup):
+        iteration()
+    if cuda:
+        torch.cuda.reset_peak_memory_stats()
+    seconds = []
+    for _ in range(args.repeats):
+        collect(alg, env)
+        gru_steps.clear()
+        sync()
+        t0 = time.perf_counter()
+        with autocast:
+            alg.update()
+        sync()
+        seconds.append(time.perf_counter() - t0)
+    steps_per_update = len(gru_steps)
+    split = update_breakdown(alg, iteration, cuda)
+    return {
+        "update_s": statistics.mean(seconds),
+        "update_s_sd": statistics.stdev(seconds) if len(seconds) > 1 else None,
+        "update_s_each": seconds,
+        "split_ms": split,
+        "gru_steps_per_update": steps_per_update,
+        "gpu_peak_memory_gb": torch.cuda.max_memory_allocated() / 1e9 if cuda else None,
+    }
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--run", default="pretrained/go2_multiview", help="a student run folder with config.json")
+    p.add_argument("--device", default="cuda:0" if torch.cuda.is_available() else "cpu")
+    p.add_argument("--num_envs", type=int, default=4096)
+    p.add_argument("--num_mini_batches", type=int, help="override algorithm.num_mini_batches (DAgger env groups)")
+    p.add_argument("--variants", default="slots,frame_steps,slots_bf16",
+                   help=f"comma-separated, of {', '.join(VARIANTS)}")
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--warmup", type=int, default=2)
+    p.add_argument("--reset_rate", type=float, default=0.003,
+                   help="per step and world, the chance an episode ends (0.003: ~330 steps, a parkour episode)")
+    p.add_argument("--seed", type=int, default=1)
+    args = p.parse_args()
+    variants = [v.strip() for v in args.variants.split(",") if v.strip()]
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown or not variants:
+        p.error(f"--variants: unknown {unknown}, choose from {', '.join(VARIANTS)}")
+    if args.repeats < 1:
+        p.error("--repeats must be ≥ 1")
+    train_cfg, env_cfg = load_run_config(args.run)
+    cuda = args.device.startswith("cuda")
+    if cuda:
+        torch.backends.cuda.matmul.allow_tf32 = bool(train_cfg["runner"].get("tf32_matmul", False))
+    sync = torch.cuda.synchronize if cuda else (lambda: None)
+    result = {
+        "benchmark": "dagger_update",
+        "device": device_name(args.device),
+        "num_envs": args.num_envs,
+        "run": args.run,
+        "num_steps_per_env": train_cfg["runner"]["num_steps_per_env"],
+        "algorithm": {**train_cfg["algorithm"], **({} if args.num_mini_batches is None
+                                                   else {"num_mini_batches": args.num_mini_batches})},
+        "student": train_cfg["student"],
+        "tf32_matmul": bool(train_cfg["runner"].get("tf32_matmul", False)),
+        "variants": {},
+        "commit": commit(),
+        "command": command_line("bench_dagger_update.py", args),
+    }
+    for variant in variants:
+        result["variants"][variant] = measure(variant, args, train_cfg, env_cfg, sync)
+        print(variant, json.dumps(result["variants"][variant], indent=1), flush=True)
+    base = result["variants"].get("frame_steps", {}).get("update_s")
+    for out in result["variants"].values():
+        if base and "update_s" in out:
+            out["speedup_over_frame_steps"] = base / out["update_s"]
+    path = write_result("dagger_update", result)
+    print(json.dumps({k: {n: v.get("update_s") for n, v in result["variants"].items()} if k == "variants" else v
+                      for k, v in result.items() if k in ("device", "num_envs", "variants", "commit")}, indent=1))
+    print(f"written {path}")
+
+
+if __name__ == "__main__":
+    main()
