@@ -4,6 +4,7 @@ import dataclasses
 import math
 import time
 
+import mujoco
 import pytest
 import torch
 import warp as wp
@@ -144,6 +145,29 @@ def test_box_ahead_of_the_ego_camera_reads_its_planar_distance(scene, sensor):
     assert (face - WALL_DIST).abs().max() < 0.01
     # Without the box (worlds 1, 2) the centre pixels are a miss: the ego camera looks at the horizon.
     assert (raw[1:, 0, 29:31, 52:54] == 0).all()
+
+
+def test_the_far_plane_is_at_d_max_and_leaves_the_model_as_it_was(scene, sensor):
+    """Ground ahead of the far robots: a row's planar depth is h / tan(angle below the axis); rows nearer
+    than d_max read it, rows beyond read as a miss (d_max once processed, as clipping gives), and the
+    model keeps its own far plane for MuJoCo's renderers."""
+    assert scene.mjm.vis.map.zfar == pytest.approx(mujoco.MjModel.from_xml_string("<mujoco/>").vis.map.zfar)
+    place(scene)
+    raw = sensor.render_raw()
+    cfg = sensor.cfg
+    cam_pos, _ = cam_pose(scene, scene.ego_camera)
+    height = float(cam_pos[1, 2])
+    t = math.tan(math.radians(cfg.fovy_deg) / 2)
+    below = [(r, -(1 - 2 * (r + 0.5) / cfg.height) * t) for r in range(cfg.height)]
+    ground = {r: height / y for r, y in below if y > 0}  # planar depth of each row that sees the ground
+    near = [r for r, d in ground.items() if d < cfg.d_max - 0.2]
+    far = [r for r, d in ground.items() if d > cfg.d_max + 0.2]
+    assert near and far
+    for w in (1, 2):
+        expected = torch.tensor([ground[r] for r in near]).view(-1, 1)
+        assert (raw[w, 0, near] - expected).abs().max() < 0.01
+        assert (raw[w, 0, far] == 0).all()
+    assert (metric_depth(raw, cfg)[1:, 0, far] == cfg.d_max).all()
 
 
 def test_exo_camera_sees_the_trunk_and_the_ground_at_their_heights(scene, sensor):

@@ -13,6 +13,7 @@ import onnxruntime as ort
 import pytest
 import torch
 from tensordict import TensorDict
+from torch.overrides import TorchFunctionMode
 
 from legged_gym.sensors.frame_buffer import DelayedFrameBuffer
 from rsl_rl_ext.algorithms.storage_size import planned_storage, storage_bytes
@@ -564,6 +565,51 @@ def test_windowed_replay_takes_the_steps_of_a_step_by_step_tbptt():
     assert sum(d.sum() for _, _, d in rollout) > 0
     for reference, windowed in zip(student.trainable_parameters(), updated):
         assert torch.allclose(reference, windowed, atol=1e-6)
+
+
+class HostReads(TorchFunctionMode):
+    """Counts the tensor operations that make a GPU host wait: reads to the host (item, tolist, bool)
+    and indices taken from the host (a Python list or bool, copied to the device before the gather)."""
+
+    READS = {"item", "tolist", "__bool__", "__int__", "__float__", "nonzero", "cpu", "numpy"}
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.count = 0
+
+    def __torch_function__(self, func, types, args=(), kwargs=None):
+        name = getattr(func, "__name__", "")
+        if name == "__getitem__":
+            index = args[1] if isinstance(args[1], tuple) else (args[1],)
+            self.count += any(isinstance(i, (list, bool)) for i in index)
+        self.count += name in self.READS
+        return func(*args, **(kwargs or {}))
+
+
+def test_the_rollout_and_the_replay_take_nothing_from_the_host():
+    """With the env's frame schedule, neither a rollout step nor a window's replay reads a tensor back or
+    indexes with host data: on a GPU each would wait for the queued physics and render (issue #44)."""
+    alg, _ = make_alg(num_envs=6, num_steps=20, gradient_length=10)
+    env = BufferedStudentEnv(6)
+    collect(alg, env)
+    alg.update()
+    reads = HostReads()
+    with reads:
+        collect(alg, env)
+    assert reads.count == 0
+    forward_sequence = alg._raw_student.forward_sequence
+
+    def counted(*args, **kwargs):
+        with reads:
+            return forward_sequence(*args, **kwargs)
+
+    alg._raw_student.forward_sequence = counted
+    alg.update()
+    assert reads.count == 0
+    reads.count = 0
+    with reads:  # the control: a frame step's images taken with a host list, as the replay once did
+        alg.storage.observations["depth_ego"][[0, 1]]
+    assert reads.count == 1
 
 
 # --- runner ----------------------------------------------------------------------------------------

@@ -7,8 +7,8 @@ one kernel launch over (world, ray), so a second context would only double the l
 Conventions (checked in tests/test_sensors.py):
 - MuJoCo Warp writes PLANAR depth (the hit distance projected on the optical axis, i.e. the camera-z
   depth a RealSense reports), so a wall facing the camera reads one value across the image.
-- A ray that hits nothing (beyond the model's zfar, or sky) is written as 0.0; it is read as far
-  (D_max) here, as a RealSense's invalid pixels beyond range are clipped to far by the baseline.
+- A ray that hits nothing within the far plane (set at D_max: `DepthSensor`) is written as 0.0; it is
+  read as far (D_max) here, as a RealSense's invalid pixels beyond range are clipped to far by the baseline.
 - Image row 0 is the top of the image, column 0 its left (MuJoCo camera x right, y up).
 
 Processing (`process_depth`): raw (60, 106) → misses to D_max → clip [D_min, D_max] = [0, 3] m → crop
@@ -27,6 +27,10 @@ import warp as wp
 
 from legged_gym.sensors.dropout import RemoteDropout
 from legged_gym.sensors.frame_buffer import DelayedFrameBuffer
+
+# The render's far plane sits this factor beyond d_max, so float32 rounding of MuJoCo's relative zfar never
+# turns a hit just inside d_max into a miss: the processed images are bit for bit those of an unlimited plane.
+FAR_PLANE_MARGIN = 1.0 + 1e-5
 
 
 @dataclass
@@ -89,11 +93,19 @@ class DepthSensor:
                 raise ValueError(f"camera {name!r} has fovy {fovy}°, {cfg.hfov_deg}° hFOV at "
                                  f"{cfg.width}×{cfg.height} needs {cfg.fovy_deg:.4f}°")
         n, s = sim.num_worlds, len(self.camera_ids)
-        with wp.ScopedDevice(sim.wp_device):
-            self.rc = mjw.create_render_context(
-                mjm, n, cam_res=(cfg.width, cfg.height), render_rgb=False, render_depth=True,
-                use_textures=False, cam_active=self.camera_ids, enabled_geom_groups=list(cfg.enabled_geom_groups),
-            )
+        # The far plane at d_max (MuJoCo's zfar is relative to the model's extent, 110 m with the terrain):
+        # the tracer stops each ray there, and what lies beyond reads as a miss, i.e. d_max once processed,
+        # as a hit beyond would after clipping. The model's own zfar is put back for other renderers.
+        zfar = float(mjm.vis.map.zfar)
+        mjm.vis.map.zfar = cfg.d_max * FAR_PLANE_MARGIN / mjm.stat.extent
+        try:
+            with wp.ScopedDevice(sim.wp_device):
+                self.rc = mjw.create_render_context(
+                    mjm, n, cam_res=(cfg.width, cfg.height), render_rgb=False, render_depth=True,
+                    use_textures=False, cam_active=self.camera_ids, enabled_geom_groups=list(cfg.enabled_geom_groups),
+                )
+        finally:
+            mjm.vis.map.zfar = zfar
         pixels = cfg.width * cfg.height
         adr = [int(a) for a in self.rc.depth_adr.numpy()]
         if adr != [i * pixels for i in range(s)]:

@@ -263,7 +263,7 @@ class MultiViewStudent(MLPModel):
                     reset_through = t
                 out, new_hidden = self.depth_encoder.gru(u[i : i + 1], hidden)
                 outputs.append(out[0])
-                updated = fresh[group].any(dim=0) if len(group) > 1 else fresh[t]
+                updated = fresh[at[i], envs]  # fresh at some step of the slot (device indices: no host copy)
                 hidden = torch.where(updated.view(1, -1, 1), new_hidden, hidden)
             depth_latent, yaw = self.depth_encoder.readout(torch.stack(outputs))
             encoded = torch.cat([depth_latent, yaw], dim=-1)  # (G, N, 34)
