@@ -246,6 +246,17 @@ def test_runs_made_apart_merge_into_the_numbers_of_one_runs_n(runs, tmp_path, ca
     shutil.copytree(tmp_path / "part0", tmp_path / "part0_copy")
     with pytest.raises(SystemExit, match="row baseline is in both .* distinct env seeds"):  # the same run twice
         evaluate.main(["--merge", parts[0], str(tmp_path / "part0_copy"), "--out", str(tmp_path / "twice")])
+    # A run evaluated under another definition of the protocol does not pool: here an older result,
+    # written before the friction law was a setting (its "contact"), against one under the released law.
+    table = json.loads(open(parts[1]).read())
+    table["rows"][0]["summary"]["meta"]["settings"]["domain_rand"]["friction_law"] = "average"
+    (tmp_path / "part1" / "comparison.json").write_text(json.dumps(table))
+    del first["meta"]["settings"]["domain_rand"]["friction_law"]
+    table0 = json.loads(open(parts[0]).read())
+    table0["rows"][0]["summary"] = first
+    (tmp_path / "part0" / "comparison.json").write_text(json.dumps(table0))
+    with pytest.raises(SystemExit, match=r"row baseline .* different settings \(domain_rand.friction_law\)"):
+        evaluate.main(["--merge", parts[0], parts[1], "--out", str(tmp_path / "mixed")])
 
 
 def test_set_changes_the_evaluated_policy_and_is_recorded(runs, tmp_path):

@@ -42,7 +42,7 @@ def built(protocol: str, model: str) -> dict:
         "tile_types": t.proportions, "type_assignment": "per column" if t.type_by_column else "per tile",
         "env_assignment": env_cfg.terrain.env_assignment.replace("_", " "), "difficulty": tuple(t.difficulty_range),
         "raster_m": t.horizontal_scale, "obstacle_band_m": tuple(t.y_range),
-        "friction": tuple(dr.friction_range) if dr.randomize_friction else None,
+        "friction": tuple(dr.friction_range) if dr.randomize_friction else None, "friction_law": dr.friction_law,
         "added_mass_kg": tuple(dr.added_mass_range) if dr.randomize_base_mass else None,
         "com_offset_m": tuple(dr.com_displacement_range) if dr.randomize_base_com else None,
         "motor_strength": tuple(dr.motor_strength_range) if dr.randomize_motor else None,

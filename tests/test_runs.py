@@ -17,6 +17,11 @@ ADDED = {"env.sim.max_qvel": 1000.0}
 # - a student's student.head_velocity appears: the constructor's default all along, now a config key that
 #   evaluate.py --set can change (the true-velocity probe of issue 42).
 STUDENT_ADDED = {"train.student.head_velocity": "estimated"}
+# - domain_rand.friction_law appears: "contact" (the drawn friction is the contact's, as it always was)
+#   but under the released code's protocols, which take it as the robot's material, averaged with the
+#   terrain's 1.0 at a contact as Isaac Gym's PhysX does (docs/protocols.md).
+FRICTION_LAW = "env.domain_rand.friction_law"
+RELEASED_CASES = ("evaluate_reference", "evaluate_released")
 
 with open(DATA) as f:
     RECORDED = json.load(f)
@@ -31,6 +36,7 @@ def expected(run: str, case: str) -> dict:
         if old in out:
             out[new] = out.pop(old)
     student = any(key.startswith("train.student.") for key in out)
+    out[FRICTION_LAW] = "average" if case.startswith(RELEASED_CASES) else "contact"
     return {**out, **ADDED, **(STUDENT_ADDED if student else {})}
 
 

@@ -115,6 +115,24 @@ def test_randomised_mass_com_and_friction_reach_the_physics(flat_terrain):
     assert front_share[2] > front_share[0] + 0.1
 
 
+@pytest.mark.parametrize("law", ["contact", "average"])
+def test_the_solver_takes_the_friction_law_s_contact_friction(flat_terrain, law):
+    """The robot-terrain contacts the solver gets carry the drawn μ ("contact") or its mean with the
+    terrain's 1.0 ("average", Isaac Gym's PhysX); the privileged observation carries μ under both."""
+    scene = Go2Scene(flat_terrain, 2, "cpu", SimCfg(), DomainRandCfg(push_robots=False, friction_law=law))
+    r = scene.randomizer
+    r.friction[:] = torch.tensor([0.6, 2.0])
+    standing(scene, torch.tensor([[1.0, 0.0]] * 2))
+    run(scene.sim, 0.2)
+    contact, count = scene.sim.d.contact, int(scene.sim.d.nacon.numpy()[0])
+    world = wp.to_torch(contact.worldid)[:count].long()
+    friction = wp.to_torch(contact.friction)[:count, 0]
+    expected = torch.tensor([0.6, 2.0]) if law == "contact" else torch.tensor([0.8, 1.5])
+    assert count >= 8  # four feet in each world
+    torch.testing.assert_close(friction, expected[world])
+    torch.testing.assert_close(r.privileged_params()[:, 4], torch.tensor([0.6, 2.0]))
+
+
 def test_applied_torque_is_strength_times_gain_times_error(flat_terrain):
     scene = Go2Scene(flat_terrain, 2, "cpu", SimCfg(), NO_RANDOMISATION)
     r = scene.randomizer

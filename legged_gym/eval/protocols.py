@@ -112,7 +112,7 @@ def per_model(value, env_cfg):
 # they are and `reference` runs under update_cfg_from_args's headless camera overrides.
 _RELEASED = dict(
     randomization=DomainRandCfg(push_interval_s=6.0, push_mode="set", randomize_base_mass=False,
-                                randomize_base_com=False, resample="run"),
+                                randomize_base_com=False, resample="run", friction_law="average"),
     env_assignment="by_column", exo_angle_law="reference", exo_resample="run", dropout_law="reference",
     sphere_law="reference",
 )

@@ -3,7 +3,11 @@
 Each parameter is sampled per world when that world resets and written into the model field
 that really governs it in the physics, so the randomisation cannot be a label only:
 - friction: the terrain geoms' sliding friction. Robot geoms carry 0.4 (below the range) and
-  MuJoCo combines two geoms' friction by max, so the terrain value is the contact's value.
+  MuJoCo combines two geoms' friction by max, so the terrain value is the contact's value. What the
+  drawn coefficient μ means is `friction_law`'s: "contact", μ is the contact's friction; "average",
+  μ is the robot's material, as Isaac Gym draws it, and the contact's is PhysX's default combination,
+  the mean of μ and the terrain material's TERRAIN_FRICTION: (μ + 1)/2, 0.8–1.5 for μ in 0.6–2.0. The
+  privileged observation carries μ either way, as the baseline's carries the robot's coefficient.
 - added base mass and CoM offset: `body_mass` / `body_ipos` of the base, with
   `body_subtreemass` of the base and the world updated to match (the CoM computation uses it).
   `body_invweight0`, which only scales constraint softness, keeps the nominal value.
@@ -20,11 +24,16 @@ import torch
 
 from legged_gym.sim.backend import WarpSim
 
+FRICTION_LAWS = ("contact", "average")
+# The terrain's material under "average": legged_gym's terrain static and dynamic friction.
+TERRAIN_FRICTION = 1.0
+
 
 @dataclass
 class DomainRandCfg:
     randomize_friction: bool = True
     friction_range: tuple = (0.6, 2.0)
+    friction_law: str = "contact"  # "contact" | "average", see the module docstring
     randomize_base_mass: bool = True
     added_mass_range: tuple = (0.0, 3.0)
     randomize_base_com: bool = True
@@ -44,6 +53,8 @@ class DomainRandCfg:
         """ValueError for a mode this randomiser does not have."""
         if self.push_mode not in ("add", "set"):
             raise ValueError(f"push_mode must be 'add' or 'set', got {self.push_mode!r}")
+        if self.friction_law not in FRICTION_LAWS:
+            raise ValueError(f"friction_law must be one of {FRICTION_LAWS}, got {self.friction_law!r}")
         if self.resample not in ("episode", "run"):
             raise ValueError(f"resample must be 'episode' or 'run', got {self.resample!r}")
 
@@ -97,9 +108,15 @@ class DomainRandomizer:
             self.kd_scale = torch.where(m2, _uniform((n, nu), *c.motor_strength_range, g, dev), self.kd_scale)
         self.apply()
 
+    def contact_friction(self) -> torch.Tensor:
+        """(N,) the sliding friction of each world's robot-terrain contacts under `friction_law`."""
+        if self.cfg.friction_law == "average":
+            return 0.5 * (self.friction + TERRAIN_FRICTION)
+        return self.friction
+
     def apply(self):
         sim = self.sim
-        sim.geom_friction[:, self.terrain_geom_ids, 0] = self.friction.unsqueeze(1)
+        sim.geom_friction[:, self.terrain_geom_ids, 0] = self.contact_friction().unsqueeze(1)
         sim.body_mass[:, self.base] = self.nominal_base_mass + self.added_mass
         sim.body_subtreemass[:] = self.nominal_subtreemass
         sim.body_subtreemass[:, self.mass_carriers] += self.added_mass.unsqueeze(1)

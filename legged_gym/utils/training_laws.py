@@ -8,7 +8,8 @@
   sphere law; the exo pose drawn once per env for the run at R_s^t = 0 (the table's models,
   `--third_person_fixed --third_person_displacement_radius 0.0`) and redrawn at every depth frame
   for R_s^t > 0; the frame before the newest delivered to the policy (100 ms older); pushes that set
-  the base velocity. The sensors' "reference" laws are the ones the evaluation protocol of that name
+  the base velocity; the drawn friction as the robot's material, averaged with the terrain's 1.0 at
+  the contact (Isaac Gym's PhysX). The sensors' "reference" laws are the ones the evaluation protocol of that name
   applies (legged_gym/sensors, legged_gym/eval/protocols.py): one name for the released code's laws.
 
 Each setting and its source: docs/protocols.md, "Training laws" (tests/test_training_laws.py checks
@@ -26,6 +27,7 @@ _REFERENCE_SETTINGS = {
     ("exo_camera", "sphere_law"): "reference",
     ("depth", "latency_steps"): 5,
     ("domain_rand", "push_mode"): "set",
+    ("domain_rand", "friction_law"): "average",
 }
 
 

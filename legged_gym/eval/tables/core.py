@@ -131,10 +131,23 @@ def _pooled(label: str, summaries: list, owners: list) -> dict:
         raise ValueError(f"{where}: {err}") from err
     metas = [summary.get("meta") for summary in summaries]
     if all(metas):  # the first part's, with every part's seeds and time (a throughput is per part)
+        first, *others = map(_evaluated_under, metas)
+        differ = sorted({k for other in others for k in first.keys() | other.keys() if first.get(k) != other.get(k)})
+        if differ:
+            raise ValueError(f"{where}, evaluated under different settings ({', '.join(differ)}): the runs of "
+                             "one cell share all but their env seed")
         pooled["meta"] = {**{k: v for k, v in metas[0].items() if k != "env_steps_per_s"},
                           "env_seeds": [run["env_seed"] for run in pooled["runs"]],
                           "wall_s": sum(meta["wall_s"] for meta in metas)}
     return pooled
+
+
+def _evaluated_under(meta: dict) -> dict:
+    """A part's evaluation settings but its env seed, flat ("domain_rand.friction_law"), with the friction
+    law of the results written before it was a setting ("contact")."""
+    settings = {k: v for k, v in (meta.get("settings") or {}).items() if k != "seed"}
+    flat = {f"{section}.{k}": v for section in ("domain_rand", "depth") for k, v in settings.pop(section, {}).items()}
+    return {"domain_rand.friction_law": "contact", **settings, **flat}
 
 
 def _key_label(key) -> str:
