@@ -15,7 +15,9 @@ Variants (`--variants`, each from the same seed):
   encoder pass and GRU step (the training's path);
 - frame_steps: without it, one encoder pass and GRU step per frame step (the replay before slots);
 - slots_bf16: slots under torch.autocast(bfloat16), a probe of what mixed precision would give (DAgger
-  trains in float32; on CUDA only).
+  trains in float32; on CUDA only);
+- slots_cudnn_benchmark: slots with cuDNN's autotuner picking the convolutions' algorithms for the
+  update's fixed shapes (torch.backends.cudnn.benchmark; on CUDA only).
 Per variant: seconds per update (mean and SD over `--repeats`), its split (the windows' student passes,
 backward and Adam steps, the rest), Adam steps, GRU steps and peak memory.
 """
@@ -39,7 +41,10 @@ from rsl_rl_ext.modules.obs_layout import ObsLayout
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from common import command_line, commit, device_name, update_breakdown, write_result  # noqa: E402
 
-VARIANTS = {"slots": (True, False), "frame_steps": (False, False), "slots_bf16": (True, True)}  # (slots, bf16)
+VARIANTS = {  # name → (frame slots reported, bfloat16 autocast, cuDNN autotuner)
+    "slots": (True, False, False), "frame_steps": (False, False, False), "slots_bf16": (True, True, False),
+    "slots_cudnn_benchmark": (True, False, True),
+}
 IMAGE_SHAPE = (58, 87)  # DepthCameraCfg.resize: the network's input
 
 
@@ -118,10 +123,11 @@ def collect(alg: DAgger, env: ScheduledStudentEnv) -> None:
 
 
 def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
-    slots, bf16 = VARIANTS[variant]
+    slots, bf16, autotune = VARIANTS[variant]
     cuda = args.device.startswith("cuda")
-    if bf16 and not cuda:
-        return {"skipped": "bfloat16 autocast is probed on CUDA only"}
+    if (bf16 or autotune) and not cuda:
+        return {"skipped": "a CUDA-only probe"}
+    torch.backends.cudnn.benchmark = autotune
     torch.manual_seed(args.seed)
     depth = env_cfg["depth"]
     env = ScheduledStudentEnv(args.num_envs, env_cfg["env"]["num_actions"], depth["update_interval"],
@@ -172,7 +178,7 @@ def main():
     p.add_argument("--device", default="cuda:0" if torch.cuda.is_available() else "cpu")
     p.add_argument("--num_envs", type=int, default=4096)
     p.add_argument("--num_mini_batches", type=int, help="override algorithm.num_mini_batches (DAgger env groups)")
-    p.add_argument("--variants", default="slots,frame_steps,slots_bf16",
+    p.add_argument("--variants", default="slots,frame_steps,slots_bf16,slots_cudnn_benchmark",
                    help=f"comma-separated, of {', '.join(VARIANTS)}")
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--warmup", type=int, default=2)
