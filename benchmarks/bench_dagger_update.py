@@ -13,7 +13,8 @@ update's work depends on the shapes, the frame schedule and the resets, not on t
 Variants (`--variants`, each from the same seed):
 - slots: the env reports extras["frame_slot"], so a frame's render and delivery steps replay as one
   encoder pass and GRU step (the training's path);
-- frame_steps: without it, one encoder pass and GRU step per frame step (the replay before slots);
+- frame_steps: without it, one encoder pass and GRU step per frame step, as the replay was before slots
+  (but with today's device indices: the host-list gathers it also had are gone from both);
 - slots_bf16: slots under torch.autocast(bfloat16), a probe of what mixed precision would give (DAgger
   trains in float32; on CUDA only);
 - slots_cudnn_benchmark: slots with cuDNN's autotuner picking the convolutions' algorithms for the

@@ -132,7 +132,7 @@ def _pooled(label: str, summaries: list, owners: list) -> dict:
     metas = [summary.get("meta") for summary in summaries]
     if all(metas):  # the first part's, with every part's seeds and time (a throughput is per part)
         first, *others = map(_evaluated_under, metas)
-        differ = sorted({k for other in others for k in first.keys() | other.keys() if first.get(k) != other.get(k)})
+        differ = sorted({k for other in others for k in first.keys() & other.keys() if first[k] != other[k]})
         if differ:
             raise ValueError(f"{where}, evaluated under different settings ({', '.join(differ)}): the runs of "
                              "one cell share all but their env seed")
@@ -142,12 +142,20 @@ def _pooled(label: str, summaries: list, owners: list) -> dict:
     return pooled
 
 
+# Env-wide settings that depend on how cells were packed into one env (a block of worlds per condition),
+# not on the cell: the cell's own values are its meta's rd_mode, rs_eval and num_envs (per block).
+PACKING_SETTINGS = ("num_envs", "depth.dropout_mode", "depth.sphere_radius")
+
+
 def _evaluated_under(meta: dict) -> dict:
-    """A part's evaluation settings but its env seed, flat ("domain_rand.friction_law"), with the friction
-    law of the results written before it was a setting ("contact")."""
+    """What a part of a cell was evaluated under, flat ("domain_rand.friction_law"): its settings but the
+    env seed and the packing, with the cell's own condition; a key a part lacks (written before the key
+    existed) is not compared, except the friction law, which was "contact" before it was a setting."""
     settings = {k: v for k, v in (meta.get("settings") or {}).items() if k != "seed"}
     flat = {f"{section}.{k}": v for section in ("domain_rand", "depth") for k, v in settings.pop(section, {}).items()}
-    return {"domain_rand.friction_law": "contact", **settings, **flat}
+    cell = {f"cell.{k}": meta[k] for k in ("rd_mode", "rs_eval", "num_envs") if k in meta}
+    out = {"domain_rand.friction_law": "contact", **settings, **flat, **cell}
+    return {k: v for k, v in out.items() if k not in PACKING_SETTINGS}
 
 
 def _key_label(key) -> str:
