@@ -194,6 +194,28 @@ def test_terrain_latched_at_episode_start_and_summarize_per_terrain():
     assert set(out["overall"]) >= set(metrics.METRICS)
 
 
+def test_tsr_by_contact_friction_counts_each_episode_at_its_own_friction():
+    """The friction fed at a step is the episode's (read before the env's reset), so an episode keeps
+    the friction it ran on even at its done step; per_friction pools the runs' bins, and a run that did
+    not record its friction leaves the reading out."""
+    friction = np.full((4, 3), 0.7)
+    friction[:, 1], friction[:, 2] = 1.1, 1.9
+    friction[2:, 0] = 1.4  # env 0's second episode, drawn at the reset after step 1
+    s = script(4, 3, friction=friction)
+    s["done"][1, 0] = s["done"][3, :] = True
+    s["failed"][1, 0] = s["failed"][3, 2] = True
+    ep = record(s)
+    assert sorted(np.round(ep.friction.astype(float), 3).tolist()) == [0.7, 1.1, 1.4, 1.9]
+    run = metrics.run_stats(ep, env_seed=1, terrain_seed=1)
+    assert run["friction_bins"] == {"episodes": [1, 0, 1, 1, 1], "successes": [0, 0, 1, 1, 0]}
+    table = metrics.summarize_runs([run, {**run, "env_seed": 1001}])["per_friction"]
+    assert list(table) == ["0.6-0.8", "0.8-1", "1-1.2", "1.2-1.5", "1.5-2"]
+    assert [table[k]["episodes"] for k in table] == [2, 0, 2, 2, 2]
+    assert table["0.6-0.8"]["TSR"] == 0.0 and table["1-1.2"]["TSR"] == 100.0 and math.isnan(table["0.8-1"]["TSR"])
+    unrecorded = metrics.run_stats(record(script(4, 3, done=s["done"])), env_seed=2001, terrain_seed=1)
+    assert unrecorded["friction_bins"] is None and metrics.summarize_runs([run, unrecorded])["per_friction"] is None
+
+
 def test_capacity_overflow_is_reported():
     s = script(4, 2, done=np.ones((4, 2), bool))
     with pytest.raises(OverflowError):

@@ -218,6 +218,7 @@ def test_quick_table_of_the_pretrained_models_writes_the_nine_rows(runs, tmp_pat
     for key, summary in by_key.items():
         overall = summary["overall"]
         assert overall["num_episodes"] >= 8, key
+        assert sum(b["episodes"] for b in summary["per_friction"].values()) == overall["num_episodes"], key
         for metric in ("TSR", "MXD"):
             low, high = overall[metric]["ci95"]
             assert np.isfinite(overall[metric]["mean"]) and low <= overall[metric]["mean"] <= high, (key, metric)

@@ -50,6 +50,7 @@ class EpisodeSet:
       spell_count          number of the episode's disconnection spells
       env                  the env (world) index the episode ran in
       distance             m from the tile's spawn point, in the plane, before the episode's last step
+      friction             the sliding friction of the episode's robot-terrain contacts (NaN: not recorded)
     Per completed disconnection spell of a finished episode (length S):
       spell_duration       seconds the remote stream stayed disconnected; a spell still open at the
                            episode's end is cut there and counts up to that end
@@ -81,6 +82,7 @@ class EpisodeSet:
     reference_edge_window: np.ndarray | None = None
     env: np.ndarray | None = None
     distance: np.ndarray | None = None
+    friction: np.ndarray | None = None
     num_diverged: int = 0
     diverged_tile: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     diverged_terrain: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
@@ -132,6 +134,7 @@ class EpisodeRecorder:
         self._reward = torch.zeros(n, dtype=torch.float64, device=dev)
         self._length, self._terrain, self._tile, self._serial, self._goal = zl(), zl(), zl(), zl(), zl()
         self._distance = torch.zeros(n, device=dev)
+        self._no_friction = torch.full((n,), float("nan"), device=dev)
         self._spell_len, self._since_change = zl(), zl()
         self._prev_connected = torch.ones(n, dtype=torch.bool, device=dev)
         self._fresh = torch.ones(n, dtype=torch.bool, device=dev)  # next step starts an episode
@@ -145,12 +148,12 @@ class EpisodeRecorder:
                                  goal_index=torch.long, terrain_type=torch.long, length_steps=torch.long,
                                  since_change=torch.long, tile=torch.long, edge_contacts=torch.long,
                                  edge_contacts_sq=torch.long, env=torch.long, serial=torch.long, diverged=torch.bool,
-                                 distance=torch.float32)
+                                 distance=torch.float32, friction=torch.float32)
         self._spells = _Buffer(capacity, dev, steps=torch.long, env=torch.long, serial=torch.long)
 
     @torch.no_grad()
     def step(self, reward, done, failed, goal_index, feet_on_edge_contact, feet_on_reference_edge, connected,
-             terrain_type, tile, diverged=None, distance=None):
+             terrain_type, tile, diverged=None, distance=None, friction=None):
         """Feed one control step; all arguments are (num_envs,) tensors on the recorder's device.
 
         reward: float, the step's reward; done: bool, the episode ends at this step; failed: bool,
@@ -160,7 +163,9 @@ class EpisodeRecorder:
         connected: bool, remote stream available (all True without a remote camera);
         terrain_type: int, TerrainType value of the env's tile; tile: long, the tile's flat index;
         diverged: bool, the env reset a diverged simulation at this step (read only where done; None:
-        never); distance: float, m from the spawn point before the step (None: not recorded, 0).
+        never); distance: float, m from the spawn point before the step (None: not recorded, 0);
+        friction: float, the contacts' sliding friction during the step, i.e. before the env's reset
+        (None: not recorded, NaN).
         """
         done, connected, fresh = done.bool(), connected.bool(), self._fresh
         self._terrain = torch.where(fresh, terrain_type.long(), self._terrain)
@@ -193,7 +198,8 @@ class EpisodeRecorder:
                               since_change=self._since_change, tile=self._tile,
                               edge_contacts=(self._edge_hist * self._feet).sum(dim=1),
                               edge_contacts_sq=(self._edge_hist * self._feet ** 2).sum(dim=1), env=self._env_ids,
-                              serial=self._serial, diverged=diverged, distance=self._distance)
+                              serial=self._serial, diverged=diverged, distance=self._distance,
+                              friction=self._no_friction if friction is None else friction)
         self._close(done)
 
     def _close(self, done):
@@ -238,7 +244,8 @@ class EpisodeRecorder:
             spell_sq=spell_sq * self.dt ** 2, spell_count=spell_count, spell_duration=sp["steps"][kept] * self.dt,
             num_unfinished=int((self._length > 0).sum()), dt=self.dt, num_goals=self.num_goals,
             reference_edge_window=self._reference_window(), env=ep["env"], distance=ep["distance"],
-            num_diverged=num_diverged, diverged_tile=diverged_tile, diverged_terrain=diverged_terrain,
+            friction=ep["friction"], num_diverged=num_diverged, diverged_tile=diverged_tile,
+            diverged_terrain=diverged_terrain,
         )
 
     def _reference_window(self) -> np.ndarray:

@@ -37,6 +37,9 @@ METRICS = RATIO_METRICS + WINDOWED_METRICS
 # The released evaluate.py's deques of ended episodes and of falls (maxlen).
 REFERENCE_EPISODE_WINDOW = 1000
 RESAMPLES = 1000  # bootstrap resamples of every interval and SE
+# Bins of the contacts' sliding friction for the TSR by friction: the released evaluation's contacts
+# span 0.8–1.5 ((μ + 1)/2), the drawn μ itself 0.6–2.0, so the end bins hold what only the latter has.
+FRICTION_EDGES = (0.6, 0.8, 1.0, 1.2, 1.5, 2.0)
 PAPER_TILES = 25  # the paper's design: 256 runs across 25 terrains
 _SUMS = ("num", "den", "sq")
 
@@ -117,8 +120,31 @@ def run_stats(ep: EpisodeSet, env_seed: int | None = None, terrain_seed: int | N
     return {"env_seed": env_seed, "terrain_seed": terrain_seed, "dt": ep.dt, "num_unfinished": ep.num_unfinished,
             "num_diverged": ep.num_diverged, "tiles": tiles.tolist(), "tile_types": types.tolist(),
             "sums": {m: {k: v.tolist() for k, v in s.items()} for m, s in sums.items()},
+            "friction_bins": _friction_bins(ep),
             "reference_edge_hist": None if window is None else
             np.bincount(np.asarray(window, dtype=np.int64), minlength=NUM_FEET + 1).tolist()}
+
+
+def _friction_bins(ep: EpisodeSet) -> dict | None:
+    """Finished episodes and their TSR successes per FRICTION_EDGES bin of the contacts' friction (values
+    beyond the edges in the end bins); None where the friction was not recorded."""
+    if ep.friction is None or np.isnan(ep.friction).any():
+        return None
+    bins = np.digitize(ep.friction, FRICTION_EDGES[1:-1])
+    size = len(FRICTION_EDGES) - 1
+    return {"episodes": np.bincount(bins, minlength=size).tolist(),
+            "successes": np.bincount(bins, weights=~ep.failed, minlength=size).astype(int).tolist()}
+
+
+def per_friction(runs: list) -> dict | None:
+    """TSR (%) and finished episodes per friction bin ("0.6-0.8", …), the runs pooled; None unless
+    every run recorded its friction. No interval: a reading of where episodes fail, not a metric."""
+    if any(run.get("friction_bins") is None for run in runs):
+        return None
+    episodes = np.sum([run["friction_bins"]["episodes"] for run in runs], axis=0)
+    successes = np.sum([run["friction_bins"]["successes"] for run in runs], axis=0)
+    return {f"{low:g}-{high:g}": {"episodes": int(n), "TSR": 100.0 * k / n if n else math.nan}
+            for low, high, n, k in zip(FRICTION_EDGES[:-1], FRICTION_EDGES[1:], episodes, successes, strict=True)}
 
 
 # ---- pooling -------------------------------------------------------------------------------------
@@ -267,10 +293,11 @@ def summarize_runs(runs: list) -> dict:
     """All metrics of one or more runs of one evaluation (`run_stats`), overall and per evaluation terrain.
 
     Returns {"overall": block, "per_terrain": {"hurdle": block, "step": ..., "gap": ..., "parkour": ...},
-    "num_unfinished", "num_diverged", "dt", "num_runs", "runs"}: block = {metric: {"mean", "std", and
-    where defined "ci95", "se", "se_paper", "per_run", "run_sd"}} for every metric of METRICS, plus
-    "num_episodes", "num_tiles", "num_spells", "num_env_steps", "num_diverged"; "runs" the runs in env-seed
-    order, which makes the result the same whatever order they come in. Values are floats, NaN where
+    "per_friction" (`per_friction`), "num_unfinished", "num_diverged", "dt", "num_runs", "runs"}:
+    block = {metric: {"mean", "std", and where defined "ci95", "se", "se_paper", "per_run", "run_sd"}} for
+    every metric of METRICS, plus "num_episodes", "num_tiles", "num_spells", "num_env_steps",
+    "num_diverged"; "runs" the runs in env-seed order, which makes the result the same whatever order they
+    come in. Values are floats, NaN where
     undefined. A ValueError for runs of different tiles (tile seeds) or a repeated env seed."""
     if not runs:
         raise ValueError("no run to summarise")
@@ -284,6 +311,7 @@ def summarize_runs(runs: list) -> dict:
     return {
         "overall": _block(runs),
         "per_terrain": {t.name.lower(): _block(runs, t) for t in EVAL_TERRAINS},
+        "per_friction": per_friction(runs),
         "num_unfinished": sum(run["num_unfinished"] for run in runs),
         "num_diverged": sum(run["num_diverged"] for run in runs),
         "dt": runs[0]["dt"], "num_runs": len(runs), "runs": runs,

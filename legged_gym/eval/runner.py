@@ -57,13 +57,14 @@ class StepProbe:
         env = self.env
         self._connected = self.connected()
         self._distance = (env.base_pos[:, :2] - env.scene.spawn[self.tile, :2]).norm(dim=1)
+        self._friction = env.scene.randomizer.contact_friction().clone()  # the episode's, before a reset
 
     def after(self, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> dict:
         step, done = extras["step"], dones.bool()
         return dict(reward=rewards, done=done, failed=step.fell & done, goal_index=step.goal_index,
                     feet_on_edge_contact=step.feet_on_edge, feet_on_reference_edge=step.feet_on_reference_edge,
                     connected=self._connected, terrain_type=self.terrain_type, tile=self.tile,
-                    diverged=step.diverged & done, distance=self._distance)
+                    diverged=step.diverged & done, distance=self._distance, friction=self._friction)
 
 
 def _progress(steps: int, label: str, enabled: bool):
