@@ -60,7 +60,8 @@ def main():
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     setup_s = time.time() - t0
     student = env.cfg.env.kind == "student"
-    sync = torch.cuda.synchronize if args.device.startswith("cuda") else (lambda: None)
+    cuda = args.device.startswith("cuda")
+    sync = torch.cuda.synchronize if cuda else (lambda: None)
     with tempfile.TemporaryDirectory() as log_dir:
         runner = make_runner(env, train_cfg, log_dir, args.device)
         if args.teacher:
@@ -73,13 +74,12 @@ def main():
         sync()
         elapsed = time.time() - t0
         learn_total = learn_s[0]  # before the sync count's extra iteration
-        syncs = host_syncs(runner) if args.device.startswith("cuda") else None
-        breakdown = collection_breakdown(runner, env, args.device.startswith("cuda"))
-        cuda = args.device.startswith("cuda")
+        syncs = host_syncs(runner) if cuda else None
+        breakdown = collection_breakdown(runner, env, cuda)
         update_split = update_breakdown(runner.alg, lambda: learn_without_saves(runner, 1), cuda) if student else None
     steps = args.iterations * train_cfg.runner.num_steps_per_env * args.num_envs
     render = render_ms(env, sync) if student else None
-    peak_gb = torch.cuda.max_memory_allocated() / 1e9 if args.device.startswith("cuda") else None  # render included
+    peak_gb = torch.cuda.max_memory_allocated() / 1e9 if cuda else None  # render included
     result = {
         "benchmark": "train_student_dagger" if student else "train_teacher_ppo",
         "task": args.task,
@@ -160,7 +160,6 @@ COLLECTION_REGIONS = {  # region → (object, method) of one rollout step, in th
     "sensors": ("env", "_update_sensors"),
     "storage": ("alg", "process_env_step"),
 }
-
 
 
 def collection_breakdown(runner, env, cuda: bool) -> dict:

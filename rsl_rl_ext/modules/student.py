@@ -285,7 +285,8 @@ class MultiViewStudent(MLPModel):
 
     @staticmethod
     def _fresh_step(fresh: torch.Tensor, group: list) -> torch.Tensor:
-        """(N,) per world the step of `group` at which it is fresh (its first step where it is at none)."""
+        """(N,) per world the step of `group` at which it is fresh (a world is fresh at most once in a
+        slot), or the group's first step where it is fresh at none."""
         at = torch.full(fresh.shape[1:], group[0], dtype=torch.long, device=fresh.device)
         for t in group[1:]:
             at = torch.where(fresh[t], t, at)

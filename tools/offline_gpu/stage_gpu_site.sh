@@ -14,10 +14,16 @@ set -euo pipefail
 LEARNING=(rsl-rl-lib==5.5.1 tensordict==0.15.7 orjson pyvers importlib_metadata zipp cloudpickle GitPython gitdb smmap)
 PINS=(mujoco==3.17.0 mujoco-warp==3.17.0 warp-lang==1.19.0 trimesh==5.2.4 etils glfw pyopengl importlib_resources
       "${LEARNING[@]}")
-if [ "${SITE:-all}" = learning ]; then
+platforms=()
+for tag in manylinux_2_17 manylinux2014 manylinux_2_24 manylinux_2_27 manylinux_2_28 manylinux_2_31 \
+           manylinux_2_34 manylinux_2_35 manylinux1; do platforms+=(--platform "${tag}_x86_64"); done
+download() {  # download DIR PIN...: the wheels for the GPU host's CPython 3.12 on x86-64 Linux
+  local dir=$1 && shift
   python3 -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --implementation cp \
-    --platform manylinux_2_17_x86_64 --platform manylinux2014_x86_64 --platform manylinux_2_28_x86_64 \
-    -d .devwheels/learning "${LEARNING[@]}"
+    "${platforms[@]}" -d "$dir" "$@"
+}
+if [ "${SITE:-all}" = learning ]; then
+  download .devwheels/learning "${LEARNING[@]}"
   tmp=$(mktemp -d) && mkdir -p "$tmp/site" .devsite/learn
   for wheel in .devwheels/learning/*.whl; do unzip -q -o "$wheel" -d "$tmp/site"; done
   tar cf - -C "$tmp" site | xz -T0 -9e > .devsite/learn/site.tar.xz && rm -rf "$tmp"
@@ -25,11 +31,7 @@ if [ "${SITE:-all}" = learning ]; then
   exit 0
 fi
 if ! ls .devwheels/*.whl > /dev/null 2>&1; then
-  platforms=()
-  for tag in manylinux_2_17 manylinux2014 manylinux_2_24 manylinux_2_27 manylinux_2_28 manylinux_2_31 \
-             manylinux_2_34 manylinux_2_35 manylinux1; do platforms+=(--platform "${tag}_x86_64"); done
-  python3 -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --implementation cp \
-    "${platforms[@]}" -d .devwheels "${PINS[@]}"
+  download .devwheels "${PINS[@]}"
 fi
 tmp=$(mktemp -d)
 mkdir -p "$tmp/wheels" "$tmp/site"
