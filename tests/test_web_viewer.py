@@ -200,6 +200,34 @@ def test_the_mirror_holds_the_camera_poses_of_its_world(student):
     env.depth.exo_pose.set_radius(0.0)
 
 
+class OneTurn(threading.Event):
+    """A stop event that lets WebViewer.run make exactly one turn of its loop."""
+
+    def __init__(self):
+        super().__init__()
+        self.asked = 0
+
+    def is_set(self) -> bool:
+        self.asked += 1
+        return self.asked > 1
+
+
+def test_a_pause_after_the_last_frame_reaches_the_status_line(driver, student):
+    """A Pause click that lands after the loop drew its last running frame (here: before the loop's
+    turn) is redrawn by that turn: the status says paused, with no step made. Before the fix the page
+    kept "N steps/s" until something else changed, and the next Pause click found no such button."""
+    env, policy, _ = student
+    viewer = driver.WebViewer(env, policy, free_port(), paused=False)
+    try:
+        assert "(paused)" not in viewer.panel.status.content
+        viewer.panel._toggle_pause()  # as viser's thread does on a click
+        viewer.run(OneTurn())
+        assert "(paused)" in viewer.panel.status.content and viewer.steps == 0
+        assert viewer.panel.pause.label == "Resume"
+    finally:
+        viewer.close()
+
+
 # ---- the page ---------------------------------------------------------------------------------------
 def test_the_page_renders_the_scene_and_both_depth_images(page, student):
     env, policy, _ = student

@@ -59,10 +59,13 @@ class ControlPanel:
         self._shown = [None] * len(self.depth)
 
     def _toggle_pause(self):
+        """Also a request, so the loop redraws the status with the new state: a click landing after
+        the loop's last frame was drawn would otherwise leave "N steps/s" on a paused page."""
         with self._lock:
             self.paused = not self.paused
             self.pause.label = "Resume" if self.paused else "Pause"
             self.step.disabled = not self.paused
+            self._requests["paused"] = self.paused
         self._wake.set()
 
     def _ask_step(self):
@@ -76,7 +79,7 @@ class ControlPanel:
         self._wake.set()
 
     def take(self) -> tuple[dict, bool]:
-        """(what was asked since the last call: {"reset", "world", "dropout", "rs": value}, whether to
+        """(what was asked since the last call: {"paused", "reset", "world", "dropout", "rs": value}, whether to
         make one single step). One step per call, so each click of Step is exactly one control step."""
         with self._lock:
             requests, self._requests = self._requests, {}
