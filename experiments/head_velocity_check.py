@@ -11,6 +11,7 @@ head reads the true velocity. Prints and writes to --out: per axis the correlati
 """
 
 import argparse
+import dataclasses
 import json
 import os
 import shlex
@@ -19,9 +20,10 @@ import sys
 import torch
 import warp as wp
 
+from legged_gym.eval.policy_io import load_policy
 from legged_gym.eval.protocols import get_protocol
 from legged_gym.eval.runner import build
-from legged_gym.runs import Evaluation
+from legged_gym.runs import Evaluation, RunSpec, compose
 from legged_gym.utils import cli
 from legged_gym.utils.checkpoints import resolve_checkpoint
 
@@ -40,8 +42,10 @@ def main(argv=None):
     checkpoint = resolve_checkpoint("", args.checkpoint)
     evaluation = Evaluation(get_protocol(args.protocol), num_envs=args.num_envs)
     env, policy, _, _ = build(checkpoint, evaluation)
-    _, true_head, _, _ = build(checkpoint, Evaluation(get_protocol(args.protocol), num_envs=args.num_envs,
-                                                      assignments=(("student.head_velocity", True),)))
+    # the same weights with the head reading the true velocity, on the same env (a training-config change only)
+    true_velocity = dataclasses.replace(evaluation, assignments=(("student.head_velocity", True),))
+    _, true_train_cfg, _ = compose(RunSpec(checkpoint=checkpoint, variant=true_velocity))
+    true_head = load_policy(checkpoint, env, true_train_cfg)
     model, layout = policy.model, policy.model.layout
     obs, hint = env.get_observations(), None
     true, estimated, gaps = [], [], []
