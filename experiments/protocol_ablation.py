@@ -75,7 +75,7 @@ def main(argv=None):
         results[name] = {"swapped_in": swapped, "num_episodes": overall["num_episodes"],
                          **{m: overall[m] for m in METRICS},
                          "TSR_per_terrain": {t: b["TSR"]["mean"] for t, b in summary["per_terrain"].items()},
-                         "TSR_per_friction": summary["per_friction"]}
+                         "TSR_per_friction": summary["per_friction"], "TSR_per_difficulty": summary["per_difficulty"]}
         spread = f" ± {overall['TSR']['run_sd']:.1f} (run SD)" if "run_sd" in overall["TSR"] else ""
         print(f"[ablation] {name:17s} TSR {overall['TSR']['mean']:5.1f}{spread} %  MXD {overall['MXD']['mean']:.2f}  "
               f"over {overall['num_episodes']} episodes  ({swapped})", flush=True)

@@ -216,6 +216,26 @@ def test_tsr_by_contact_friction_counts_each_episode_at_its_own_friction():
     assert unrecorded["friction_bins"] is None and metrics.summarize_runs([run, unrecorded])["per_friction"] is None
 
 
+def test_tsr_by_difficulty_bins_each_tile_by_its_own_difficulty():
+    """Each tile's episodes land in the bin of that tile's difficulty (1.0 in the last bin), per terrain, the
+    runs pooled; a run that did not record its tiles' difficulty leaves the reading out."""
+    ep = _episodes(tile=[0, 0, 1, 2, 2, 3], failed=[False, True, False, True, True, False])
+    difficulty = np.array([0.1, 0.3, 0.8, 1.0])
+    run = metrics.run_stats(ep, env_seed=1, terrain_seed=1, tile_difficulty=difficulty)
+    assert run["tile_difficulties"] == [0.1, 0.3, 0.8, 1.0]
+    table = metrics.summarize_runs([run, {**run, "env_seed": 1001}])["per_difficulty"]
+    assert list(table) == ["hurdle", "step", "gap", "parkour"]
+    hurdle = table["hurdle"]
+    assert list(hurdle) == ["0-0.25", "0.25-0.5", "0.5-0.75", "0.75-1"]
+    assert [hurdle[k]["episodes"] for k in hurdle] == [4, 2, 0, 6]
+    assert hurdle["0-0.25"]["TSR"] == 50.0 and hurdle["0.25-0.5"]["TSR"] == 100.0
+    assert hurdle["0.75-1"]["TSR"] == pytest.approx(100 / 3) and math.isnan(hurdle["0.5-0.75"]["TSR"])
+    assert all(b["episodes"] == 0 for b in table["gap"].values())
+    unrecorded = metrics.run_stats(ep, env_seed=2001, terrain_seed=1)
+    assert unrecorded["tile_difficulties"] is None
+    assert metrics.summarize_runs([run, unrecorded])["per_difficulty"] is None
+
+
 def test_capacity_overflow_is_reported():
     s = script(4, 2, done=np.ones((4, 2), bool))
     with pytest.raises(OverflowError):

@@ -40,6 +40,8 @@ RESAMPLES = 1000  # bootstrap resamples of every interval and SE
 # Bins of the contacts' sliding friction for the TSR by friction: the released evaluation's contacts
 # span 0.8–1.5 ((μ + 1)/2), the drawn μ itself 0.6–2.0, so the end bins hold what only the latter has.
 FRICTION_EDGES = (0.6, 0.8, 1.0, 1.2, 1.5, 2.0)
+# Bins of the tiles' difficulty (0..1) for the TSR by terrain and difficulty: where a terrain's failures sit.
+DIFFICULTY_EDGES = (0.0, 0.25, 0.5, 0.75, 1.0)
 PAPER_TILES = 25  # the paper's design: 256 runs across 25 terrains
 _SUMS = ("num", "den", "sq")
 
@@ -101,11 +103,12 @@ def episode_ratios(ep: EpisodeSet) -> dict:
     }
 
 
-def run_stats(ep: EpisodeSet, env_seed: int | None = None, terrain_seed: int | None = None) -> dict:
+def run_stats(ep: EpisodeSet, env_seed: int | None = None, terrain_seed: int | None = None,
+              tile_difficulty=None) -> dict:
     """One run's statistics (plain lists, for JSON): its seeds, counts, tiles (every tile with a finished
-    or diverged episode, ascending, with its TerrainType value), each ratio metric's per-tile sums, and
-    the histogram of the released code's MEV window (feet on its x-edges, 0..4, over the last 1000
-    env-steps of the run)."""
+    or diverged episode, ascending, with its TerrainType value and, given `tile_difficulty` (one value
+    per flat tile index), its difficulty), each ratio metric's per-tile sums, and the histogram of the
+    released code's MEV window (feet on its x-edges, 0..4, over the last 1000 env-steps of the run)."""
     tile_of_unit = np.concatenate([ep.tile, ep.diverged_tile]).astype(np.int64)
     type_of_unit = np.concatenate([ep.terrain_type, ep.diverged_terrain]).astype(np.int64)
     tiles, first = np.unique(tile_of_unit, return_index=True)
@@ -119,6 +122,8 @@ def run_stats(ep: EpisodeSet, env_seed: int | None = None, terrain_seed: int | N
     window = ep.reference_edge_window
     return {"env_seed": env_seed, "terrain_seed": terrain_seed, "dt": ep.dt, "num_unfinished": ep.num_unfinished,
             "num_diverged": ep.num_diverged, "tiles": tiles.tolist(), "tile_types": types.tolist(),
+            "tile_difficulties": None if tile_difficulty is None else
+            np.asarray(tile_difficulty, dtype=np.float64)[tiles].round(4).tolist(),
             "sums": {m: {k: v.tolist() for k, v in s.items()} for m, s in sums.items()},
             "friction_bins": _friction_bins(ep),
             "reference_edge_hist": None if window is None else
@@ -145,6 +150,27 @@ def per_friction(runs: list) -> dict | None:
     successes = np.sum([run["friction_bins"]["successes"] for run in runs], axis=0)
     return {f"{low:g}-{high:g}": {"episodes": int(n), "TSR": 100.0 * k / n if n else math.nan}
             for low, high, n, k in zip(FRICTION_EDGES[:-1], FRICTION_EDGES[1:], episodes, successes, strict=True)}
+
+
+def per_difficulty(runs: list) -> dict | None:
+    """TSR (%) and finished episodes per evaluation terrain and DIFFICULTY_EDGES bin of its tiles'
+    difficulty ("0-0.25", …; 1.0 in the last bin), the runs pooled from their per-tile TSR sums; None
+    unless every run recorded its tiles' difficulty. Like per_friction, a reading, not a metric."""
+    if any(run.get("tile_difficulties") is None for run in runs):
+        return None
+    size = len(DIFFICULTY_EDGES) - 1
+    table = {}
+    for terrain in EVAL_TERRAINS:
+        episodes, successes = np.zeros(size), np.zeros(size)
+        for run in runs:
+            mask = np.asarray(run["tile_types"]) == int(terrain)
+            bins = np.digitize(np.asarray(run["tile_difficulties"])[mask], DIFFICULTY_EDGES[1:-1])
+            episodes += np.bincount(bins, weights=np.asarray(run["sums"]["TSR"]["den"])[mask], minlength=size)
+            successes += np.bincount(bins, weights=np.asarray(run["sums"]["TSR"]["num"])[mask], minlength=size)
+        table[terrain.name.lower()] = {
+            f"{low:g}-{high:g}": {"episodes": int(round(n)), "TSR": k / n if n else math.nan}
+            for low, high, n, k in zip(DIFFICULTY_EDGES[:-1], DIFFICULTY_EDGES[1:], episodes, successes, strict=True)}
+    return table
 
 
 # ---- pooling -------------------------------------------------------------------------------------
@@ -293,7 +319,7 @@ def summarize_runs(runs: list) -> dict:
     """All metrics of one or more runs of one evaluation (`run_stats`), overall and per evaluation terrain.
 
     Returns {"overall": block, "per_terrain": {"hurdle": block, "step": ..., "gap": ..., "parkour": ...},
-    "per_friction" (`per_friction`), "num_unfinished", "num_diverged", "dt", "num_runs", "runs"}:
+    "per_friction" (`per_friction`), "per_difficulty" (`per_difficulty`), "num_unfinished", "num_diverged", "dt", "num_runs", "runs"}:
     block = {metric: {"mean", "std", and where defined "ci95", "se", "se_paper", "per_run", "run_sd"}} for
     every metric of METRICS, plus "num_episodes", "num_tiles", "num_spells", "num_env_steps",
     "num_diverged"; "runs" the runs in env-seed order, which makes the result the same whatever order they
@@ -312,6 +338,7 @@ def summarize_runs(runs: list) -> dict:
         "overall": _block(runs),
         "per_terrain": {t.name.lower(): _block(runs, t) for t in EVAL_TERRAINS},
         "per_friction": per_friction(runs),
+        "per_difficulty": per_difficulty(runs),
         "num_unfinished": sum(run["num_unfinished"] for run in runs),
         "num_diverged": sum(run["num_diverged"] for run in runs),
         "dt": runs[0]["dt"], "num_runs": len(runs), "runs": runs,

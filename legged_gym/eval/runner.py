@@ -167,7 +167,7 @@ def evaluate(checkpoint: str, evaluation: Evaluation, rollouts: Rollouts = Rollo
         episodes = rollout(env, policy, steps, label, rollouts.progress, blocks=blocks)
         wall += time.perf_counter() - start
         for block, ep in zip(block_runs, episodes, strict=True):
-            block.append(run_stats(ep, env_cfg.seed, env_cfg.terrain.seed))
+            block.append(run_stats(ep, env_cfg.seed, env_cfg.terrain.seed, env.terrain.difficulty.reshape(-1)))
         del env, policy  # the next run builds its own
     env_cfg, provenance, policy_kind = first
     radius = env_cfg.exo_camera.sphere_radius if has_remote_camera(env_cfg) else None
