@@ -578,6 +578,22 @@ def test_pipeline_delivers_rendered_frames_with_latency_and_dropout(scene, senso
     assert delivered[0][0].shape == (NUM_WORLDS, 2, 58, 87)
 
 
+def test_a_camera_the_policy_does_not_read_is_not_rendered_and_its_slot_stays_zero(scene, sensor):
+    """An exo-only pipeline renders one camera into slot 1 of the two-slot stack: the same exo image as
+    the two-camera render's, zeros where the onboard image would be; a slot given twice is refused."""
+    exo_only = DepthSensor(scene.sim, scene.mjm, [scene.exo_camera], DepthCameraCfg())
+    pipe = DepthPipeline(exo_only, delay=0, streams=[1], num_streams=2)
+    place(scene)
+    pipe.reset(torch.ones(NUM_WORLDS, dtype=torch.bool))
+    images, b = pipe.step(0)
+    both = sensor.render()
+    assert images.shape == both.shape == (NUM_WORLDS, 2, 58, 87) and (b == 1).all()
+    torch.testing.assert_close(images[:, 1], both[:, 1], rtol=0, atol=0)
+    assert (images[:, 0] == 0).all() and (both[:, 0] != 0).any()
+    with pytest.raises(ValueError, match="its own slot"):
+        DepthPipeline(sensor, streams=[1, 1], num_streams=2)
+
+
 def test_a_world_reset_between_render_and_delivery_never_sees_the_old_frame():
     buf = DelayedFrameBuffer(2, (1,), update_interval=5, delay=1)
     frames = {k: torch.full((2, 1), 100.0 + k) for k in range(0, 20, 5)}

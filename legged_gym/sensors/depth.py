@@ -144,18 +144,26 @@ class DepthSensor:
 class DepthPipeline:
     """One control step of the student's vision: perturb the cameras, render, drop out, delay.
 
-    Per frame step (k % update_interval == 0): exo pose resample ("frame" mode) → render both cameras
-    → dropout step (b_t) → zero the dropped exo stream → into the delay buffers. Every step returns the
+    Per frame step (k % update_interval == 0): exo pose resample ("frame" mode) → render the cameras
+    (each into its stream's slot) → dropout step (b_t) → zero the dropped exo stream → into the delay buffers. Every step returns the
     delivered (images (N, S, 58, 87), b_t (N, 1)); the flag travels with its frame through the latency.
     `reset(mask)` starts new episodes: camera perturbations, dropout and buffers of the masked worlds.
     """
 
     def __init__(self, sensor: DepthSensor, update_interval: int = 5, delay: int = 1, exo_pose=None,
-                 ego_pitch=None, dropout=None, exo_stream: int = 1):
+                 ego_pitch=None, dropout=None, exo_stream: int = 1, streams=None, num_streams: int | None = None):
         self.sensor, self.exo_pose, self.ego_pitch, self.dropout = sensor, exo_pose, ego_pitch, dropout
         self.exo_stream = exo_stream
-        n, s = sensor.sim.num_worlds, len(sensor.camera_ids)
-        dev = sensor.sim.device
+        n, dev = sensor.sim.num_worlds, sensor.sim.device
+        # streams: the delivered slot of each rendered camera (None: camera k in slot k) among num_streams
+        # slots; a slot no camera fills stays zero, so a camera the policy does not read is not rendered.
+        rendered = len(sensor.camera_ids)
+        streams = list(range(rendered)) if streams is None else [int(k) for k in streams]
+        s = rendered if num_streams is None else int(num_streams)
+        if len(streams) != rendered or len(set(streams)) != rendered or not all(0 <= k < s for k in streams):
+            raise ValueError(f"streams {streams} must give each of the {rendered} rendered cameras its own slot of {s}")
+        self._slots = None if streams == list(range(s)) else torch.tensor(streams, device=dev)
+        self._frame_shape = (n, s, *sensor.cfg.resize)
         self.images = DelayedFrameBuffer(n, (s, *sensor.cfg.resize), update_interval, delay, dev)
         self.flags = DelayedFrameBuffer(n, (1,), update_interval, delay, dev)
         self._all_available = torch.ones(n, dtype=torch.bool, device=dev)
@@ -173,6 +181,8 @@ class DepthPipeline:
             if self.exo_pose is not None:
                 self.exo_pose.on_frame()
             frame = self.sensor.render()
+            if self._slots is not None:
+                frame = frame.new_zeros(self._frame_shape).index_copy_(1, self._slots, frame)
             available = self.dropout.step() if self.dropout is not None else self._all_available
             frame, flag = RemoteDropout.apply(frame, available, self.exo_stream)
         return self.images.step(step, frame), self.flags.step(step, flag)

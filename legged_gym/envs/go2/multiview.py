@@ -1,8 +1,8 @@
 """The phase-2 env: the parkour env plus the two depth streams the student sees.
 
 On top of the teacher's observation ("policy", used for the teacher's labels), every step
-returns the delivered ego and exo depth images, the remote-availability flag b_t and whether a
-new frame arrived this step. Frames are rendered every `update_interval` control steps (10 Hz)
+returns the delivered ego and exo depth images (zeros for a camera the policy does not read, which is
+not rendered), the remote-availability flag b_t and whether a new frame arrived this step. Frames are rendered every `update_interval` control steps (10 Hz)
 and delivered `latency_steps` later (20 ms); the exo camera's pose is perturbed per frame and
 its stream dropped out by the RD process (legged_gym/sensors).
 """
@@ -16,6 +16,12 @@ from legged_gym.sensors.dropout import RemoteDropout
 from legged_gym.sensors.remote_camera import EgoCameraPitch, ExoCameraPose
 
 
+# The delivered image stack's slots (images[:, 0] ego, images[:, 1] exo) and the cameras each
+# `depth.cameras` setting reads.
+STREAMS = ("ego", "exo")
+READ_CAMERAS = {"both": STREAMS, "ego": ("ego",), "exo": ("exo",)}
+
+
 class MultiViewParkour(LeggedRobot):
     KIND = "student"
 
@@ -24,10 +30,15 @@ class MultiViewParkour(LeggedRobot):
         exo = ExoCameraPose(self.sim, scene.exo_camera, cfg.exo_camera, self.gen)
         ego = EgoCameraPitch(self.sim, scene.ego_camera, cfg.ego_camera, self.gen)
         self.dropout = RemoteDropout(self.num_envs, cfg.remote_dropout, self.gen, self.device)
-        sensor = DepthSensor(self.sim, scene.mjm, [scene.ego_camera, scene.exo_camera], cfg.depth_camera,
+        # Only the cameras the policy reads are rendered; the other's slot of `images` stays zero. The exo
+        # pose and the dropout still run for an onboard-only policy: the same random draws, the same b_t.
+        read = READ_CAMERAS[cfg.depth.cameras]
+        camera_ids = {"ego": scene.ego_camera, "exo": scene.exo_camera}
+        sensor = DepthSensor(self.sim, scene.mjm, [camera_ids[c] for c in read], cfg.depth_camera,
                              use_cuda_graph=cfg.sim.use_cuda_graph)
         self.depth = DepthPipeline(sensor, cfg.depth.update_interval, cfg.depth.latency_steps, exo_pose=exo,
-                                   ego_pitch=ego, dropout=self.dropout)
+                                   ego_pitch=ego, dropout=self.dropout, streams=[STREAMS.index(c) for c in read],
+                                   num_streams=len(STREAMS))
 
     def state_holders(self) -> list:
         d = self.depth
