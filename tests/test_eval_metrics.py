@@ -231,6 +231,9 @@ def test_tsr_by_difficulty_bins_each_tile_by_its_own_difficulty():
     assert hurdle["0-0.25"]["TSR"] == 50.0 and hurdle["0.25-0.5"]["TSR"] == 100.0
     assert hurdle["0.75-1"]["TSR"] == pytest.approx(100 / 3) and math.isnan(hurdle["0.5-0.75"]["TSR"])
     assert all(b["episodes"] == 0 for b in table["gap"].values())
+    md = comparison_markdown({"baseline": metrics.summarize_runs([run, {**run, "env_seed": 1001}])}, HEADER)
+    assert "| Baseline (Onboard-only vision) |  | hurdle | 50.0 (4) | 100.0 (2) | — | 33.3 (6) |" in md
+    assert "tile difficulty" in md and "tile difficulty" not in comparison_markdown({}, HEADER)
     unrecorded = metrics.run_stats(ep, env_seed=2001, terrain_seed=1)
     assert unrecorded["tile_difficulties"] is None
     assert metrics.summarize_runs([run, unrecorded])["per_difficulty"] is None

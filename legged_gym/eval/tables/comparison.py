@@ -278,6 +278,21 @@ def _md_runs(results: dict) -> list[str]:
     return md_grid(labels, rows)
 
 
+def _md_difficulty(results: dict) -> list[str]:
+    """Each evaluated row's TSR per terrain and tile-difficulty bin (metrics.per_difficulty), "TSR (episodes)";
+    nothing where no row recorded its tiles' difficulty."""
+    rows, bins = [], None
+    for row in COMPARISON_ROWS:
+        table = (results.get(row.key) or {}).get("per_difficulty")
+        if not table:
+            continue
+        for terrain, by_bin in table.items():
+            bins = list(by_bin)
+            rows.append([row.model, row.rd_val, terrain] + [
+                f"{b['TSR']:.1f} ({b['episodes']})" if b["episodes"] else MISSING for b in by_bin.values()])
+    return [] if not rows else md_grid(["Model", "RD (val.)", "terrain"] + [f"difficulty {b}" for b in bins], rows)
+
+
 def comparison_markdown(results: dict, header: dict) -> str:
     """Our table (rows and columns of the paper's), the paper's own numbers, then the two side by side."""
     ours = [(row, _ours(row, results.get(row.key))) for row in COMPARISON_ROWS]
@@ -295,6 +310,10 @@ def comparison_markdown(results: dict, header: dict) -> str:
               "(95% interval), beside the paper's difference:", ""] + _md_paired(paired_rows(results))
     lines += ["", "Runs and episodes (diverged: simulations reset for a NaN state, left out of every metric but the "
               "TSR that counts them as falls):", ""] + _md_runs(results)
+    by_difficulty = _md_difficulty(results)
+    if by_difficulty:
+        lines += ["", "TSR (%) by terrain and tile difficulty, finished episodes in brackets (a failing tile ends its "
+                  "episodes sooner, so it holds more of them):", ""] + by_difficulty
     lines += ["", "RD (val.): remote-camera dropout during evaluation; ✓* full disconnect. "
               "Mean ± std over episodes (AER, MXD), env-steps (MEV), disconnection spells (ADT)."]
     return "\n".join(lines) + "\n"
