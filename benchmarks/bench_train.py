@@ -105,7 +105,9 @@ def main():
         "command": command_line("bench_train.py", args),
     }
     print(json.dumps({k: v for k, v in result.items() if k != "train_cfg"}, indent=2))
-    suffix = "" if args.num_mini_batches is None else f"_mb{args.num_mini_batches}"
+    # the file names the task unless it is the kind's usual one (the teacher, the combined student)
+    suffix = "" if args.task in ("go2_parkour_teacher", "go2_multiview") else f"_{args.task}"
+    suffix += "" if args.num_mini_batches is None else f"_mb{args.num_mini_batches}"
     suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments)
     write_result("student" if student else "train", result, suffix)
 
