@@ -151,6 +151,24 @@ def test_set_overrides_a_training_value_that_a_resume_must_repeat(log_root):
         train_script.main(args + ["--set", "gradient_length"])
 
 
+def test_env_set_overrides_an_env_value_that_a_resume_must_repeat(log_root):
+    """--env_set reaches the env (the curriculum's starting levels here) and its config.json; a resume
+    without it is refused with the flag to pass; a bad key is a one-line error."""
+    args = ["--task", "go2_multiview_ego", "--num_envs", "4", "--device", "cpu", "--max_iterations", "1",
+            "--experiment_name", "env_set"]
+    runner, run, _ = train_script.setup(train_script.cli.train_parser().parse_args(
+        args + ["--env_set", "terrain.max_init_terrain_level=9"]))
+    assert runner.env.cfg.terrain.max_init_terrain_level == 9
+    with open(os.path.join(run, "config.json")) as f:
+        assert json.load(f)["env_cfg"]["terrain"]["max_init_terrain_level"] == 9
+    runner.save(os.path.join(run, "model_0.pt"))
+    with pytest.raises(SystemExit, match=r"terrain.max_init_terrain_level = 9, .* use 5: "
+                                         r"pass --env_set terrain.max_init_terrain_level=9$"):
+        train_script.main(args + ["--resume", "--load_run", run])
+    with pytest.raises(SystemExit, match="terrain.nope: the config has no such key"):
+        train_script.main(args + ["--env_set", "terrain.nope=1"])
+
+
 def test_a_student_task_without_teacher_distils_from_the_shipped_one(log_root, capsys):
     """The design card's command as written: no --teacher takes pretrained/go2_parkour_teacher and says so."""
     run = train_script.train(train_script.cli.train_parser().parse_args(

@@ -15,7 +15,7 @@ STUDENT_FLAGS = {"sphere_radius": "has no remote camera", "rd": "has no remote c
 
 def apply_command_line(args, env_cfg, train_cfg) -> list:
     """Copy the flags of `args` that were given onto the configs; the flags applied, in order.
-    ValueError for a student-only flag on a teacher task, KeyError or ValueError for a bad --set."""
+    ValueError for a student-only flag on a teacher task, KeyError or ValueError for a bad --set or --env_set."""
     given = [flag for flag in STUDENT_FLAGS if getattr(args, flag, None) is not None]
     if env_cfg.env.kind != "student" and given:
         raise ValueError(f"--{given[0]} is for student tasks; '{args.task}' {STUDENT_FLAGS[given[0]]}")
@@ -48,6 +48,9 @@ def apply_command_line(args, env_cfg, train_cfg) -> list:
     for key, value in getattr(args, "assignments", []):
         set_value(train_cfg, key, value)
         applied.append(f"set {key}")
+    for key, value in getattr(args, "env_assignments", []):
+        set_value(env_cfg, key, value)
+        applied.append(f"env_set {key}")
     return applied + [flag for flag in given if flag != "drop_at"]
 
 

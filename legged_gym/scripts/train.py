@@ -29,7 +29,8 @@ from rsl_rl_ext.runners.graceful_stop import TrainingStopped
 
 TEACHER_EXPERIMENT = "go2_parkour_teacher"
 # The training-config sections a resume must keep as the run had them, and the flag that sets a key.
-RESUMED_TRAIN_SECTIONS = ("algorithm", "student")
+RESUMED_TRAIN_SECTIONS = ("algorithm", "student")  # what --set (and --backbone) may change
+RESUMED_ENV_SECTIONS = ("terrain",)  # what --env_set may change that no other flag checks
 RESUME_FLAGS = {"student.backbone": "--backbone "}
 SHIPPED_TEACHER = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_parkour_teacher")  # students' default
 
@@ -108,22 +109,24 @@ def train(args):
 
 def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):
     """A resume keeps what the flags set: the student's R_s^t (--sphere_radius) and training laws (--laws),
-    the action delay (--delay) and the learning settings (--backbone, --set) must repeat the run's (its
-    config.json beside the checkpoint; unchecked without one)."""
+    the action delay (--delay), the learning settings (--backbone, --set) and the terrain (--env_set) must
+    repeat the run's (its config.json beside the checkpoint; unchecked without one)."""
     try:
         run = saved_run(resume_path)
     except checkpoints.CheckpointError:
         return
     saved = run.get("env_cfg", {})
-    current = json.loads(json.dumps(class_to_dict(train_cfg)))
-    for section in RESUMED_TRAIN_SECTIONS:
-        for key, value in run.get("train_cfg", {}).get(section, {}).items():
-            if current.get(section, {}).get(key, value) != value:
-                name = f"{section}.{key}"
-                flag = RESUME_FLAGS.get(name, f"--set {name}=")
-                flag += value if isinstance(value, str) else json.dumps(value)
-                raise ValueError(f"{resume_path} was trained with {section}.{key} = {value!r}, this resume would use "
-                                 f"{current[section][key]!r}: pass {flag}")
+    for cfg, sections, setter, trained in ((train_cfg, RESUMED_TRAIN_SECTIONS, "--set", run.get("train_cfg", {})),
+                                           (env_cfg, RESUMED_ENV_SECTIONS, "--env_set", saved)):
+        current = json.loads(json.dumps(class_to_dict(cfg)))
+        for section in sections:
+            for key, value in trained.get(section, {}).items():
+                if current.get(section, {}).get(key, value) != value:
+                    name = f"{section}.{key}"
+                    flag = RESUME_FLAGS.get(name, f"{setter} {name}=")
+                    flag += value if isinstance(value, str) else json.dumps(value)
+                    raise ValueError(f"{resume_path} was trained with {name} = {value!r}, this resume would use "
+                                     f"{current[section][key]!r}: pass {flag}")
     if env_cfg.env.kind == "student":
         trained = saved.get("exo_camera", {}).get("sphere_radius")
         if trained is not None and float(trained) != float(env_cfg.exo_camera.sphere_radius):
