@@ -23,7 +23,8 @@ def load(device: str) -> list[dict]:
     for path in sorted(glob.glob(os.path.join(RESULTS, "*.json"))):
         with open(path) as f:
             run = json.load(f)
-        if run.get("device") == device:
+        # a run with no env count and env-steps figure (the update alone, side-by-side trainings) is no row here
+        if run.get("device") == device and "num_envs" in run and "env_steps_per_s" in run:
             run["file"] = os.path.basename(path)
             runs.append(run)
     return runs
@@ -46,8 +47,12 @@ def label(run: dict) -> str:
         return (f"{run['task']} env step, post-physics as a CUDA graph ({run['speedup']:.2f}× the eager step, "
                 f"{'same' if run['agree'] else 'DIFFERENT'} numbers)")
     if run["benchmark"] == "train_student_dagger":
-        groups = run.get("train_cfg", {}).get("algorithm", {}).get("num_mini_batches", 1)
-        return f"student DAgger, 2 cameras, {groups} env group{'s' if groups > 1 else ''}"
+        cfg = run.get("train_cfg", {})
+        groups = cfg.get("algorithm", {}).get("num_mini_batches", 1)
+        cameras = {"both": "2 cameras", "ego": "onboard camera", "exo": "remote camera"}[
+            cfg.get("student", {}).get("cameras", "both")]
+        plural = "s" if groups > 1 else ""
+        return f"student DAgger ({run.get('task', 'go2_multiview')}), {cameras}, {groups} env group{plural}"
     return {"train_teacher_ppo": "teacher PPO"}.get(run["benchmark"], run["benchmark"])
 
 

@@ -167,6 +167,8 @@ def test_env_set_overrides_an_env_value_that_a_resume_must_repeat(log_root):
         train_script.main(args + ["--resume", "--load_run", run])
     with pytest.raises(SystemExit, match="terrain.nope: the config has no such key"):
         train_script.main(args + ["--env_set", "terrain.nope=1"])
+    with pytest.raises(SystemExit, match=r"--env_set domain_rand.push_interval_s: only terrain.KEY"):
+        train_script.main(args + ["--env_set", "domain_rand.push_interval_s=6"])
 
 
 def test_a_student_task_without_teacher_distils_from_the_shipped_one(log_root, capsys):

@@ -123,7 +123,7 @@ def run_stats(ep: EpisodeSet, env_seed: int | None = None, terrain_seed: int | N
     return {"env_seed": env_seed, "terrain_seed": terrain_seed, "dt": ep.dt, "num_unfinished": ep.num_unfinished,
             "num_diverged": ep.num_diverged, "tiles": tiles.tolist(), "tile_types": types.tolist(),
             "tile_difficulties": None if tile_difficulty is None else
-            np.asarray(tile_difficulty, dtype=np.float64)[tiles].round(4).tolist(),
+            np.asarray(tile_difficulty, dtype=np.float64)[tiles].tolist(),  # unrounded: the bins' edges stay exact
             "sums": {m: {k: v.tolist() for k, v in s.items()} for m, s in sums.items()},
             "friction_bins": _friction_bins(ep),
             "reference_edge_hist": None if window is None else
@@ -319,7 +319,8 @@ def summarize_runs(runs: list) -> dict:
     """All metrics of one or more runs of one evaluation (`run_stats`), overall and per evaluation terrain.
 
     Returns {"overall": block, "per_terrain": {"hurdle": block, "step": ..., "gap": ..., "parkour": ...},
-    "per_friction" (`per_friction`), "per_difficulty" (`per_difficulty`), "num_unfinished", "num_diverged", "dt", "num_runs", "runs"}:
+    "per_friction" (`per_friction`), "per_difficulty" (`per_difficulty`), "num_unfinished", "num_diverged",
+    "dt", "num_runs", "runs"}:
     block = {metric: {"mean", "std", and where defined "ci95", "se", "se_paper", "per_run", "run_sd"}} for
     every metric of METRICS, plus "num_episodes", "num_tiles", "num_spells", "num_env_steps",
     "num_diverged"; "runs" the runs in env-seed order, which makes the result the same whatever order they

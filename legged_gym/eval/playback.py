@@ -102,7 +102,7 @@ class WorldZeroStep:
 
     t: float  # s into world 0's episode (0 right after a reset)
     remote_flag: float  # b_t delivered with the latest depth frame
-    exo_zero: bool  # the delivered exo image is all zeros (dropped)
+    exo_zero: bool  # the delivered exo image is all zeros (dropped, or not rendered for an onboard-only policy)
     done: bool  # the episode ended at this step (t, b_t and the images are the new episode's)
 
 

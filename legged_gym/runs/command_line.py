@@ -6,6 +6,8 @@ from legged_gym.utils.config import set_value
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training_laws import apply_training_laws
 
+# The env-config sections --env_set may change: a resume checks them against the run's (train.py).
+ENV_SET_SECTIONS = ("terrain",)
 RUNNER_FLAGS = ("experiment_name", "run_name", "load_run", "checkpoint", "max_iterations", "logger")
 # Student-only flags and what a teacher task lacks for them.
 STUDENT_FLAGS = {"sphere_radius": "has no remote camera", "rd": "has no remote camera",
@@ -49,6 +51,9 @@ def apply_command_line(args, env_cfg, train_cfg) -> list:
         set_value(train_cfg, key, value)
         applied.append(f"set {key}")
     for key, value in getattr(args, "env_assignments", []):
+        if key.split(".", 1)[0] not in ENV_SET_SECTIONS:
+            raise ValueError(f"--env_set {key}: only {', '.join(s + '.KEY' for s in ENV_SET_SECTIONS)} "
+                             "(the sections a resume checks)")
         set_value(env_cfg, key, value)
         applied.append(f"env_set {key}")
     return applied + [flag for flag in given if flag != "drop_at"]

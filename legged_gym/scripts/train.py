@@ -20,6 +20,7 @@ import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.runs import RunSpec, compose
 from legged_gym.runs.checkpoints import saved_run
+from legged_gym.runs.command_line import ENV_SET_SECTIONS
 from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.task_registry import task_registry
@@ -30,7 +31,6 @@ from rsl_rl_ext.runners.graceful_stop import TrainingStopped
 TEACHER_EXPERIMENT = "go2_parkour_teacher"
 # The training-config sections a resume must keep as the run had them, and the flag that sets a key.
 RESUMED_TRAIN_SECTIONS = ("algorithm", "student")  # what --set (and --backbone) may change
-RESUMED_ENV_SECTIONS = ("terrain",)  # what --env_set may change that no other flag checks
 RESUME_FLAGS = {"student.backbone": "--backbone "}
 SHIPPED_TEACHER = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_parkour_teacher")  # students' default
 
@@ -117,7 +117,7 @@ def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):
         return
     saved = run.get("env_cfg", {})
     for cfg, sections, setter, trained in ((train_cfg, RESUMED_TRAIN_SECTIONS, "--set", run.get("train_cfg", {})),
-                                           (env_cfg, RESUMED_ENV_SECTIONS, "--env_set", saved)):
+                                           (env_cfg, ENV_SET_SECTIONS, "--env_set", saved)):
         current = json.loads(json.dumps(class_to_dict(cfg)))
         for section in sections:
             for key, value in trained.get(section, {}).items():

@@ -145,8 +145,9 @@ class DepthPipeline:
     """One control step of the student's vision: perturb the cameras, render, drop out, delay.
 
     Per frame step (k % update_interval == 0): exo pose resample ("frame" mode) → render the cameras
-    (each into its stream's slot) → dropout step (b_t) → zero the dropped exo stream → into the delay buffers. Every step returns the
-    delivered (images (N, S, 58, 87), b_t (N, 1)); the flag travels with its frame through the latency.
+    (each into its stream's slot) → dropout step (b_t) → zero the dropped exo stream → into the delay
+    buffers. Every step returns the delivered (images (N, S, 58, 87), b_t (N, 1)); the flag travels
+    with its frame through the latency.
     `reset(mask)` starts new episodes: camera perturbations, dropout and buffers of the masked worlds.
     """
 

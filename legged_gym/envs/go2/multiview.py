@@ -2,9 +2,10 @@
 
 On top of the teacher's observation ("policy", used for the teacher's labels), every step
 returns the delivered ego and exo depth images (zeros for a camera the policy does not read, which is
-not rendered), the remote-availability flag b_t and whether a new frame arrived this step. Frames are rendered every `update_interval` control steps (10 Hz)
-and delivered `latency_steps` later (20 ms); the exo camera's pose is perturbed per frame and
-its stream dropped out by the RD process (legged_gym/sensors).
+not rendered), the remote-availability flag b_t and whether a new frame arrived this step. Frames are
+rendered every `update_interval` control steps (10 Hz) and delivered `latency_steps` later (20 ms);
+the exo camera's pose is perturbed per frame and its stream dropped out by the RD process
+(legged_gym/sensors).
 """
 
 import torch
@@ -33,8 +34,8 @@ class MultiViewParkour(LeggedRobot):
         # Only the cameras the policy reads are rendered; the other's slot of `images` stays zero. The exo
         # pose and the dropout still run for an onboard-only policy: the same random draws, the same b_t.
         read = READ_CAMERAS[cfg.depth.cameras]
-        camera_ids = {"ego": scene.ego_camera, "exo": scene.exo_camera}
-        sensor = DepthSensor(self.sim, scene.mjm, [camera_ids[c] for c in read], cfg.depth_camera,
+        camera_of = {"ego": scene.ego_camera, "exo": scene.exo_camera}
+        sensor = DepthSensor(self.sim, scene.mjm, [camera_of[c] for c in read], cfg.depth_camera,
                              use_cuda_graph=cfg.sim.use_cuda_graph)
         self.depth = DepthPipeline(sensor, cfg.depth.update_interval, cfg.depth.latency_steps, exo_pose=exo,
                                    ego_pitch=ego, dropout=self.dropout, streams=[STREAMS.index(c) for c in read],
