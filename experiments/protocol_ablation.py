@@ -4,7 +4,8 @@ Evaluates one checkpoint under the paper protocol, under the paper protocol with
 reference protocol's settings swapped in (the terrain layout: 10 × 20 tiles of six types by column,
 envs by column; the randomisation: pushes that set the velocity every 6 s, mass and CoM off, the rest
 drawn once per env, the contacts' friction averaged with the terrain's; the camera laws: the exo pose
-held for the run, the released angle, dropout and sphere laws; the friction alone), under the
+held for the run, the released angle, dropout and sphere laws; the friction, the pushes or the mass
+and CoM draws alone), under the
 reference protocol, and under the reference protocol with the drawn friction as the contact's (the
 protocol as defined before `friction_law`), in one RD mode, each `--runs` times on the same tiles.
 Prints a line per variant and writes ablation.json and ablation.md to --out.
@@ -37,6 +38,12 @@ GROUPS = {  # variant → (what it swaps in, the reference's fields it takes)
 }
 
 
+def with_randomization(protocol: protocols.Protocol, name: str, fields) -> protocols.Protocol:
+    """`protocol` with these fields of its randomisation taken from the reference protocol's."""
+    taken = {f: getattr(REFERENCE.randomization, f) for f in fields}
+    return dataclasses.replace(protocol, name=name, randomization=dataclasses.replace(protocol.randomization, **taken))
+
+
 def with_friction_law(protocol: protocols.Protocol, law: str, name: str) -> protocols.Protocol:
     return dataclasses.replace(protocol, name=name,
                                randomization=dataclasses.replace(protocol.randomization, friction_law=law))
@@ -48,6 +55,10 @@ VARIANTS = {
        for name, (swapped, fields) in GROUPS.items()},
     "friction": ("the contacts' friction averaged with the terrain's 1.0, as the released simulator's",
                  with_friction_law(PAPER, "average", "paper+friction")),
+    "pushes": ("pushes that set the velocity every 6 s (the randomisation's pushes alone)",
+               with_randomization(PAPER, "paper+pushes", ("push_interval_s", "push_mode"))),
+    "body_draws": ("mass and CoM randomisation off (the randomisation's body draws alone)",
+                   with_randomization(PAPER, "paper+body_draws", ("randomize_base_mass", "randomize_base_com"))),
     "reference": ("all of the reference protocol (also its env count)", REFERENCE),
     "reference_contact": ("the reference protocol with the drawn friction as the contact's",
                           with_friction_law(REFERENCE, "contact", "reference+contact_friction")),
