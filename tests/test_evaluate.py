@@ -219,12 +219,15 @@ def test_quick_table_of_the_pretrained_models_writes_the_nine_rows(runs, tmp_pat
         overall = summary["overall"]
         assert overall["num_episodes"] >= 8, key
         assert sum(b["episodes"] for b in summary["per_friction"].values()) == overall["num_episodes"], key
+        assert sum(b["episodes"] for t in summary["per_difficulty"].values() for b in t.values()) == sum(
+            summary["per_terrain"][t]["num_episodes"] for t in summary["per_difficulty"]), key
         for metric in ("TSR", "MXD"):
             low, high = overall[metric]["ci95"]
             assert np.isfinite(overall[metric]["mean"]) and low <= overall[metric]["mean"] <= high, (key, metric)
     md = (out / "comparison.md").read_text()
-    # ours, the paper's, side by side, intervals, z-scores, runs
-    assert md.count("| Combined vision (RD during learning) |") == 6 * 3
+    # ours, the paper's, side by side, intervals, z-scores, runs; then each row's four terrains by difficulty
+    assert md.count("| Combined vision (RD during learning) |") == 6 * 3 + 4 * 3
+    assert "TSR (%) by terrain and tile difficulty" in md
 
 
 def test_runs_made_apart_merge_into_the_numbers_of_one_runs_n(runs, tmp_path, capsys):
