@@ -16,7 +16,9 @@ MOVED = {"env.control.decimation": "env.sim.decimation"}
 ADDED = {"env.sim.max_qvel": 1000.0}
 # - a student's student.head_velocity appears: the constructor's default all along, now a config key that
 #   evaluate.py --set can change (the true-velocity probe of issue 42).
-STUDENT_ADDED = {"train.student.head_velocity": "estimated"}
+# - and student.freeze_history_encoder: False, the history encoder fine-tuned as it always was (a switch
+#   for the onboard-gap ablation).
+STUDENT_ADDED = {"train.student.head_velocity": "estimated", "train.student.freeze_history_encoder": False}
 # - domain_rand.friction_law appears: "contact" (the drawn friction is the contact's, as it always was)
 #   but under the released code's protocols, which take it as the robot's material, averaged with the
 #   terrain's 1.0 at a contact as Isaac Gym's PhysX does (docs/protocols.md).

@@ -418,6 +418,26 @@ def test_iterations_lower_the_loss_on_a_fixed_teacher():
     assert all(torch.equal(a, b) for a, b in zip(estimator_before, alg.student.actor_input.estimator.parameters()))
 
 
+def test_a_frozen_history_encoder_keeps_the_teachers_weights_through_updates():
+    """freeze_history_encoder: φ stays the teacher's copy while the head and the encoder learn."""
+    env = RandomStudentEnv(8)
+    cfg = train_cfg(10, 5)
+    cfg["student"]["freeze_history_encoder"] = True
+    cfg["multi_gpu"] = None
+    torch.manual_seed(0)
+    alg = DAgger.construct_algorithm(env.get_observations(), env, cfg, "cpu")
+    alg.load({"actor_state_dict": make_teacher().state_dict()}, None, True)
+    phi = alg.student.actor_input.history_encoder
+    before = [p.clone() for p in phi.parameters()]
+    head_before = [p.clone() for p in alg.student.mlp.parameters()]
+    for _ in range(2):
+        collect(alg, env)
+        alg.update()
+    assert not any(p.requires_grad for p in phi.parameters())
+    assert all(torch.equal(a, b) for a, b in zip(before, phi.parameters(), strict=True))
+    assert not all(torch.equal(a, b) for a, b in zip(head_before, alg.student.mlp.parameters(), strict=True))
+
+
 class HintedStudentEnv(RandomStudentEnv):
     """RandomStudentEnv that also reports its frame schedule on the host, as MultiViewParkour does."""
 

@@ -13,7 +13,8 @@ the teacher's head, estimator and history encoder, copied — acts on the latest
 
     p' = p with p[5:7] ← Δψ̂,    a = head([ p' | z | v̂(p') | φ(history) ])
 
-v̂ (the teacher's velocity estimator) is frozen; φ (its ROA history encoder) and the head are fine-tuned.
+v̂ (the teacher's velocity estimator) is frozen; φ (its ROA history encoder, unless
+``freeze_history_encoder``) and the head are fine-tuned.
 The student reads only the proprio and history blocks of the 714-d policy observation: never the
 scandots, priv_explicit, priv_latent or the true Δψ.
 
@@ -103,6 +104,8 @@ class MultiViewStudent(MLPModel):
     ``use_remote_flag``: feed b_t to the encoder (the RD-aware model; needs the exo camera);
     ``backbone``: "compact" (default), "pooled" (0.39 M) or "baseline" (EP's 8 M-parameter CNN per camera).
     ``head_velocity``: "estimated" (v̂, default) or "true" (the simulator's; not deployable, see HEAD_VELOCITIES).
+    ``freeze_history_encoder``: keep the teacher's ROA history encoder φ as copied (default: fine-tuned,
+    as the released code's student), so the distillation cannot unlearn what φ infers of the body draws.
     ``hidden_dims``, ``activation``, ``estimator_hidden_dims``, ``scan_latent_dim`` and
     ``history_latent_dim`` must be the teacher's, whose weights ``load_teacher_parts`` copies in.
     """
@@ -125,6 +128,7 @@ class MultiViewStudent(MLPModel):
         history_latent_dim: int = 20,
         true_yaw_from: float | None = 0.6,
         head_velocity: str = "estimated",
+        freeze_history_encoder: bool = False,
     ) -> None:
         if cameras not in CAMERAS:
             raise ValueError(f"cameras must be one of {list(CAMERAS)}, got {cameras!r}")
@@ -148,6 +152,7 @@ class MultiViewStudent(MLPModel):
         estimator = MLP(lay.n_proprio, lay.n_priv_explicit, estimator_hidden_dims, activation)
         estimator.requires_grad_(False)  # frozen copy of the teacher's
         history_encoder = StateHistoryEncoder(lay.n_proprio, lay.history_len, history_latent_dim, activation)
+        history_encoder.requires_grad_(not freeze_history_encoder)
         self.actor_input = ActorInput(estimator, history_encoder, lay)
         self.image_shape = image_shape
         self.hidden_state: tuple[torch.Tensor, torch.Tensor] | None = None
