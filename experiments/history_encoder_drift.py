@@ -10,6 +10,8 @@ import argparse
 import json
 import math
 import os
+import shlex
+import sys
 
 from legged_gym.utils.checkpoints import read_checkpoint, resolve_model
 
@@ -29,13 +31,13 @@ def relative_change(student: dict, teacher: dict, prefix: str, teacher_prefix: s
     return math.sqrt(num / den)
 
 
-def main():
+def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", required=True, help="JSON file to write")
-    args = p.parse_args()
+    args = p.parse_args(argv)
     teacher = read_checkpoint(resolve_model(TEACHER))["actor_state_dict"]
-    result = {"teacher": TEACHER, "command": "python experiments/history_encoder_drift.py --out " + args.out,
-              "students": {}}
+    command = shlex.join(["python", "experiments/history_encoder_drift.py", *(argv or sys.argv[1:])])
+    result = {"teacher": TEACHER, "command": command, "students": {}}
     for name in STUDENTS:
         path = resolve_model(os.path.join("pretrained", name))
         student = read_checkpoint(path)["student_state_dict"]

@@ -5,9 +5,9 @@ reference protocol's settings swapped in (the terrain layout: 10 × 20 tiles of 
 envs by column; the randomisation: pushes that set the velocity every 6 s, mass and CoM off, the rest
 drawn once per env, the contacts' friction averaged with the terrain's; the camera laws: the exo pose
 held for the run, the released angle, dropout and sphere laws; the friction, the pushes or the mass
-and CoM draws alone), under the
-reference protocol, and under the reference protocol with the drawn friction as the contact's (the
-protocol as defined before `friction_law`), in one RD mode, each `--runs` times on the same tiles.
+and CoM draws alone), under the reference protocol, and under the reference protocol with the drawn
+friction as the contact's (the protocol as defined before `friction_law`), in one RD mode, each
+`--runs` times on the same tiles.
 Prints a line per variant and writes ablation.json and ablation.md to --out.
 
     python experiments/protocol_ablation.py pretrained/go2_multiview --rd full --device cpu \
