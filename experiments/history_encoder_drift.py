@@ -16,7 +16,8 @@ import sys
 from legged_gym.utils.checkpoints import read_checkpoint, resolve_model
 
 TEACHER = "pretrained/go2_parkour_teacher"
-STUDENTS = ("go2_multiview_ego", "go2_multiview_ego_bptt", "go2_multiview_exo", "go2_multiview_nord", "go2_multiview")
+STUDENTS = ("go2_multiview_ego", "go2_multiview_ego_frozen_encoder", "go2_multiview_exo", "go2_multiview_nord",
+            "go2_multiview")
 # the student's state-dict prefix of each part → the teacher actor's
 PARTS = {"history_encoder": ("actor_input.history_encoder.", "history_encoder."), "head": ("mlp.", "mlp.")}
 

@@ -16,9 +16,10 @@ MOVED = {"env.control.decimation": "env.sim.decimation"}
 ADDED = {"env.sim.max_qvel": 1000.0}
 # - a student's student.head_velocity appears: the constructor's default all along, now a config key that
 #   evaluate.py --set can change (the true-velocity probe of issue 42).
-# - and student.freeze_history_encoder: False, the history encoder fine-tuned as it always was (a switch
-#   for the onboard-gap ablation).
-STUDENT_ADDED = {"train.student.head_velocity": "estimated", "train.student.freeze_history_encoder": False}
+# - and student.freeze_history_encoder: False for a run saved before the key existed, the history encoder
+#   fine-tuned as it then was (legged_gym.runs.migrate; today's default is True, issue 42's variant (g)).
+FREEZE = "train.student.freeze_history_encoder"
+STUDENT_ADDED = {"train.student.head_velocity": "estimated", FREEZE: False}
 # - domain_rand.friction_law appears: "contact" (the drawn friction is the contact's, as it always was)
 #   but under the released code's protocols, which take it as the robot's material, averaged with the
 #   terrain's 1.0 at a contact as Isaac Gym's PhysX does (docs/protocols.md).
@@ -39,7 +40,10 @@ def expected(run: str, case: str) -> dict:
             out[new] = out.pop(old)
     student = any(key.startswith("train.student.") for key in out)
     out[FRICTION_LAW] = "average" if case.startswith(RELEASED_CASES) else "contact"
-    return {**out, **ADDED, **(STUDENT_ADDED if student else {})}
+    added = {**ADDED, **(STUDENT_ADDED if student else {})}
+    if student and case == "train_resume":
+        added[FREEZE] = True  # today's default: train.py's resume check asks such a run for --set ...=false
+    return {**added, **out}  # a run recorded later has them already
 
 
 @pytest.fixture(scope="module", params=shipped_runs())

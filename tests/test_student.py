@@ -186,7 +186,9 @@ def test_actor_equals_teacher_at_initialisation():
         actual = student.mlp(student.actor_input(proprio, history, depth_latent, yaw))
     assert torch.equal(actual, expected)
     assert not any(p.requires_grad for p in student.actor_input.estimator.parameters())
-    assert all(p.requires_grad for p in student.actor_input.history_encoder.parameters())
+    assert not any(p.requires_grad for p in student.actor_input.history_encoder.parameters())  # the default
+    tuned = make_student(teacher, freeze_history_encoder=False)
+    assert all(p.requires_grad for p in tuned.actor_input.history_encoder.parameters())
 
 
 def test_a_true_velocity_head_reads_the_policy_observation_and_cannot_be_deployed():

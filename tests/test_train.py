@@ -261,3 +261,25 @@ def test_a_cpu_run_sized_for_a_gpu_says_so_and_storage_that_does_not_fit_stops_i
     assert not os.path.exists(os.path.join(log_root, "too_big"))  # stopped before anything was written
     monkeypatch.undo()
     assert 0 < training.free_memory_bytes("cpu") < 2**50  # this machine's MemAvailable
+
+
+def test_a_run_saved_before_the_frozen_history_encoder_resumes_only_as_it_trained(log_root):
+    """A student's config.json without student.freeze_history_encoder fine-tuned φ (the earlier default):
+    a resume under today's default (frozen) is refused with the flag that keeps the run's training."""
+    args = ["--task", "go2_multiview_ego", "--num_envs", "2", "--device", "cpu", "--max_iterations", "1",
+            "--experiment_name", "phi"]
+    tuned = ["--set", "student.freeze_history_encoder=false"]
+    run = train_script.train(train_script.cli.train_parser().parse_args(args + tuned))
+    path = os.path.join(run, "config.json")
+    with open(path) as f:
+        config = json.load(f)
+    assert config["train_cfg"]["student"].pop("freeze_history_encoder") is False  # as a run saved before the key
+    with open(path, "w") as f:
+        json.dump(config, f)
+    with pytest.raises(SystemExit, match=r"trained with student.freeze_history_encoder = False, this resume would "
+                                         r"use True: pass --set student.freeze_history_encoder=false$"):
+        train_script.main(args + ["--resume", "--load_run", run])
+    resumed = train_script.train(train_script.cli.train_parser().parse_args(
+        args + ["--resume", "--load_run", run, *tuned]))
+    saved = torch.load(os.path.join(resumed, "model_1.pt"), weights_only=False)
+    assert checkpoints.checkpoint_iterations(resumed) == [1] and "student_state_dict" in saved

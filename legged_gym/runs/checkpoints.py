@@ -10,7 +10,7 @@ from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, resol
 
 def saved_run(checkpoint: str) -> dict:
     """The run's config.json beside `checkpoint` (a model_N.pt or the run folder), its env config's keys
-    where today's configs have them (runs/migrate.py)."""
+    where today's configs have them and its train config with the defaults it ran with (runs/migrate.py)."""
     return migrate_run(run_config(checkpoint))
 
 

@@ -1,7 +1,8 @@
 """Saved runs in today's names: a run's config.json written by an older version keeps loading.
 
-Each entry says where a key of a saved env config lives now, so play, evaluate and sim2sim run the
-shipped models (pretrained/) and every older run folder as they were trained.
+Each entry says where a key of a saved env config lives now, or what a train config saved before a
+key's default changed ran with, so play, evaluate, sim2sim and a resume take the shipped models
+(pretrained/) and every older run folder as they were trained.
 """
 
 # (section, key) then → (section, key, conversion) now.
@@ -21,6 +22,14 @@ MOVED_ENV_KEYS = {
 }
 
 
+# (section, key) of a train config whose default changed → the value a config saved without it ran with.
+EARLIER_TRAIN_DEFAULTS = {
+    # The students keep the teacher's ROA history encoder frozen since issue 42's variant (g); runs saved
+    # before the key existed fine-tuned it (docs/decisions.md).
+    ("student", "freeze_history_encoder"): False,
+}
+
+
 def migrate_env_cfg(saved: dict) -> dict:
     """A saved env config (a run's config.json) with its keys where today's configs have them."""
     out = {section: dict(values) if isinstance(values, dict) else values for section, values in saved.items()}
@@ -31,8 +40,20 @@ def migrate_env_cfg(saved: dict) -> dict:
     return out
 
 
+def migrate_train_cfg(saved: dict) -> dict:
+    """A saved train config with the earlier default of every changed key it does not name."""
+    out = {section: dict(values) if isinstance(values, dict) else values for section, values in saved.items()}
+    for (section, key), value in EARLIER_TRAIN_DEFAULTS.items():
+        if isinstance(out.get(section), dict):
+            out[section].setdefault(key, value)
+    return out
+
+
 def migrate_run(config: dict) -> dict:
-    """A run's config.json (task, env and train configs, ...) with its env config migrated."""
+    """A run's config.json (task, env and train configs, ...) with its env and train configs migrated."""
+    out = dict(config)
     if isinstance(config.get("env_cfg"), dict):
-        return {**config, "env_cfg": migrate_env_cfg(config["env_cfg"])}
-    return config
+        out["env_cfg"] = migrate_env_cfg(config["env_cfg"])
+    if isinstance(config.get("train_cfg"), dict):
+        out["train_cfg"] = migrate_train_cfg(config["train_cfg"])
+    return out

@@ -13,8 +13,8 @@ the teacher's head, estimator and history encoder, copied — acts on the latest
 
     p' = p with p[5:7] ← Δψ̂,    a = head([ p' | z | v̂(p') | φ(history) ])
 
-v̂ (the teacher's velocity estimator) is frozen; φ (its ROA history encoder, unless
-``freeze_history_encoder``) and the head are fine-tuned.
+v̂ (the teacher's velocity estimator) and φ (its ROA history encoder; ``freeze_history_encoder=False``
+fine-tunes it) are frozen; the head is fine-tuned.
 The student reads only the proprio and history blocks of the 714-d policy observation: never the
 scandots, priv_explicit, priv_latent or the true Δψ.
 
@@ -104,8 +104,9 @@ class MultiViewStudent(MLPModel):
     ``use_remote_flag``: feed b_t to the encoder (the RD-aware model; needs the exo camera);
     ``backbone``: "compact" (default), "pooled" (0.39 M) or "baseline" (EP's 8 M-parameter CNN per camera).
     ``head_velocity``: "estimated" (v̂, default) or "true" (the simulator's; not deployable, see HEAD_VELOCITIES).
-    ``freeze_history_encoder``: keep the teacher's ROA history encoder φ as copied (default: fine-tuned,
-    as the released code's student), so the distillation cannot unlearn what φ infers of the body draws.
+    ``freeze_history_encoder``: keep the teacher's ROA history encoder φ as copied (default), so the
+    distillation cannot unlearn what φ infers of the body draws; False fine-tunes it, as the released
+    code's student does (docs/decisions.md: frozen, the onboard-only student gains 11–13 points).
     ``hidden_dims``, ``activation``, ``estimator_hidden_dims``, ``scan_latent_dim`` and
     ``history_latent_dim`` must be the teacher's, whose weights ``load_teacher_parts`` copies in.
     """
@@ -128,7 +129,7 @@ class MultiViewStudent(MLPModel):
         history_latent_dim: int = 20,
         true_yaw_from: float | None = 0.6,
         head_velocity: str = "estimated",
-        freeze_history_encoder: bool = False,
+        freeze_history_encoder: bool = True,
     ) -> None:
         if cameras not in CAMERAS:
             raise ValueError(f"cameras must be one of {list(CAMERAS)}, got {cameras!r}")

@@ -77,7 +77,7 @@ class Go2MultiviewCfgDAgger(BaseConfig):
         backbone = "compact"  # "baseline": the reference 62400→128 CNN (≈206 MB checkpoint)
         true_yaw_from = 0.6  # rad; in training the head takes the true Δψ where |Δψ| ≥ this (EP), None: never
         head_velocity = "estimated"  # the head's base velocity: v̂ (deployable) or "true" (the released code's)
-        freeze_history_encoder = False  # True: the teacher's ROA history encoder stays as copied (not fine-tuned)
+        freeze_history_encoder = True  # the teacher's ROA history encoder stays as copied; False: fine-tuned (issue 42)
         hidden_dims = [512, 256, 128]
         activation = "elu"
 
