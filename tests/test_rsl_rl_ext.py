@@ -349,7 +349,7 @@ def test_runner_schedule_logging_save_and_resume(tmp_path):
     assert not runner.alg.actor.use_history_latent
     assert any(name.startswith("events.out.tfevents") for name in os.listdir(tmp_path))
     assert not [n for n in os.listdir(tmp_path) if n.endswith(".tmp")]
-    # a checkpoint after every iteration; of those the save_interval (2) multiples and the latest stay
+    # the save_interval (2) multiples and the latest stay (no latest_save_interval_s: written every iteration)
     assert sorted(n for n in os.listdir(tmp_path) if n.endswith(".pt")) == ["model_0.pt", "model_2.pt", "model_3.pt"]
     # the storage as sized before allocating: PPO's, with the action distribution rsl-rl adds at the first step
     assert storage_bytes(planned_storage(env, runner.cfg)) == storage_bytes(runner.alg.storage)

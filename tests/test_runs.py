@@ -13,7 +13,9 @@ from run_config_cases import DATA, build_cases, shipped_runs
 MOVED = {"env.control.decimation": "env.sim.decimation"}
 # - sim.max_qvel appears: the divergence bound the simulator used all along (SimCfg's default), now a
 #   field of the section instead of a value the env config could not see or set.
-ADDED = {"env.sim.max_qvel": 1000.0}
+# - runner.latest_save_interval_s appears: how often the latest checkpoint is written (it was every
+#   iteration; the setting of a run's checkpoints, not of its training).
+ADDED = {"env.sim.max_qvel": 1000.0, "train.runner.latest_save_interval_s": 30.0}
 # - a student's student.head_velocity appears: the constructor's default all along, now a config key that
 #   evaluate.py --set can change (the true-velocity probe of issue 42).
 # - and student.freeze_history_encoder: False for a run saved before the key existed, the history encoder

@@ -283,3 +283,33 @@ def test_a_run_saved_before_the_frozen_history_encoder_resumes_only_as_it_traine
         args + ["--resume", "--load_run", run, *tuned]))
     saved = torch.load(os.path.join(resumed, "model_1.pt"), weights_only=False)
     assert checkpoints.checkpoint_iterations(resumed) == [1] and "student_state_dict" in saved
+
+
+def test_the_latest_checkpoint_is_written_at_most_every_interval(log_root, monkeypatch):
+    """runner.latest_save_interval_s: an iteration's checkpoint is written when that long has passed since
+    the last write (the first is written), the save_interval multiples always, the last iteration always;
+    the latest unkept one is removed when the next is on disk."""
+    from rsl_rl_ext.runners import atomic_save
+
+    clock = [0.0]
+    monkeypatch.setattr(atomic_save.time, "monotonic", lambda: clock[0])
+    runner, log_dir, _ = train_script.setup(train_script.cli.train_parser().parse_args(
+        ARGS + ["--experiment_name", "latest", "--set", "runner.save_interval=4",
+                "--set", "runner.latest_save_interval_s=10"]))
+    written = []
+    real = atomic_save.save_atomically
+
+    def counted(obj, path):
+        written.append(obj["iter"])
+        real(obj, path)
+
+    monkeypatch.setattr(atomic_save, "save_atomically", counted)
+    for it in range(7):  # an iteration every 4 s
+        clock[0] = 4.0 * it
+        runner.current_learning_iteration = it
+        runner.save(os.path.join(log_dir, f"model_{it}.pt"))
+    runner.save(os.path.join(log_dir, "model_6.pt"))  # rsl-rl's final save repeats the last path
+    # 0: the first (and kept); 1, 2: within 10 s of it; 3: 12 s after; 4: kept; 5, 6: within 10 s of 4's;
+    # 6 again: the final save
+    assert written == [0, 3, 4, 6]
+    assert checkpoints.checkpoint_iterations(log_dir) == [0, 4, 6]

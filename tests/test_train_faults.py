@@ -1,8 +1,9 @@
 """Training killed where it stands: SIGKILL at a random control step or inside a checkpoint write, and
-a second Ctrl-C. Each child process trains the teacher on the CPU with 4 envs (24-step iterations) and
-ends itself at the chosen point; the run then resumes in this process from its last checkpoint, having
-lost at most the iteration in progress, with the same config and counters (the iteration, the env's
-step count and terrain levels, the optimisers' states)."""
+a second Ctrl-C. Each child process trains the teacher on the CPU with 4 envs (24-step iterations),
+writing the latest checkpoint after every iteration, and ends itself at the chosen point; the run then
+resumes in this process from its last checkpoint, having lost at most the iteration in progress, with
+the same config and counters (the iteration, the env's step count and terrain levels, the optimisers'
+states)."""
 
 import json
 import os
@@ -21,7 +22,7 @@ from legged_gym.utils import checkpoints
 
 STEPS = 24  # the teacher's steps per iteration
 ARGS = ["--task", "go2_parkour_teacher", "--num_envs", "4", "--device", "cpu", "--headless", "--seed", "5",
-        "--experiment_name", "faults"]
+        "--experiment_name", "faults", "--set", "runner.latest_save_interval_s=0"]  # the latest: every iteration
 RNG = random.Random(46)  # the kill points: random, the same on every run of the suite
 KILL_STEP = RNG.randint(STEPS + 1, 2 * STEPS)  # a control step of iteration 1
 KILL_WRITE = 3  # torch.save call k writes iteration k - 1's: iteration 2's, beside iteration 1's, the latest

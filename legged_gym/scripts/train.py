@@ -1,7 +1,8 @@
 """Train a task: `python legged_gym/scripts/train.py --task go2_parkour_teacher --headless`.
 
-Logs, TensorBoard events, config.json and model_N.pt go to logs/<experiment>/<date_run>/: a checkpoint
-after every iteration, of which the save_interval multiples and the latest stay. SIGTERM or Ctrl-C
+Logs, TensorBoard events, config.json and model_N.pt go to logs/<experiment>/<date_run>/: the
+save_interval multiples and the latest checkpoint, written at least every runner.latest_save_interval_s
+seconds (30; 0: every iteration). SIGTERM or Ctrl-C
 stops the run at the next control step, keeping the last complete iteration's model_N.pt (exit status
 128 + the signal's number), so `--resume` continues from there; a second one quits at once. A run whose
 rollout storage would not fit in the free memory stops before allocating it.
@@ -96,8 +97,8 @@ def train(args):
             saved = "nothing saved"
             if stop.iteration is not None:
                 path = os.path.join(log_dir, f"model_{stop.iteration}.pt")
-                if not os.path.isfile(path):  # stopped after its update, before rsl-rl saved it
-                    runner.save(path)
+                if not os.path.isfile(path):  # stopped before rsl-rl saved it, or its save was not due
+                    runner.save(path, now=True)
                 saved = f"kept {path}"
             runner.logger.stop_logging_writer()
             print(f"[train] {stop}: {saved}", flush=True)

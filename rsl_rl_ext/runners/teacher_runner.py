@@ -5,8 +5,8 @@ hook, so the iteration schedule (history-latent rollout and adaptation update ev
 ``dagger_update_freq`` iterations) lives in ``PPOROA``: this runner seeds it with the iteration it
 starts (or resumes) from, and otherwise keeps rsl-rl's loop and TensorBoard logging (its per-step
 bookkeeping kept on the device: ``DeviceEpisodeLogger``).
-Checkpoints carry the extra optimisers (``PPOROA.save``) and the env's terrain levels; one is written
-(atomically) after every iteration (``IterationCheckpoints``).
+Checkpoints carry the extra optimisers (``PPOROA.save``) and the env's terrain levels; they are written
+atomically, the latest at least every ``runner.latest_save_interval_s`` (``IterationCheckpoints``).
 """
 
 from __future__ import annotations

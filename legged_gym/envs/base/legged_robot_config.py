@@ -157,7 +157,10 @@ class Go2ParkourCfgPPO(BaseConfig):
     class runner:
         num_steps_per_env = 24
         max_iterations = 15000
-        save_interval = 100
+        save_interval = 100  # model_N.pt of these multiples stay
+        # the latest iteration's checkpoint is written at least this often (s; 0: every iteration), so a
+        # SIGKILL loses at most this much; SIGTERM and Ctrl-C keep the last complete iteration whatever it is
+        latest_save_interval_s = 30.0
         experiment_name = "go2_parkour_teacher"
         run_name = ""
         logger = "tensorboard"
