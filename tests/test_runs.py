@@ -26,6 +26,11 @@ STUDENT_ADDED = {"train.student.head_velocity": "estimated", FREEZE: False}
 #   but under the released code's protocols, which take it as the robot's material, averaged with the
 #   terrain's 1.0 at a contact as Isaac Gym's PhysX does (docs/protocols.md).
 FRICTION_LAW = "env.domain_rand.friction_law"
+# - a one-camera student task's runner.obs_groups.student leaves the other camera's images out (the DAgger
+#   storage keeps only the named groups; those zero images took 4.96 GB at 4,096 envs): what a resume
+#   composes from the task. A run's own config keeps the groups it trained with.
+STUDENT_GROUPS = "train.runner.obs_groups.student"
+UNREAD_GROUP = {"ego": "depth_exo", "exo": "depth_ego"}
 RELEASED_CASES = ("evaluate_reference", "evaluate_released")
 
 with open(DATA) as f:
@@ -45,7 +50,11 @@ def expected(run: str, case: str) -> dict:
     added = {**ADDED, **(STUDENT_ADDED if student else {})}
     if student and case == "train_resume":
         added[FREEZE] = True  # today's default: train.py's resume check asks such a run for --set ...=false
-    return {**added, **out}  # a run recorded later has them already
+    out = {**added, **out}  # a run recorded later has them already
+    unread = UNREAD_GROUP.get(out.get("train.student.cameras"))
+    if case == "train_resume" and unread:
+        out[STUDENT_GROUPS] = [g for g in out[STUDENT_GROUPS] if g != unread]
+    return out
 
 
 @pytest.fixture(scope="module", params=shipped_runs())

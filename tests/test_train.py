@@ -313,3 +313,22 @@ def test_the_latest_checkpoint_is_written_at_most_every_interval(log_root, monke
     # 6 again: the final save
     assert written == [0, 3, 4, 6]
     assert checkpoints.checkpoint_iterations(log_dir) == [0, 4, 6]
+
+
+def test_a_one_camera_student_stores_only_the_images_it_reads(log_root):
+    """The DAgger storage keeps the obs_groups' groups: the onboard-only task's none of the remote
+    camera's (zero) images, the combined task's both, in float16."""
+    from rsl_rl_ext.algorithms.storage_size import planned_storage, storage_bytes
+
+    stored = {}
+    for task in ("go2_multiview_ego", "go2_multiview"):
+        runner, _, _ = train_script.setup(train_script.cli.train_parser().parse_args(
+            ["--task", task, "--num_envs", "2", "--device", "cpu", "--experiment_name", "groups"]))
+        observations = runner.alg.storage.observations
+        stored[task] = sorted(observations.keys()), storage_bytes(runner.alg.storage)
+        assert storage_bytes(planned_storage(runner.env, runner.cfg)) == stored[task][1]
+        assert all(observations[g].dtype == torch.float16 for g in observations.keys() if g.startswith("depth_e"))
+    assert stored["go2_multiview_ego"][0] == ["depth_ego", "depth_fresh", "policy", "remote_flag"]
+    assert stored["go2_multiview"][0] == ["depth_ego", "depth_exo", "depth_fresh", "policy", "remote_flag"]
+    image_bytes = 120 * 2 * 58 * 87 * 2  # steps × envs × one camera's float16 image
+    assert stored["go2_multiview"][1] - stored["go2_multiview_ego"][1] == image_bytes

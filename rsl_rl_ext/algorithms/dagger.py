@@ -27,7 +27,9 @@ flat). 8 groups at 4,096 envs take 40 steps of 12.3k samples per iteration, EP's
 Storage: rsl-rl's ``RolloutStorage`` keeps each group in the dtype of the template observation it is
 built from, so ``construct_algorithm`` builds it from a template whose image groups are float16 (runner
 key ``float16_obs_groups``, default depth_ego and depth_exo): 20,184 B of images per env-step instead
-of 40,368 (float16 resolves normalised depth in [−0.5, 0.5] to ≤ 2.4e-4, i.e. ≤ 0.7 mm over 3 m).
+of 40,368 (float16 resolves normalised depth in [−0.5, 0.5] to ≤ 2.4e-4, i.e. ≤ 0.7 mm over 3 m). It
+keeps only the groups that ``obs_groups`` names: a one-camera student's task leaves the other camera's
+(zero) images out, 10,092 B per env-step, 4.96 GB at 4,096 envs × 120 steps.
 """
 
 from __future__ import annotations
@@ -108,12 +110,15 @@ class DAgger(Distillation):
         # ... and extras["frame_slot"]: the frame steps that deliver one frame replay as one encoder step.
         self._next_frame_slot = None
         self._rollout_frame_slots: list = []
+        self._stored_groups = list(storage.observations.keys())  # storage_template's
 
     def act(self, obs: TensorDict) -> torch.Tensor:
         self._rollout_frames_hints.append(self._next_frames_hint)
         self._rollout_frame_slots.append(self._next_frame_slot)
         with self._raw_student.frames_hint(self._next_frames_hint):
-            return super().act(obs)
+            actions = super().act(obs)
+        self.transition.observations = obs.select(*self._stored_groups)
+        return actions
 
     def process_env_step(self, obs: TensorDict, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
         self._next_frames_hint = extras.get("frames_may_arrive")
@@ -122,10 +127,13 @@ class DAgger(Distillation):
 
     @staticmethod
     def storage_template(obs: TensorDict, cfg: dict) -> TensorDict:
-        """The observations with the ``float16_obs_groups`` in float16: the storage's dtypes."""
+        """The observation groups that ``obs_groups`` names (all without it), the ``float16_obs_groups``
+        in float16: the storage's groups and dtypes."""
         half = cfg.get("float16_obs_groups", DEFAULT_FLOAT16_OBS_GROUPS)
+        named = {g for groups in cfg.get("obs_groups", {}).values() for g in groups} or set(obs.keys())
         return TensorDict(
-            {k: v.half() if k in half else v for k, v in obs.items()}, batch_size=obs.batch_size, device=obs.device
+            {k: v.half() if k in half else v for k, v in obs.items() if k in named},
+            batch_size=obs.batch_size, device=obs.device,
         )
 
     @staticmethod

@@ -101,6 +101,10 @@ class Go2MultiviewCfgDAgger(BaseConfig):
         float16_obs_groups = ["depth_ego", "depth_exo"]
 
 
+# the observation groups of each camera choice's images: the student reads, and the DAgger storage keeps, these
+CAMERA_GROUPS = {"both": ["depth_ego", "depth_exo"], "ego": ["depth_ego"], "exo": ["depth_exo"]}
+
+
 def variant(cameras: str, dropout: bool, base_env=Go2MultiviewCfg, base_train=Go2MultiviewCfgDAgger):
     """Env and train configs of one vision configuration (the flag b_t goes with dropout)."""
     env_cfg, train_cfg = base_env(), base_train()
@@ -109,4 +113,6 @@ def variant(cameras: str, dropout: bool, base_env=Go2MultiviewCfg, base_train=Go
     env_cfg.depth.use_remote_flag = dropout
     train_cfg.student.cameras = cameras
     train_cfg.student.use_remote_flag = dropout
+    train_cfg.runner.obs_groups = {"student": ["policy", *CAMERA_GROUPS[cameras], "remote_flag", "depth_fresh"],
+                                   "teacher": ["policy"]}
     return env_cfg, train_cfg
