@@ -64,3 +64,39 @@ def test_a_run_of_an_unknown_task_is_named(tmp_path):
     _one_line_error(lambda: slim_checkpoint.main([str(run), str(tmp_path / "slim")]), "unknown task 'go2_elsewhere'")
     _one_line_error(lambda: evaluate.main(["--quick", "--table", "--baseline", str(run), "--device", "cpu",
                                            "--out", str(tmp_path)]), "trained for task 'go2_elsewhere'")
+
+
+def test_a_corrupt_state_dict_a_malformed_config_and_a_slim_into_its_own_folder_are_refused(tmp_path):
+    """A checkpoint whose actor_state_dict is no dict, a config.json that is no object (or whose env_cfg is
+    a list), a student task resumed from a teacher run, and slimming a run into its own folder (which would
+    replace the full checkpoint) are each one line, and the run's files stay as they were."""
+    import json
+
+    import torch
+
+    corrupt = tmp_path / "corrupt"
+    corrupt.mkdir()
+    shutil.copy(os.path.join(PRETRAINED, "go2_parkour_teacher", "config.json"), corrupt / "config.json")
+    torch.save({"actor_state_dict": 1}, corrupt / "model_0.pt")
+    _one_line_error(lambda: evaluate.main(["--quick", "--teacher_check", str(corrupt), "--device", "cpu",
+                                           "--out", str(tmp_path / "out")]), "its actor_state_dict is a int")
+    _one_line_error(lambda: slim_checkpoint.main([str(corrupt), str(tmp_path / "slim")]), "not a state dict")
+    torch.save({"actor_state_dict": {}, "iter": "x"}, corrupt / "model_0.pt")
+    _one_line_error(lambda: train.main(["--resume", "--load_run", str(corrupt), "--device", "cpu", "--num_envs", "2"]),
+                    "its iteration count is 'x', not a whole number")
+    (tmp_path / "table.json").write_text(json.dumps({"header": 5, "rows": 5}))
+    _one_line_error(lambda: evaluate.main(["--merge", str(tmp_path / "table.json"), "--out", str(tmp_path / "m")]),
+                    "is not a result file of evaluate.py")
+
+    for name, config in (("number", 5), ("listed", {"task": "go2_parkour_teacher", "env_cfg": [1]})):
+        run = tmp_path / name
+        run.mkdir()
+        shutil.copy(os.path.join(PRETRAINED, "go2_multiview_ego", "model_234.pt"), run / "model_234.pt")
+        (run / "config.json").write_text(json.dumps(config))
+        _one_line_error(lambda r=run: slim_checkpoint.main([str(r), str(tmp_path / "slim")]), "its config.json")
+
+    teacher = tmp_path / "teacher_run"
+    shutil.copytree(os.path.join(PRETRAINED, "go2_multiview_ego"), teacher)
+    before = (teacher / "model_234.pt").read_bytes()
+    _one_line_error(lambda: slim_checkpoint.main([str(teacher), str(teacher)]), "is the checkpoint's own folder")
+    assert (teacher / "model_234.pt").read_bytes() == before

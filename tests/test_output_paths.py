@@ -57,3 +57,11 @@ def test_train_log_folder_under_a_file(a_file, monkeypatch):
 
 def test_slim_checkpoint_out_dir_that_is_a_file(a_file):
     _one_line_error(lambda: slim_checkpoint.main([TEACHER, a_file]), f"out_dir {a_file} is a file, not a folder")
+
+
+@pytest.mark.parametrize("flag, value", [("--speed", "nan"), ("--speed", "inf"), ("--speed", "-1"),
+                                         ("--seconds", "nan"), ("--seconds", "0")])
+def test_sim2sim_refuses_a_speed_or_length_that_is_not_a_positive_number(flag, value, capsys):
+    with pytest.raises(SystemExit) as err:
+        sim2sim.sim2sim_parser().parse_args(["--policy", TEACHER, flag, value])
+    assert err.value.code == 2 and f"argument {flag}: must be a number > 0, got {value}" in capsys.readouterr().err

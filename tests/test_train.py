@@ -108,6 +108,8 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
         train_script.main(student_args + ["--resume", "--sphere_radius", "0.3"])
     resumed = train_script.train(parse(student_args + ["--resume", *trained_as]))
     assert checkpoints.checkpoint_iterations(resumed) == [1]
+    with pytest.raises(SystemExit, match="is a teacher checkpoint and go2_multiview trains a student: resume a run"):
+        train_script.main(student_args + ["--resume", "--load_run", teacher])
     _resumable_copy_resumes(resumed, student_args + trained_as)
     with pytest.raises(SystemExit, match="--sphere_radius is for student tasks"):
         train_script.main(ARGS + ["--sphere_radius", "0.1"])

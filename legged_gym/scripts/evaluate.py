@@ -311,7 +311,9 @@ def read_results(items, flag: str, file_name: str) -> dict:
             raise ValueError(f"--{flag}: cannot read {path} ({err.strerror})") from err
         except json.JSONDecodeError as err:
             raise ValueError(f"--{flag}: {path} is not valid JSON ({err})") from err
-        if not isinstance(loaded[path], dict) or "header" not in loaded[path]:
+        result = loaded[path]
+        if not isinstance(result, dict) or not isinstance(result.get("header"), dict) or not isinstance(
+                result.get("rows", []), list):
             raise ValueError(f"--{flag}: {path} is not a result file of evaluate.py")
     return loaded
 

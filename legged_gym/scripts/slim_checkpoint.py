@@ -80,6 +80,9 @@ def main(argv=None) -> str:
     try:
         check_folder(args.out_dir, "out_dir")
         source = resolve_model(args.checkpoint)
+        if os.path.realpath(args.out_dir) == os.path.realpath(os.path.dirname(source)):
+            raise ValueError(f"out_dir {args.out_dir} is the checkpoint's own folder: the slim file would "
+                             "replace the full one; give another folder")
         config = run_config(source)
         _, train_cfg = task_registry.get_cfgs(config["task"])
         key = KINDS[policy_kind(train_cfg)][1]

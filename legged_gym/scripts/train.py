@@ -55,6 +55,11 @@ def setup(args):
         raise checkpoints.CheckpointError(
             f"{resume_path} is a finished model (weights only, from slim_checkpoint.py): it plays, evaluates and "
             "can be distilled from, but holds no optimiser state to resume; resume from its run's model_N.pt")
+    if resumed is not None and checkpoints.checkpoint_kind(resumed) != env_cfg.env.kind:
+        raise checkpoints.CheckpointError(
+            f"{resume_path} is a {checkpoints.checkpoint_kind(resumed)} checkpoint and {args.task} trains a "
+            f"{env_cfg.env.kind}: resume a run of this task" + (
+                " (a teacher is distilled from with --teacher)" if env_cfg.env.kind == "student" else ""))
     if resume_path is not None:
         _check_resume_keeps_the_run(resume_path, env_cfg, train_cfg)
     teacher_path = _teacher_checkpoint(args, r) if resume_path is None else None

@@ -38,6 +38,12 @@ def read_checkpoint(path: str, map_location="cpu", mmap: bool = False) -> dict:
     if not isinstance(saved, dict) or not {"actor_state_dict", "student_state_dict"} & set(saved):
         raise CheckpointError(f"{path} is neither a teacher (actor_state_dict) nor a student "
                               "(student_state_dict) checkpoint")
+    if not isinstance(saved.get("iter", 0), int):
+        raise CheckpointError(f"{path}: its iteration count is {saved['iter']!r}, not a whole number")
+    for key, value in saved.items():
+        if key.endswith("_state_dict") and not isinstance(value, dict):
+            raise CheckpointError(f"{path}: its {key} is a {type(value).__name__}, not a state dict (a corrupt "
+                                  "or foreign checkpoint)")
     return saved
 
 
@@ -114,6 +120,12 @@ def run_config(checkpoint: str) -> dict:
                               "so its task is unknown") from err
     except ValueError as err:
         raise CheckpointError(f"checkpoint {checkpoint}: its config.json is not valid JSON ({err})") from err
-    if "task" not in config:
+    if not isinstance(config, dict) or "task" not in config:
         raise CheckpointError(f"checkpoint {checkpoint}: its config.json names no task")
+    if not isinstance(config["task"], str):
+        raise CheckpointError(f"checkpoint {checkpoint}: its config.json's task is not a name: {config['task']!r}")
+    for section in ("env_cfg", "train_cfg"):
+        if not isinstance(config.get(section, {}), dict):
+            raise CheckpointError(f"checkpoint {checkpoint}: its config.json's {section} is not a section "
+                                  f"(a JSON object) but {type(config[section]).__name__}")
     return config

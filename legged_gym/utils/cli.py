@@ -47,6 +47,14 @@ def _non_negative(text: str) -> float:
     return value
 
 
+def _positive(text: str) -> float:
+    """A finite number > 0 (a speed in m/s, an episode's seconds, a force threshold)."""
+    value = _number(text)
+    if not 0.0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text}")
+    return value
+
+
 def _unit_interval(text: str) -> float:
     value = _number(text)
     if not 0.0 <= value <= 1.0:

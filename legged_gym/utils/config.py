@@ -58,15 +58,28 @@ def class_to_dict(obj) -> dict:
 
 def update_from_dict(obj, values: dict, path: str = ""):
     """Recursively overwrite config attributes from a dict (e.g. a saved config.json). A key the config
-    does not have is a KeyError naming it: set, it would be silently ignored by the code."""
+    does not have is a KeyError naming it: set, it would be silently ignored by the code. A value of
+    another shape than its default (a list or a single value for a section, a single value for a list,
+    ...) is a ValueError naming it: a corrupt file, which would fail far from here."""
     for key, value in values.items():
         if not hasattr(obj, key):
             raise KeyError(f"the saved config sets {path}{key}, which this version's config does not have")
         current = getattr(obj, key)
         if isinstance(value, dict) and hasattr(current, "__dict__"):
             update_from_dict(current, value, f"{path}{key}.")
-        else:
-            setattr(obj, key, value)
+            continue
+        if current is not None and value is not None and _shape(value) != _shape(current):
+            raise ValueError(f"the saved config sets {path}{key} to {value!r}, where this version's config "
+                             f"holds a {_shape(current)} (default {current!r})")
+        setattr(obj, key, value)
+
+
+def _shape(value) -> str:
+    """The shape of a config value that a saved one must share: a section, a list or a single value (a
+    single value's type may differ: load_run is -1 or a run's name)."""
+    if hasattr(value, "__dict__") or isinstance(value, dict):
+        return "section"
+    return "list" if isinstance(value, (list, tuple)) else "single value"
 
 
 def assignment_text(dotted: str, value) -> str:

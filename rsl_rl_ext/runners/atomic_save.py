@@ -22,10 +22,10 @@ class IterationCheckpoints:
     written when ``runner.latest_save_interval_s`` (0: every iteration) have passed since the last
     write, and the one before is removed once the next is on disk. A save asked twice for the same
     path (rsl-rl's final save) or with ``now=True`` (train.py keeping a stopped run's iteration) is
-    always written. Each
-    write is atomic. A write costs about 30 ms per teacher iteration of 0.23 s on an H200 (9.7 MB), so
-    writing every iteration cost the teacher 12% of its throughput. Checkpoints carry the algorithm's
-    state, the iteration and, for our envs, every env's terrain level (``env_state``, for a resume)."""
+    always written. Each write is atomic. A write costs about 30 ms per teacher iteration of 0.23 s on
+    an H200 (9.7 MB), so writing every iteration cost the teacher 12% of its throughput. Checkpoints
+    carry the algorithm's state, the iteration and, for our envs, every env's terrain level
+    (``env_state``, for a resume)."""
 
     def __init__(self, env, train_cfg: dict, log_dir: str | None = None, device: str = "cpu") -> None:
         super().__init__(env, train_cfg, log_dir, device)
