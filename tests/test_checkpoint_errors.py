@@ -84,6 +84,14 @@ def test_a_corrupt_state_dict_a_malformed_config_and_a_slim_into_its_own_folder_
     torch.save({"actor_state_dict": {}, "iter": "x"}, corrupt / "model_0.pt")
     _one_line_error(lambda: train.main(["--resume", "--load_run", str(corrupt), "--device", "cpu", "--num_envs", "2"]),
                     "its iteration count is 'x', not a whole number")
+    teacher_weights = torch.load(os.path.join(PRETRAINED, "go2_parkour_teacher", "model_3296.pt"), weights_only=False)
+    name = next(iter(teacher_weights["actor_state_dict"]))
+    teacher_weights["actor_state_dict"][name] = teacher_weights["actor_state_dict"][name] * float("nan")
+    torch.save(teacher_weights, corrupt / "model_0.pt")
+    _one_line_error(lambda: evaluate.main(["--quick", "--teacher_check", str(corrupt), "--device", "cpu",
+                                           "--out", str(tmp_path / "out")]), f"its policy's {name} holds NaN")
+    _one_line_error(lambda: train.main(["--set", "runner.max_iterations=-3", "--device", "cpu", "--num_envs", "2"]),
+                    "runner.max_iterations must be a whole number ≥ 1, got -3")
     (tmp_path / "table.json").write_text(json.dumps({"header": 5, "rows": 5}))
     _one_line_error(lambda: evaluate.main(["--merge", str(tmp_path / "table.json"), "--out", str(tmp_path / "m")]),
                     "is not a result file of evaluate.py")

@@ -49,6 +49,8 @@ def setup(args):
     else:
         torch.cuda.set_device(device)  # each rank's streams, graphs and allocations on its own GPU
     r = train_cfg.runner
+    if not isinstance(r.max_iterations, int) or r.max_iterations < 1:
+        raise ValueError(f"runner.max_iterations must be a whole number ≥ 1, got {r.max_iterations!r}")
     resume_path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint) if r.resume else None
     resumed = checkpoints.read_checkpoint(resume_path) if resume_path else None
     if resumed is not None and resumed.get("weights_only"):

@@ -44,6 +44,12 @@ def read_checkpoint(path: str, map_location="cpu", mmap: bool = False) -> dict:
         if key.endswith("_state_dict") and not isinstance(value, dict):
             raise CheckpointError(f"{path}: its {key} is a {type(value).__name__}, not a state dict (a corrupt "
                                   "or foreign checkpoint)")
+    for key in ("actor_state_dict", "student_state_dict"):
+        bad = [name for name, t in saved.get(key, {}).items()
+               if isinstance(t, torch.Tensor) and t.is_floating_point() and not bool(torch.isfinite(t).all())]
+        if bad:
+            raise CheckpointError(f"{path}: its policy's {bad[0]} holds NaN or inf weights (a diverged training); "
+                                  "use an earlier checkpoint")
     return saved
 
 
