@@ -34,7 +34,9 @@ def test_evaluate_out_that_is_a_file(a_file):
 
 def test_play_video_strip_and_export_paths(a_file, tmp_path):
     argv = ["--load_run", TEACHER, "--device", "cpu", "--headless", "--num_envs", "1", "--steps", "1"]
-    _one_line_error(lambda: play.main([*argv, "--video", str(tmp_path)]), f"--video {tmp_path} is a folder, not a file")
+    folder = tmp_path / "a_folder.mp4"
+    folder.mkdir()
+    _one_line_error(lambda: play.main([*argv, "--video", str(folder)]), f"--video {folder} is a folder, not a file")
     _one_line_error(lambda: play.main([*argv, "--video", os.path.join(a_file, "play.mp4")]),
                     f"--video {a_file} is a file, not a folder")
     _one_line_error(lambda: play.main([*argv, "--video", str(tmp_path / "v.mp4"), "--strip",
@@ -42,9 +44,11 @@ def test_play_video_strip_and_export_paths(a_file, tmp_path):
 
 
 def test_sim2sim_out_video_and_strip(a_file, tmp_path):
-    for flag in ("--out", "--video", "--strip"):
-        _one_line_error(lambda: sim2sim.main(["--policy", TEACHER, flag, str(tmp_path)]),  # noqa: B023
-                        f"{flag} {tmp_path} is a folder, not a file")
+    for flag, name in (("--out", "out.json"), ("--video", "v.mp4"), ("--strip", "s.png")):
+        folder = tmp_path / name
+        folder.mkdir()
+        _one_line_error(lambda: sim2sim.main(["--policy", TEACHER, flag, str(folder)]),  # noqa: B023
+                        f"{flag} {folder} is a folder, not a file")
     _one_line_error(lambda: sim2sim.main(["--policy", TEACHER, "--out", os.path.join(a_file, "r.json")]),
                     f"--out {a_file} is a file, not a folder")
 
@@ -65,3 +69,12 @@ def test_sim2sim_refuses_a_speed_or_length_that_is_not_a_positive_number(flag, v
     with pytest.raises(SystemExit) as err:
         sim2sim.sim2sim_parser().parse_args(["--policy", TEACHER, flag, value])
     assert err.value.code == 2 and f"argument {flag}: must be a number > 0, got {value}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("script, flag, path", [(play, "--video", "v.txt"), (sim2sim, "--video", "v.avi"),
+                                                (sim2sim, "--strip", "s.gif"), (play, "--strip", "s.gif")])
+def test_a_video_or_strip_path_of_another_format_is_refused_before_the_rollout(script, flag, path, tmp_path, capsys):
+    parser = play.play_parser() if script is play else sim2sim.sim2sim_parser()
+    with pytest.raises(SystemExit) as err:
+        parser.parse_args(["--load_run" if script is play else "--policy", TEACHER, flag, str(tmp_path / path)])
+    assert err.value.code == 2 and f"argument {flag}:" in capsys.readouterr().err

@@ -51,17 +51,11 @@ from legged_gym.sim.mirror import WorldMirror
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.outputs import check_file, check_folder
 from legged_gym.utils.renamed_flags import add_renamed
-from legged_gym.utils.video import (STRIP_FORMATS, WorldRecorder, depth_slots, panel_column, stack_videos,
+from legged_gym.utils.video import (WorldRecorder, depth_slots, panel_column, stack_videos, strip_path, video_path,
                                     strip_indices, write_strip)
 from terrain import TerrainType
 
 FRAME_EVERY = 2  # control steps per video frame: 50 Hz control → 25 fps, real time
-
-
-def _strip_path(text: str) -> str:
-    if not text.lower().endswith(STRIP_FORMATS):
-        raise argparse.ArgumentTypeError(f"the strip is an image: {', '.join(STRIP_FORMATS)}, got {text!r}")
-    return text
 
 
 def play_parser() -> argparse.ArgumentParser:
@@ -73,9 +67,9 @@ def play_parser() -> argparse.ArgumentParser:
                    help="every tile at this difficulty in [0, 1] (default: random)")
     p.add_argument("--steps", type=cli._positive_int, default=500,
                    help="control steps to run (50 Hz); --viewer web runs until Ctrl-C")
-    p.add_argument("--video", help="MP4 path (default: <run>/videos/play_<checkpoint>.mp4)")
+    p.add_argument("--video", type=video_path, help="MP4 path (default: <run>/videos/play_<checkpoint>.mp4)")
     p.add_argument("--no_export", action="store_true", help="skip the TorchScript/ONNX export")
-    p.add_argument("--strip", type=_strip_path,
+    p.add_argument("--strip", type=strip_path,
                    help="also write evenly spaced video frames side by side to this image (.png or .jpg)")
     p.add_argument("--strip_frames", type=cli._positive_int, default=6, help="frames in the --strip image")
     p.add_argument("--versus", type=cli._task_and_run, metavar="TASK=RUN",

@@ -45,7 +45,7 @@ from legged_gym.sim.scene import JOINTS
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.outputs import check_file, check_folder
 from legged_gym.utils.renamed_flags import add_renamed
-from legged_gym.utils.video import Mp4Writer, strip_indices, write_strip
+from legged_gym.utils.video import Mp4Writer, strip_indices, strip_path, video_path, write_strip
 from rsl_rl_ext.modules.student import CAMERAS
 
 
@@ -63,7 +63,7 @@ def sim2sim_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=cli._positive, default=20.0, help="episode length (training's: 20 s)")
     p.add_argument("--speed", type=cli._positive, help="commanded speed, m/s (default: the middle of training's range)")
     p.add_argument("--seed", type=int, default=1, help="the first episode's tile and reset noise")
-    p.add_argument("--video", help="MP4 of every episode, the camera following the base")
+    p.add_argument("--video", type=video_path, help="MP4 of every episode, the camera following the base")
     probe = p.add_argument_group("robustness probes (training: elliptic cone, 4 iterations, 5 ms, no noise)")
     probe.add_argument("--cone", choices=("pyramidal", "elliptic"))
     probe.add_argument("--solver_iterations", type=cli._positive_int)
@@ -79,7 +79,8 @@ def sim2sim_parser() -> argparse.ArgumentParser:
     add_renamed(vision, "--exo_radius", "--sphere_radius")
     vision.add_argument("--exo_shift", type=float, nargs=3, metavar=("DX", "DY", "DZ"),
                         help="move the drone's nominal pose by this much (m, world frame)")
-    p.add_argument("--strip", help="the first episode as --strip_frames frames side by side (.png or .jpg)")
+    p.add_argument("--strip", type=strip_path,
+                   help="the first episode as --strip_frames frames side by side (.png or .jpg)")
     p.add_argument("--strip_frames", type=cli._positive_int, default=6)
     p.add_argument("--out", help="JSON of the settings and every episode's result")
     return p

@@ -9,6 +9,7 @@ as the paper's qualitative figures; `write_strip` puts evenly spaced frames of a
 (PNG or JPEG, by the path's extension).
 """
 
+import argparse
 import os
 
 import cv2
@@ -142,6 +143,20 @@ def strip_indices(num_frames: int, count: int) -> list:
 
 
 STRIP_FORMATS = (".png", ".jpg", ".jpeg")  # lossless, or a tenth of the size for the committed strips
+
+
+def strip_path(text: str) -> str:
+    """argparse type of a --strip path: an image's extension, refused before the rollout."""
+    if not text.lower().endswith(STRIP_FORMATS):
+        raise argparse.ArgumentTypeError(f"the strip is an image: {', '.join(STRIP_FORMATS)}, got {text!r}")
+    return text
+
+
+def video_path(text: str) -> str:
+    """argparse type of a --video path: an .mp4, refused before the rollout (OpenCV writes no other here)."""
+    if not text.lower().endswith(".mp4"):
+        raise argparse.ArgumentTypeError(f"the video is an .mp4, got {text!r}")
+    return text
 
 
 def write_strip(frames, path: str):
