@@ -1,11 +1,11 @@
 """Train a task: `python legged_gym/scripts/train.py --task go2_parkour_teacher --headless`.
 
 Logs, TensorBoard events, config.json and model_N.pt go to logs/<experiment>/<date_run>/: the
-save_interval multiples and the latest checkpoint, written at least every runner.latest_save_interval_s
-seconds (30; 0: every iteration). SIGTERM or Ctrl-C
-stops the run at the next control step, keeping the last complete iteration's model_N.pt (exit status
-128 + the signal's number), so `--resume` continues from there; a second one quits at once. A run whose
-rollout storage would not fit in the free memory stops before allocating it.
+save_interval multiples and the latest checkpoint, written once runner.latest_save_interval_s seconds
+(30; 0: every iteration) have passed since the last write. SIGTERM or Ctrl-C stops the run at the next
+control step, keeping the last complete iteration's model_N.pt (exit status 128 + the signal's number),
+so `--resume` continues from there; a second one quits at once. A run whose rollout storage would not
+fit in the free memory stops before allocating it.
 """
 
 import json

@@ -48,7 +48,7 @@ def _non_negative(text: str) -> float:
 
 
 def _positive(text: str) -> float:
-    """A finite number > 0 (a speed in m/s, an episode's seconds, a force threshold)."""
+    """A finite number > 0 (a speed in m/s, an episode's seconds)."""
     value = _number(text)
     if not 0.0 < value < float("inf"):
         raise argparse.ArgumentTypeError(f"must be a number > 0, got {text}")

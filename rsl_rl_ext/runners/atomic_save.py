@@ -1,6 +1,6 @@
 """Checkpoint writes that an interruption (SIGTERM at a time limit, SIGKILL, a full disk) cannot tear,
-and a latest checkpoint written at least every ``latest_save_interval_s`` seconds, so that a killed
-run loses at most that much training besides the iteration in progress."""
+and a latest checkpoint written once ``latest_save_interval_s`` seconds have passed since the last
+write, so that a killed run loses about that much training besides the iteration in progress."""
 
 import math
 import os
@@ -39,8 +39,8 @@ class IterationCheckpoints:
     def save(self, path: str, infos: dict | None = None, now: bool = False) -> None:
         repeated, self._asked = self._asked == path, path
         kept = self.current_learning_iteration % self.keep_interval == 0
-        due = time.monotonic() - self._written_at >= self.latest_interval_s
-        if not (now or kept or repeated or due):
+        forced = now or kept or repeated
+        if not forced and time.monotonic() - self._written_at < self.latest_interval_s:
             return
         checkpoint = self.alg.save()
         checkpoint["iter"] = self.current_learning_iteration
@@ -50,7 +50,7 @@ class IterationCheckpoints:
         save_atomically(checkpoint, path)
         self._written_at = time.monotonic()
         previous, self._latest = self._latest, (path, self.current_learning_iteration)
-        if now or kept or repeated:  # uploads (W&B) of the kept ones and the last only
+        if forced:  # uploads (W&B) of the kept ones and the last only
             self.logger.save_model(path, self.current_learning_iteration)
         if previous is not None and previous[0] != path and previous[1] % self.keep_interval != 0:
             os.remove(previous[0])

@@ -5,8 +5,8 @@
     estimator and history encoder from it; the iteration count stays 0;
   * a student checkpoint (``student_state_dict``): resumes student, teacher, optimiser and iteration.
 A checkpoint that does not fit the models built for this env (another task, obs size or architecture)
-raises ValueError saying so. Checkpoints are written atomically, the latest at least every
-``runner.latest_save_interval_s`` (``IterationCheckpoints``).
+raises ValueError saying so. Checkpoints are written atomically, the latest once
+``runner.latest_save_interval_s`` have passed since the last write (``IterationCheckpoints``).
 """
 
 from __future__ import annotations

@@ -6,7 +6,8 @@ hook, so the iteration schedule (history-latent rollout and adaptation update ev
 starts (or resumes) from, and otherwise keeps rsl-rl's loop and TensorBoard logging (its per-step
 bookkeeping kept on the device: ``DeviceEpisodeLogger``).
 Checkpoints carry the extra optimisers (``PPOROA.save``) and the env's terrain levels; they are written
-atomically, the latest at least every ``runner.latest_save_interval_s`` (``IterationCheckpoints``).
+atomically, the latest once ``runner.latest_save_interval_s`` have passed since the last write
+(``IterationCheckpoints``).
 """
 
 from __future__ import annotations

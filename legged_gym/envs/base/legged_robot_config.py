@@ -158,8 +158,9 @@ class Go2ParkourCfgPPO(BaseConfig):
         num_steps_per_env = 24
         max_iterations = 15000
         save_interval = 100  # model_N.pt of these multiples stay
-        # the latest iteration's checkpoint is written at least this often (s; 0: every iteration), so a
-        # SIGKILL loses at most this much; SIGTERM and Ctrl-C keep the last complete iteration whatever it is
+        # the latest iteration's checkpoint is written once this many seconds have passed since the last
+        # write (0: every iteration), so a SIGKILL loses about this much; SIGTERM and Ctrl-C keep the last
+        # complete iteration whatever it is
         latest_save_interval_s = 30.0
         experiment_name = "go2_parkour_teacher"
         run_name = ""

@@ -113,6 +113,7 @@ def variant(cameras: str, dropout: bool, base_env=Go2MultiviewCfg, base_train=Go
     env_cfg.depth.use_remote_flag = dropout
     train_cfg.student.cameras = cameras
     train_cfg.student.use_remote_flag = dropout
-    train_cfg.runner.obs_groups = {"student": ["policy", *CAMERA_GROUPS[cameras], "remote_flag", "depth_fresh"],
-                                   "teacher": ["policy"]}
+    unread = set(CAMERA_GROUPS["both"]) - set(CAMERA_GROUPS[cameras])
+    groups = train_cfg.runner.obs_groups
+    train_cfg.runner.obs_groups = {**groups, "student": [g for g in groups["student"] if g not in unread]}
     return env_cfg, train_cfg
