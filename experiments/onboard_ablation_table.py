@@ -39,12 +39,15 @@ LAST_TAGS = ("Episode/terrain_level", "Episode/goals_reached", "Loss/action")
 
 
 def cells(variant: str, protocol: str) -> dict:
-    """The merged cell's TSR readings (the row of its comparison.json) and the card it ran on."""
+    """The merged cell's TSR readings (the row of its comparison.json), its z against the paper's figure
+    (the tile bootstrap's standard error) and the card it ran on."""
     with open(os.path.join(RUNS, f"{variant}_{protocol}", "comparison.json")) as f:
         result = json.load(f)
-    summary = result["rows"][0]["summary"]
+    row = result["rows"][0]
+    summary = row["summary"]
     tsr = summary["overall"]["TSR"]
     return {"card": result["header"]["card"], "tsr": {k: tsr[k] for k in ("mean", "run_sd", "ci95", "per_run")},
+            "z_paper": row["versus_paper"]["TSR"]["z"],
             "episodes": summary["overall"]["num_episodes"],
             "per_terrain": {t: s["TSR"]["mean"] for t, s in summary["per_terrain"].items()},
             "gap_by_difficulty": summary["per_difficulty"]["gap"]}
@@ -69,14 +72,15 @@ def training(legs: tuple) -> dict | None:
 
 
 def markdown(table: dict) -> str:
-    lines = ["| variant | " + " | ".join(f"`{p}` TSR: mean ± run SD [95%] (runs)" for p in PROTOCOLS)
+    lines = ["| variant | " + " | ".join(f"`{p}` TSR: mean ± run SD [95%] (runs), z" for p in PROTOCOLS)
              + " | per terrain, `reference` | GPU cost |", "|---|---|---|---|---|"]
     for row in table["variants"].values():
         tsrs = []
         for p in PROTOCOLS:
             t = row[p]["tsr"]
             runs = ", ".join(f"{v:.1f}" for v in t["per_run"])
-            tsrs.append(f"**{t['mean']:.1f} ± {t['run_sd']:.1f}** [{t['ci95'][0]:.1f}, {t['ci95'][1]:.1f}] ({runs})")
+            tsrs.append(f"**{t['mean']:.1f} ± {t['run_sd']:.1f}** [{t['ci95'][0]:.1f}, {t['ci95'][1]:.1f}] ({runs}), "
+                        f"z {row[p]['z_paper']:+.2f}")
         terrain = ", ".join(f"{k} {v:.1f}" for k, v in row["reference"]["per_terrain"].items())
         cost = row["training"]
         cost = (f"{cost['gpu_minutes']:.1f} min, {cost['env_steps_per_s'] / 1e3:.0f}k env-steps/s ({row['card']})"
