@@ -1,10 +1,12 @@
 """Ratios of this tree's throughput to a baseline tree's, from benchmarks/compare_throughput.sh's runs.
 
-    python benchmarks/compare_throughput.py results/benchmarks/compare [--tolerance 0.03]
+    python benchmarks/compare_throughput.py results/benchmarks/compare/<commit> [--tolerance 0.03]
 
 Each benchmark's figure is the mean over the rounds of each tree; the ratio is this tree's over the
 baseline's, the spread the largest relative gap between two rounds of one tree (the noise the
-ratio must be read against). Exit 1 when a ratio is below 1 - tolerance.
+ratio must be read against). The result goes to compare_throughput_<card>.json in the folder. Rounds
+of one tree must name one commit and one card (a folder per compared commit keeps them apart). Exit 1
+when a ratio is below 1 - tolerance.
 """
 
 import argparse
@@ -13,8 +15,6 @@ import json
 import os
 import sys
 
-sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import RESULTS  # noqa: E402
 
 FIGURES = {"sim_physics_only": ("env_steps_per_s",),
            "train_teacher_ppo": ("env_steps_per_s", "collection_env_steps_per_s"),
@@ -23,14 +23,18 @@ FIGURES = {"sim_physics_only": ("env_steps_per_s",),
 
 def read_rounds(folder: str, tree: str) -> dict:
     """{(benchmark, figure): [value per round]} of one tree's runs, and the commit and card they name."""
-    values, meta = {}, {}
+    values, named = {}, set()
     for path in sorted(glob.glob(os.path.join(folder, f"{tree}_*", "*.json"))):
         with open(path) as f:
             result = json.load(f)
         for figure in FIGURES.get(result["benchmark"], ()):
             values.setdefault((result["benchmark"], figure), []).append(result[figure])
-        meta = {"commit": result["commit"], "device": result["device"]}
-    return {"values": values, **meta}
+        named.add((result["commit"], result["device"]))
+    if len(named) > 1:
+        raise SystemExit(f"error: the {tree} rounds under {folder} name several commits or cards: "
+                         f"{', '.join(sorted(' on '.join(n) for n in named))}")
+    commit, device = next(iter(named), (None, None))
+    return {"values": values, "commit": commit, "device": device}
 
 
 def mean(xs):
@@ -62,7 +66,7 @@ def main():
     for r in result["rows"]:
         print(f"  {r['benchmark']:22s} {r['figure']:28s} {r['baseline']:12,.0f} -> {r['this']:12,.0f}  "
               f"x{r['ratio']:.3f}  (rounds differ by up to {100 * r['round_spread']:.1f}%)")
-    path = os.path.join(RESULTS, f"compare_throughput_{result['device'].replace(' ', '_')}.json")
+    path = os.path.join(args.folder, f"compare_throughput_{result['device'].replace(' ', '_')}.json")
     with open(path, "w") as f:
         json.dump(result, f, indent=2)
     print(path)

@@ -2,8 +2,8 @@
 # Env-step and training throughput of this tree against a baseline tree, on one card in one call:
 # the same benchmarks run in both trees, baseline first, as round ROUND (one round fits a 10-minute
 # call on an H100; run rounds back to back so a drift of the card or the host shows in both). Each run's JSON goes to
-# results/benchmarks/compare/<tree>_<round>/; compare_throughput.py prints the ratios and writes
-# results/benchmarks/compare_throughput_<card>.json.
+# results/benchmarks/compare/<BENCH_COMMIT>/<tree>_<round>/; compare_throughput.py prints the ratios and writes
+# compare_throughput_<card>.json there.
 #   BASE_COMMIT=73dd1cb BENCH_COMMIT=<this commit> bash benchmarks/compare_throughput.sh BASELINE_DIR TEACHER [ROUND]
 # BASELINE_DIR: the baseline commit's tree (git archive BASE_COMMIT | tar x -C BASELINE_DIR);
 # TEACHER: a teacher run folder both trees can load (the student benchmark distils from it).
@@ -29,6 +29,7 @@ suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to D
   ) > "$dest/log.txt" 2>&1
   echo "$(basename "$dest"): $(ls "$dest" | grep -c json) results"
 }
-suite "$base" "$BASE_COMMIT" "$here/results/benchmarks/compare/base_$round"
-suite "$here" "$BENCH_COMMIT" "$here/results/benchmarks/compare/head_$round"
-python benchmarks/compare_throughput.py results/benchmarks/compare
+out=results/benchmarks/compare/$BENCH_COMMIT
+suite "$base" "$BASE_COMMIT" "$here/$out/base_$round"
+suite "$here" "$BENCH_COMMIT" "$here/$out/head_$round"
+python benchmarks/compare_throughput.py "$out"

@@ -16,8 +16,7 @@ import sys
 from legged_gym.utils.checkpoints import read_checkpoint, resolve_model
 
 TEACHER = "pretrained/go2_parkour_teacher"
-STUDENTS = ("go2_multiview_ego", "go2_multiview_ego_frozen_encoder", "go2_multiview_exo", "go2_multiview_nord",
-            "go2_multiview")
+STUDENTS = ("go2_multiview_ego", "go2_multiview_exo", "go2_multiview_nord", "go2_multiview")
 # the student's state-dict prefix of each part → the teacher actor's
 PARTS = {"history_encoder": ("actor_input.history_encoder.", "history_encoder."), "head": ("mlp.", "mlp.")}
 
@@ -42,9 +41,14 @@ def main(argv=None):
     for name in STUDENTS:
         path = resolve_model(os.path.join("pretrained", name))
         student = read_checkpoint(path)["student_state_dict"]
-        result["students"][name] = {part: relative_change(student, teacher, *prefixes)
-                                    for part, prefixes in PARTS.items()}
-        print(f"{name:24s} " + "  ".join(f"{part} {v:.3f}" for part, v in result["students"][name].items()))
+        with open(os.path.join("pretrained", name, "config.json")) as f:
+            trained = json.load(f)
+        result["students"][name] = {
+            part: relative_change(student, teacher, *prefixes) for part, prefixes in PARTS.items()}
+        result["students"][name]["trained_with"] = {  # what decides the drift: φ frozen or not, and the laws
+            "freeze_history_encoder": trained["train_cfg"]["student"].get("freeze_history_encoder", False),
+            "training_laws": trained["env_cfg"]["env"].get("training_laws", "paper")}
+        print(f"{name:24s} " + "  ".join(f"{part} {result['students'][name][part]:.3f}" for part in PARTS))
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as f:
         json.dump(result, f, indent=2)

@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.plots import read_scalars
+from legged_gym.eval.plots import training_cost
 
 RUNS = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "onboard_ablation", "gpu_runs")
 LEGS = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "curves", "ablation_legs")
@@ -26,16 +26,15 @@ PAPER_TSR = 61.02  # the paper's onboard-only baseline (its Table: "Comparison o
 # variant → (what changed against (a), the card its legs trained on, its leg folders oldest first;
 # (a)'s legs predate the committed events: its cost is in pretrained/README.md)
 VARIANTS = {
-    "shipped": ("(a) the shipped model (pretrained/go2_multiview_ego)", "NVIDIA H100 80GB HBM3", ()),
+    "shipped": ("(a) the model shipped until 819e061 (git checkout 819e061 -- pretrained/go2_multiview_ego)",
+                "NVIDIA H100 80GB HBM3", ()),
     "bptt": ("(e) full-rollout BPTT (pretrained/go2_multiview_ego_bptt at 2ef5610)", "NVIDIA H200",
              ("Dec24_08-24-48_bptt", "Dec24_08-33-40_bptt2")),
     "initlvl": ("(f) the curriculum started over every level", "NVIDIA H200",
                 ("Dec24_11-22-12_initlvl", "Dec24_13-02-08_initlvl2")),
-    "freezephi": ("(g) the teacher's ROA history encoder kept frozen", "NVIDIA H200",
+    "freezephi": ("(g) the teacher's ROA history encoder kept frozen (pretrained/go2_multiview_ego)", "NVIDIA H200",
                   ("Dec24_13-05-47_freezephi", "Dec24_13-11-32_freezephi2")),
 }
-COST_TAGS = ("Perf/collection_time", "Perf/learning_time", "Perf/total_fps")
-LAST_TAGS = ("Episode/terrain_level", "Episode/goals_reached", "Loss/action")
 
 
 def cells(variant: str, protocol: str) -> dict:
@@ -54,21 +53,15 @@ def cells(variant: str, protocol: str) -> dict:
 
 
 def training(legs: tuple) -> dict | None:
-    """GPU seconds (train.py's collection + update time per iteration, summed), mean env-steps/s and
-    the last 10 iterations' readings, over a variant's legs; None where its events are not committed."""
+    """The cost and last readings of a variant's legs (legged_gym.eval.plots.training_cost); None where
+    its events are not committed."""
     if not legs:
         return None
     folders = [os.path.join(LEGS, leg) for leg in legs]
     for folder in folders:
         if not glob.glob(os.path.join(folder, "events.*")):
             raise SystemExit(f"error: no TensorBoard events in {folder}")
-    scalars = read_scalars(folders, COST_TAGS + LAST_TAGS)
-    steps, collection = scalars["Perf/collection_time"]
-    learning = scalars["Perf/learning_time"][1]
-    return {"iterations": int(steps.size), "gpu_minutes": float((collection + learning).sum() / 60),
-            "collection_s": float(collection.mean()), "update_s": float(learning.mean()),
-            "env_steps_per_s": float(scalars["Perf/total_fps"][1].mean()),
-            "last_10": {tag: float(scalars[tag][1][-10:].mean()) for tag in LAST_TAGS}}
+    return training_cost(folders)
 
 
 def markdown(table: dict) -> str:

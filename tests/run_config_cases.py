@@ -3,7 +3,8 @@ flat JSON. tests/data/run_configs.json holds them as the scripts built them befo
 composed them (commit 3ca8462, each script's own assembly); tests/test_runs.py checks that the
 scripts build the same now. `python tests/run_config_cases.py` rewrites the file from this checkout,
 after an intended change of a config; `python tests/run_config_cases.py --add RUN [RUN ...]` records
-newly shipped runs (pretrained/RUN) and keeps every other run's record as it is.
+newly shipped (or replaced) runs (pretrained/RUN), keeps every other shipped run's record as it is and
+drops the records of runs no longer shipped.
 
 Per shipped run the file holds the run's composed config once ("base": the registered task under its
 config.json) and, per case, only the keys that differ from it, so the whole stays small.
@@ -142,7 +143,7 @@ if __name__ == "__main__":
     recorded = {}
     if args.add:
         with open(DATA) as f:
-            recorded = json.load(f)
+            recorded = {run: record for run, record in json.load(f).items() if run in shipped_runs()}
     recorded.update(dump(args.add or shipped_runs()))
     with open(DATA, "w") as f:
         json.dump(recorded, f, indent=0, sort_keys=True)

@@ -111,12 +111,17 @@ def test_a_cut_remote_stream_sets_b_t_to_zero_and_a_stopped_state_brings_damping
     run = finish(start_deploy(exports["student"], out, "cut", "--stand_s", "0.5", "--terrain", "step", "--rd", "off",
                               "--cut_remote_at", str(cut_at), "--stop_state_at", str(stop_at),
                               "--state_timeout", str(deadline), "--hold_s", "0.6"), out)
+    with open(exports["student"]) as f:
+        metadata = json.load(f)
+    # a frame reaches the controller its latency after capture, so the last remote frame that arrives
+    # before the cut was captured that long before it (20 ms under the paper's laws, 100 ms under the released)
+    latency_s = metadata["depth"]["latency_steps"] * metadata["control_dt"]
     steps = [s for s in run["trace"] if s["phase"] == "policy" and s["fresh"]]  # the encoder's steps
-    before = [s for s in steps if s["ego_stamp"] < cut_at - 1e-9]
-    after = [s for s in steps if s["ego_stamp"] >= cut_at - 1e-9]
+    before = [s for s in steps if s["ego_stamp"] < cut_at - latency_s - 1e-9]
+    after = [s for s in steps if s["ego_stamp"] >= cut_at - latency_s - 1e-9]
     assert len(before) >= 5 and len(after) >= 15
     assert all(s["b_t"] == 1.0 and not s["exo_zero"] for s in before)
-    assert all(s["b_t"] == 0.0 and s["exo_zero"] for s in after)  # from the first frame captured after the cut
+    assert all(s["b_t"] == 0.0 and s["exo_zero"] for s in after)  # from the first frame delivered after the cut
     episode = run["episode"]
     assert episode["outcome"] == "state stopped"  # no fall on the onboard camera alone
     track, dt = episode["forward_m"], episode["track_dt"]

@@ -57,5 +57,6 @@ def test_rs_students_were_trained_at_their_radius(model):
     env_cfg = saved_run(resolve_model(os.path.join(PRETRAINED, model)))["env_cfg"]  # in today's sections
     depth, exo, dropout = env_cfg["depth"], env_cfg["exo_camera"], env_cfg["remote_dropout"]
     assert exo["sphere_radius"] == pytest.approx(float(model.rsplit("rs", 1)[1]))
-    assert (exo["sphere_law"], exo["resample"], depth["cameras"]) == ("paper", "frame", "both")
+    laws = env_cfg["env"].get("training_laws", "paper")  # a run from before the choice: the paper's
+    assert (exo["sphere_law"], exo["resample"], depth["cameras"]) == (laws, "frame", "both")
     assert (dropout["mode"], depth["use_remote_flag"]) == ("random", True)

@@ -15,7 +15,8 @@ from legged_gym.runs import Condition, Evaluation, RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
 from terrain import TerrainType, task_terrain_cfg
 
-MODEL_KINDS = {"both": "go2_multiview", "one": "go2_multiview_exo", "none": "go2_parkour_teacher"}  # pretrained/
+# pretrained/ models of each kind trained under the paper's laws, which the tables' "trained" values describe
+MODEL_KINDS = {"both": "go2_multiview_nord", "one": "go2_multiview_exo", "none": "go2_parkour_teacher"}
 CAMERA_SETTINGS = ("depth_latency_steps", "ego_pitch_deg", "exo_angles_deg", "exo_pose_table", "exo_pose_grid",
                    "dropout_law", "sphere_law")
 ROW = re.compile(r"^\| (\w+) \| `(.+?)` \|")
@@ -140,3 +141,10 @@ def test_released_randomisation_is_drawn_once_per_env():
     before = r.friction.clone()
     paper._reset(torch.tensor([True, True, False, False]))
     assert (r.friction[:2] != before[:2]).all() and torch.equal(r.friction[2:], before[2:])
+
+
+@pytest.mark.parametrize("protocol", sorted(PROTOCOLS))
+def test_a_released_law_run_keeps_its_depth_latency(protocol):
+    """What a protocol leaves to training stays the run's: a run trained under the released code's laws
+    (pretrained/go2_multiview, `--laws reference`) is evaluated with its frame before the newest, 100 ms."""
+    assert built(protocol, "go2_multiview")["depth_latency_steps"] == 5

@@ -46,7 +46,8 @@ def expected(run: str, case: str) -> dict:
         if old in out:
             out[new] = out.pop(old)
     student = any(key.startswith("train.student.") for key in out)
-    out[FRICTION_LAW] = "average" if case.startswith(RELEASED_CASES) else "contact"
+    if FRICTION_LAW not in out:  # recorded before the key: a run recorded later (e.g. under --laws reference) has it
+        out[FRICTION_LAW] = "average" if case.startswith(RELEASED_CASES) else "contact"
     added = {**ADDED, **(STUDENT_ADDED if student else {})}
     if student and case == "train_resume":
         added[FREEZE] = True  # today's default: train.py's resume check asks such a run for --set ...=false

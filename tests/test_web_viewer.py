@@ -284,9 +284,10 @@ def test_world_dropout_and_rs_controls_act_on_the_env(page, served, student):
         wait_until(lambda mode=mode: status(page)["dropout"] == mode, f"dropout {mode} on the page")
         assert env.dropout.cfg.mode == mode and bool(env.dropout.connected.all()) == bool(b_t)
         start = status(page)["step"]
-        for _ in range(6):  # a depth frame every 5 steps, delivered one step later
+        steps = env.cfg.depth.update_interval + env.cfg.depth.latency_steps  # the next frame, delivered
+        for _ in range(steps):
             button(page, "Step").click()
-        wait_for_step(page, start + 6)
+        wait_for_step(page, start + steps)
         assert status(page)["b_t"] == b_t and (env.remote_flag[:, 0] == b_t).all()
         assert_depth_shown(page, env, policy, world=1)  # "exo: DROPPED", black, then the image again
 

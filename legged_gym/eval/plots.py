@@ -108,6 +108,28 @@ def read_scalars(run_dirs, tags=EXPORT_TAGS) -> dict:
     return out
 
 
+COST_TAGS = ("Perf/collection_time", "Perf/learning_time", "Perf/total_fps")
+LAST_TAGS = ("Episode/terrain_level", "Episode/goals_reached", "Loss/action")
+
+
+def training_cost(run_dirs) -> dict:
+    """What a training cost and where it ended, from its events (one folder, or a resumed run's folders
+    oldest first): GPU minutes (train.py's collection + update time per iteration, summed, so a leg's
+    start-up and the time between legs are left out), the mean collection and update seconds per
+    iteration, the mean env-steps/s, and the mean over the last 10 iterations of the terrain level,
+    goals reached and (a student's) action loss. A run that logged no timing raises KeyError."""
+    scalars = read_scalars(run_dirs, COST_TAGS + LAST_TAGS)
+    missing = [tag for tag in COST_TAGS if tag not in scalars]
+    if missing:
+        raise KeyError(f"{run_dirs} has no scalar {missing[0]!r}")
+    steps, collection = scalars["Perf/collection_time"]
+    learning = scalars["Perf/learning_time"][1]
+    return {"iterations": int(steps.size), "gpu_minutes": float((collection + learning).sum() / 60),
+            "collection_s": float(collection.mean()), "update_s": float(learning.mean()),
+            "env_steps_per_s": float(scalars["Perf/total_fps"][1].mean()),
+            "last_10": {tag: float(scalars[tag][1][-10:].mean()) for tag in LAST_TAGS if tag in scalars}}
+
+
 def moving_average(values: np.ndarray, window: int = 100) -> np.ndarray:
     """Trailing mean over the last `window` values; the first window-1 points average what exists."""
     values = np.asarray(values, dtype=np.float64)

@@ -6,7 +6,8 @@
     # the R_s cross-evaluation: each model at R_s^e = 0.0 … 0.5 m without RD
     python legged_gym/scripts/evaluate.py --rs_grid --rs_models 0.0=RUN 0.1=RUN 0.2=RUN 0.3=RUN 0.4=RUN 0.5=RUN
     # the training-reward figure (moving average over 100 iterations), and per run the curves of
-    # reward, terrain level, goals reached and adaptation loss (curves/<label>/<tag>.csv and .png)
+    # reward, terrain level, goals reached and adaptation loss (curves/<label>/<tag>.csv and .png), and
+    # each run's GPU-minutes and env-steps/s over its legs (training_cost.json)
     python legged_gym/scripts/evaluate.py --curves RUN [RUN ...]   (or LABEL=RUN)
     # is the teacher ready to distil? gap and step tiles at difficulty 0.5: MXD >= 0.8, TSR >= 70%
     python legged_gym/scripts/evaluate.py --teacher_check TEACHER_RUN
@@ -51,7 +52,7 @@ import sys
 import warp as wp
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.plots import export_scalars, plot_rs, plot_rs_displacement, plot_training_curves
+from legged_gym.eval.plots import export_scalars, plot_rs, plot_rs_displacement, plot_training_curves, training_cost
 from legged_gym.eval.protocols import PROTOCOLS, QUICK, get_protocol, quick
 from legged_gym.eval.runner import Rollouts, check_loads, device_card, evaluate, one_line
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
@@ -295,8 +296,19 @@ def run_curves(ev: Invocation, items) -> dict:
         raise ValueError(f"--curves: {err.args[0]}") from err
     per_run = {label: export_scalars(chain, os.path.join(ev.out, "curves", label.replace(" ", "_")))
                for label, chain in runs.items()}
-    print(f"[evaluate] curves: {png}, {csv}, {os.path.join(ev.out, 'curves')}/")
-    return {"png": png, "csv": csv, "per_run": per_run}
+    cost = {}
+    for label, chain in runs.items():  # a run from before train.py logged its timing has no cost
+        try:
+            cost[label] = {"legs": [os.path.basename(leg) for leg in chain], **training_cost(chain)}
+        except KeyError:
+            continue
+        print(f"[evaluate] {label}: {cost[label]['iterations']} iterations in {len(chain)} legs, "
+              f"{cost[label]['gpu_minutes']:.1f} GPU-minutes, {cost[label]['env_steps_per_s'] / 1e3:.0f}k env-steps/s")
+    cost_json = os.path.join(ev.out, "training_cost.json")
+    with open(cost_json, "w") as f:
+        json.dump(cost, f, indent=2)
+    print(f"[evaluate] curves: {png}, {csv}, {os.path.join(ev.out, 'curves')}/, {cost_json}")
+    return {"png": png, "csv": csv, "per_run": per_run, "cost": cost_json}
 
 
 def read_results(items, flag: str, file_name: str) -> dict:
