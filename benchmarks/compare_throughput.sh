@@ -27,6 +27,7 @@ suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to D
       --iterations $((it / 2)) --warmup 2 --teacher "$teacher"
     find results/benchmarks benchmarks/results -maxdepth 1 -name '*.json' -newer "$dest/.started" -exec mv {} "$dest/" \;
   ) > "$dest/log.txt" 2>&1
+  sed -i "s#$here/#<this tree>/#g" "$dest"/*.json  # the teacher's path names no machine's folder
   echo "$(basename "$dest"): $(ls "$dest" | grep -c json) results"
 }
 out=results/benchmarks/compare/$BENCH_COMMIT
