@@ -12,7 +12,9 @@
 # distils from the shipped teacher.
 # Back in $OUT: NAME.pt (its last checkpoint, resumable) and NAME.tar (log, events, config.json) per
 # model, and gpu.tar (nvidia-smi samples); at most three models, so at most 7 files. NUM_ENVS
-# (default 4,096) and TOTAL shrink a try-out on the CPU.
+# (default 4,096) and TOTAL shrink a try-out on the CPU. TRAIN_FLAGS adds train.py flags to every leg of
+# every model, e.g. TRAIN_FLAGS="--laws reference" for the released-law models (name them apart, e.g.
+# released_rs0.1: a name's finished model in pretrained/ counts as that model, trained).
 #   bash tools/offline_gpu/gpu_side_by_side.sh DEADLINE_S NAME:RADIUS:DELAY_S [NAME:RADIUS:DELAY_S ...]
 # e.g. bash tools/offline_gpu/gpu_side_by_side.sh 540 rs0.1:0.1:0 rs0.2:0.2:+100 rs0.3:0.3:+100   (the measurement)
 #      bash tools/offline_gpu/gpu_side_by_side.sh 540 rs0.1:0.1:0 rs0.2:0.2:after rs0.3:0.3:after
@@ -62,6 +64,7 @@ train_model() {
   echo "$name: R_s^t = $radius m, ${flags[*]}, started $(($(date +%s) - started)) s into the call"
   timeout -k 60 -s TERM "$left" python legged_gym/scripts/train.py \
     --task go2_multiview --headless --num_envs "${NUM_ENVS:-4096}" --sphere_radius "$radius" --run_name "$name" "${flags[@]}" \
+    ${TRAIN_FLAGS:-} \
     2>&1 | stamp > "$work/$name.log"
   echo "$name: train.py exit ${PIPESTATUS[0]} (124: stopped by the deadline, the iteration saved)"
   keep_model "$name"
