@@ -59,7 +59,7 @@ def train_argv(run: str) -> list:
 def play_argvs(run: str, task: str) -> dict:
     base = ["--task", task, "--load_run", os.path.join(PRETRAINED, run), "--headless"]
     flags = ["--terrain", "gap", "--difficulty", "0.5", "--num_envs", "4", "--seed", "3"]
-    if task != "go2_parkour_teacher":
+    if task not in ("go2_parkour_teacher", "go2_multiview_ego"):  # the remote camera's flags, for the models with one
         flags += ["--rd", "full", "--sphere_radius", "0.2"]  # recorded as --rs 0.2, play's name for it then
     return {"play": base, "play_flags": base + flags}
 

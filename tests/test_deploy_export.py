@@ -110,6 +110,12 @@ def _drop(key: str):
     ("student", _set("depth.crop.top", 60), ["depth.crop leaves no pixel"]),
     ("student", _set("task", "go2_multiview_ego"), ["task is 'go2_multiview_ego'", "trained 'go2_multiview'"]),
     ("teacher", _set("task", "go2_multiview"), ["task is 'go2_multiview'", "trained 'go2_parkour_teacher'"]),
+    # counts that size an allocation: a corrupt one is refused, not a queue or a matrix out of memory
+    ("teacher", _set("action_delay_steps", 10 ** 9), ["action_delay_steps must be a whole number in 0…50, "
+                                                      "got 1000000000"]),
+    ("student", _set("depth.resolution.width", 10 ** 8), ["depth.resolution.width must be a whole number in 1…640"]),
+    ("student", _set("depth.resolution.height", 481), ["depth.resolution.height must be a whole number in 1…480"]),
+    ("student", _set("depth.latency_steps", 6), ["depth.latency_steps is 6, more than the 5 steps between frames"]),
 ])
 def test_a_broken_metadata_key_is_one_line_naming_the_file_and_the_key(exported, tmp_path, kind, change, match):
     _one_line_sim2sim_error(broken(exported, kind, tmp_path, change), *match)
@@ -180,3 +186,36 @@ def test_deploy_refuses_an_export_the_robot_cannot_run_in_one_line(exported, tmp
         deploy.main(["--policy", str(alone / "teacher.json"), *bus])
     with pytest.raises(SystemExit, match="cannot read the export"):
         deploy.main(["--policy", str(tmp_path / "nope.json")])
+
+
+def test_deploy_and_sim_go2_name_a_network_interface_this_machine_lacks(exported):
+    """In one line each, instead of Cyclone DDS's "Non specific error" traceback."""
+    from legged_gym.scripts import deploy, sim_go2
+
+    good = os.path.join(exported["teacher"], "exported", "teacher.json")
+    for main, extra in ((deploy.main, ["--robot", "sim", "--speed", "0.5"]), (sim_go2.main, [])):
+        with pytest.raises(SystemExit) as err:
+            main(["--policy", good, "--domain", "230", "--interface", "no_such_if0", *extra])
+        message = str(err.value.code)
+        assert message.startswith("error: no network interface 'no_such_if0' on this machine (it has ") and \
+            "lo" in message and "\n" not in message, message
+
+
+def test_sim_go2_refuses_remote_camera_flags_for_an_export_that_reads_none(exported):
+    from legged_gym.scripts import sim_go2
+
+    good = os.path.join(exported["teacher"], "exported", "teacher.json")
+    with pytest.raises(SystemExit, match="^error: --rd, --sphere_radius and --cut_remote_at act on the remote camera; "
+                                         "this export reads none$"):
+        sim_go2.main(["--policy", good, "--domain", "230", "--rd", "off"])
+
+
+@pytest.mark.parametrize("flag, value", [("--speed", "inf"), ("--speed", "nan"), ("--speed", "-0.5"),
+                                         ("--contact_threshold", "-1"), ("--contact_threshold", "nan"),
+                                         ("--contact_threshold", "inf")])
+def test_deploy_refuses_a_speed_or_contact_threshold_that_is_not_a_positive_number(flag, value, capsys):
+    from legged_gym.scripts import deploy
+
+    with pytest.raises(SystemExit) as err:
+        deploy.deploy_parser().parse_args(["--policy", "teacher.json", flag, value])
+    assert err.value.code == 2 and f"argument {flag}: must be a number > 0, got {value}" in capsys.readouterr().err

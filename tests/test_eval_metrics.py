@@ -406,6 +406,34 @@ def test_seed_spread_reads_each_row_across_the_seeds(tmp_path):
         seed_spread({"s1.json": tables["s1.json"], "o.json": other}, "")
 
 
+def test_seed_spread_shows_a_seed_without_a_rows_value_as_missing(tmp_path):
+    """Tables of some rows each, as --merge takes them: a row a seed did not evaluate, or whose mean is null
+    there (no finished episode), reads "—" in that seed's column and in the row's spread, as the merged
+    table shows a missing value; a row no seed evaluated stays out. evaluate.py writes it, no TypeError."""
+    from legged_gym.scripts import evaluate
+
+    folders = []
+    for seed, rows in ((1, ["combined", "combined_rd"]), (2, ["combined"]), (3, ["combined", "combined_rd"])):
+        name = f"nord_s{seed}"
+        table = _table_run(tmp_path, name, "combined", rows, seed=seed)
+        table["header"]["checkpoints"]["combined"]["path"] = "/runs/nord/model_9.pt"  # one model, three seeds
+        if seed == 3:
+            next(r for r in table["rows"] if r["key"] == "combined")["summary"]["overall"]["MXD"]["mean"] = None
+        (tmp_path / name / "comparison.json").write_text(json.dumps(table))
+        folders.append(str(tmp_path / name))
+    written = evaluate.main(["--seed_spread", *folders, "--out", str(tmp_path / "spread")])["seed_spread"]
+    spread = json.load(open(written["json"]))["rows"]
+    assert sorted(spread) == ["combined", "combined_rd"]
+    tsr, mxd, rd = spread["combined"]["TSR"], spread["combined"]["MXD"], spread["combined_rd"]["TSR"]
+    assert None not in tsr["per_seed"] and tsr["std"] == pytest.approx(0.0)  # the same summary under each seed
+    assert mxd["per_seed"][2] is None and rd["per_seed"][1] is None
+    assert all(m[k] is None for m in (mxd, rd) for k in ("mean", "std", "min", "max"))
+    md = open(written["md"]).read()
+    first, second = mxd["per_seed"][:2]
+    assert f"| Combined vision |  | {first:.2f} | {second:.2f} | — | — | — | 0.93 |" in md
+    assert f"| Combined vision | ✓ | {rd['per_seed'][0]:.1f} | — | {rd['per_seed'][2]:.1f} | — | — | 28.2 |" in md
+
+
 def test_rs_grid_shape(tmp_path):
     results = _grid_results()
     del results[(0.5, 0.5)]

@@ -9,6 +9,7 @@ for checkpoints that do not fit the task.
 
 import functools
 import json
+import os
 
 import cv2
 import numpy as np
@@ -16,6 +17,7 @@ import onnxruntime as ort
 import pytest
 import torch
 
+from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.deploy import OnnxModule, StudentRuntime
 from legged_gym.eval import playback
 from legged_gym.scripts import play, sim2sim, train
@@ -27,6 +29,7 @@ STEPS = 30  # 0.6 s of control
 DROP_AT = 0.2  # s
 VIEW_W, VIEW_H = 640, 480  # the robot view; the depth panel column is 360 wide (87 × 240/58)
 PANEL_W = 360
+PRETRAINED = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained")
 
 
 def _small_student_cfgs(get_cfgs, name):
@@ -182,6 +185,16 @@ def test_student_flags_on_the_teacher_task_are_an_error(runs):
     with pytest.raises(SystemExit) as err:
         play.main(play_argv(runs[0], "--rd", "random", task="go2_parkour_teacher"))
     assert "--rd is for student tasks" in str(err.value)
+
+
+@pytest.mark.parametrize("flag, value", [("--rd", "full"), ("--sphere_radius", "0.2"), ("--drop_at", "1")])
+def test_remote_camera_flags_on_an_onboard_only_student_are_an_error(flag, value):
+    """The shipped onboard-only student (its run's depth.cameras: ego) would play on as if the flag were unset."""
+    with pytest.raises(SystemExit) as err:
+        play.main(["--task", "go2_multiview_ego", "--load_run", os.path.join(PRETRAINED, "go2_multiview_ego"),
+                   "--device", "cpu", "--headless", "--steps", "1", flag, value])
+    assert str(err.value.code) == (f"error: {flag} acts on the remote camera; the model of 'go2_multiview_ego' reads "
+                                   "none (cameras: ego)")
 
 
 def test_versus_plays_both_models_in_the_same_worlds_and_stacks_them(runs, tmp_path):

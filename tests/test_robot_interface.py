@@ -175,7 +175,8 @@ def test_the_remote_frame_goes_with_the_onboard_frame_of_its_capture_or_b_t_is_z
 
 
 def test_the_controller_side_needs_neither_torch_nor_the_envs():
-    code = ("import sys, legged_gym.deploy.controller; "
+    """deploy.py included: its parser checks numbers with legged_gym.utils.number_flags, not cli's torch side."""
+    code = ("import sys, legged_gym.scripts.deploy; "
             "print(sorted(m for m in sys.modules if m == 'torch' or m.startswith(('legged_gym.envs', 'warp'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

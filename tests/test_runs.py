@@ -32,6 +32,9 @@ FRICTION_LAW = "env.domain_rand.friction_law"
 STUDENT_GROUPS = "train.runner.obs_groups.student"
 UNREAD_GROUP = {"ego": "depth_exo", "exo": "depth_ego"}
 RELEASED_CASES = ("evaluate_reference", "evaluate_released")
+# - the onboard-only student's play_flags case plays without --rd full --sphere_radius 0.2, which play.py
+#   refuses now for a model that reads no remote camera (they were set on its config and did nothing).
+REMOTE_CAMERA_KEYS = ("env.remote_dropout.mode", "env.exo_camera.sphere_radius")
 
 with open(DATA) as f:
     RECORDED = json.load(f)
@@ -52,6 +55,8 @@ def expected(run: str, case: str) -> dict:
     if student and case == "train_resume":
         added[FREEZE] = True  # today's default: train.py's resume check asks such a run for --set ...=false
     out = {**added, **out}  # a run recorded later has them already
+    if case == "play_flags" and out.get("train.student.cameras") == "ego":
+        out.update({key: base[key] for key in REMOTE_CAMERA_KEYS})
     unread = UNREAD_GROUP.get(out.get("train.student.cameras"))
     if case == "train_resume" and unread:
         out[STUDENT_GROUPS] = [g for g in out[STUDENT_GROUPS] if g != unread]

@@ -7,7 +7,9 @@ Ethernet interface wired to the Go2 for the real one (domain 0, Unitree's defaul
 are reliable; a reader keeps the last `depth` samples.
 """
 
-from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
+import socket
+
+from cyclonedds.core import DDSException, InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 from cyclonedds.domain import Domain, DomainParticipant
 from cyclonedds.internal import InvalidSample
 from cyclonedds.pub import DataWriter
@@ -24,6 +26,20 @@ def _config(interface: str | None) -> str:
     interfaces = (f'<Interfaces><NetworkInterface name="{interface}"/></Interfaces>' if interface else
                   '<Interfaces><NetworkInterface autodetermine="true"/></Interfaces>')
     return f'<CycloneDDS><Domain Id="any"><General>{interfaces}</General></Domain></CycloneDDS>'
+
+
+def _domain(domain: int, interface: str | None) -> Domain:
+    """Cyclone DDS's `domain` on `interface`; a ValueError naming the interface where it cannot be used, as
+    Cyclone DDS says only "Non specific error" (a name this machine lacks is refused before Cyclone DDS
+    logs a line of its own)."""
+    names = [name for _, name in socket.if_nameindex()]
+    if interface is not None and interface not in names:
+        raise ValueError(f"no network interface {interface!r} on this machine (it has {', '.join(names)})")
+    try:
+        return Domain(domain, _config(interface))
+    except DDSException:
+        raise ValueError(f"Cyclone DDS cannot start DDS domain {domain} on the network interface "
+                         f"{interface or 'it picks'}: is it up, with an address?") from None
 
 
 def _ns(seconds: float) -> int:
@@ -70,7 +86,7 @@ class Bus:
         if not 0 <= domain <= MAX_DOMAIN_ID:
             raise ValueError(f"a DDS domain id is in 0…{MAX_DOMAIN_ID}, got {domain}")
         if domain not in DOMAINS:  # Cyclone DDS configures a domain once per process
-            DOMAINS[domain] = (interface, Domain(domain, _config(interface)))
+            DOMAINS[domain] = (interface, _domain(domain, interface))
         elif DOMAINS[domain][0] != interface:
             raise ValueError(f"DDS domain {domain} runs on {DOMAINS[domain][0]} in this process, not {interface}")
         self.participant = DomainParticipant(domain)

@@ -55,11 +55,26 @@ CAMERA_LIST = (f"a non-empty list of distinct cameras of {list(CAMERAS)}", lambd
                and all(c in CAMERAS for c in v) and len(set(v)) == len(v))
 INTERPOLATION = ("'bicubic' or 'bilinear'", lambda v: v in ("bicubic", "bilinear"))
 
+
+def _count_in(low: int, high: int) -> tuple:
+    """A whole number in low…high: a count that sizes what the runtime allocates, bounded so that a corrupt
+    value is refused here instead of running the runtime out of memory."""
+    return (f"a whole number in {low}…{high}", lambda v: _whole(v) and low <= v <= high)
+
+
+# Training delays an action by 0 or 1 control step (LeggedRobot keeps two actions); 50 steps, a second of the
+# 50 Hz control, is more than any policy walks with, so a larger delay is a corrupt file. It sizes ActionMapper's
+# queue.
+ACTION_DELAY = _count_in(0, 50)
+# sim2sim renders the depth frames in MuJoCo's default offscreen buffer, 640 × 480 (the Go2 model sets no larger;
+# training's frames are 106 × 60). The frame's size sizes the renderer and DepthProcessor's resize matrices.
+IMAGE_WIDTH, IMAGE_HEIGHT = _count_in(1, 640), _count_in(1, 480)
+
 # The keys the runtime and sim2sim read, by kind of export.
 COMMON_KEYS = {
     "task": TEXT, "checkpoint": TEXT, "joint_order": JOINT_NAMES, "default_joint_angles": JOINT_VALUES,
     "kp": POSITIVE, "kd": NON_NEGATIVE, "action_scale": POSITIVE, "action_clip": POSITIVE,
-    "action_delay_steps": COUNT, "control_dt": POSITIVE,
+    "action_delay_steps": ACTION_DELAY, "control_dt": POSITIVE,
     "observation.num_obs": POSITIVE_COUNT, "observation.slices.proprio": SPAN, "observation.slices.history": SPAN,
     "observation.proprio_terms": TERMS, "observation.history_len": POSITIVE_COUNT,
     "observation.history_zeroed": SPAN, "observation.scales.ang_vel": REAL, "observation.scales.dof_vel": REAL,
@@ -71,7 +86,7 @@ TEACHER_KEYS = {
     "observation.scandots.clip": POSITIVE, "inputs": SHAPES, "outputs": SHAPES,
 }
 STUDENT_KEYS = {
-    "depth.cameras": CAMERA_LIST, "depth.resolution.width": POSITIVE_COUNT, "depth.resolution.height": POSITIVE_COUNT,
+    "depth.cameras": CAMERA_LIST, "depth.resolution.width": IMAGE_WIDTH, "depth.resolution.height": IMAGE_HEIGHT,
     "depth.clip_m": CLIP_RANGE, "depth.crop.top": COUNT, "depth.crop.bottom": COUNT, "depth.crop.left": COUNT,
     "depth.crop.right": COUNT, "depth.resize": SIZE, "depth.interpolation": INTERPOLATION,
     "depth.update_interval_steps": POSITIVE_COUNT, "depth.latency_steps": COUNT, "depth.remote_flag_input": FLAG,
@@ -194,6 +209,10 @@ class MetadataCheck:
             self.fail("depth.cameras", f"{depth['cameras']} differs from student.cameras {student['cameras']}")
         if depth["remote_flag_input"] != student["use_remote_flag"]:
             self.fail("depth.remote_flag_input", "differs from student.use_remote_flag")
+        if depth["latency_steps"] > depth["update_interval_steps"]:  # sensors/frame_buffer.py: one frame in flight
+            self.fail("depth.latency_steps", f"is {depth['latency_steps']}, more than the "
+                                             f"{depth['update_interval_steps']} steps between frames "
+                                             "(depth.update_interval_steps): a frame must arrive before the next")
         res, crop = depth["resolution"], depth["crop"]
         if crop["top"] + crop["bottom"] >= res["height"] or crop["left"] + crop["right"] >= res["width"]:
             self.fail("depth.crop", f"leaves no pixel of the {res['width']}×{res['height']} image")

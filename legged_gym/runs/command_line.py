@@ -1,6 +1,7 @@
 """The command line over a run's configs (layer 4 of `compose`), applied once: the flags that were
 given (an unset flag keeps what the layers below set), and the checkpoint those flags name."""
 
+from legged_gym.eval.protocols import has_remote_camera
 from legged_gym.utils.checkpoints import resolve_checkpoint
 from legged_gym.utils.config import set_value
 from legged_gym.utils.task_registry import task_registry
@@ -9,18 +10,25 @@ from legged_gym.utils.training_laws import apply_training_laws
 # The env-config sections --env_set may change: a resume checks them against the run's (train.py).
 ENV_SET_SECTIONS = ("terrain",)
 RUNNER_FLAGS = ("experiment_name", "run_name", "load_run", "checkpoint", "max_iterations", "logger")
-# Student-only flags and what a teacher task lacks for them.
+# Student-only flags and what a teacher task lacks for them; the remote camera's flags are refused on an
+# onboard-only student too.
 STUDENT_FLAGS = {"sphere_radius": "has no remote camera", "rd": "has no remote camera",
                  "drop_at": "has no remote camera", "laws": "trains without cameras",
                  "backbone": "has no depth encoder"}
+REMOTE_CAMERA_FLAGS = ("sphere_radius", "rd", "drop_at")
 
 
 def apply_command_line(args, env_cfg, train_cfg) -> list:
     """Copy the flags of `args` that were given onto the configs; the flags applied, in order.
-    ValueError for a student-only flag on a teacher task, KeyError or ValueError for a bad --set or --env_set."""
+    ValueError for a student-only flag on a teacher task or a remote camera's flag on a student that reads
+    none (it would be ignored), KeyError or ValueError for a bad --set or --env_set."""
     given = [flag for flag in STUDENT_FLAGS if getattr(args, flag, None) is not None]
     if env_cfg.env.kind != "student" and given:
         raise ValueError(f"--{given[0]} is for student tasks; '{args.task}' {STUDENT_FLAGS[given[0]]}")
+    remote = [flag for flag in given if flag in REMOTE_CAMERA_FLAGS]
+    if remote and not has_remote_camera(env_cfg):
+        raise ValueError(f"--{remote[0]} acts on the remote camera; the model of '{args.task}' reads none "
+                         f"(cameras: {env_cfg.depth.cameras})")
     applied = []
     if getattr(args, "num_envs", None) is not None:
         env_cfg.env.num_envs = args.num_envs

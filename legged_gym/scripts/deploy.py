@@ -29,6 +29,7 @@ from legged_gym.deploy.controller import Controller, ControllerCfg
 from legged_gym.deploy.dds import Bus
 from legged_gym.deploy.export import Export, load_export
 from legged_gym.deploy.go2 import GO2, SIMULATED_GO2, RobotProfile
+from legged_gym.utils.number_flags import _non_negative, _positive
 from legged_gym.utils.renamed_flags import add_renamed
 
 SIM_SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "sim_go2.py")
@@ -43,16 +44,18 @@ def deploy_parser() -> argparse.ArgumentParser:
     p.add_argument("--interface", help="network interface wired to the robot (default: Cyclone DDS picks one; "
                                        "with the simulated Go2: lo)")
     p.add_argument("--domain", type=int, help="DDS domain (default 0, the Go2's; with the simulated Go2 1)")
-    p.add_argument("--speed", type=float, help="commanded speed, m/s (default: the middle of training's range, "
-                                               "from the run's config.json)")
-    p.add_argument("--stand_s", type=float, default=2.0, help="stand-up duration, s")
-    p.add_argument("--state_timeout", type=float, help="s without robot state before damping (default 0.1; "
-                                                       "simulated Go2: 1.0, its lockstep may run slower)")
-    p.add_argument("--input_timeout", type=float, default=0.5, help="s an onboard frame or the teacher inputs may age")
-    p.add_argument("--damping_kd", type=float, default=5.0, help="N·m·s/rad of the damping command")
-    p.add_argument("--hold_s", type=float, default=2.0, help="s the damping command is held before the end")
-    p.add_argument("--contact_threshold", type=float, help="foot_force reading of a foot contact: needed on the Go2, "
-                                                           "whose scale is not documented (the simulated Go2's: 2 N)")
+    p.add_argument("--speed", type=_positive, help="commanded speed, m/s (default: the middle of training's range, "
+                                                   "from the run's config.json)")
+    p.add_argument("--stand_s", type=_non_negative, default=2.0, help="stand-up duration, s")
+    p.add_argument("--state_timeout", type=_non_negative, help="s without robot state before damping (default "
+                                                               "0.1; simulated Go2: 1.0, its lockstep may run slower)")
+    p.add_argument("--input_timeout", type=_non_negative, default=0.5,
+                   help="s an onboard frame or the teacher inputs may age")
+    p.add_argument("--damping_kd", type=_non_negative, default=5.0, help="N·m·s/rad of the damping command")
+    p.add_argument("--hold_s", type=_non_negative, default=2.0, help="s the damping command is held before the end")
+    p.add_argument("--contact_threshold", type=_positive, help="foot_force reading of a foot contact: needed on the "
+                                                               "Go2, whose scale is not documented (the simulated "
+                                                               "Go2's: 2 N)")
     p.add_argument("--onboard", choices=("realsense", "dds"), help="where the onboard depth comes from (default: "
                                                                    "realsense; simulated Go2: its DDS topic)")
     p.add_argument("--camera_fps", type=int, default=30, help="the RealSense's frame rate")
@@ -114,10 +117,6 @@ def main(argv=None) -> dict:
     domain = args.domain if args.domain is not None else (1 if simulated else 0)
     interface = args.interface or ("lo" if simulated else None)
     state_timeout = args.state_timeout if args.state_timeout is not None else (1.0 if simulated else 0.1)
-    for name, value in (("stand_s", args.stand_s), ("state_timeout", state_timeout), ("hold_s", args.hold_s),
-                        ("input_timeout", args.input_timeout), ("damping_kd", args.damping_kd)):
-        if not 0 <= value < float("inf"):
-            sys.exit(f"error: --{name} must be a number ≥ 0, got {value}")
     sim, sim_out, onboard = None, None, None
     try:
         profile = SIMULATED_GO2 if simulated else GO2

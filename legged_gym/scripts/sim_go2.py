@@ -65,8 +65,10 @@ def main(argv=None) -> dict:
     try:
         export, run = load(args.policy)
         metadata = export.metadata
-        if "depth" not in metadata and (args.rd or args.sphere_radius is not None or args.cut_remote_at is not None):
-            raise ValueError("--rd, --sphere_radius and --cut_remote_at are for student exports; this is a teacher's")
+        remote = args.rd or args.sphere_radius is not None or args.cut_remote_at is not None
+        if remote and "exo" not in metadata.get("depth", {}).get("cameras", ()):  # a teacher or an onboard-only student
+            raise ValueError("--rd, --sphere_radius and --cut_remote_at act on the remote camera; this export reads "
+                             "none")
         robot = SimulatedGo2(metadata, run, Bus(args.domain, args.interface), scenario(args))
     except (ValueError, checkpoints.CheckpointError) as err:
         sys.exit(f"error: {err}")

@@ -5,6 +5,9 @@ import json
 
 import torch
 
+# The number types, re-exported: the scripts name them cli._positive and so on.
+from legged_gym.utils.number_flags import (  # noqa: F401
+    _non_negative, _non_negative_int, _port, _positive, _positive_int, _unit_interval)
 from legged_gym.utils.training_laws import TRAINING_LAWS
 
 
@@ -15,58 +18,6 @@ def error_line(err: Exception) -> str:
 
 def default_device() -> str:
     return "cuda:0" if torch.cuda.is_available() else "cpu"
-
-
-def _number(text: str, kind=float):
-    """`text` as a number of `kind`; argparse's message otherwise names the type function (`_port`)."""
-    try:
-        return kind(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not {'a whole number' if kind is int else 'a number'}: {text!r}") from None
-
-
-def _positive_int(text: str) -> int:
-    value = _number(text, int)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
-
-
-def _non_negative_int(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer ≥ 0, got {text}")
-    return value
-
-
-def _non_negative(text: str) -> float:
-    """A finite number ≥ 0 (a radius in metres, a time in seconds)."""
-    value = _number(text)
-    if not 0.0 <= value < float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a number ≥ 0, got {text}")
-    return value
-
-
-def _positive(text: str) -> float:
-    """A finite number > 0 (a speed in m/s, an episode's seconds)."""
-    value = _number(text)
-    if not 0.0 < value < float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text}")
-    return value
-
-
-def _unit_interval(text: str) -> float:
-    value = _number(text)
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text}")
-    return value
-
-
-def _port(text: str) -> int:
-    value = _number(text, int)
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"a port is in 1…65535, got {text}")
-    return value
 
 
 def _task_and_run(text: str) -> tuple:

@@ -4,7 +4,7 @@ import math
 import os
 
 from legged_gym.eval.tables.comparison import COMPARISON_ROWS, PAPER_COMPARISON
-from legged_gym.eval.tables.core import MISSING, check_header, md_grid, md_header, write_json
+from legged_gym.eval.tables.core import MISSING, check_header, finite, md_grid, md_header, write_json
 
 SPREAD_METRICS = ("TSR", "MXD", "AER")
 SPREAD_KEYS = ("card", "protocol", "num_envs", "steps", "quick", "sphere_law")  # equal across the seeds
@@ -14,8 +14,11 @@ def seed_spread(tables: dict, command: str) -> tuple[dict, dict]:
     """How much a table moves with the terrain seed (each seed draws other tiles and other episodes):
     `tables` maps a file name → the parsed comparison.json of one seed, all of one protocol and the
     same checkpoints. Returns ({row key: {metric: {"seeds", "per_seed", "mean", "std", "min", "max",
-    "paper"}}}, header); std is the sample std across seeds. A ValueError when the tables differ in a
-    SPREAD_KEYS setting or a checkpoint, repeat a seed, or are fewer than two."""
+    "paper"}}}, header); std is the sample std across seeds. A row no seed evaluated is left out; a seed
+    without a row's value (the row not evaluated, or a mean that is null) has None in per_seed, and the
+    statistics are None then, as a spread over some of the seeds would not compare with the others'. A
+    ValueError when the tables differ in a SPREAD_KEYS setting or a checkpoint, repeat a seed, or are fewer
+    than two."""
     if len(tables) < 2:
         raise ValueError("a spread across seeds needs the tables of at least two seeds")
     by_seed, first_name, first = {}, None, None
@@ -35,16 +38,14 @@ def seed_spread(tables: dict, command: str) -> tuple[dict, dict]:
     seeds = sorted(by_seed)
     spread = {}
     for row in COMPARISON_ROWS:
-        if not all(row.key in by_seed[s][1] for s in seeds):
+        summaries = [by_seed[s][1].get(row.key) for s in seeds]
+        if not any(summaries):
             continue
         spread[row.key] = {}
         for metric in SPREAD_METRICS:
-            values = [by_seed[s][1][row.key]["overall"][metric]["mean"] for s in seeds]
-            mean = sum(values) / len(values)
-            std = math.sqrt(sum((v - mean) ** 2 for v in values) / (len(values) - 1))
+            values = [_mean(summary, metric) for summary in summaries]
             paper = PAPER_COMPARISON[row.key][metric]
-            spread[row.key][metric] = {"seeds": seeds, "per_seed": values, "mean": mean, "std": std,
-                                       "min": min(values), "max": max(values),
+            spread[row.key][metric] = {"seeds": seeds, "per_seed": values, **_statistics(values),
                                        "paper": None if paper is None else paper[0]}
     header = {"card": first["card"], "command": command, **{k: first.get(k) for k in SPREAD_KEYS[1:]}, "seeds": seeds,
               "sources": [{"seed": s, "file": by_seed[s][0], "command": tables[by_seed[s][0]]["header"]["command"]}
@@ -52,9 +53,25 @@ def seed_spread(tables: dict, command: str) -> tuple[dict, dict]:
     return spread, header
 
 
+def _mean(summary: dict | None, metric: str) -> float | None:
+    """A seed's mean of `metric` in a row's summary; None without the row, or where the mean is null (NaN:
+    no finished episode)."""
+    mean = summary["overall"][metric]["mean"] if summary else None
+    return mean if finite(mean) else None
+
+
+def _statistics(values: list) -> dict:
+    """{"mean", "std", "min", "max"} across the seeds' values, each None unless every seed has one."""
+    if None in values:
+        return dict.fromkeys(("mean", "std", "min", "max"))
+    mean = sum(values) / len(values)
+    std = math.sqrt(sum((v - mean) ** 2 for v in values) / (len(values) - 1))
+    return {"mean": mean, "std": std, "min": min(values), "max": max(values)}
+
+
 def seed_spread_markdown(spread: dict, header: dict) -> str:
     """Per metric, each row's mean under every seed, their mean ± std and range, and the paper's figure
-    (in bold where it lies outside the seeds' range)."""
+    (in bold where it lies outside the seeds' range); "—" where a seed has no value."""
     lines = md_header("Comparison table across terrain seeds", header)
     rows = [row for row in COMPARISON_ROWS if row.key in spread]
     for metric in SPREAD_METRICS:
@@ -65,11 +82,12 @@ def seed_spread_markdown(spread: dict, header: dict) -> str:
         for row in rows:
             m = spread[row.key][metric]
             paper = MISSING if m["paper"] is None else f"{m['paper']:.{digits}f}"
-            if m["paper"] is not None and not m["min"] <= m["paper"] <= m["max"]:
+            if m["paper"] is not None and m["mean"] is not None and not m["min"] <= m["paper"] <= m["max"]:
                 paper = f"**{paper}**"
-            cells.append([row.model, row.rd_val] + [f"{v:.{digits}f}" for v in m["per_seed"]]
-                         + [f"{m['mean']:.{digits}f} ± {m['std']:.{digits}f}",
-                            f"{m['max'] - m['min']:.{digits}f}", paper])
+            across = [MISSING] * 2 if m["mean"] is None else [f"{m['mean']:.{digits}f} ± {m['std']:.{digits}f}",
+                                                              f"{m['max'] - m['min']:.{digits}f}"]
+            cells.append([row.model, row.rd_val] + [MISSING if v is None else f"{v:.{digits}f}" for v in m["per_seed"]]
+                         + across + [paper])
         lines += [f"## {metric}", ""] + md_grid(labels, cells) + [""]
     lines.append("range: the largest minus the smallest of the seeds' means; the paper's figure in bold where it "
                  "lies outside them.")
