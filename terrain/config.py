@@ -4,6 +4,7 @@ Obstacle ranges that never change between uses (gap size formula, hurdle heights
 terrain/generators.py next to the code that draws them; this file holds what a run may change.
 """
 
+import math
 from dataclasses import dataclass, field, replace
 from enum import IntEnum
 
@@ -24,6 +25,23 @@ class TerrainType(IntEnum):
     @classmethod
     def from_name(cls, name: str) -> "TerrainType":
         return cls[name.upper()]
+
+
+TYPE_NAMES = tuple(t.name.lower() for t in TerrainType)
+
+
+def _real(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _whole(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+# What `proportions` takes (a TerrainCfg's, a task's terrain section's), and the test.
+PROPORTIONS = (f"a {{type: share}} dict over {', '.join(TYPE_NAMES)} (shares ≥ 0, a positive sum)",
+               lambda v: isinstance(v, dict) and set(v) <= set(TYPE_NAMES) and all(map(_real, v.values()))
+               and min(v.values(), default=0) >= 0 and sum(v.values()) > 0)
 
 
 def _teacher_proportions() -> dict:
@@ -66,12 +84,10 @@ class TerrainCfg:
 
     def type_probabilities(self) -> list:
         """Normalised share of each TerrainType, in enum order (the curriculum's column order)."""
-        unknown = set(self.proportions) - {t.name.lower() for t in TerrainType}
-        if unknown:
-            raise ValueError(f"unknown terrain types in proportions: {sorted(unknown)}")
-        p = [float(self.proportions.get(t.name.lower(), 0.0)) for t in TerrainType]
-        if min(p) < 0 or sum(p) <= 0:
-            raise ValueError(f"proportions must be >= 0 with a positive sum, got {self.proportions}")
+        takes, ok = PROPORTIONS
+        if not ok(self.proportions):
+            raise ValueError(f"proportions must be {takes}, got {self.proportions!r}")
+        p = [float(self.proportions.get(name, 0.0)) for name in TYPE_NAMES]
         return [v / sum(p) for v in p]
 
 
@@ -105,23 +121,36 @@ def eval_terrain_cfg(**overrides) -> TerrainCfg:
 
 # A task's terrain config names one of these (`terrain.preset` in the env config).
 PRESETS = {"teacher": teacher_terrain_cfg, "camera": camera_terrain_cfg, "eval": eval_terrain_cfg}
+# The keys of a task's terrain section that set a preset's field (their default None keeps the preset's, so
+# their type is not the default's): the field, what the key takes and the test, checked before any tile is
+# built (a bad --env_set value fails here, not deep in the tile generators).
+SECTION_FIELDS = {
+    "num_rows": ("num_rows", "a whole number ≥ 1", lambda v: _whole(v) and v >= 1),
+    "num_cols": ("num_cols", "a whole number ≥ 1", lambda v: _whole(v) and v >= 1),
+    "horizontal_scale": ("horizontal_scale", "a number > 0 (m)", lambda v: _real(v) and v > 0),
+    "y_range": ("y_range", "[lo, hi] (m) with lo ≤ hi", lambda v: isinstance(v, (list, tuple)) and len(v) == 2
+                and all(map(_real, v)) and v[0] <= v[1]),
+    "proportions": ("proportions", *PROPORTIONS),
+    "only_type": ("fixed_type", f"one of {', '.join(TYPE_NAMES)}", lambda v: v in TYPE_NAMES),
+    "difficulty": ("fixed_difficulty", "a number in [0, 1]", lambda v: _real(v) and 0 <= v <= 1),
+    "seed": ("seed", "a whole number ≥ 0", lambda v: _whole(v) and v >= 0),
+}
 
 
 def task_terrain_cfg(task_terrain, seed: int) -> TerrainCfg:
     """The TerrainCfg of a task's `terrain` section (an object with its fields as attributes, e.g. the env
-    config's class, or a run's saved section): its preset, with the fields it sets (None: the preset's).
-    `seed` (the env's) draws the tiles unless the section names its own (an evaluation's tile seed)."""
+    config's class, or a run's saved section): its preset, with the fields it sets (None: the preset's;
+    SECTION_FIELDS, ValueError naming the key for a value it does not take). `seed` (the env's) draws the
+    tiles unless the section names its own (an evaluation's tile seed)."""
     field = lambda key: getattr(task_terrain, key, None)  # noqa: E731  (a saved run may predate a field)
     if field("preset") not in PRESETS:
         raise ValueError(f"unknown terrain preset '{field('preset')}'; choose from {sorted(PRESETS)}")
-    overrides = {"seed": seed if field("seed") is None else field("seed")}
-    for key in ("num_rows", "num_cols", "horizontal_scale", "y_range", "proportions"):
+    overrides = {"seed": seed}
+    for key, (name, takes, ok) in SECTION_FIELDS.items():
         if field(key) is not None:
-            overrides[key] = field(key)
-    if field("only_type") is not None:
-        overrides["fixed_type"] = field("only_type")
-    if field("difficulty") is not None:
-        overrides["fixed_difficulty"] = field("difficulty")
+            if not ok(field(key)):
+                raise ValueError(f"terrain.{key} must be {takes}, got {field(key)!r}")
+            overrides[name] = field(key)
     if field("types_by_column"):
         overrides["type_by_column"] = True
     return PRESETS[field("preset")](**overrides)

@@ -9,6 +9,7 @@ from legged_gym.runs.variants import TRAIN
 from legged_gym.utils.checkpoints import CheckpointError, recorded_path
 from legged_gym.utils.config import set_value, update_from_dict
 from legged_gym.utils.task_registry import task_registry
+from legged_gym.utils.training import check_train_cfg
 
 
 @dataclass(frozen=True)
@@ -29,7 +30,8 @@ class RunSpec:
 def compose(spec: RunSpec):
     """(env_cfg, train_cfg, provenance) of a run: the registered task, the saved run, the variant, the
     command line, in that order. provenance: the task, the checkpoint and its config.json (None where
-    none was layered, and why in "note"), what the variant recorded and the flags applied."""
+    none was layered, and why in "note"), what the variant recorded and the flags applied. The train config
+    is checked (check_train_cfg): a bad value fails here in one line, before an env or a runner is built."""
     saved, note = _saved(spec)
     task = spec.task or (saved or {}).get("task")
     if task is None:
@@ -45,6 +47,7 @@ def compose(spec: RunSpec):
     for key, value in getattr(spec.variant, "assignments", ()):  # an evaluation's --set
         set_value(train_cfg, key, value)
     provenance["flags"] = [] if spec.args is None else apply_command_line(spec.args, env_cfg, train_cfg)
+    check_train_cfg(train_cfg)
     return env_cfg, train_cfg, provenance
 
 

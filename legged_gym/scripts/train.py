@@ -38,6 +38,10 @@ SHIPPED_TEACHER = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_parkour_t
 
 def setup(args):
     """Configs, env and runner of a run (checkpoints loaded); returns (runner, log_dir, max_iterations)."""
+    given = [flag for flag in ("load_run", "checkpoint") if getattr(args, flag) is not None]
+    if given and not args.resume:  # it would otherwise be ignored, the run starting from scratch
+        raise ValueError(f"--{given[0]} only picks what --resume continues from: add --resume (a student's "
+                         "teacher is given with --teacher)")
     env_cfg, train_cfg, _ = compose(RunSpec(task=args.task, args=args))
     world, rank, local_rank = distributed.ranks()
     device = distributed.rank_device(args.device, local_rank)
@@ -49,8 +53,6 @@ def setup(args):
     else:
         torch.cuda.set_device(device)  # each rank's streams, graphs and allocations on its own GPU
     r = train_cfg.runner
-    if not isinstance(r.max_iterations, int) or r.max_iterations < 1:
-        raise ValueError(f"runner.max_iterations must be a whole number ≥ 1, got {r.max_iterations!r}")
     resume_path = checkpoints.resolve_checkpoint(r.experiment_name, r.load_run, r.checkpoint) if r.resume else None
     resumed = checkpoints.read_checkpoint(resume_path) if resume_path else None
     if resumed is not None and resumed.get("weights_only"):

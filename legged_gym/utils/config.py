@@ -90,7 +90,8 @@ def assignment_text(dotted: str, value) -> str:
 def set_value(cfg, dotted: str, value):
     """``cfg.<section>.<key> = value`` for a key the config has, keeping its default's type (an int
     stays an int, an int given for a float becomes a float, a string key takes a number or a boolean as
-    its text). KeyError or ValueError naming the key."""
+    its text); a key whose default is None has no type to keep, and the code that reads it checks it (the
+    terrain's, terrain.task_terrain_cfg). KeyError or ValueError naming the key."""
     *sections, key = dotted.split(".")
     obj = cfg
     for i, section in enumerate(sections):

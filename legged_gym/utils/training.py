@@ -10,6 +10,11 @@ from legged_gym.utils.config import class_to_dict
 from rsl_rl_ext.algorithms.storage_size import planned_storage, storage_bytes
 
 CPU_ENVS = 64  # more worlds than this on a CPU: a task sized for a GPU (CPU runs use 4 to 16)
+# Training-config counts that must be ≥ 1 where a config has them: rsl-rl divides by them, allocates or
+# iterates over them, so a 0 or a negative one (of --set) fails, or learns nothing, far from the flag.
+COUNTS = ("runner.max_iterations", "runner.num_steps_per_env", "runner.save_interval",
+          "algorithm.num_learning_epochs", "algorithm.num_mini_batches", "algorithm.gradient_length",
+          "algorithm.dagger_update_freq")
 
 
 def runner_cfg(train_cfg) -> dict:
@@ -19,6 +24,40 @@ def runner_cfg(train_cfg) -> dict:
     out.update(cfg)
     out.pop("runner_class_name", None)
     return out
+
+
+def check_train_cfg(train_cfg):
+    """ValueError, in one line naming the key and what it takes, for a training-config value (of --set, or of
+    a saved config.json) that would fail deep in building a runner or a policy, or in the first iteration: a
+    count below 1 (COUNTS), hidden_dims that are no non-empty list of layer widths, a class_name that
+    imports nothing. compose checks every run's train config with it, before anything is built on it."""
+    for dotted in COUNTS:
+        section, key = dotted.split(".")
+        value = getattr(getattr(train_cfg, section, None), key, 1)  # 1: a config without the key
+        if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            raise ValueError(f"{dotted} must be a whole number ≥ 1, got {value!r}")
+    for dotted, value in _entries(class_to_dict(train_cfg)):
+        name = dotted.rsplit(".", 1)[-1]
+        if name == "hidden_dims" and not (isinstance(value, list) and value and all(
+                isinstance(w, int) and not isinstance(w, bool) and (w >= 1 or w == -1) for w in value)):
+            raise ValueError(f"{dotted} must be a non-empty list of layer widths ≥ 1 (-1: the layer's input "
+                             f"width), got {value!r}")
+        if name.endswith("class_name"):
+            try:
+                resolve_callable(value)
+            except (ImportError, AttributeError, ValueError) as err:  # ValueError: a bare name rsl-rl lacks
+                reason = "not a name in rsl_rl" if isinstance(err, ValueError) else err
+                raise ValueError(f"{dotted} = {value!r} imports no class ({reason}); name one as "
+                                 "module.path:ClassName") from None
+
+
+def _entries(cfg: dict, prefix: str = ""):
+    """(dotted key, value) of every value of a nested config dict that is no dict itself."""
+    for key, value in cfg.items():
+        if isinstance(value, dict):
+            yield from _entries(value, f"{prefix}{key}.")
+        else:
+            yield prefix + key, value
 
 
 def make_runner(env, train_cfg, log_dir, device: str):

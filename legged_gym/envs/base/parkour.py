@@ -61,6 +61,9 @@ def assign_tiles(n: int, shape: tuple[int, int], terrain_cfg, generator, device)
     local = torch.arange(n, device=device) % size
     column = torch.div(local * cols, size, rounding_mode="floor")
     if terrain_cfg.curriculum:
+        if terrain_cfg.max_init_terrain_level < 0:
+            raise ValueError(f"terrain.max_init_terrain_level = {terrain_cfg.max_init_terrain_level} must be ≥ 0 "
+                             "(the highest level an env starts on)")
         max_init = min(terrain_cfg.max_init_terrain_level, rows - 1)
         return torch.randint(0, max_init + 1, (n,), generator=generator, device=device), column
     if terrain_cfg.env_assignment == "by_column":

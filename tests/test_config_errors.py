@@ -1,0 +1,100 @@
+"""Bad values of train.py's --set and --env_set (and evaluate.py's --set), --load_run or --checkpoint without
+--resume, and slim_checkpoint.py's --steps below 1: each is one line and a non-zero exit before anything is
+built. They were a traceback deep in rsl-rl, the network constructors or the terrain generators, or were
+ignored (a run from scratch, a float16 check over no step)."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+from test_output_paths import TEACHER, _one_line_error
+
+from legged_gym import LEGGED_GYM_ROOT_DIR
+from legged_gym.scripts import evaluate, slim_checkpoint, train
+from legged_gym.utils import checkpoints
+
+TEACHER_ARGS = ["--task", "go2_parkour_teacher", "--num_envs", "2", "--device", "cpu", "--max_iterations", "1"]
+STUDENT_ARGS = ["--task", "go2_multiview_ego", "--num_envs", "2", "--device", "cpu", "--max_iterations", "1"]
+TYPES = "parkour, hurdle, flat, step, gap, demo"
+
+
+@pytest.fixture(autouse=True)
+def log_root(tmp_path, monkeypatch):
+    monkeypatch.setattr(checkpoints, "LOG_ROOT", str(tmp_path / "logs"))
+
+
+@pytest.mark.parametrize("assignment, message", [
+    ("terrain.num_rows=abc", "terrain.num_rows must be a whole number ≥ 1, got 'abc'"),
+    ("terrain.num_cols=0", "terrain.num_cols must be a whole number ≥ 1, got 0"),
+    ("terrain.horizontal_scale=0", "terrain.horizontal_scale must be a number > 0 (m), got 0"),
+    ("terrain.y_range=0.4", "terrain.y_range must be [lo, hi] (m) with lo ≤ hi, got 0.4"),
+    ('terrain.proportions={"lava": 1}', f"terrain.proportions must be a {{type: share}} dict over {TYPES}"),
+    ("terrain.only_type=stairs", f"terrain.only_type must be one of {TYPES}, got 'stairs'"),
+    ("terrain.difficulty=2", "terrain.difficulty must be a number in [0, 1], got 2"),
+    ("terrain.seed=abc", "terrain.seed must be a whole number ≥ 0, got 'abc'"),
+])
+def test_a_terrain_key_whose_default_is_none_takes_what_its_preset_field_takes(assignment, message):
+    _one_line_error(lambda: train.main(TEACHER_ARGS + ["--env_set", assignment]), message)
+
+
+def test_a_negative_starting_level_is_refused():
+    tiny = ["--env_set", "terrain.num_rows=1", "--env_set", "terrain.num_cols=1"]
+    _one_line_error(lambda: train.main(TEACHER_ARGS + tiny + ["--env_set", "terrain.max_init_terrain_level=-1"]),
+                    "terrain.max_init_terrain_level = -1 must be ≥ 0")
+
+
+@pytest.mark.parametrize("args, assignment, message", [
+    (TEACHER_ARGS, "runner.num_steps_per_env=0", "runner.num_steps_per_env must be a whole number ≥ 1, got 0"),
+    (STUDENT_ARGS, "algorithm.gradient_length=-5", "algorithm.gradient_length must be a whole number ≥ 1, got -5"),
+    (TEACHER_ARGS, "algorithm.num_mini_batches=0", "algorithm.num_mini_batches must be a whole number ≥ 1, got 0"),
+    (TEACHER_ARGS, "runner.save_interval=0", "runner.save_interval must be a whole number ≥ 1, got 0"),
+    (TEACHER_ARGS, "algorithm.dagger_update_freq=0", "algorithm.dagger_update_freq must be a whole number ≥ 1, got 0"),
+    (TEACHER_ARGS, "actor.hidden_dims=[]",
+     "actor.hidden_dims must be a non-empty list of layer widths ≥ 1 (-1: the layer's input width), got []"),
+    (STUDENT_ARGS, "student.hidden_dims=[0]", "student.hidden_dims must be a non-empty list of layer widths"),
+    (TEACHER_ARGS, "algorithm.class_name=nope",
+     "algorithm.class_name = 'nope' imports no class (not a name in rsl_rl); name one as module.path:ClassName"),
+    (TEACHER_ARGS, "algorithm.class_name=rsl_rl_ext.algorithms.nope:PPOROA",
+     "imports no class (No module named 'rsl_rl_ext.algorithms.nope')"),
+    (STUDENT_ARGS, "student.class_name=rsl_rl_ext.modules.student:Nope",
+     "imports no class (module 'rsl_rl_ext.modules.student' has no attribute 'Nope')"),
+    (TEACHER_ARGS, 'actor.distribution_cfg={"class_name": "nope"}', "actor.distribution_cfg.class_name = 'nope'"),
+])
+def test_a_training_value_rsl_rl_would_fail_on_is_refused_before_anything_is_built(args, assignment, message):
+    _one_line_error(lambda: train.main(args + ["--set", assignment]), message)
+
+
+def test_evaluate_checks_its_set_values_as_train_does(tmp_path):
+    _one_line_error(lambda: evaluate.main(["--quick", "--teacher_check", TEACHER, "--device", "cpu", "--out",
+                                           str(tmp_path), "--set", "actor.hidden_dims=[]"]),
+                    "actor.hidden_dims must be a non-empty list of layer widths")
+
+
+@pytest.mark.parametrize("flag, value", [("--load_run", "a_run"), ("--checkpoint", "5")])
+def test_load_run_or_checkpoint_without_resume_is_refused_not_ignored(flag, value):
+    _one_line_error(lambda: train.main(TEACHER_ARGS + [flag, value]),
+                    f"{flag} only picks what --resume continues from: add --resume")
+
+
+@pytest.mark.parametrize("steps", ["0", "-3"])
+def test_slim_checkpoint_refuses_a_float16_check_over_no_step(steps, tmp_path, capsys):
+    with pytest.raises(SystemExit) as err:
+        slim_checkpoint.main([TEACHER, str(tmp_path / "slim"), "--steps", steps])
+    message = capsys.readouterr().err
+    assert err.value.code == 2 and f"argument --steps: must be a positive integer, got {steps}" in message
+    assert not (tmp_path / "slim").exists()
+
+
+@pytest.mark.parametrize("flag, assignment, message", [
+    ("--env_set", "terrain.num_rows=abc", "error: terrain.num_rows must be a whole number ≥ 1, got 'abc'"),
+    ("--set", "runner.num_steps_per_env=0", "error: runner.num_steps_per_env must be a whole number ≥ 1, got 0"),
+])
+def test_the_script_prints_the_line_and_no_traceback(flag, assignment, message, tmp_path):
+    """As a user runs train.py: the line last on stderr, exit status 1, no traceback."""
+    env = {**os.environ, "LEGGED_GYM_LOG_ROOT": str(tmp_path / "logs"), "PYTHONPATH": LEGGED_GYM_ROOT_DIR}
+    script = os.path.join(LEGGED_GYM_ROOT_DIR, "legged_gym", "scripts", "train.py")
+    done = subprocess.run([sys.executable, script, *TEACHER_ARGS, flag, assignment], env=env, capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
+    assert done.stderr.splitlines()[-1] == message
