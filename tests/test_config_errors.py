@@ -1,5 +1,5 @@
 """Bad values of train.py's --set and --env_set (and evaluate.py's --set), --load_run or --checkpoint without
---resume, and slim_checkpoint.py's --steps below 1: each is one line and a non-zero exit before anything is
+--resume, and slim_checkpoint.py's --steps below 1 or a negative --atol: each is one line and a non-zero exit before anything is
 built. They were a traceback deep in rsl-rl, the network constructors or the terrain generators, or were
 ignored (a run from scratch, a float16 check over no step)."""
 
@@ -44,6 +44,13 @@ def test_a_negative_starting_level_is_refused():
                     "terrain.max_init_terrain_level = -1 must be ≥ 0")
 
 
+def test_an_unknown_env_assignment_is_refused_with_the_curriculum_on_too():
+    """The curriculum places envs by level and never reads env_assignment; a typo there would surface only
+    when the run is evaluated with the curriculum off."""
+    _one_line_error(lambda: train.main(TEACHER_ARGS + ["--env_set", "terrain.env_assignment=by_row"]),
+                    "terrain.env_assignment must be one of ('in_turn', 'by_column'), got 'by_row'")
+
+
 @pytest.mark.parametrize("args, assignment, message", [
     (TEACHER_ARGS, "runner.num_steps_per_env=0", "runner.num_steps_per_env must be a whole number ≥ 1, got 0"),
     (STUDENT_ARGS, "algorithm.gradient_length=-5", "algorithm.gradient_length must be a whole number ≥ 1, got -5"),
@@ -83,6 +90,14 @@ def test_slim_checkpoint_refuses_a_float16_check_over_no_step(steps, tmp_path, c
         slim_checkpoint.main([TEACHER, str(tmp_path / "slim"), "--steps", steps])
     message = capsys.readouterr().err
     assert err.value.code == 2 and f"argument --steps: must be a positive integer, got {steps}" in message
+    assert not (tmp_path / "slim").exists()
+
+
+@pytest.mark.parametrize("atol", ["-0.1", "nan", "inf"])
+def test_slim_checkpoint_refuses_a_tolerance_no_action_gap_can_meet(atol, tmp_path, capsys):
+    with pytest.raises(SystemExit) as err:
+        slim_checkpoint.main([TEACHER, str(tmp_path / "slim"), "--atol", atol])
+    assert err.value.code == 2 and f"argument --atol: must be a number ≥ 0, got {atol}" in capsys.readouterr().err
     assert not (tmp_path / "slim").exists()
 
 

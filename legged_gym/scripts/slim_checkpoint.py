@@ -70,7 +70,8 @@ def main(argv=None) -> str:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("checkpoint", help="run folder (its last model_N.pt) or a model_N.pt")
     p.add_argument("out_dir", help="folder for model_N.pt and config.json, e.g. pretrained/go2_multiview")
-    p.add_argument("--atol", type=float, default=0.01, help="largest float16 action error accepted (action units)")
+    p.add_argument("--atol", type=cli._non_negative, default=0.01,
+                   help="largest float16 action error accepted (action units)")
     p.add_argument("--steps", type=cli._positive_int, default=100, help="control steps of the float16 check")
     p.add_argument("--fp32", action="store_true", help="keep float32 without checking float16")
     p.add_argument("--resumable", action="store_true",

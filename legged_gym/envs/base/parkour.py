@@ -48,6 +48,9 @@ def update_levels(level, distance, command, episode_length_s: float, up_ratio: f
     return torch.where(level >= num_levels, random_level, level.clamp(min=0))
 
 
+ENV_ASSIGNMENTS = ("in_turn", "by_column")
+
+
 def assign_tiles(n: int, shape: tuple[int, int], terrain_cfg, generator, device) -> tuple[torch.Tensor, torch.Tensor]:
     """(level, column) (N,) of each env on the rows × cols tiles of `shape`, by the terrain config: with the
     curriculum a random level up to max_init_terrain_level; else `env_assignment` "by_column" (the released
@@ -57,6 +60,8 @@ def assign_tiles(n: int, shape: tuple[int, int], terrain_cfg, generator, device)
     blocks = terrain_cfg.condition_blocks
     if blocks < 1 or n % blocks:
         raise ValueError(f"terrain.condition_blocks = {blocks} must be ≥ 1 and divide num_envs = {n}")
+    if terrain_cfg.env_assignment not in ENV_ASSIGNMENTS:  # also with the curriculum, which does not read it
+        raise ValueError(f"terrain.env_assignment must be one of {ENV_ASSIGNMENTS}, got {terrain_cfg.env_assignment!r}")
     size = n // blocks
     local = torch.arange(n, device=device) % size
     column = torch.div(local * cols, size, rounding_mode="floor")
@@ -68,10 +73,8 @@ def assign_tiles(n: int, shape: tuple[int, int], terrain_cfg, generator, device)
         return torch.randint(0, max_init + 1, (n,), generator=generator, device=device), column
     if terrain_cfg.env_assignment == "by_column":
         return torch.randint(0, rows, (size,), generator=generator, device=device).repeat(blocks), column
-    if terrain_cfg.env_assignment == "in_turn":
-        flat = local % (rows * cols)
-        return flat // cols, flat % cols
-    raise ValueError(f"terrain.env_assignment must be 'in_turn' or 'by_column', got {terrain_cfg.env_assignment!r}")
+    flat = local % (rows * cols)  # "in_turn"
+    return flat // cols, flat % cols
 
 
 def restored_levels(saved, num_envs: int, num_levels: int, device) -> torch.Tensor:
