@@ -1,7 +1,7 @@
 """Bad values of train.py's --set and --env_set (and evaluate.py's --set), --load_run or --checkpoint without
---resume, and slim_checkpoint.py's --steps below 1 or a negative --atol: each is one line and a non-zero exit before anything is
-built. They were a traceback deep in rsl-rl, the network constructors or the terrain generators, or were
-ignored (a run from scratch, a float16 check over no step)."""
+--resume, and slim_checkpoint.py's --steps below 1 or a negative --atol: each is one line and a non-zero exit
+before anything is built. They were a traceback deep in rsl-rl, the network constructors or the terrain
+generators, or were ignored (a run from scratch, a float16 check over no step)."""
 
 import os
 import subprocess
