@@ -589,6 +589,37 @@ def test_windowed_replay_takes_the_steps_of_a_step_by_step_tbptt():
         assert torch.allclose(reference, windowed, atol=1e-6)
 
 
+def test_mixed_precision_runs_the_replay_in_bfloat16_and_trains_as_float32_does():
+    """use_mixed_precision (rsl-rl's name): the replay's student pass under bfloat16 autocast, the loss, the
+    gradients and the weights in float32. Over the same rollout from the same weights (a learning rate of
+    0 keeps them, so every window sees the same student) the losses are within 1% of float32's and the last
+    window's gradient points the same way (cosine above 0.99)."""
+    alg, env = make_alg(num_steps=20, gradient_length=10, learning_rate=0.0)
+    collect(alg, env)
+    student, storage = alg.student, alg.storage
+    start, rollout = alg.last_hidden_states, {k: v.clone() for k, v in storage.observations.items()}
+    labels, hints, slots = storage.privileged_actions.clone(), alg._rollout_frames_hints, alg._rollout_frame_slots
+    runs = []
+    for mixed in (False, True):
+        storage.step = storage.num_transitions_per_env  # the same rollout again (update clears the storage)
+        for key, value in rollout.items():
+            storage.observations[key].copy_(value)
+        storage.privileged_actions.copy_(labels)
+        alg._rollout_frames_hints, alg._rollout_frame_slots, alg.last_hidden_states = list(hints), list(slots), start
+        alg.use_mixed_precision = mixed
+        dtypes = []
+        hook = student.depth_encoder.backbones["ego"][0].register_forward_hook(
+            lambda m, a, o, seen=dtypes: seen.append(o.dtype))
+        losses = alg.update()
+        hook.remove()
+        runs.append((losses, torch.cat([p.grad.flatten() for p in student.trainable_parameters()]), set(dtypes)))
+    (full, full_grad, full_dtypes), (mixed, mixed_grad, mixed_dtypes) = runs
+    assert full_dtypes == {torch.float32} and mixed_dtypes == {torch.bfloat16}
+    assert all(p.dtype == torch.float32 and p.grad.dtype == torch.float32 for p in student.trainable_parameters())
+    assert mixed == pytest.approx(full, rel=1e-2) and mixed != full
+    assert torch.nn.functional.cosine_similarity(full_grad, mixed_grad, dim=0) > 0.99
+
+
 class HostReads(TorchFunctionMode):
     """Counts the tensor operations that make a GPU host wait: reads to the host (item, tolist, bool)
     and indices taken from the host (a Python list or bool, copied to the device before the gather)."""

@@ -12,10 +12,12 @@ Update, per rollout of T control steps, replayed in order through the recurrent 
 with Δψ_T the true (Δψ, Δψ_next) of the policy observation (entries 5:7). Truncated BPTT: every
 ``gradient_length`` control steps (default 24 → 5 windows of a 120-step rollout) one Adam step on the
 window's mean loss (1/K)·Σ_{t in window} L_t, gradients clipped to ``max_grad_norm``, then the recurrent
-state is detached. The frozen estimator is left out of the optimiser. Each window is one
-``forward_sequence`` pass of the student (the GRU steps in order over the window's frames, the rest
-batched over its steps): the step-by-step replay took ~180 small kernels per step and was launch-bound
-on a GPU (5.7 s of a 7.6 s iteration at 4,096 envs in 8 groups on an H200).
+state is detached. ``use_mixed_precision`` (rsl-rl's name; default off) runs the replay's student pass
+under bfloat16 autocast, the loss and the Adam step in float32, as rsl-rl's Distillation does. The
+frozen estimator is left out of the optimiser. Each window is one ``forward_sequence`` pass of the
+student (the GRU steps in order over the window's frames, the rest batched over its steps): the
+step-by-step replay took ~180 small kernels per step and was launch-bound on a GPU (5.7 s of a 7.6 s
+iteration at 4,096 envs in 8 groups on an H200).
 
 Env minibatches: each epoch replays the rollout for ``num_mini_batches`` random groups of envs in
 turn (each group's sequences whole, from its own start state), so one rollout gives
@@ -87,8 +89,6 @@ class DAgger(Distillation):
             )
         if num_mini_batches < 1:
             raise ValueError(f"num_mini_batches must be ≥ 1, got {num_mini_batches}")
-        if use_mixed_precision:
-            raise NotImplementedError("DAgger trains in float32")
         super().__init__(
             student,
             teacher,
@@ -98,6 +98,7 @@ class DAgger(Distillation):
             learning_rate=learning_rate,
             max_grad_norm=max_grad_norm,
             optimizer=optimizer,
+            use_mixed_precision=use_mixed_precision,
             **kwargs,
         )
         # Distillation's optimiser holds every student parameter; leave the frozen estimator out.
@@ -180,10 +181,12 @@ class DAgger(Distillation):
         for start in range(0, storage.num_transitions_per_env, length):
             window = slice(start, start + length)
             obs, dones = pick(storage.observations[window]), pick(storage.dones[window])
-            actions = self._raw_student.forward_sequence(obs, dones, self._frame_steps(window, obs),
-                                                         self._rollout_frame_slots[window])
-            terms = dagger_loss(
-                actions, pick(storage.privileged_actions[window]), self._raw_student.predicted_yaw,
+            with torch.amp.autocast(device_type=torch.device(self.device).type, dtype=torch.bfloat16,
+                                    enabled=self.use_mixed_precision):
+                actions = self._raw_student.forward_sequence(obs, dones, self._frame_steps(window, obs),
+                                                             self._rollout_frame_slots[window])
+            terms = dagger_loss(  # in float32: the norms of bfloat16 differences would round the loss
+                actions.float(), pick(storage.privileged_actions[window]), self._raw_student.predicted_yaw.float(),
                 obs["policy"][..., yaw_slice],
             )
             totals += length * torch.stack(terms).detach()  # each term is the mean over the window's steps
