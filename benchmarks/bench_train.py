@@ -29,7 +29,7 @@ from legged_gym.utils.cli import default_device
 from legged_gym.utils.config import set_value
 from legged_gym.runs import RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.training import make_runner, runner_cfg
+from legged_gym.utils.training import check_train_cfg, make_runner, runner_cfg
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from common import command_line, commit, device_name, per_call_ms, timed_regions, update_breakdown, write_result  # noqa: E402
@@ -54,8 +54,12 @@ def main():
     env_cfg.env.num_envs = args.num_envs
     if args.num_mini_batches is not None:
         train_cfg.algorithm.num_mini_batches = args.num_mini_batches
-    for key, value in args.assignments:
-        set_value(train_cfg, key, value)
+    try:
+        for key, value in args.assignments:
+            set_value(train_cfg, key, value)
+        check_train_cfg(train_cfg)
+    except (KeyError, ValueError) as err:
+        sys.exit(f"error: --set: {cli.error_line(err)}")
     t0 = time.time()
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     setup_s = time.time() - t0

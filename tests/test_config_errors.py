@@ -113,3 +113,16 @@ def test_the_script_prints_the_line_and_no_traceback(flag, assignment, message, 
                           text=True, timeout=600)
     assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
     assert done.stderr.splitlines()[-1] == message
+
+
+def test_the_training_benchmark_checks_its_set_values_as_train_does(tmp_path):
+    """benchmarks/bench_train.py (and bench_student.py through it): a bad --set is one line, no traceback."""
+    env = {**os.environ, "PYTHONPATH": LEGGED_GYM_ROOT_DIR}
+    script = os.path.join(LEGGED_GYM_ROOT_DIR, "benchmarks", "bench_train.py")
+    for assignment, message in (("algorithm.nope=1", "error: --set: algorithm.nope: the config has no such key"),
+                                ("runner.num_steps_per_env=0",
+                                 "error: --set: runner.num_steps_per_env must be a whole number ≥ 1, got 0")):
+        done = subprocess.run([sys.executable, script, "--device", "cpu", "--num_envs", "2", "--set", assignment],
+                              env=env, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+        assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
+        assert done.stderr.splitlines()[-1] == message

@@ -86,7 +86,7 @@ def test_missing_checkpoint_and_bad_flags_are_clear_errors(log_root):
         train_script.main(ARGS + ["--num_envs", "0"])
 
 
-def test_student_distils_from_a_teacher_run_and_resumes(log_root):
+def test_student_distils_from_a_teacher_run_and_resumes(log_root, capsys):
     teacher = train_script.train(train_script.cli.train_parser().parse_args(
         ["--task", "go2_parkour_teacher", "--num_envs", "4", "--device", "cpu", "--max_iterations", "1"]))
     student_args = ["--task", "go2_multiview", "--num_envs", "4", "--device", "cpu", "--max_iterations", "1",
@@ -106,8 +106,9 @@ def test_student_distils_from_a_teacher_run_and_resumes(log_root):
     with pytest.raises(SystemExit, match=r"trained under the reference laws, this resume would use the paper laws: "
                                          r"pass --laws reference"):
         train_script.main(student_args + ["--resume", "--sphere_radius", "0.3"])
-    resumed = train_script.train(parse(student_args + ["--resume", *trained_as]))
+    resumed = train_script.train(parse(student_args + ["--resume", "--teacher", teacher, *trained_as]))
     assert checkpoints.checkpoint_iterations(resumed) == [1]
+    assert f"[train] --teacher {teacher} is not read on --resume" in capsys.readouterr().out
     with pytest.raises(SystemExit, match="is a teacher checkpoint and go2_multiview trains a student: resume a run"):
         train_script.main(student_args + ["--resume", "--load_run", teacher])
     _resumable_copy_resumes(resumed, student_args + trained_as)

@@ -67,6 +67,9 @@ def setup(args):
     if resume_path is not None:
         _check_resume_keeps_the_run(resume_path, env_cfg, train_cfg)
     teacher_path = _teacher_checkpoint(args, r) if resume_path is None else None
+    if resume_path is not None and args.teacher is not None:  # said, not refused: the legs' commands pass both
+        print(f"[train] --teacher {args.teacher} is not read on --resume: the student checkpoint carries the "
+              "teacher it distils from", flush=True)
     log_dir = checkpoints.new_run_dir(r.experiment_name, r.run_name) if rank == 0 else None
     if log_dir is not None:
         check_folder(log_dir, "the log folder")
