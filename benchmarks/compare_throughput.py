@@ -15,7 +15,6 @@ import json
 import os
 import sys
 
-
 FIGURES = {"sim_physics_only": ("env_steps_per_s",),
            "train_teacher_ppo": ("env_steps_per_s", "collection_env_steps_per_s"),
            "train_student_dagger": ("env_steps_per_s", "collection_env_steps_per_s")}

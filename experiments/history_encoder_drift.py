@@ -13,6 +13,7 @@ import os
 import shlex
 import sys
 
+from legged_gym.runs.checkpoints import saved_run
 from legged_gym.utils.checkpoints import read_checkpoint, resolve_model
 
 TEACHER = "pretrained/go2_parkour_teacher"
@@ -41,12 +42,11 @@ def main(argv=None):
     for name in STUDENTS:
         path = resolve_model(os.path.join("pretrained", name))
         student = read_checkpoint(path)["student_state_dict"]
-        with open(os.path.join("pretrained", name, "config.json")) as f:
-            trained = json.load(f)
+        trained = saved_run(path)  # a run saved before a key names the value it ran with
         result["students"][name] = {
             part: relative_change(student, teacher, *prefixes) for part, prefixes in PARTS.items()}
         result["students"][name]["trained_with"] = {  # what decides the drift: φ frozen or not, and the laws
-            "freeze_history_encoder": trained["train_cfg"]["student"].get("freeze_history_encoder", False),
+            "freeze_history_encoder": trained["train_cfg"]["student"]["freeze_history_encoder"],
             "training_laws": trained["env_cfg"]["env"].get("training_laws", "paper")}
         print(f"{name:24s} " + "  ".join(f"{part} {result['students'][name][part]:.3f}" for part in PARTS))
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)

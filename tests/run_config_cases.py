@@ -143,7 +143,8 @@ if __name__ == "__main__":
     recorded = {}
     if args.add:
         with open(DATA) as f:
-            recorded = {run: record for run, record in json.load(f).items() if run in shipped_runs()}
+            shipped = shipped_runs()
+            recorded = {run: record for run, record in json.load(f).items() if run in shipped}
     recorded.update(dump(args.add or shipped_runs()))
     with open(DATA, "w") as f:
         json.dump(recorded, f, indent=0, sort_keys=True)

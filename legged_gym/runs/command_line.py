@@ -12,10 +12,9 @@ ENV_SET_SECTIONS = ("terrain",)
 RUNNER_FLAGS = ("experiment_name", "run_name", "load_run", "checkpoint", "max_iterations", "logger")
 # Student-only flags and what a teacher task lacks for them; the remote camera's flags are refused on an
 # onboard-only student too.
-STUDENT_FLAGS = {"sphere_radius": "has no remote camera", "rd": "has no remote camera",
-                 "drop_at": "has no remote camera", "laws": "trains without cameras",
-                 "backbone": "has no depth encoder"}
 REMOTE_CAMERA_FLAGS = ("sphere_radius", "rd", "drop_at")
+STUDENT_FLAGS = {**dict.fromkeys(REMOTE_CAMERA_FLAGS, "has no remote camera"), "laws": "trains without cameras",
+                 "backbone": "has no depth encoder"}
 
 
 def apply_command_line(args, env_cfg, train_cfg) -> list:
