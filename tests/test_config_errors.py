@@ -3,6 +3,7 @@
 before anything is built. They were a traceback deep in rsl-rl, the network constructors or the terrain
 generators, or were ignored (a run from scratch, a float16 check over no step)."""
 
+import copy
 import os
 import subprocess
 import sys
@@ -13,6 +14,9 @@ from test_output_paths import TEACHER, _one_line_error
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.scripts import evaluate, slim_checkpoint, train
 from legged_gym.utils import checkpoints
+from legged_gym.utils.config import set_value
+from legged_gym.utils.task_registry import task_registry
+from legged_gym.utils.training import check_train_cfg
 
 TEACHER_ARGS = ["--task", "go2_parkour_teacher", "--num_envs", "2", "--device", "cpu", "--max_iterations", "1"]
 STUDENT_ARGS = ["--task", "go2_multiview_ego", "--num_envs", "2", "--device", "cpu", "--max_iterations", "1"]
@@ -67,6 +71,10 @@ def test_an_unknown_env_assignment_is_refused_with_the_curriculum_on_too():
     (STUDENT_ARGS, "student.class_name=rsl_rl_ext.modules.student:Nope",
      "imports no class (module 'rsl_rl_ext.modules.student' has no attribute 'Nope')"),
     (TEACHER_ARGS, 'actor.distribution_cfg={"class_name": "nope"}', "actor.distribution_cfg.class_name = 'nope'"),
+    (STUDENT_ARGS, "algorithm.class_name=rsl_rl.algorithms:PPO",
+     "algorithm.class_name = 'rsl_rl.algorithms:PPO' is no Distillation, which this task's "
+     "'rsl_rl_ext.algorithms.dagger:DAgger' is: name a subclass of rsl_rl.algorithms.distillation.Distillation"),
+    (TEACHER_ARGS, "actor.class_name=torch.nn:Linear", "actor.class_name = 'torch.nn:Linear' is no MLPModel"),
 ])
 def test_a_training_value_rsl_rl_would_fail_on_is_refused_before_anything_is_built(args, assignment, message):
     _one_line_error(lambda: train.main(args + ["--set", assignment]), message)
@@ -126,3 +134,14 @@ def test_the_training_benchmark_checks_its_set_values_as_train_does(tmp_path):
                               env=env, capture_output=True, text=True, timeout=600, cwd=tmp_path)
         assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
         assert done.stderr.splitlines()[-1] == message
+
+
+def test_a_class_of_the_registered_family_passes_the_check():
+    """rsl-rl's PPO is the family of the teacher's PPOROA: naming it is a choice, not a typo."""
+    _, registered = task_registry.get_cfgs("go2_parkour_teacher")
+    chosen = copy.deepcopy(registered)
+    set_value(chosen, "algorithm.class_name", "rsl_rl.algorithms:PPO")
+    check_train_cfg(chosen, registered)
+    set_value(chosen, "algorithm.class_name", "rsl_rl.algorithms:Distillation")
+    with pytest.raises(ValueError, match="is no PPO"):
+        check_train_cfg(chosen, registered)

@@ -1,5 +1,6 @@
 """`compose`: a run's env and train configs from its four layers (see the package docstring)."""
 
+import copy
 from dataclasses import dataclass
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
@@ -37,6 +38,7 @@ def compose(spec: RunSpec):
     if task is None:
         raise ValueError("a run needs a task: name one or give a checkpoint whose config.json names it")
     env_cfg, train_cfg = task_registry.get_cfgs(task)
+    registered = copy.deepcopy(train_cfg)
     if saved is not None and saved["task"] != task:
         saved, note = None, f"{spec.checkpoint} was trained for task '{saved['task']}', not '{task}'"
     if saved is not None:
@@ -47,7 +49,7 @@ def compose(spec: RunSpec):
     for key, value in getattr(spec.variant, "assignments", ()):  # an evaluation's --set
         set_value(train_cfg, key, value)
     provenance["flags"] = [] if spec.args is None else apply_command_line(spec.args, env_cfg, train_cfg)
-    check_train_cfg(train_cfg)
+    check_train_cfg(train_cfg, registered)
     return env_cfg, train_cfg, provenance
 
 

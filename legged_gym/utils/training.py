@@ -26,11 +26,24 @@ def runner_cfg(train_cfg) -> dict:
     return out
 
 
-def check_train_cfg(train_cfg):
+def class_family(cls: type) -> type:
+    """The class a replacement of `cls` must derive from: its nearest rsl-rl ancestor (PPO, Distillation,
+    OnPolicyRunner, MLPModel, …), whose interface the runner and the algorithm call, or `cls` itself where
+    it has none."""
+    for base in cls.__mro__:
+        if base.__module__.split(".")[0] == "rsl_rl":
+            return base
+    return cls
+
+
+def check_train_cfg(train_cfg, registered=None):
     """ValueError, in one line naming the key and what it takes, for a training-config value (of --set, or of
     a saved config.json) that would fail deep in building a runner or a policy, or in the first iteration: a
     count below 1 (COUNTS), hidden_dims that are no non-empty list of layer widths, a class_name that
-    imports nothing. compose checks every run's train config with it, before anything is built on it."""
+    imports nothing or, given the task's `registered` train config, a class outside the registered one's
+    family (class_family: e.g. a PPO for a student's Distillation). compose checks every run's train
+    config with it, before anything is built on it."""
+    defaults = dict(_entries(class_to_dict(registered))) if registered is not None else {}
     for dotted in COUNTS:
         section, key = dotted.split(".")
         value = getattr(getattr(train_cfg, section, None), key, 1)  # 1: a config without the key
@@ -49,6 +62,17 @@ def check_train_cfg(train_cfg):
                 reason = "not a name in rsl_rl" if isinstance(err, ValueError) else err
                 raise ValueError(f"{dotted} = {value!r} imports no class ({reason}); name one as "
                                  "module.path:ClassName") from None
+            _check_family(dotted, value, defaults.get(dotted))
+
+
+def _check_family(dotted: str, value, default) -> None:
+    """ValueError unless the class `value` derives from the family of the registered class `default`."""
+    if default is None or value == default:
+        return
+    cls, family = resolve_callable(value), class_family(resolve_callable(default))
+    if not (isinstance(cls, type) and issubclass(cls, family)):
+        raise ValueError(f"{dotted} = {value!r} is no {family.__name__}, which this task's {default!r} is: "
+                         f"name a subclass of {family.__module__}.{family.__qualname__}")
 
 
 def _entries(cfg: dict, prefix: str = ""):
