@@ -45,7 +45,7 @@ def main():
     p.add_argument("--teacher", help="student tasks: teacher run folder or model_N.pt")
     p.add_argument("--num_mini_batches", type=int,
                    help="override algorithm.num_mini_batches (PPO minibatches; DAgger env groups)")
-    p.add_argument("--set", dest="assignments", type=cli.assignment, action="append", default=[],
+    p.add_argument("--set", type=cli.assignment, action="append", default=[],
                    metavar="SECTION.KEY=VALUE", help="a training-config value, as train.py --set")
     args = p.parse_args()
     if args.device == "cpu":
@@ -55,7 +55,7 @@ def main():
     if args.num_mini_batches is not None:
         train_cfg.algorithm.num_mini_batches = args.num_mini_batches
     try:
-        for key, value in args.assignments:
+        for key, value in args.set:
             set_value(train_cfg, key, value)
         check_train_cfg(train_cfg)
     except (KeyError, ValueError) as err:
@@ -112,7 +112,7 @@ def main():
     # the file names the task unless it is the kind's usual one (the teacher, the combined student)
     suffix = "" if args.task in ("go2_parkour_teacher", "go2_multiview") else f"_{args.task}"
     suffix += "" if args.num_mini_batches is None else f"_mb{args.num_mini_batches}"
-    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments)
+    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.set)
     write_result("student" if student else "train", result, suffix)
 
 

@@ -26,10 +26,21 @@ def device_name(device: str) -> str:
 
 
 def command_line(script: str, args) -> str:
-    """The command that reproduces a run: `python benchmarks/<script>` with every flag that has a value."""
-    flags = " ".join(f"--{k}" if v is True else f"--{k} {v}" for k, v in vars(args).items()
-                     if v is not None and v is not False and v != "")
-    return f"python benchmarks/{script} {flags}"
+    """The command that reproduces a run: `python benchmarks/<script>` with every flag that has a value (a
+    repeated flag once per value; a --set pair as SECTION.KEY=VALUE, the value in JSON)."""
+    def words(flag, value):
+        if value is True:
+            return [flag]
+        if isinstance(value, list):
+            return [w for item in value for w in words(flag, item)]
+        if isinstance(value, tuple):
+            key, item = value
+            return [flag, f"{key}={item if isinstance(item, str) else json.dumps(item)}"]
+        return [flag, str(value)]
+
+    flags = [w for k, v in vars(args).items() if v is not None and v is not False and v != "" and v != []
+             for w in words(f"--{k}", v)]
+    return " ".join([f"python benchmarks/{script}", *flags])
 
 
 def write_result(prefix: str, result: dict, suffix: str = "") -> str:

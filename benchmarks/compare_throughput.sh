@@ -13,7 +13,9 @@ here=$(pwd)
 : "${BASE_COMMIT:?set BASE_COMMIT to the baseline tree's commit}"
 : "${BENCH_COMMIT:?set BENCH_COMMIT to this tree's commit}"
 dev=${DEVICE:-cuda:0} n=${NUM_ENVS:-4096} it=${ITERATIONS:-20}  # the last three for a dry run on the CPU
-# STUDENT=0 leaves the student benchmark out (the longest: ~2 minutes per tree on an H100)
+# BENCHES picks the benchmarks (default "physics teacher student"; the student's is the longest, ~2 minutes
+# per tree on an H100): BENCHES=student for a short lease after a student-only change, BENCHES="physics teacher" without it
+runs() { [[ " ${BENCHES:-physics teacher student} " == *" $1 "* ]]; }
 suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to DEST
   local tree=$1 commit=$2 dest=$3
   mkdir -p "$dest"
@@ -21,9 +23,9 @@ suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to D
     cd "$tree" && export BENCH_COMMIT=$commit PYTHONPATH=$tree:${PYTHONPATH#"$here":}
     # results/benchmarks/ here, benchmarks/results/ in a tree from before the move (a36ef32 and older)
     mkdir -p results/benchmarks benchmarks/results && touch "$dest/.started"
-    timeout 200 python benchmarks/bench_sim.py --device $dev --num_envs $n
-    timeout 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations $it --warmup 3
-    [ "${STUDENT:-1}" = 0 ] || timeout 300 python benchmarks/bench_student.py --device $dev --num_envs $n \
+    ! runs physics || timeout 200 python benchmarks/bench_sim.py --device $dev --num_envs $n
+    ! runs teacher || timeout 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations $it --warmup 3
+    ! runs student || timeout 300 python benchmarks/bench_student.py --device $dev --num_envs $n \
       --iterations $((it / 2)) --warmup 2 --teacher "$teacher"
     find results/benchmarks benchmarks/results -maxdepth 1 -name '*.json' -newer "$dest/.started" -exec mv {} "$dest/" \;
   ) > "$dest/log.txt" 2>&1

@@ -17,6 +17,7 @@ from legged_gym.sensors.depth import (
     DepthSensor,
     metric_depth,
     process_depth,
+    resize,
 )
 from legged_gym.sensors.frame_buffer import DelayedFrameBuffer
 from legged_gym.sensors.dropout import RemoteDropout, RemoteDropoutCfg
@@ -120,6 +121,26 @@ def test_images_have_the_network_shape_and_range(scene, sensor):
     assert (sensor.raw[1, 0, :5] == 0).all()
     torch.testing.assert_close(images[1, 0, :5], torch.full((5, 87), 0.5))
     assert (metric_depth(sensor.raw, sensor.cfg)[1, 0, :5] == 3.0).all()
+
+
+@pytest.mark.parametrize("mode, size", [("bicubic", (58, 87)), ("bilinear", (58, 87)), ("bicubic", (29, 87))])
+def test_resize_is_torchs_interpolation_bit_for_bit(mode, size):
+    """One image stacked N·S·H rows tall where the height is kept (its rows around each row weigh exactly 0),
+    torch's batched call where it is not: the same values either way."""
+    images = 3.0 * torch.rand(5, 2, 58, 98, generator=torch.Generator().manual_seed(0))
+    expected = torch.nn.functional.interpolate(images, size=size, mode=mode, align_corners=False)
+    assert torch.equal(resize(images, size, mode), expected)
+
+
+def test_a_bvh_fit_to_the_placed_tiles_renders_the_same_images(scene, sensor):
+    place(scene)
+    before = sensor.render_raw().clone()
+    tree = sensor.rc.bvh_id
+    sensor.fit_bvh()
+    assert sensor.rc.bvh_id != tree  # a new tree, over the geoms where they are now
+    roots = sensor.rc.group_root.numpy()
+    assert len(set(roots.tolist())) == NUM_WORLDS  # one subtree per world
+    assert torch.equal(sensor.render_raw(), before)
 
 
 def test_render_time_per_frame(scene, sensor):

@@ -61,9 +61,31 @@ def process_depth(raw: torch.Tensor, cfg: DepthCameraCfg) -> torch.Tensor:
     top, bottom, left, right = cfg.crop
     h, w = raw.shape[-2:]
     d = metric_depth(raw, cfg)[..., top:h - bottom, left:w - right]
-    d = F.interpolate(d, size=tuple(cfg.resize), mode=cfg.interpolation, align_corners=False)
+    d = resize(d, tuple(cfg.resize), cfg.interpolation)
     d = d.clamp(cfg.d_min, cfg.d_max)
     return (d - cfg.d_min) / (cfg.d_max - cfg.d_min) - 0.5
+
+
+def resize(images: torch.Tensor, size: tuple, mode: str) -> torch.Tensor:
+    """F.interpolate(images (N, S, H, W), size, mode, align_corners=False), bit for bit, fast on CUDA.
+
+    PyTorch's CUDA bicubic kernel runs one thread per output pixel, each looping over the whole batch: 58 × 87
+    threads for 8,192 images took 9.5 ms on an H100. Where the height is kept (58 → 58, the default), each
+    output row is the interpolation of its own input row alone, the (finite) rows around it weighing exactly 0, so the
+    batch is resized as one image stacked N·S·H rows tall: one thread per output value, the same values.
+    """
+    n, s, h, w = images.shape
+    if size[0] != h:
+        return F.interpolate(images, size=size, mode=mode, align_corners=False)
+    tall = images.reshape(1, 1, n * s * h, w)
+    return F.interpolate(tall, size=(n * s * h, size[1]), mode=mode, align_corners=False).view(n, s, h, size[1])
+
+
+@wp.kernel
+def _group_roots(bvh_id: wp.uint64, root: wp.array[int]):
+    """The root node of each world's subtree (a world is a group of the render BVH)."""
+    world = wp.tid()
+    root[world] = wp.bvh_get_group_root(bvh_id, world)
 
 
 class DepthSensor:
@@ -111,13 +133,38 @@ class DepthSensor:
         if adr != [i * pixels for i in range(s)]:
             raise RuntimeError(f"unexpected depth layout {adr}")
         self.raw = wp.to_torch(self.rc.depth_data).view(n, s, cfg.height, cfg.width)
+        self._use_cuda_graph = sim.wp_device.is_cuda and use_cuda_graph
         self._graph = None
-        if sim.wp_device.is_cuda and use_cuda_graph:
-            self._launch()  # builds the render megakernel and loads every module before capture
-            wp.synchronize_device(sim.wp_device)
-            with wp.ScopedDevice(sim.wp_device), wp.ScopedCapture() as capture:
-                self._launch()
-            self._graph = capture.graph
+        self._capture()
+
+    def _capture(self):
+        """Capture refresh + refit + render as one CUDA graph (it holds the BVH's id: recaptured on a rebuild)."""
+        if not self._use_cuda_graph:
+            return
+        self._launch()  # builds the render megakernel and loads every module before capture
+        wp.synchronize_device(self.sim.wp_device)
+        with wp.ScopedDevice(self.sim.wp_device), wp.ScopedCapture() as capture:
+            self._launch()
+        self._graph = capture.graph
+
+    def fit_bvh(self):
+        """Rebuild the render BVH (SAH) over the worlds' current geoms, once their tiles are placed.
+
+        MuJoCo Warp builds the tree in `create_render_context` from the model's default pose, where every
+        terrain slot is parked at one point, and `refit_bvh` keeps that topology: once the tiles are in,
+        its nodes overlap and each ray visits more of them. A tree built over placed tiles rendered 4,096
+        worlds in 12.0 ms instead of 16.4 on an H100 (benchmarks/profile_render.py), the same images. The
+        refits that follow keep it close as long as a world's tile keeps its structure (its column's
+        terrain type under the curriculum). A host build (~0.13 s at 4,096 worlds): once, after the first
+        reset, not per frame.
+        """
+        rc, sim = self.rc, self.sim
+        with sim.on_torch_stream(), wp.ScopedDevice(sim.wp_device):
+            self._launch()  # the current poses, bounds and refit
+            rc.bvh = wp.Bvh(rc.lower, rc.upper, groups=rc.group, constructor="sah")
+            rc.bvh_id = rc.bvh.id
+            wp.launch(_group_roots, dim=sim.num_worlds, inputs=[rc.bvh_id], outputs=[rc.group_root])
+        self._capture()
 
     def _launch(self):
         m, d = self.sim.m, self.sim.d

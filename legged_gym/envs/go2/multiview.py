@@ -45,6 +45,12 @@ class MultiViewParkour(LeggedRobot):
         d = self.depth
         return super().state_holders() + [d, d.images, d.flags, d.dropout, d.ego_pitch, d.exo_pose, d.sensor]
 
+    def reset(self):
+        """All envs start over; the render BVH is rebuilt over their tiles, which are in place only now."""
+        obs = super().reset()
+        self.depth.sensor.fit_bvh()  # the same images from any tree: only the frames after this one are faster
+        return obs
+
     def _reset(self, mask: torch.Tensor, initial: bool = False):
         super()._reset(mask, initial)
         self.depth.reset(mask)
