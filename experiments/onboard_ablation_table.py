@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.plots import training_cost
+from legged_gym.eval.plots import read_scalars, training_cost
 
 RUNS = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "onboard_ablation", "gpu_runs")
 LEGS = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "curves", "ablation_legs")
@@ -61,7 +61,7 @@ def training(legs: tuple) -> dict | None:
     for folder in folders:
         if not glob.glob(os.path.join(folder, "events.*")):
             raise SystemExit(f"error: no TensorBoard events in {folder}")
-    return training_cost(folders)
+    return training_cost(read_scalars(folders))
 
 
 def markdown(table: dict) -> str:

@@ -544,19 +544,20 @@ def test_plots_write_png(tmp_path):
                 w.add_scalar("Episode/terrain_level", it % 10, it)
         runs[name] = str(run_dir)
     png, out_csv = tmp_path / "curve.png", tmp_path / "curve.csv"
-    plots.plot_training_curves(runs, str(png), str(out_csv))
+    scalars = {name: plots.read_scalars(run_dir) for name, run_dir in runs.items()}
+    plots.plot_training_curves(scalars, str(png), str(out_csv))
     assert png.stat().st_size > 1000
     rows = list(csv.reader(open(out_csv)))
     assert rows[0] == ["run", "step", "value", "moving_average_100"] and len(rows) == 1 + 2 * 150
     assert float(rows[150][3]) == pytest.approx(np.mean(np.arange(50, 150) * 0.1), rel=1e-5)  # run a, step 149
 
-    written = plots.export_scalars(runs["a"], str(tmp_path / "export"))
+    written = plots.export_scalars(scalars["a"], "a", str(tmp_path / "export"))
     assert set(written) == {"Train/mean_reward", "Episode/terrain_level"}  # tags not logged are skipped
     for csv_path, png_path in written.values():
         assert (tmp_path / "export" / png_path.split("/")[-1]).stat().st_size > 1000
         assert len(open(csv_path).read().splitlines()) == 151
     with pytest.raises(KeyError):
-        plots.plot_training_curves(runs, str(png), str(out_csv), tag="Loss/adaptation")
+        plots.plot_training_curves(scalars, str(png), str(out_csv), tag="Loss/adaptation")
 
 
 def test_moving_average_partial_window():

@@ -87,24 +87,23 @@ def plot_rs_displacement(grids: dict, path: str) -> str:
 
 
 # ---- TensorBoard scalars -----------------------------------------------------------------------
-def read_scalars(run_dirs, tags=EXPORT_TAGS) -> dict:
-    """{tag: (steps, values)} for the tags present in the event files of `run_dirs` (one run folder,
-    or a resumed run's folders oldest first); tags never logged are absent. Steps are sorted; a step
-    logged twice (a run resumed from an earlier checkpoint) keeps the later run's value."""
+def read_scalars(run_dirs, tags=None) -> dict:
+    """{tag: (steps, values)} for the tags (None: every scalar) present in the event files of `run_dirs`
+    (one run folder, or a resumed run's folders oldest first); tags never logged are absent. Steps are
+    sorted; a step logged twice (a run resumed from an earlier checkpoint) keeps the later run's value.
+    The event files are read once here: the curves, the exports and the cost all take its result."""
     latest = {}
     for run_dir in [run_dirs] if isinstance(run_dirs, str) else run_dirs:
         acc = event_accumulator.EventAccumulator(run_dir, size_guidance={event_accumulator.SCALARS: 0})
         acc.Reload()
-        available = set(acc.Tags().get("scalars", ()))
-        for tag in tags:
-            if tag in available:
-                for e in sorted(acc.Scalars(tag), key=lambda e: (e.step, e.wall_time)):
-                    latest.setdefault(tag, {})[e.step] = e.value
+        available = acc.Tags().get("scalars", ())
+        for tag in available if tags is None else [t for t in tags if t in available]:
+            for e in sorted(acc.Scalars(tag), key=lambda e: (e.step, e.wall_time)):
+                latest.setdefault(tag, {})[e.step] = e.value
     out = {}
-    for tag in tags:
-        if tag in latest:
-            steps = np.array(sorted(latest[tag]), dtype=np.int64)
-            out[tag] = (steps, np.array([latest[tag][s] for s in steps], dtype=np.float64))
+    for tag, values in latest.items():
+        steps = np.array(sorted(values), dtype=np.int64)
+        out[tag] = (steps, np.array([values[s] for s in steps], dtype=np.float64))
     return out
 
 
@@ -112,16 +111,15 @@ COST_TAGS = ("Perf/collection_time", "Perf/learning_time", "Perf/total_fps")
 LAST_TAGS = ("Episode/terrain_level", "Episode/goals_reached", "Loss/action")
 
 
-def training_cost(run_dirs) -> dict:
-    """What a training cost and where it ended, from its events (one folder, or a resumed run's folders
-    oldest first): GPU minutes (train.py's collection + update time per iteration, summed, so a leg's
-    start-up and the time between legs are left out), the mean collection and update seconds per
-    iteration, the mean env-steps/s, and the mean over the last 10 iterations of the terrain level,
-    goals reached and (a student's) action loss. A run that logged no timing raises KeyError."""
-    scalars = read_scalars(run_dirs, COST_TAGS + LAST_TAGS)
+def training_cost(scalars: dict) -> dict:
+    """What a training cost and where it ended, from its scalars (read_scalars of one folder, or of a
+    resumed run's folders oldest first): GPU minutes (train.py's collection + update time per iteration,
+    summed, so a leg's start-up and the time between legs are left out), the mean collection and update
+    seconds per iteration, the mean env-steps/s, and the mean over the last 10 iterations of the terrain
+    level, goals reached and (a student's) action loss. A run that logged no timing raises KeyError."""
     missing = [tag for tag in COST_TAGS if tag not in scalars]
     if missing:
-        raise KeyError(f"{run_dirs} has no scalar {missing[0]!r}")
+        raise KeyError(f"no scalar {missing[0]!r}")
     steps, collection = scalars["Perf/collection_time"]
     learning = scalars["Perf/learning_time"][1]
     return {"iterations": int(steps.size), "gpu_minutes": float((collection + learning).sum() / 60),
@@ -163,14 +161,13 @@ def _plot_curves(path: str, curves: dict, tag: str, window: int):
 
 
 def plot_training_curves(runs: dict, out_png: str, out_csv: str, tag: str = REWARD_TAG, window: int = 100):
-    """The paper's training figure: `tag` of several runs ({label: run folder(s)}) against the
+    """The paper's training figure: `tag` of several runs ({label: their read_scalars}) against the
     iteration, as a moving average (window 100) over the faint raw curve; the same curves go to
     `out_csv` (run, step, value, moving average). A run without the tag raises KeyError."""
     curves = {}
-    for label, run_dirs in runs.items():
-        scalars = read_scalars(run_dirs, (tag,))
+    for label, scalars in runs.items():
         if tag not in scalars:
-            raise KeyError(f"{label} ({run_dirs}) has no scalar {tag!r}")
+            raise KeyError(f"{label} has no scalar {tag!r}")
         curves[label] = scalars[tag]
     for p in (out_png, out_csv):
         os.makedirs(os.path.dirname(os.path.abspath(p)), exist_ok=True)
@@ -178,15 +175,14 @@ def plot_training_curves(runs: dict, out_png: str, out_csv: str, tag: str = REWA
     _write_curve_csv(out_csv, curves, window)
 
 
-def export_scalars(run_dirs, out_dir: str, tags=EXPORT_TAGS, window: int = 100) -> dict:
-    """Each tag present in the run's events (one folder, or a resumed run's folders oldest first)
-    → `<tag, '/' → '_'>.csv` and `.png` in out_dir. Returns {tag: (csv path, png path)}; tags the
-    run did not log are skipped (absent)."""
+def export_scalars(scalars: dict, name: str, out_dir: str, tags=EXPORT_TAGS, window: int = 100) -> dict:
+    """Each of `tags` present in a run's scalars (read_scalars) → `<tag, '/' → '_'>.csv` and `.png` in
+    out_dir, the curve named `name`. Returns {tag: (csv path, png path)}; tags the run did not log are
+    skipped (absent)."""
     os.makedirs(out_dir, exist_ok=True)
     written = {}
-    last = run_dirs if isinstance(run_dirs, str) else run_dirs[-1]
-    name = os.path.basename(os.path.normpath(last))
-    for tag, curve in read_scalars(run_dirs, tags).items():
+    for tag in (t for t in tags if t in scalars):
+        curve = scalars[tag]
         stem = os.path.join(out_dir, tag.replace("/", "_"))
         _write_curve_csv(stem + ".csv", {name: curve}, window)
         _plot_curves(stem + ".png", {name: curve}, tag, window)

@@ -52,7 +52,8 @@ import sys
 import warp as wp
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.plots import export_scalars, plot_rs, plot_rs_displacement, plot_training_curves, training_cost
+from legged_gym.eval.plots import (export_scalars, plot_rs, plot_rs_displacement, plot_training_curves, read_scalars,
+                                   training_cost)
 from legged_gym.eval.protocols import PROTOCOLS, QUICK, get_protocol, quick
 from legged_gym.eval.runner import Rollouts, check_loads, device_card, evaluate, one_line
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
@@ -289,17 +290,19 @@ def run_curves(ev: Invocation, items) -> dict:
             if label in runs:
                 label = f"{label} ({os.path.basename(os.path.normpath(run_dir))})"
         runs[label] = resume_chain(run_dir)
+    scalars = {label: read_scalars(chain) for label, chain in runs.items()}  # each event file read once
     png, csv = (os.path.join(ev.out, f"training_reward.{ext}") for ext in ("png", "csv"))
     try:
-        plot_training_curves(runs, png, csv)
+        plot_training_curves(scalars, png, csv)
     except KeyError as err:
         raise ValueError(f"--curves: {err.args[0]}") from err
-    per_run = {label: export_scalars(chain, os.path.join(ev.out, "curves", label.replace(" ", "_")))
+    per_run = {label: export_scalars(scalars[label], os.path.basename(os.path.normpath(chain[-1])),
+                                     os.path.join(ev.out, "curves", label.replace(" ", "_")))
                for label, chain in runs.items()}
     cost = {}
     for label, chain in runs.items():  # a run from before train.py logged its timing has no cost
         try:
-            cost[label] = {"legs": [os.path.basename(leg) for leg in chain], **training_cost(chain)}
+            cost[label] = {"legs": [os.path.basename(leg) for leg in chain], **training_cost(scalars[label])}
         except KeyError:
             continue
         print(f"[evaluate] {label}: {cost[label]['iterations']} iterations in {len(chain)} legs, "
