@@ -145,3 +145,13 @@ def test_a_class_of_the_registered_family_passes_the_check():
     set_value(chosen, "algorithm.class_name", "rsl_rl.algorithms:Distillation")
     with pytest.raises(ValueError, match="is no PPO"):
         check_train_cfg(chosen, registered)
+
+
+@pytest.mark.parametrize("script, seed", [(train, "-1"), (evaluate, str(2**32)), (evaluate, "abc")])
+def test_a_seed_numpy_cannot_take_is_a_usage_error(script, seed, capsys):
+    """It was numpy's "Seed must be between 0 and 2**32 - 1", after the env's terrain had started to build."""
+    args = ["--task", "go2_parkour_teacher"] if script is train else ["--table", "--quick"]
+    with pytest.raises(SystemExit) as err:
+        script.main(args + ["--seed", seed])
+    message = capsys.readouterr().err
+    assert err.value.code == 2 and "argument --seed:" in message and seed in message

@@ -83,7 +83,8 @@ def evaluate_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     p.add_argument("--device", type=cli._device, default=cli.default_device(), help="cpu or cuda[:N]")
-    p.add_argument("--seed", type=int, help="the tiles' seed, and the first run's env seed (default: the protocol's)")
+    p.add_argument("--seed", type=cli._seed,
+                   help="the tiles' seed, and the first run's env seed (default: the protocol's)")
     p.add_argument("--runs", type=cli._positive_int, default=1,
                    help="runs of every cell on the same tiles, each with its own env seed (default 1)")
     p.add_argument("--first_run", type=cli._non_negative_int, default=0,

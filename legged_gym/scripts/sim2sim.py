@@ -62,7 +62,7 @@ def sim2sim_parser() -> argparse.ArgumentParser:
                         "episode k on tile k of the 5 × 5 evaluation set of --seed, as play.py's env k")
     p.add_argument("--seconds", type=cli._positive, default=20.0, help="episode length (training's: 20 s)")
     p.add_argument("--speed", type=cli._positive, help="commanded speed, m/s (default: the middle of training's range)")
-    p.add_argument("--seed", type=int, default=1, help="the first episode's tile and reset noise")
+    p.add_argument("--seed", type=cli._seed, default=1, help="the first episode's tile and reset noise")
     p.add_argument("--video", type=video_path, help="MP4 of every episode, the camera following the base")
     probe = p.add_argument_group("robustness probes (training: elliptic cone, 4 iterations, 5 ms, no noise)")
     probe.add_argument("--cone", choices=("pyramidal", "elliptic"))

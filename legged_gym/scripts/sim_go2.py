@@ -44,7 +44,7 @@ def add_scenario_args(p: argparse.ArgumentParser):
     g = p.add_argument_group("the simulated Go2's episode")
     g.add_argument("--terrain", default="gap", choices=[t.name.lower() for t in terrain_pkg.TerrainType])
     g.add_argument("--difficulty", type=cli._unit_interval, default=0.5)
-    g.add_argument("--seed", type=int, default=1, help="the tile and the reset noise (sim2sim's first episode)")
+    g.add_argument("--seed", type=cli._seed, default=1, help="the tile and the reset noise (sim2sim's first episode)")
     g.add_argument("--seconds", type=cli._non_negative, default=22.0, help="simulated seconds, stand-up included")
     g.add_argument("--rd", choices=[m.value for m in DropoutMode], help="remote dropout (default: the run's)")
     cli.sphere_radius_flag(g, "R_s (m), the radius of the drone's position sphere (default: the run's)")

@@ -7,7 +7,7 @@ import torch
 
 # The number types, re-exported: the scripts name them cli._positive and so on.
 from legged_gym.utils.number_flags import (  # noqa: F401
-    _non_negative, _non_negative_int, _port, _positive, _positive_int, _unit_interval)
+    _non_negative, _non_negative_int, _port, _positive, _positive_int, _seed, _unit_interval)
 from legged_gym.utils.training_laws import TRAINING_LAWS
 
 
@@ -66,7 +66,7 @@ def base_parser(description: str, default_task: str) -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--task", default=default_task, help="registered task name")
     p.add_argument("--num_envs", type=_positive_int, help="override env.num_envs")
-    p.add_argument("--seed", type=int, help="override the seed")
+    p.add_argument("--seed", type=_seed, help="override the seed")
     p.add_argument("--device", type=_device, default=default_device(),
                    help="cpu or cuda[:N] (default: cuda if present)")
     p.add_argument("--headless", action="store_true", help="no viewer window")

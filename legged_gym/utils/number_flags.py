@@ -20,9 +20,19 @@ def _positive_int(text: str) -> int:
 
 
 def _non_negative_int(text: str) -> int:
-    value = int(text)
+    value = _number(text, int)
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be an integer ≥ 0, got {text}")
+    return value
+
+
+SEED_MAX = 2**32 - 1  # numpy's generators (the terrain's) take seeds in 0…2^32 − 1
+
+
+def _seed(text: str) -> int:
+    value = _number(text, int)
+    if not 0 <= value <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"a seed is a whole number in 0…{SEED_MAX}, got {text}")
     return value
 
 
