@@ -2,10 +2,13 @@
 
 import json
 import os
+import shlex
 import subprocess
 import time
 
 import torch
+
+from legged_gym.utils.config import assignment_text
 
 RESULTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "results", "benchmarks")
 
@@ -26,21 +29,18 @@ def device_name(device: str) -> str:
 
 
 def command_line(script: str, args) -> str:
-    """The command that reproduces a run: `python benchmarks/<script>` with every flag that has a value (a
-    repeated flag once per value; a --set pair as SECTION.KEY=VALUE, the value in JSON)."""
+    """The command that reproduces a run, as a shell reads it: `python benchmarks/<script>` with every flag
+    that has a value (a repeated flag once per value, a --set pair as SECTION.KEY=VALUE)."""
     def words(flag, value):
         if value is True:
             return [flag]
         if isinstance(value, list):
             return [w for item in value for w in words(flag, item)]
-        if isinstance(value, tuple):
-            key, item = value
-            return [flag, f"{key}={item if isinstance(item, str) else json.dumps(item)}"]
-        return [flag, str(value)]
+        return [flag, assignment_text(*value) if isinstance(value, tuple) else str(value)]
 
     flags = [w for k, v in vars(args).items() if v is not None and v is not False and v != "" and v != []
              for w in words(f"--{k}", v)]
-    return " ".join([f"python benchmarks/{script}", *flags])
+    return shlex.join(["python", f"benchmarks/{script}", *flags])
 
 
 def write_result(prefix: str, result: dict, suffix: str = "") -> str:

@@ -10,12 +10,20 @@
 set -uo pipefail
 base=$(cd "$1" && pwd); teacher=$(cd "$2" && pwd); round=${3:-1}
 here=$(pwd)
+PYTHONPATH=${PYTHONPATH:-}  # unset outside the GPU host's environment
 : "${BASE_COMMIT:?set BASE_COMMIT to the baseline tree's commit}"
 : "${BENCH_COMMIT:?set BENCH_COMMIT to this tree's commit}"
 dev=${DEVICE:-cuda:0} n=${NUM_ENVS:-4096} it=${ITERATIONS:-20}  # the last three for a dry run on the CPU
 # BENCHES picks the benchmarks (default "physics teacher student"; the student's is the longest, ~2 minutes
-# per tree on an H100): BENCHES=student for a short lease after a student-only change, BENCHES="physics teacher" without it
-runs() { [[ " ${BENCHES:-physics teacher student} " == *" $1 "* ]]; }
+# per tree on an H100): BENCHES=student for a short lease after a student-only change.
+benches=${BENCHES:-physics teacher student}
+for b in $benches; do
+  case $b in
+    physics|teacher|student) ;;
+    *) echo "error: BENCHES: '$b' is none of physics, teacher, student"; exit 2;;
+  esac
+done
+runs() { [[ " $benches " == *" $1 "* ]]; }
 suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to DEST
   local tree=$1 commit=$2 dest=$3
   mkdir -p "$dest"
@@ -24,10 +32,12 @@ suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to D
     # results/benchmarks/ here, benchmarks/results/ in a tree from before the move (a36ef32 and older)
     mkdir -p results/benchmarks benchmarks/results && touch "$dest/.started"
     ! runs physics || timeout 200 python benchmarks/bench_sim.py --device $dev --num_envs $n
-    ! runs teacher || timeout 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations $it --warmup 3
+    ! runs teacher || timeout 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations $it \
+      --warmup 3
     ! runs student || timeout 300 python benchmarks/bench_student.py --device $dev --num_envs $n \
       --iterations $((it / 2)) --warmup 2 --teacher "$teacher"
-    find results/benchmarks benchmarks/results -maxdepth 1 -name '*.json' -newer "$dest/.started" -exec mv {} "$dest/" \;
+    find results/benchmarks benchmarks/results -maxdepth 1 -name '*.json' -newer "$dest/.started" \
+      -exec mv {} "$dest/" \;
   ) > "$dest/log.txt" 2>&1
   sed -i "s#$here/#<this tree>/#g" "$dest"/*.json  # the teacher's path names no machine's folder
   echo "$(basename "$dest"): $(ls "$dest" | grep -c json) results"

@@ -3,7 +3,8 @@
     python benchmarks/profile_render.py --device cuda:0 --num_envs 4096
 
 One frame is `DepthSensor._launch` (kinematics + camlight, BVH refit, the render megakernel) and then
-`process_depth`. Each part is timed alone over `--repeats` launches (CUDA events on a GPU). Then the
+`process_depth` (its resize timed both ways, stacked tall and batched, and checked equal). Each part is
+timed alone over `--repeats` launches (CUDA events on a GPU). Then the
 megakernel over four render BVHs of the same worlds: the sensor's own (built over the placed tiles at
 the env's reset, `DepthSensor.fit_bvh`, refit every frame since: after `--steps` steps it shows what the
 resets' new tiles cost it); the one MuJoCo Warp's `create_render_context` builds (the model's default
@@ -18,12 +19,12 @@ import time
 
 import mujoco_warp as mjw
 import torch
+import torch.nn.functional as F
 import warp as wp
-from mujoco_warp._src.bvh import compute_bvh_group_roots
 
 import legged_gym.envs  # noqa: F401
 from legged_gym.runs import RunSpec, compose
-from legged_gym.sensors.depth import process_depth
+from legged_gym.sensors.depth import process_depth, resize
 from legged_gym.sim.model_builder import PARKED_HALF_SIZE, PARKED_POS
 from legged_gym.utils.cli import default_device
 from legged_gym.utils.task_registry import task_registry
@@ -47,12 +48,6 @@ def per_launch_ms(fn, repeats: int, cuda: bool) -> float:
     for _ in range(repeats):
         fn()
     return 1000 * (time.perf_counter() - t0) / repeats
-
-
-def use_tree(rc, bvh, num_worlds: int):
-    """Point the render context at `bvh` (its group roots recomputed)."""
-    rc.bvh, rc.bvh_id = bvh, bvh.id
-    wp.launch(compute_bvh_group_roots, dim=num_worlds, inputs=[bvh.id], outputs=[rc.group_root])
 
 
 def rebuilt_tree(rc, parked_slots: slice | None = None):
@@ -104,11 +99,16 @@ def main():
                 fn()
         return run
 
+    top, bottom, left, right = sensor.cfg.crop
+    cropped = sensor.raw[..., top:sensor.cfg.height - bottom, left:sensor.cfg.width - right].contiguous()
+    size, mode = tuple(sensor.cfg.resize), sensor.cfg.interpolation
     parts = {
         "kinematics_camlight": on_stream(lambda: (mjw.kinematics(m, d), mjw.camlight(m, d))),
         "refit_bvh": on_stream(lambda: mjw.refit_bvh(m, d, rc)),
         "render_megakernel": on_stream(lambda: mjw.render(m, d, rc)),
         "process_depth": lambda: process_depth(sensor.raw, sensor.cfg),
+        "resize, stacked tall (legged_gym.sensors.depth.resize)": lambda: resize(cropped, size, mode),
+        "resize, torch's batched call": lambda: F.interpolate(cropped, size=size, mode=mode, align_corners=False),
         "frame (render_raw + process_depth)": sensor.render,
     }
     result = {"device": device_name(args.device), "commit": commit(), "num_envs": n,
@@ -116,8 +116,11 @@ def main():
               "bvh_geoms_per_world": int(rc.bvh_ngeom), "ms": {}}
     for name, fn in parts.items():
         result["ms"][name] = per_launch_ms(fn, args.repeats, cuda)
-        print(f"{name:36s} {result['ms'][name]:8.3f} ms")
+        print(f"{name:56s} {result['ms'][name]:8.3f} ms")
 
+    result["resize_max_gap"] = max_gap(resize(cropped, size, mode),
+                                       F.interpolate(cropped, size=size, mode=mode, align_corners=False))
+    print(f"resize, stacked tall against torch's batched call: max gap {result['resize_max_gap']:.2e}")
     sensor.render_raw()
     reference = sensor.raw.clone()
     current = rc.bvh
@@ -131,8 +134,7 @@ def main():
             trees["lbvh over the current bounds"] = wp.Bvh(rc.lower, rc.upper, groups=rc.group, constructor="lbvh")
     result["megakernel_ms_by_tree"], result["images_max_gap_m"] = {}, {}
     for name, bvh in trees.items():
-        with wp.ScopedDevice(sim.wp_device):
-            use_tree(rc, bvh, n)
+        sensor.use_bvh(bvh)
         result["megakernel_ms_by_tree"][name] = per_launch_ms(render, args.repeats, cuda)
         render()
         result["images_max_gap_m"][name] = max_gap(sensor.raw, reference)
@@ -140,13 +142,11 @@ def main():
               f"images max gap {result['images_max_gap_m'][name]:.2e} m")
     if cuda:
         lbvh = trees["lbvh over the current bounds"]
-        with wp.ScopedDevice(sim.wp_device):
-            use_tree(rc, lbvh, n)
+        sensor.use_bvh(lbvh)
         result["ms"]["lbvh_rebuild_in_place"] = per_launch_ms(on_stream(lambda: lbvh.rebuild("lbvh")), args.repeats,
                                                               cuda)
         print(f"{'lbvh rebuild in place':36s} {result['ms']['lbvh_rebuild_in_place']:8.3f} ms")
-    with wp.ScopedDevice(sim.wp_device):
-        use_tree(rc, current, n)
+    sensor.use_bvh(current)
     result["command"] = command_line("profile_render.py", args)
     print("wrote", write_result("render_profile", result))
 

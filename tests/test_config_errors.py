@@ -142,6 +142,8 @@ def test_a_class_of_the_registered_family_passes_the_check():
     chosen = copy.deepcopy(registered)
     set_value(chosen, "algorithm.class_name", "rsl_rl.algorithms:PPO")
     check_train_cfg(chosen, registered)
+    set_value(chosen, "actor.distribution_cfg", {"class_name": "rsl_rl.modules:BetaDistribution"})
+    check_train_cfg(chosen, registered)  # any of rsl-rl's distributions may replace the Gaussian
     set_value(chosen, "algorithm.class_name", "rsl_rl.algorithms:Distillation")
     with pytest.raises(ValueError, match="is no PPO"):
         check_train_cfg(chosen, registered)

@@ -12,6 +12,7 @@ from scipy import stats
 
 from legged_gym.envs.base.legged_robot_config import Go2ParkourCfg
 from legged_gym.sensors.depth import (
+    TALL_ROWS_MAX,
     DepthCameraCfg,
     DepthPipeline,
     DepthSensor,
@@ -130,6 +131,13 @@ def test_resize_is_torchs_interpolation_bit_for_bit(mode, size):
     images = 3.0 * torch.rand(5, 2, 58, 98, generator=torch.Generator().manual_seed(0))
     expected = torch.nn.functional.interpolate(images, size=size, mode=mode, align_corners=False)
     assert torch.equal(resize(images, size, mode), expected)
+
+
+def test_resize_takes_the_batched_call_past_the_rows_torch_indexes_exactly():
+    """Past 2^23 stacked rows torch's float32 source row rounds (a tall image would read its neighbour's)."""
+    images = torch.rand(TALL_ROWS_MAX // 58 + 200, 1, 58, 3, generator=torch.Generator().manual_seed(0))
+    expected = torch.nn.functional.interpolate(images, size=(58, 2), mode="bicubic", align_corners=False)
+    assert torch.equal(resize(images, (58, 2), "bicubic"), expected)
 
 
 def test_a_bvh_fit_to_the_placed_tiles_renders_the_same_images(scene, sensor):

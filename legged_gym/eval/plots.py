@@ -160,12 +160,12 @@ def _plot_curves(path: str, curves: dict, tag: str, window: int):
     plt.close(fig)
 
 
-def plot_training_curves(runs: dict, out_png: str, out_csv: str, tag: str = REWARD_TAG, window: int = 100):
+def plot_training_curves(scalars_of: dict, out_png: str, out_csv: str, tag: str = REWARD_TAG, window: int = 100):
     """The paper's training figure: `tag` of several runs ({label: their read_scalars}) against the
     iteration, as a moving average (window 100) over the faint raw curve; the same curves go to
     `out_csv` (run, step, value, moving average). A run without the tag raises KeyError."""
     curves = {}
-    for label, scalars in runs.items():
+    for label, scalars in scalars_of.items():
         if tag not in scalars:
             raise KeyError(f"{label} has no scalar {tag!r}")
         curves[label] = scalars[tag]

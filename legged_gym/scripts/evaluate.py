@@ -52,8 +52,8 @@ import sys
 import warp as wp
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.plots import (export_scalars, plot_rs, plot_rs_displacement, plot_training_curves, read_scalars,
-                                   training_cost)
+from legged_gym.eval.plots import (REWARD_TAG, export_scalars, plot_rs, plot_rs_displacement, plot_training_curves,
+                                   read_scalars, training_cost)
 from legged_gym.eval.protocols import PROTOCOLS, QUICK, get_protocol, quick
 from legged_gym.eval.runner import Rollouts, check_loads, device_card, evaluate, one_line
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
@@ -292,11 +292,11 @@ def run_curves(ev: Invocation, items) -> dict:
                 label = f"{label} ({os.path.basename(os.path.normpath(run_dir))})"
         runs[label] = resume_chain(run_dir)
     scalars = {label: read_scalars(chain) for label, chain in runs.items()}  # each event file read once
+    for label, chain in runs.items():
+        if REWARD_TAG not in scalars[label]:
+            raise ValueError(f"--curves: {label} ({chain[-1]}) has no scalar {REWARD_TAG!r}")
     png, csv = (os.path.join(ev.out, f"training_reward.{ext}") for ext in ("png", "csv"))
-    try:
-        plot_training_curves(scalars, png, csv)
-    except KeyError as err:
-        raise ValueError(f"--curves: {err.args[0]}") from err
+    plot_training_curves(scalars, png, csv)
     per_run = {label: export_scalars(scalars[label], os.path.basename(os.path.normpath(chain[-1])),
                                      os.path.join(ev.out, "curves", label.replace(" ", "_")))
                for label, chain in runs.items()}

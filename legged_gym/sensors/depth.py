@@ -66,16 +66,22 @@ def process_depth(raw: torch.Tensor, cfg: DepthCameraCfg) -> torch.Tensor:
     return (d - cfg.d_min) / (cfg.d_max - cfg.d_min) - 0.5
 
 
+# torch computes a source row as float32 scale·(row + 0.5) − 0.5, exact while row + 0.5 is (rows < 2^23).
+TALL_ROWS_MAX = 2**23
+
+
 def resize(images: torch.Tensor, size: tuple, mode: str) -> torch.Tensor:
-    """F.interpolate(images (N, S, H, W), size, mode, align_corners=False), bit for bit, fast on CUDA.
+    """F.interpolate(images (N, S, H, W), size, mode, align_corners=False) of finite images, bit for bit,
+    fast on CUDA.
 
     PyTorch's CUDA bicubic kernel runs one thread per output pixel, each looping over the whole batch: 58 × 87
     threads for 8,192 images took 9.5 ms on an H100. Where the height is kept (58 → 58, the default), each
-    output row is the interpolation of its own input row alone, the (finite) rows around it weighing exactly 0, so the
-    batch is resized as one image stacked N·S·H rows tall: one thread per output value, the same values.
+    output row is the interpolation of its own input row alone, the rows around it weighing exactly 0, so the
+    batch is resized as one image stacked N·S·H rows tall: one thread per output value, the same values
+    (up to TALL_ROWS_MAX rows, ~72k envs of two cameras; beyond, the batched call).
     """
     n, s, h, w = images.shape
-    if size[0] != h:
+    if size[0] != h or n * s * h > TALL_ROWS_MAX:
         return F.interpolate(images, size=size, mode=mode, align_corners=False)
     tall = images.reshape(1, 1, n * s * h, w)
     return F.interpolate(tall, size=(n * s * h, size[1]), mode=mode, align_corners=False).view(n, s, h, size[1])
@@ -141,28 +147,36 @@ class DepthSensor:
         """Capture refresh + refit + render as one CUDA graph (it holds the BVH's id: recaptured on a rebuild)."""
         if not self._use_cuda_graph:
             return
-        self._launch()  # builds the render megakernel and loads every module before capture
+        with self.sim.on_torch_stream():
+            self._launch()  # builds the render megakernel and loads every module before capture
         wp.synchronize_device(self.sim.wp_device)
         with wp.ScopedDevice(self.sim.wp_device), wp.ScopedCapture() as capture:
             self._launch()
         self._graph = capture.graph
 
     def fit_bvh(self):
-        """Rebuild the render BVH (SAH) over the worlds' current geoms, once their tiles are placed.
+        """Rebuild the render BVH (SAH) over the worlds' current geoms; the env does it at each full reset,
+        once its tiles are placed.
 
         MuJoCo Warp builds the tree in `create_render_context` from the model's default pose, where every
         terrain slot is parked at one point, and `refit_bvh` keeps that topology: once the tiles are in,
-        its nodes overlap and each ray visits more of them. A tree built over placed tiles rendered 4,096
+        its nodes overlap and each ray visits more of them. A fresh tree over placed tiles rendered 4,096
         worlds in 12.0 ms instead of 16.4 on an H100 (benchmarks/profile_render.py), the same images. The
-        refits that follow keep it close as long as a world's tile keeps its structure (its column's
-        terrain type under the curriculum). A host build (~0.13 s at 4,096 worlds): once, after the first
-        reset, not per frame.
+        refits that follow keep it fitting as long as a world's tile keeps its structure (its column's
+        terrain type under the curriculum). Built on the host (0.13 s for 4,096 × 63 boxes here): not
+        per frame.
         """
         rc, sim = self.rc, self.sim
         with sim.on_torch_stream(), wp.ScopedDevice(sim.wp_device):
             self._launch()  # the current poses, bounds and refit
-            rc.bvh = wp.Bvh(rc.lower, rc.upper, groups=rc.group, constructor="sah")
-            rc.bvh_id = rc.bvh.id
+            self.use_bvh(wp.Bvh(rc.lower, rc.upper, groups=rc.group, constructor="sah"))
+
+    def use_bvh(self, bvh: wp.Bvh):
+        """Render over `bvh` (a tree over this context's bounds, grouped by world) from now on."""
+        rc, sim = self.rc, self.sim
+        self._graph = None  # it holds the old tree's id
+        with sim.on_torch_stream(), wp.ScopedDevice(sim.wp_device):
+            rc.bvh, rc.bvh_id = bvh, bvh.id
             wp.launch(_group_roots, dim=sim.num_worlds, inputs=[rc.bvh_id], outputs=[rc.group_root])
         self._capture()
 

@@ -26,7 +26,7 @@ def _non_negative_int(text: str) -> int:
     return value
 
 
-SEED_MAX = 2**32 - 1  # numpy's generators (the terrain's) take seeds in 0…2^32 − 1
+SEED_MAX = 2**32 - 1  # what np.random.seed takes (train.py seeds numpy with it, plus the rank)
 
 
 def _seed(text: str) -> int:

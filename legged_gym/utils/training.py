@@ -4,6 +4,7 @@ import json
 import os
 
 import torch
+from rsl_rl.modules.distribution import Distribution
 from rsl_rl.utils import resolve_callable
 
 from legged_gym.utils.config import class_to_dict
@@ -29,7 +30,9 @@ def runner_cfg(train_cfg) -> dict:
 def class_family(cls: type) -> type:
     """The class a replacement of `cls` must derive from: its nearest rsl-rl ancestor (PPO, Distillation,
     OnPolicyRunner, MLPModel, …), whose interface the runner and the algorithm call, or `cls` itself where
-    it has none."""
+    it has none; for a distribution, rsl-rl's Distribution (any of rsl-rl's may replace another)."""
+    if issubclass(cls, Distribution):
+        return Distribution
     for base in cls.__mro__:
         if base.__module__.split(".")[0] == "rsl_rl":
             return base
@@ -57,19 +60,20 @@ def check_train_cfg(train_cfg, registered=None):
                              f"width), got {value!r}")
         if name.endswith("class_name"):
             try:
-                resolve_callable(value)
-            except (ImportError, AttributeError, ValueError) as err:  # ValueError: a bare name rsl-rl lacks
-                reason = "not a name in rsl_rl" if isinstance(err, ValueError) else err
+                cls = resolve_callable(value)
+            except (ImportError, AttributeError, ValueError, TypeError) as err:  # ValueError: a bare name
+                reason = "not a name in rsl_rl" if isinstance(err, ValueError) else err  # rsl-rl lacks
                 raise ValueError(f"{dotted} = {value!r} imports no class ({reason}); name one as "
                                  "module.path:ClassName") from None
-            _check_family(dotted, value, defaults.get(dotted))
+            _check_family(dotted, value, cls, defaults.get(dotted))
 
 
-def _check_family(dotted: str, value, default) -> None:
-    """ValueError unless the class `value` derives from the family of the registered class `default`."""
+def _check_family(dotted: str, value, cls, default) -> None:
+    """ValueError unless `cls` (what `value` imports) derives from the family of the registered class
+    `default`."""
     if default is None or value == default:
         return
-    cls, family = resolve_callable(value), class_family(resolve_callable(default))
+    family = class_family(resolve_callable(default))
     if not (isinstance(cls, type) and issubclass(cls, family)):
         raise ValueError(f"{dotted} = {value!r} is no {family.__name__}, which this task's {default!r} is: "
                          f"name a subclass of {family.__module__}.{family.__qualname__}")
