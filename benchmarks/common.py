@@ -7,6 +7,7 @@ import subprocess
 import time
 
 import torch
+import warp as wp
 
 from legged_gym.utils.config import assignment_text
 
@@ -151,3 +152,19 @@ def update_breakdown(alg, run_iteration, cuda: bool) -> dict:
     clock = "gpu" if cuda else "host"
     out["other_ms"] = out["update_ms"] - sum(out[name][clock] for name in UPDATE_REGIONS)
     return out
+
+
+def make_env(task: str, num_envs: int, device: str, configure=None):
+    """The task's env of `num_envs` worlds on `device` (Warp put on the CPU for a CPU run); `configure`
+    may edit the composed env config before the env is built."""
+    import legged_gym.envs  # noqa: F401  (registers the tasks)
+    from legged_gym.runs import RunSpec, compose
+    from legged_gym.utils.task_registry import task_registry
+
+    if not device.startswith("cuda"):
+        wp.set_device("cpu")
+    env_cfg, _, _ = compose(RunSpec(task=task))
+    env_cfg.env.num_envs = num_envs
+    if configure is not None:
+        configure(env_cfg)
+    return task_registry.make_env(task, env_cfg, device=device)[0]

@@ -23,14 +23,12 @@ import torch.nn.functional as F
 import warp as wp
 
 import legged_gym.envs  # noqa: F401
-from legged_gym.runs import RunSpec, compose
 from legged_gym.sensors.depth import process_depth, resize
 from legged_gym.sim.model_builder import PARKED_HALF_SIZE, PARKED_POS
 from legged_gym.utils.cli import default_device
-from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, max_gap, write_result  # noqa: E402
+from common import command_line, commit, device_name, make_env, max_gap, write_result  # noqa: E402
 
 
 def per_launch_ms(fn, repeats: int, cuda: bool) -> float:
@@ -79,11 +77,7 @@ def main():
     p.add_argument("--repeats", type=int, default=20)
     args = p.parse_args()
     cuda = args.device.startswith("cuda")
-    if not cuda:
-        wp.set_device("cpu")
-    env_cfg, _, _ = compose(RunSpec(task=args.task))
-    env_cfg.env.num_envs = args.num_envs
-    env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
+    env = make_env(args.task, args.num_envs, args.device)
     if env.cfg.env.kind != "student":
         sys.exit(f"error: --task {args.task} renders no depth (a student task is needed)")
     gen = torch.Generator(device=args.device).manual_seed(0)

@@ -19,16 +19,13 @@ import time
 import warnings
 
 import torch
-import warp as wp
 from torch.profiler import ProfilerActivity, profile, record_function
 
 import legged_gym.envs  # noqa: F401
 from legged_gym.utils.cli import default_device
-from legged_gym.runs import RunSpec, compose
-from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, write_result  # noqa: E402
+from common import command_line, commit, device_name, make_env, write_result  # noqa: E402
 
 # The step's phases (LeggedRobot methods); ops outside them (action handling, the extras) count as "step".
 PHASES = ("_refresh_state", "_update_contacts", "_update_goals", "_check_termination", "_compute_reward",
@@ -46,12 +43,8 @@ def main():
                    help="run the post-physics step eagerly (sim.graph_env_step off) to see its ops by phase on a GPU")
     args = p.parse_args()
     cuda = args.device.startswith("cuda")
-    if not cuda:
-        wp.set_device("cpu")
-    env_cfg, _, _ = compose(RunSpec(task=args.task))
-    env_cfg.env.num_envs = args.num_envs
-    env_cfg.sim.graph_env_step = not args.eager
-    env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
+    env = make_env(args.task, args.num_envs, args.device,
+                   configure=lambda env_cfg: setattr(env_cfg.sim, "graph_env_step", not args.eager))
     actions = torch.zeros(args.num_envs, env.num_actions, device=args.device)
     mark_phases(env)
     for _ in range(10):  # warm-up: kernel loads, graph capture
@@ -82,7 +75,7 @@ def main():
     write_result("profile_step", {
         "benchmark": "profile_step", "task": args.task, "device": device_name(args.device),
         "num_envs": args.num_envs, "env_steps_per_s": args.steps * args.num_envs / elapsed,
-        "under_profiler": True, "graph_env_step": env_cfg.sim.graph_env_step, "host_syncs_per_step": host_syncs,
+        "under_profiler": True, "graph_env_step": env.cfg.sim.graph_env_step, "host_syncs_per_step": host_syncs,
         "torch_ops_per_step": sum(per_phase.values()), "torch_ops_per_step_by_phase": per_phase,
         "commit": commit(), "command": command_line("profile_step.py", args),
     }, suffix="_eager" if cuda and args.eager else "")
