@@ -8,6 +8,7 @@ import pytest
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.scripts import evaluate, play, sim2sim, slim_checkpoint, train
 from legged_gym.utils import checkpoints
+from legged_gym.utils.outputs import check_folder
 
 PRETRAINED = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained")
 TEACHER = os.path.join(PRETRAINED, "go2_parkour_teacher")
@@ -30,6 +31,18 @@ def _one_line_error(call, *match: str):
 def test_evaluate_out_that_is_a_file(a_file):
     _one_line_error(lambda: evaluate.main(["--quick", "--teacher_check", TEACHER, "--device", "cpu", "--out", a_file]),
                     f"--out {a_file} is a file, not a folder")
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="no /proc here")
+def test_evaluate_out_where_no_folder_can_be_made():
+    """os.access grants root every folder, and /proc to anyone: the check makes (and removes) a folder."""
+    _one_line_error(lambda: evaluate.main(["--quick", "--teacher_check", TEACHER, "--device", "cpu", "--out",
+                                           "/proc/nope"]), "--out /proc/nope: nothing can be written in /proc")
+
+
+def test_the_write_check_leaves_nothing_behind(tmp_path):
+    check_folder(str(tmp_path / "out"), "--out")
+    assert os.listdir(tmp_path) == []
 
 
 def test_play_video_strip_and_export_paths(a_file, tmp_path):

@@ -2,6 +2,7 @@
 and not an error after minutes of simulation."""
 
 import os
+import tempfile
 
 
 def _nearest_existing(path: str) -> str:
@@ -21,6 +22,10 @@ def check_folder(path: str, what: str):
         raise ValueError(f"{what} {path}: {base} is a file, not a folder")
     if not os.access(base, os.W_OK | os.X_OK):
         raise ValueError(f"{what} {path}: {base} is not writable")
+    try:  # os.access says yes to root everywhere, and to folders no file can be made in (/proc)
+        os.rmdir(tempfile.mkdtemp(dir=base, prefix=".write_check_"))
+    except OSError as err:
+        raise ValueError(f"{what} {path}: nothing can be written in {base} ({err.strerror})") from None
 
 
 def check_file(path: str, what: str):
