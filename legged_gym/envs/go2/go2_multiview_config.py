@@ -70,8 +70,8 @@ class Go2MultiviewCfgDAgger(BaseConfig):
         max_grad_norm = 1.0
         optimizer = "adam"
         # bfloat16 autocast of the replay's student pass (loss, gradients, Adam in float32): on the CPU the
-        # losses within 0.4% and the gradient's cosine 0.9996 of float32's (tests/test_student.py); off until
-        # its training and its speed are measured on a card (issue 44)
+        # losses within 0.4% and the gradient's cosine 0.9996 of float32's (tests/test_student.py); off: on
+        # an H100 the update took 0.97 s instead of 0.77 (docs/performance.md)
         use_mixed_precision = False
 
     class student:
