@@ -169,7 +169,8 @@ class DepthSensor:
         rc, sim = self.rc, self.sim
         with sim.on_torch_stream(), wp.ScopedDevice(sim.wp_device):
             self._launch()  # the current poses, bounds and refit
-            self.use_bvh(wp.Bvh(rc.lower, rc.upper, groups=rc.group, constructor="sah"))
+            bvh = wp.Bvh(rc.lower, rc.upper, groups=rc.group, constructor="sah")
+        self.use_bvh(bvh)  # outside torch's stream: the graph is captured on Warp's own (torch's may be the legacy one)
 
     def use_bvh(self, bvh: wp.Bvh):
         """Render over `bvh` (a tree over this context's bounds, grouped by world) from now on."""
