@@ -26,10 +26,9 @@ from legged_gym.scripts.train import TEACHER_EXPERIMENT
 from legged_gym.utils.checkpoints import resolve_checkpoint
 from legged_gym.utils import cli
 from legged_gym.utils.cli import default_device
-from legged_gym.utils.config import set_value
 from legged_gym.runs import RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.training import check_train_cfg, make_runner, runner_cfg
+from legged_gym.utils.training import make_runner, runner_cfg
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from common import command_line, commit, device_name, per_call_ms, timed_regions, update_breakdown, write_result  # noqa: E402
@@ -43,23 +42,19 @@ def main():
     p.add_argument("--iterations", type=int, default=20)
     p.add_argument("--warmup", type=int, default=3)
     p.add_argument("--teacher", help="student tasks: teacher run folder or model_N.pt")
-    p.add_argument("--num_mini_batches", type=int,
+    p.add_argument("--num_mini_batches", type=cli._positive_int,
                    help="override algorithm.num_mini_batches (PPO minibatches; DAgger env groups)")
-    p.add_argument("--set", type=cli.assignment, action="append", default=[],
+    p.add_argument("--set", dest="assignments", type=cli.assignment, action="append", default=[],
                    metavar="SECTION.KEY=VALUE", help="a training-config value, as train.py --set")
     args = p.parse_args()
     if args.device == "cpu":
         wp.set_device("cpu")
-    env_cfg, train_cfg, _ = compose(RunSpec(task=args.task))
-    env_cfg.env.num_envs = args.num_envs
-    if args.num_mini_batches is not None:
-        train_cfg.algorithm.num_mini_batches = args.num_mini_batches
-    try:
-        for key, value in args.set:
-            set_value(train_cfg, key, value)
-        check_train_cfg(train_cfg)
+    try:  # the command line's layer of compose sets --num_envs and --set, and checks the config, as train.py's
+        env_cfg, train_cfg, _ = compose(RunSpec(task=args.task, args=args))
     except (KeyError, ValueError) as err:
         sys.exit(f"error: --set: {cli.error_line(err)}")
+    if args.num_mini_batches is not None:
+        train_cfg.algorithm.num_mini_batches = args.num_mini_batches
     t0 = time.time()
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     setup_s = time.time() - t0
@@ -112,7 +107,7 @@ def main():
     # the file names the task unless it is the kind's usual one (the teacher, the combined student)
     suffix = "" if args.task in ("go2_parkour_teacher", "go2_multiview") else f"_{args.task}"
     suffix += "" if args.num_mini_batches is None else f"_mb{args.num_mini_batches}"
-    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.set)
+    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments)
     write_result("student" if student else "train", result, suffix)
 
 

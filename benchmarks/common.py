@@ -29,6 +29,10 @@ def device_name(device: str) -> str:
     return torch.cuda.get_device_name(torch.device(device)) if device.startswith("cuda") else "cpu"
 
 
+# Flags whose argparse dest is not their name (legged_gym.utils.cli's --set and --env_set).
+FLAG_OF_DEST = {"assignments": "--set", "env_assignments": "--env_set"}
+
+
 def command_line(script: str, args) -> str:
     """The command that reproduces a run, as a shell reads it: `python benchmarks/<script>` with every flag
     that has a value (a repeated flag once per value, a --set pair as SECTION.KEY=VALUE)."""
@@ -40,7 +44,7 @@ def command_line(script: str, args) -> str:
         return [flag, assignment_text(*value) if isinstance(value, tuple) else str(value)]
 
     flags = [w for k, v in vars(args).items() if v is not None and v is not False and v != "" and v != []
-             for w in words(f"--{k}", v)]
+             for w in words(FLAG_OF_DEST.get(k, f"--{k}"), v)]
     return shlex.join(["python", f"benchmarks/{script}", *flags])
 
 
