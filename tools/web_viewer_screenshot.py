@@ -2,36 +2,49 @@
 
     python tools/web_viewer_screenshot.py [--out docs/images/web_viewer.png] [--steps 100]
 
-Plays the pretrained go2_multiview (RD off, so both depth images show) on a gap course at difficulty
-0.5, serves it as play.py does, lets it run --steps control steps, pauses it from the page and has
-Debian's headless Chromium, driven by Playwright, take the page (software WebGL; its notice hidden).
+Plays the repository's pretrained go2_multiview (RD off, so both depth images show) on a gap course at
+difficulty 0.5, serves it as play.py does, lets it run --steps control steps, pauses it from the page and
+has Debian's headless Chromium, driven by Playwright, take the page (software WebGL; its notice hidden).
 """
 
 import argparse
 import os
 import re
+import sys
 import threading
 
 import warp as wp
 
+from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.scripts import play
+from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.outputs import check_file
 from legged_gym.viewer.driver import WebViewer
 
 STATUS = re.compile(r"^step \d+")
+# The repository's run and picture, from whatever working folder the tool is run.
+RUN = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_multiview")
+OUT = os.path.join(LEGGED_GYM_ROOT_DIR, "docs", "images", "web_viewer.png")
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="docs/images/web_viewer.png")
+    p.add_argument("--out", default=OUT)
     p.add_argument("--steps", type=int, default=100, help="control steps before the picture")
     p.add_argument("--port", type=int, default=8080)
     args = p.parse_args(argv)
-    from playwright.sync_api import sync_playwright
-
+    play_args = play.play_parser().parse_args(
+        ["--task", "go2_multiview", "--load_run", RUN, "--device", "cpu", "--num_envs", "1",
+         "--terrain", "gap", "--difficulty", "0.5", "--rd", "off"])
     wp.config.log_level = wp.LOG_WARNING
-    env, _, policy, _ = play.make_env_and_policy(play.play_parser().parse_args(
-        ["--task", "go2_multiview", "--load_run", "pretrained/go2_multiview", "--device", "cpu", "--num_envs", "1",
-         "--terrain", "gap", "--difficulty", "0.5", "--rd", "off"]))
+    try:  # a bad --out or a missing run is one line, as in play.py, before the env is built
+        check_file(args.out, "--out")
+        cfgs = play.play_cfgs(play_args)
+        from playwright.sync_api import sync_playwright
+
+        env, _, policy, _ = play.make_env_and_policy(play_args, cfgs)
+    except (checkpoints.CheckpointError, KeyError, ValueError) as err:
+        sys.exit(f"error: {cli.error_line(err)}")
     viewer, stop = WebViewer(env, policy, args.port), threading.Event()
     loop = threading.Thread(target=viewer.run, args=(stop,))
     loop.start()

@@ -151,6 +151,15 @@ class EpisodeRecorder:
                                  distance=torch.float32, friction=torch.float32)
         self._spells = _Buffer(capacity, dev, steps=torch.long, env=torch.long, serial=torch.long)
 
+    @staticmethod
+    def bytes_for(num_episodes: int) -> int:
+        """The device memory of a recorder whose capacity is `num_episodes` (its episode and spell columns,
+        each with its spare slot): what a caller checks against the free memory before allocating one."""
+        one = EpisodeRecorder(1, 1.0, capacity=0)
+        per_slot = sum(column.element_size() for buffer in (one._episodes, one._spells)
+                       for column in buffer.columns.values())
+        return per_slot * (num_episodes + 1)
+
     @torch.no_grad()
     def step(self, reward, done, failed, goal_index, feet_on_edge_contact, feet_on_reference_edge, connected,
              terrain_type, tile, diverged=None, distance=None, friction=None):

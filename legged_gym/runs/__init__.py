@@ -8,6 +8,7 @@ eval/runner.py, sim2sim.py, the benchmarks that build envs). The layers, each ov
 1. the registered task (utils/task_registry.py): its env and train configs;
 2. the saved run: the checkpoint's config.json, its keys moved to where today's configs have them
    (runs/migrate.py), so a checkpoint runs with the models, observations and sensor laws of its training;
+   each value checked as --set checks one, and the env counts (runs/checkpoints.py, apply_saved_run);
 3. the variant, as data (runs/variants.py): `Train` (nothing: the run as trained), `Play` (one env, the
    evaluation's tiles, no randomisation) or `Evaluation` (a protocol of eval/protocols.py, its
    conditions `Condition(rd_mode, sphere_radius)` as blocks of worlds, the tiles' seed and the run);

@@ -4,14 +4,45 @@ task the caller accepts (every checkpoint error found before any rollout)."""
 
 import os
 
+import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.runs.migrate import migrate_run
 from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, resolve_model, run_config
+from legged_gym.utils.cli import error_line
+from legged_gym.utils.config import update_from_dict
+from legged_gym.utils.task_registry import task_registry
+from legged_gym.utils.training import ENV_COUNTS, check_counts
 
 
-def saved_run(checkpoint: str) -> dict:
+def saved_run(checkpoint: str, check: bool = True) -> dict:
     """The run's config.json beside `checkpoint` (a model_N.pt or the run folder), its env config's keys
-    where today's configs have them and its train config with the defaults it ran with (runs/migrate.py)."""
-    return migrate_run(run_config(checkpoint))
+    where today's configs have them and its train config with the defaults it ran with (runs/migrate.py),
+    checked against its task's registered configs (apply_saved_run) unless `check` is False (compose, which
+    checks it as it applies it), so that every reader of a run (a resume, slim_checkpoint, evaluate's
+    headers) refuses a corrupt one in one line. A task this install does not register is left to the
+    caller, which names it."""
+    config = migrate_run(run_config(checkpoint))
+    if check and config["task"] in task_registry.task_classes:
+        apply_saved_run(config, *task_registry.get_cfgs(config["task"]), checkpoint)
+    return config
+
+
+def apply_saved_run(config: dict, env_cfg, train_cfg, checkpoint: str) -> None:
+    """A saved run's env and train configs (`config`, as saved_run reads it) over `env_cfg` and `train_cfg`,
+    in place: each value checked as --set checks one (utils.config.checked_value: its default's type, a
+    finite number, a section where one is expected), and the env config's counts (ENV_COUNTS). KeyError or
+    ValueError in one line naming the config.json and the key."""
+    try:
+        update_from_dict(env_cfg, config.get("env_cfg", {}), "env_cfg.")
+        update_from_dict(train_cfg, config.get("train_cfg", {}), "train_cfg.")
+        check_counts(env_cfg, ENV_COUNTS)
+    except (KeyError, ValueError) as err:
+        raise type(err)(f"{_config_file(checkpoint)}: {error_line(err)}") from None
+
+
+def _config_file(checkpoint: str) -> str:
+    """The config.json of a model_N.pt or run folder, where run_config reads it."""
+    run_dir = checkpoint if os.path.isdir(checkpoint) else os.path.dirname(os.path.abspath(checkpoint))
+    return os.path.join(run_dir, "config.json")
 
 
 def resume_chain(run_dir: str) -> list:
@@ -77,6 +108,6 @@ def describe_checkpoint(spec: str, expected_tasks=None) -> dict:
     """{"path", "task", "training_budget"} of a run folder or model_N.pt, checked against the tasks the
     caller accepts: everything a result header records, and every checkpoint error, before any rollout."""
     path = resolve_model(spec)
-    config = run_config(path)
+    config = saved_run(path)  # checked: its training budget reads the run's counts
     check_task(path, config["task"], expected_tasks)
     return {"path": os.path.abspath(path), "task": config["task"], "training_budget": training_budget(path, config)}

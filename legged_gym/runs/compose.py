@@ -4,11 +4,11 @@ import copy
 from dataclasses import dataclass
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
-from legged_gym.runs.checkpoints import saved_run
+from legged_gym.runs.checkpoints import apply_saved_run, saved_run
 from legged_gym.runs.command_line import apply_command_line
 from legged_gym.runs.variants import TRAIN
 from legged_gym.utils.checkpoints import CheckpointError, recorded_path
-from legged_gym.utils.config import set_value, update_from_dict
+from legged_gym.utils.config import set_value
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import check_train_cfg
 
@@ -42,8 +42,7 @@ def compose(spec: RunSpec):
     if saved is not None and saved["task"] != task:
         saved, note = None, f"{spec.checkpoint} was trained for task '{saved['task']}', not '{task}'"
     if saved is not None:
-        update_from_dict(env_cfg, saved.get("env_cfg", {}))
-        update_from_dict(train_cfg, saved.get("train_cfg", {}))
+        apply_saved_run(saved, env_cfg, train_cfg, spec.checkpoint)
     provenance = {"task": task, "checkpoint": spec.checkpoint and recorded_path(spec.checkpoint),
                   "saved_run": saved is not None, "note": note, **spec.variant.apply(env_cfg)}
     for key, value in getattr(spec.variant, "assignments", ()):  # an evaluation's --set
@@ -57,8 +56,8 @@ def _saved(spec: RunSpec):
     """(the saved run's migrated config.json or None, why none)."""
     if spec.checkpoint is None:
         return None, None
-    try:
-        return saved_run(spec.checkpoint), None
+    try:  # checked as it is applied (apply_saved_run): a run of another task is not applied
+        return saved_run(spec.checkpoint, check=False), None
     except CheckpointError as err:
         if spec.strict:
             raise

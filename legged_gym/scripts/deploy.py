@@ -30,6 +30,7 @@ from legged_gym.deploy.dds import Bus
 from legged_gym.deploy.export import Export, load_export
 from legged_gym.deploy.go2 import GO2, SIMULATED_GO2, RobotProfile
 from legged_gym.utils.number_flags import _non_negative, _positive
+from legged_gym.utils.outputs import check_file
 from legged_gym.utils.renamed_flags import add_renamed
 
 SIM_SCRIPT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "sim_go2.py")
@@ -119,6 +120,8 @@ def main(argv=None) -> dict:
     state_timeout = args.state_timeout if args.state_timeout is not None else (1.0 if simulated else 0.1)
     sim, sim_out, onboard = None, None, None
     try:
+        if args.out:  # before the run, not after its whole episode
+            check_file(args.out, "--out")
         profile = SIMULATED_GO2 if simulated else GO2
         export, run = read_export(args.policy, profile)
         metadata = export.metadata

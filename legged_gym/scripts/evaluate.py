@@ -56,14 +56,14 @@ from legged_gym.eval.plots import (REWARD_TAG, export_scalars, plot_rs, plot_rs_
                                    read_scalars, training_cost)
 from legged_gym.eval.protocols import PROTOCOLS, QUICK, get_protocol, quick
 from legged_gym.eval.runner import Rollouts, check_loads, device_card, evaluate, one_line
-from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, merge_comparisons,
-                                   grid_results, merge_rs_grids, seed_spread, write_comparison, write_rs_grid,
-                                   write_seed_spread, write_teacher_check)
+from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, check_grid, check_source_header,
+                                   check_table, merge_comparisons, grid_results, merge_rs_grids, seed_spread,
+                                   write_comparison, write_rs_grid, write_seed_spread, write_teacher_check)
 from legged_gym.runs import Condition, Evaluation
 from legged_gym.runs.checkpoints import resume_chain, saved_run
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.config import assignment_text
-from legged_gym.utils.outputs import check_folder
+from legged_gym.utils.outputs import check_folder, is_folder_name
 
 SCRIPT = "legged_gym/scripts/evaluate.py"
 # Row model flag → (help, tasks whose checkpoints fit it).
@@ -165,14 +165,14 @@ class Invocation:
     """The settings shared by every evaluation of one invocation, and the result header they give."""
 
     def __init__(self, args, argv):
-        proto = get_protocol(args.protocol)
-        if args.quick:
-            proto = quick(proto)
-            print(f"[evaluate] --quick: {proto.num_envs} envs, {proto.steps} steps, {proto.episode_length_s:g} s "
-                  "episodes (a smoke run: its numbers say nothing of the protocol's)", flush=True)
+        proto = quick(get_protocol(args.protocol)) if args.quick else get_protocol(args.protocol)
         self.protocol, self.device = proto, args.device
         self.num_envs = args.num_envs  # None: the protocol's (by the model's cameras)
         self.steps = args.steps or proto.steps
+        if args.quick:  # the sizes used: --num_envs and --steps override the smoke run's
+            print(f"[evaluate] --quick: {self.num_envs or proto.num_envs} envs, {self.steps} steps, "
+                  f"{proto.episode_length_s:g} s episodes (a smoke run: its numbers say nothing of the protocol's)",
+                  flush=True)
         self.seed = proto.seed if args.seed is None else args.seed
         self.progress = sys.stderr.isatty()
         default_out = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "quick" if args.quick else "")
@@ -280,6 +280,8 @@ def run_curves(ev: Invocation, items) -> dict:
         label, sep, spec = item.partition("=")
         if not sep or os.path.exists(item):
             label, spec = "", item
+        else:
+            check_curve_label(label, item)
         run_dir = os.path.dirname(spec) if os.path.isfile(spec) else spec
         if not os.path.isdir(run_dir):
             raise checkpoints.CheckpointError(f"--curves: run folder {run_dir} does not exist")
@@ -315,8 +317,23 @@ def run_curves(ev: Invocation, items) -> dict:
     return {"png": png, "csv": csv, "per_run": per_run, "cost": cost_json}
 
 
-def read_results(items, flag: str, file_name: str) -> dict:
-    """{path: parsed JSON} of result files given as files or their folders (`file_name` inside)."""
+def check_curve_label(label: str, item: str) -> None:
+    """ValueError unless a --curves LABEL is a name: it names the folder of its run's curves under --out,
+    so a '/', '.', '..' or nothing would write elsewhere."""
+    if not is_folder_name(label):
+        raise ValueError(f"--curves {item}: the label {label!r} is not a name (it names a folder under --out: "
+                         "no '/', not '.' or '..')")
+
+
+# Per kind of result file (result_kind), what it is and the check of the rows or cells the readers use.
+RESULT_KINDS = {"table": ("a comparison table", check_table), "grid": ("an R_s grid", check_grid)}
+
+
+def read_results(items, flag: str, file_name: str, kind: str | None = None) -> dict:
+    """{path: parsed JSON} of result files given as files or their folders (`file_name` inside), each of
+    `kind` (None: either) and checked for what merging, spreading or plotting it reads (its header:
+    tables.check_source_header; its rows or cells: RESULT_KINDS), so that a corrupt or foreign file is one
+    line naming it and what is wrong."""
     loaded = {}
     for item in items:
         path = os.path.join(item, file_name) if os.path.isdir(item) else item
@@ -331,6 +348,14 @@ def read_results(items, flag: str, file_name: str) -> dict:
         if not isinstance(result, dict) or not isinstance(result.get("header"), dict) or not isinstance(
                 result.get("rows", []), list):
             raise ValueError(f"--{flag}: {path} is not a result file of evaluate.py")
+        found = result_kind(path, result)
+        if kind not in (None, found):
+            raise ValueError(f"--{flag}: {path} is not {RESULT_KINDS[kind][0]}")
+        try:
+            check_source_header(result["header"])
+            RESULT_KINDS[found][1](result)
+        except ValueError as err:
+            raise ValueError(f"--{flag}: {path}: {err}") from None
     return loaded
 
 
@@ -365,8 +390,8 @@ def run_merge(ev: Invocation, items) -> dict:
 def run_rs_displacement(ev: Invocation, items) -> str:
     """The grids' TSR and MXD against the remote camera's mean actual displacement, one figure."""
     grids = {}
-    for path, grid in read_results(items, "rs_displacement", "rs_grid.json").items():
-        if result_kind(path, grid) != "grid" or "cells" not in grid:
+    for path, grid in read_results(items, "rs_displacement", "rs_grid.json", "grid").items():
+        if "cells" not in grid:
             raise ValueError(f"--rs_displacement: {path} is not an R_s grid with per-cell summaries")
         label, law = grid_law(grid["header"])
         grids[label] = (grid_results(grid), law)
@@ -377,10 +402,7 @@ def run_rs_displacement(ev: Invocation, items) -> str:
 
 def run_seed_spread(ev: Invocation, items) -> dict:
     """The tables of one protocol under several terrain seeds, row by row (tables.seed_spread)."""
-    loaded = read_results(items, "seed_spread", "comparison.json")
-    for path, table in loaded.items():
-        if result_kind(path, table) != "table":
-            raise ValueError(f"--seed_spread: {path} is not a comparison table")
+    loaded = read_results(items, "seed_spread", "comparison.json", "table")
     spread, header = seed_spread(loaded, ev.header["command"])
     paths = write_seed_spread(spread, ev.out, header)
     print(f"[evaluate] spread across seeds {header['seeds']} ({len(spread)} rows): {', '.join(paths.values())}")

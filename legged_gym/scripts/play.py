@@ -51,6 +51,7 @@ from legged_gym.sim.mirror import WorldMirror
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.outputs import check_file, check_folder
 from legged_gym.utils.renamed_flags import add_renamed
+from legged_gym.utils.training import free_memory_bytes, memory_size
 from legged_gym.utils.video import (WorldRecorder, depth_slots, panel_column, stack_videos, strip_path, video_path,
                                     strip_indices, write_strip)
 from terrain import TerrainType
@@ -104,11 +105,14 @@ class PlayResult:
     seconds: float = 0.0  # wall time of the rollout loop
 
 
-def play(args) -> PlayResult:
+def prepare(args) -> tuple:
+    """(play_cfgs, the video's path) of a rollout, all checked before any env is built: the display, the
+    checkpoint (found and read) and its configs, the output paths and the episode recorder's memory."""
     if not args.headless and not HAS_DISPLAY:
         raise SystemExit("error: no display for the interactive viewer; pass --headless to only write the video, "
                          "or --viewer web to watch in a browser")
     cfgs = play_cfgs(args)
+    checkpoints.read_checkpoint(cfgs[2])  # a truncated or foreign file now, not after a --versus's first rollout
     run_dir, name = os.path.dirname(cfgs[2]), os.path.splitext(os.path.basename(cfgs[2]))[0]
     video = args.video or os.path.join(run_dir, "videos", f"play_{name}.mp4")
     check_file(video, "--video")
@@ -116,6 +120,24 @@ def play(args) -> PlayResult:
         check_file(args.strip, "--strip")
     if not args.no_export:
         check_folder(os.path.join(run_dir, "exported"), "the export folder (--no_export: none)")
+    check_recorder_fits(cfgs[0].env.num_envs, args.steps, args.device)
+    return cfgs, video
+
+
+def check_recorder_fits(num_envs: int, steps: int, device: str):
+    """ValueError, in one line naming the memory, when the rollout's EpisodeRecorder would not fit in the
+    device's free memory: it preallocates num_envs × steps episodes (an episode takes at least a step), so
+    a huge --steps would otherwise end in the allocator, after the env is built."""
+    need, free = EpisodeRecorder.bytes_for(num_envs * steps), free_memory_bytes(device)
+    if free is not None and need > free:
+        raise ValueError(f"--steps {steps} × {num_envs} env(s): the episode recorder would need {memory_size(need)} "
+                         f"({num_envs * steps:,} episodes) and {device} has {memory_size(free)} free: pass a "
+                         "smaller --steps or --num_envs")
+
+
+def play(args, prepared: tuple | None = None) -> PlayResult:
+    """One rollout; `prepared`: what prepare(args) returned (made now if None)."""
+    cfgs, video = prepared or prepare(args)
     env, env_cfg, policy, path = make_env_and_policy(args, cfgs)
     student = policy.kind == "student"
     print(describe(args, env, env_cfg, policy, path))
@@ -221,8 +243,10 @@ def versus(args) -> VersusResult:
         if getattr(args, flag):
             check_file(getattr(args, flag), f"--{flag}")
     solo = dict(video=None, strip=None)
-    first = play(argparse.Namespace(**{**vars(args), **solo}))
-    second = play(argparse.Namespace(**{**vars(args), **solo, "task": task, "load_run": run, "checkpoint": None}))
+    halves = [argparse.Namespace(**{**vars(args), **solo}),
+              argparse.Namespace(**{**vars(args), **solo, "task": task, "load_run": run, "checkpoint": None})]
+    prepared = [prepare(half) for half in halves]  # both checkpoints found and read before the first rollout
+    first, second = [play(half, ready) for half, ready in zip(halves, prepared)]
     video = args.video or os.path.join(os.path.dirname(first.checkpoint), "videos", f"versus_{task}.mp4")
     labels = [_versus_label(name, r.checkpoint) for name, r in ((args.task, first), (task, second))]
     frames = stack_videos([first.video, second.video], labels, video, args.strip, args.strip_frames)

@@ -49,6 +49,21 @@ from legged_gym.utils.video import Mp4Writer, strip_indices, strip_path, video_p
 from rsl_rl_ext.modules.student import CAMERAS
 
 
+# The smallest --timestep: 2,000 physics steps per 20 ms control step (training's is 5 ms); a smaller one
+# passes the divides-the-control-step check and makes an episode's physics steps unbounded in practice.
+MIN_TIMESTEP = 1e-5
+
+
+def _timestep(text: str) -> float:
+    """--timestep: a finite number of seconds ≥ MIN_TIMESTEP (whether it divides the export's control step
+    is checked once the export is read: control_decimation)."""
+    value = cli._positive(text)
+    if value < MIN_TIMESTEP:
+        raise argparse.ArgumentTypeError(f"a physics step is at least {MIN_TIMESTEP:g} s (2,000 per 20 ms control "
+                                         f"step), got {text}")
+    return value
+
+
 def sim2sim_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--policy", required=True,
@@ -67,7 +82,8 @@ def sim2sim_parser() -> argparse.ArgumentParser:
     probe = p.add_argument_group("robustness probes (training: elliptic cone, 4 iterations, 5 ms, no noise)")
     probe.add_argument("--cone", choices=("pyramidal", "elliptic"))
     probe.add_argument("--solver_iterations", type=cli._positive_int)
-    probe.add_argument("--timestep", type=float, help="physics step, s; must divide the control step")
+    probe.add_argument("--timestep", type=_timestep,
+                       help=f"physics step, s; must divide the control step (≥ {MIN_TIMESTEP:g} s)")
     probe.add_argument("--obs_noise", type=cli._non_negative, default=0.0,
                        help="sensor noise level (1: legged_gym's noise scales on gyro, tilt, joints)")
     probe.add_argument("--action_latency", type=int, choices=(0, 1, 2), default=0,
@@ -77,7 +93,7 @@ def sim2sim_parser() -> argparse.ArgumentParser:
                         help="remote dropout: random (the dropout law), full (never connected) or off")
     cli.sphere_radius_flag(vision, "R_s (m), the radius of the drone's position sphere (default: the run's)")
     add_renamed(vision, "--exo_radius", "--sphere_radius")
-    vision.add_argument("--exo_shift", type=float, nargs=3, metavar=("DX", "DY", "DZ"),
+    vision.add_argument("--exo_shift", type=cli._finite, nargs=3, metavar=("DX", "DY", "DZ"),
                         help="move the drone's nominal pose by this much (m, world frame)")
     p.add_argument("--strip", type=strip_path,
                    help="the first episode as --strip_frames frames side by side (.png or .jpg)")
@@ -124,6 +140,7 @@ def export_of(spec: str) -> str:
     made now (playback.export_checkpoint) unless <run>/exported/ holds one of that checkpoint."""
     if spec.endswith(".json"):
         return spec
+    _refuse_an_export_file(spec)
     checkpoint = checkpoints.resolve_model(spec)
     made = playback.export_made_from(checkpoint)
     if made is not None:
@@ -131,6 +148,21 @@ def export_of(spec: str) -> str:
     check_folder(os.path.join(os.path.dirname(checkpoint), "exported"), "the export folder")
     print(f"[sim2sim] {checkpoint} has no export yet: exporting it to {os.path.dirname(checkpoint)}/exported/")
     return playback.export_checkpoint(checkpoint)
+
+
+def _refuse_an_export_file(spec: str):
+    """ValueError for --policy naming one of an export's model files (<run>/exported/<name>.onnx or its
+    TorchScript .pt): it is no checkpoint to export, and exporting it fails on the missing config.json."""
+    folder = os.path.dirname(os.path.abspath(spec))
+    exported = os.path.basename(folder) == "exported"
+    if not (os.path.isfile(spec) and (exported or spec.endswith(".onnx"))):
+        return
+    shown, name = os.path.dirname(spec) or os.curdir, os.path.basename(spec)  # student_actor.onnx: student.json
+    metadata = sorted(f for f in os.listdir(folder) if f.endswith(".json") and name.startswith(f[:-len(".json")]))
+    json_path = os.path.join(shown, metadata[0]) if metadata else "its <name>.json"
+    run = f" or the run folder ({os.path.normpath(os.path.join(shown, os.pardir))})" if exported else ""
+    raise ValueError(f"--policy {spec} is a model file of an export, not a checkpoint: pass the export's metadata "
+                     f"({json_path}){run}")
 
 
 def courses(args, run: dict, metadata: dict, probe: Probe):

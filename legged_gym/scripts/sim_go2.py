@@ -26,6 +26,7 @@ from legged_gym.eval.sim_go2 import Scenario, SimulatedGo2
 from legged_gym.scripts.sim2sim import load
 from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.utils import checkpoints, cli
+from legged_gym.utils.outputs import check_file
 from legged_gym.utils.renamed_flags import add_renamed
 
 
@@ -63,6 +64,8 @@ def scenario(args) -> Scenario:
 def main(argv=None) -> dict:
     args = sim_go2_parser().parse_args(argv)
     try:
+        if args.out:  # before the episode, not after it
+            check_file(args.out, "--out")
         export, run = load(args.policy)
         metadata = export.metadata
         remote = args.rd or args.sphere_radius is not None or args.cut_remote_at is not None

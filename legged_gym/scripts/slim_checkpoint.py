@@ -25,8 +25,9 @@ import warp as wp
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.eval.protocols import get_protocol
 from legged_gym.runs import Evaluation, RunSpec, compose
+from legged_gym.runs.checkpoints import saved_run
 from legged_gym.utils import cli
-from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, resolve_model, run_config
+from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, resolve_model
 from legged_gym.utils.outputs import check_folder
 from legged_gym.eval.policy_io import KINDS, load_policy, policy_kind
 from legged_gym.utils.task_registry import task_registry
@@ -84,7 +85,7 @@ def main(argv=None) -> str:
         if os.path.realpath(args.out_dir) == os.path.realpath(os.path.dirname(source)):
             raise ValueError(f"out_dir {args.out_dir} is the checkpoint's own folder: the slim file would "
                              "replace the full one; give another folder")
-        config = run_config(source)
+        config = saved_run(source)  # checked here, not first in the float16 check's env
         _, train_cfg = task_registry.get_cfgs(config["task"])
         key = KINDS[policy_kind(train_cfg)][1]
         saved = read_checkpoint(source)

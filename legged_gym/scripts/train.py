@@ -8,6 +8,7 @@ so `--resume` continues from there; a second one quits at once. A run whose roll
 fit in the free memory stops before allocating it.
 """
 
+import importlib.util
 import json
 import os
 import signal
@@ -34,6 +35,8 @@ TEACHER_EXPERIMENT = "go2_parkour_teacher"
 RESUMED_TRAIN_SECTIONS = ("algorithm", "student")  # what --set (and --backbone) may change
 RESUME_FLAGS = {"student.backbone": "--backbone "}
 SHIPPED_TEACHER = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_parkour_teacher")  # students' default
+# The package each of rsl-rl's log writers imports (runner.logger: --logger, or --set runner.logger=neptune).
+LOGGER_PACKAGES = {"tensorboard": "tensorboard", "wandb": "wandb", "neptune": "neptune"}
 
 
 def setup(args):
@@ -43,6 +46,7 @@ def setup(args):
         raise ValueError(f"--{given[0]} only picks what --resume continues from: add --resume (a student's "
                          "teacher is given with --teacher)")
     env_cfg, train_cfg, _ = compose(RunSpec(task=args.task, args=args))
+    _check_logger_installed(train_cfg.runner.logger)
     world, rank, local_rank = distributed.ranks()
     device = distributed.rank_device(args.device, local_rank)
     env_cfg.seed = train_cfg.seed = train_cfg.seed + rank  # each rank collects different data
@@ -118,6 +122,14 @@ def train(args):
     finally:
         distributed.leave_process_group()
     return log_dir
+
+
+def _check_logger_installed(logger):
+    """ValueError, one line, when the log writer's package is missing: rsl-rl imports it only in its first
+    iteration, after the env is built and config.json written."""
+    package = LOGGER_PACKAGES.get(logger) if isinstance(logger, str) else None
+    if package is not None and importlib.util.find_spec(package) is None:
+        raise ValueError(f"--logger {logger} needs the {package} package (pip install {package})")
 
 
 def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):

@@ -7,13 +7,23 @@ import torch
 
 # The number types, re-exported: the scripts name them cli._positive and so on.
 from legged_gym.utils.number_flags import (  # noqa: F401
-    _non_negative, _non_negative_int, _port, _positive, _positive_int, _seed, _unit_interval)
+    _finite, _non_negative, _non_negative_int, _port, _positive, _positive_int, _seed, _unit_interval)
+from legged_gym.utils.outputs import is_folder_name
 from legged_gym.utils.training_laws import TRAINING_LAWS
 
 
 def error_line(err: Exception) -> str:
     """The one line a script stops with: the message itself (a KeyError's str() adds quotes)."""
     return str(err.args[0]) if isinstance(err, KeyError) and err.args else str(err)
+
+
+def _run_name(text: str) -> str:
+    """--run_name: one folder name, the suffix of logs/<experiment>/<date>_<run_name>; a '/' (or '.', '..',
+    nothing) would write the run outside its experiment's folder, or leave an empty folder behind."""
+    if not is_folder_name(text):
+        raise argparse.ArgumentTypeError(f"a run name is one folder name (no '/', not '.', '..' or empty), "
+                                         f"got {text!r}")
+    return text
 
 
 def default_device() -> str:
@@ -71,7 +81,7 @@ def base_parser(description: str, default_task: str) -> argparse.ArgumentParser:
                    help="cpu or cuda[:N] (default: cuda if present)")
     p.add_argument("--headless", action="store_true", help="no viewer window")
     p.add_argument("--experiment_name", help="log folder under logs/ (default: the task's)")
-    p.add_argument("--run_name", help="suffix of the run folder")
+    p.add_argument("--run_name", type=_run_name, help="suffix of the run folder")
     p.add_argument("--load_run", help="run folder to load from (default: the latest)")
     p.add_argument("--checkpoint", type=int, help="model_N.pt to load (default: the last)")
     return p

@@ -9,6 +9,7 @@ the log folder (`config.json`) take.
 import dataclasses
 import inspect
 import json
+import math
 
 
 class BaseConfig:
@@ -57,29 +58,60 @@ def class_to_dict(obj) -> dict:
 
 
 def update_from_dict(obj, values: dict, path: str = ""):
-    """Recursively overwrite config attributes from a dict (e.g. a saved config.json). A key the config
-    does not have is a KeyError naming it: set, it would be silently ignored by the code. A value of
-    another shape than its default (a list or a single value for a section, a single value for a list,
-    ...) is a ValueError naming it: a corrupt file, which would fail far from here."""
+    """Recursively overwrite config attributes from a dict (e.g. a saved config.json), each value checked as
+    `set_value` checks one (checked_value), since a corrupt file would otherwise fail far from here or run
+    with a wrong value. A key the config does not have is a KeyError naming it: set, it would be silently
+    ignored by the code. `path` prefixes the keys the errors name (e.g. "env_cfg.")."""
     for key, value in values.items():
+        dotted = f"{path}{key}"
         if not hasattr(obj, key):
-            raise KeyError(f"the saved config sets {path}{key}, which this version's config does not have")
+            raise KeyError(f"{dotted}: the saved config sets it, but this version's config has no such key")
         current = getattr(obj, key)
-        if isinstance(value, dict) and hasattr(current, "__dict__"):
-            update_from_dict(current, value, f"{path}{key}.")
+        if isinstance(value, dict) and _is_section(current):  # its keys, each checked
+            update_from_dict(current, value, f"{dotted}.")
             continue
-        if current is not None and value is not None and _shape(value) != _shape(current):
-            raise ValueError(f"the saved config sets {path}{key} to {value!r}, where this version's config "
-                             f"holds a {_shape(current)} (default {current!r})")
-        setattr(obj, key, value)
+        setattr(obj, key, checked_value(dotted, current, value))
 
 
-def _shape(value) -> str:
-    """The shape of a config value that a saved one must share: a section, a list or a single value (a
-    single value's type may differ: load_run is -1 or a run's name)."""
-    if hasattr(value, "__dict__") or isinstance(value, dict):
-        return "section"
-    return "list" if isinstance(value, (list, tuple)) else "single value"
+def _is_section(value) -> bool:
+    """A config section: a nested class's instance or a dataclass (a dict is a key's value, set whole)."""
+    return hasattr(value, "__dict__")
+
+
+# Keys that also take a value of another type than their default's (by SECTION.KEY, the config's last two
+# names): load_run is -1 (the latest run) or a run's name; delay_switch_env_steps is None under train.py --delay
+# (the delay from the first step).
+ALSO_TAKES = {"runner.load_run": str, "control.delay_switch_env_steps": type(None)}
+
+
+def checked_value(dotted: str, current, value):
+    """`value` for the key `dotted` whose default is `current`, keeping the default's type (an int stays an
+    int, an int given for a float becomes a float, a string key takes a number or a boolean as its text; a
+    list for a tuple); a key whose default is None has no type to keep, and the code that reads it checks it
+    (the terrain's, terrain.task_terrain_cfg). ValueError naming the key for a value of another type (ALSO_TAKES
+    aside), a section given as a single value, or a NaN or infinite number (which no setting takes)."""
+    if _is_section(current):  # named by its value: its default's repr is an object's address
+        raise ValueError(f"{dotted}: expected a section of keys (a JSON object), got {value!r}")
+    if isinstance(current, str) and isinstance(value, (bool, int, float)):
+        value = json.dumps(value)  # a string key takes the text as typed (head_velocity=true)
+    if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if not _finite(value):
+        raise ValueError(f"{dotted}: expected a finite number, got {value!r}")
+    also = ALSO_TAKES.get(".".join(dotted.split(".")[-2:]))
+    if current is not None and type(value) is not type(current) and type(value) is not also and not (
+            isinstance(current, (list, tuple)) and isinstance(value, list)):
+        raise ValueError(f"{dotted}: expected a {type(current).__name__} like its default {current!r}, got {value!r}")
+    return value
+
+
+def _finite(value) -> bool:
+    """No NaN or infinity in a value (a number, or the numbers of a list or a dict)."""
+    if isinstance(value, float):
+        return math.isfinite(value)
+    if isinstance(value, (list, tuple, dict)):
+        return all(map(_finite, value.values() if isinstance(value, dict) else value))
+    return True
 
 
 def assignment_text(dotted: str, value) -> str:
@@ -88,10 +120,8 @@ def assignment_text(dotted: str, value) -> str:
 
 
 def set_value(cfg, dotted: str, value):
-    """``cfg.<section>.<key> = value`` for a key the config has, keeping its default's type (an int
-    stays an int, an int given for a float becomes a float, a string key takes a number or a boolean as
-    its text); a key whose default is None has no type to keep, and the code that reads it checks it (the
-    terrain's, terrain.task_terrain_cfg). KeyError or ValueError naming the key."""
+    """``cfg.<section>.<key> = value`` for a key the config has, the value checked and converted as
+    checked_value says. KeyError or ValueError naming the key."""
     *sections, key = dotted.split(".")
     obj = cfg
     for i, section in enumerate(sections):
@@ -100,13 +130,4 @@ def set_value(cfg, dotted: str, value):
             raise KeyError(f"{dotted}: the config has no section {'.'.join(sections[:i + 1])}")
     if not sections or not hasattr(obj, key) or callable(getattr(obj, key)):
         raise KeyError(f"{dotted}: the config has no such key")
-    current = getattr(obj, key)
-    if isinstance(current, str) and isinstance(value, (bool, int, float)):
-        value = json.dumps(value)  # a string key takes the text as typed (head_velocity=true)
-    if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    if current is not None and type(value) is not type(current) and not (
-            isinstance(current, (list, tuple)) and isinstance(value, list)):
-        raise ValueError(f"{dotted}: expected a {type(current).__name__} like its default {current!r}, got {value!r}")
-    setattr(obj, key, value)
-
+    setattr(obj, key, checked_value(dotted, getattr(obj, key), value))

@@ -36,6 +36,14 @@ def _seed(text: str) -> int:
     return value
 
 
+def _finite(text: str) -> float:
+    """A finite number of either sign (an offset in metres): nan and inf are no position."""
+    value = _number(text)
+    if not abs(value) < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
+    return value
+
+
 def _non_negative(text: str) -> float:
     """A finite number ≥ 0 (a radius in metres, a time in seconds, a gain)."""
     value = _number(text)

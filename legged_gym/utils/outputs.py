@@ -5,6 +5,12 @@ import os
 import tempfile
 
 
+def is_folder_name(text: str) -> bool:
+    """A name that joined to a folder makes one entry inside it: no separator, not '.', '..' or empty (a
+    run's or a label's folder would land elsewhere, or be the folder itself)."""
+    return bool(text) and "/" not in text and os.sep not in text and text not in (os.curdir, os.pardir)
+
+
 def _nearest_existing(path: str) -> str:
     path = os.path.abspath(path)
     while not os.path.exists(path):

@@ -16,6 +16,10 @@ CPU_ENVS = 64  # more worlds than this on a CPU: a task sized for a GPU (CPU run
 COUNTS = ("runner.max_iterations", "runner.num_steps_per_env", "runner.save_interval",
           "algorithm.num_learning_epochs", "algorithm.num_mini_batches", "algorithm.gradient_length",
           "algorithm.dagger_update_freq")
+# Env-config counts that must be ≥ 1: the env sizes its buffers by them, divides by them (goals reached,
+# physics steps per control step, frames) or ends an episode once num_goals are reached, so a 0 or a
+# negative one (of a run's config.json) fails far from it or, for num_goals, scores every episode a success.
+ENV_COUNTS = ("env.num_envs", "env.num_goals", "env.history_len", "sim.decimation", "depth.update_interval")
 
 
 def runner_cfg(train_cfg) -> dict:
@@ -47,11 +51,7 @@ def check_train_cfg(train_cfg, registered=None):
     family (class_family: e.g. a PPO for a student's Distillation). compose checks every run's train
     config with it, before anything is built on it."""
     defaults = dict(_entries(class_to_dict(registered))) if registered is not None else {}
-    for dotted in COUNTS:
-        section, key = dotted.split(".")
-        value = getattr(getattr(train_cfg, section, None), key, 1)  # 1: a config without the key
-        if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
-            raise ValueError(f"{dotted} must be a whole number ≥ 1, got {value!r}")
+    check_counts(train_cfg, COUNTS)
     for dotted, value in _entries(class_to_dict(train_cfg)):
         name = dotted.rsplit(".", 1)[-1]
         if name == "hidden_dims" and not (isinstance(value, list) and value and all(
@@ -66,6 +66,16 @@ def check_train_cfg(train_cfg, registered=None):
                 raise ValueError(f"{dotted} = {value!r} imports no class ({reason}); name one as "
                                  "module.path:ClassName") from None
             _check_family(dotted, value, cls, defaults.get(dotted))
+
+
+def check_counts(cfg, counts) -> None:
+    """ValueError, in one line naming the key, unless each SECTION.KEY of `counts` that `cfg` has is a whole
+    number ≥ 1 (COUNTS of a train config, ENV_COUNTS of an env config)."""
+    for dotted in counts:
+        section, key = dotted.split(".")
+        value = getattr(getattr(cfg, section, None), key, 1)  # 1: a config without the key
+        if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+            raise ValueError(f"{dotted} must be a whole number ≥ 1, got {value!r}")
 
 
 def _check_family(dotted: str, value, cls, default) -> None:
@@ -118,11 +128,12 @@ def check_rollout_fits(env, train_cfg, device: str):
         fit = int(env.num_envs * free / need)
         where = "the card" if torch.device(device).type == "cuda" else "this machine"
         raise ValueError(f"the rollout storage of {env.num_envs} envs × {cfg['num_steps_per_env']} steps needs "
-                         f"{_size(need)} and {where} has {_size(free)} free: pass a smaller --num_envs "
+                         f"{memory_size(need)} and {where} has {memory_size(free)} free: pass a smaller --num_envs "
                          f"(at most {fit} would fit)")
 
 
-def _size(num_bytes: int) -> str:
+def memory_size(num_bytes: int) -> str:
+    """A byte count as the errors print it (GiB, or MiB below one)."""
     return f"{num_bytes / 2**30:.1f} GiB" if num_bytes >= 2**30 else f"{num_bytes / 2**20:.1f} MiB"
 
 

@@ -15,14 +15,15 @@ One module per table kind (comparison, seed_spread, rs_grid, teacher_check), eac
 computing its cells, writing it and merging runs of it; `core` holds what they share.
 """
 
-from legged_gym.eval.tables.comparison import (COMPARISON_COLUMNS, COMPARISON_ROWS, PAPER_COMPARISON,
+from legged_gym.eval.tables.comparison import (COMPARISON_COLUMNS, COMPARISON_ROWS, PAPER_COMPARISON, check_table,
                                                comparison_markdown, merge_comparisons, write_comparison)
-from legged_gym.eval.tables.rs_grid import (GRID_STATS, R_S_VALUES, grid_results, merge_rs_grids, rs_claims, rs_grid,
-                                            write_rs_grid)
+from legged_gym.eval.tables.core import check_source_header
+from legged_gym.eval.tables.rs_grid import (GRID_STATS, R_S_VALUES, check_grid, grid_results, merge_rs_grids, rs_claims,
+                                            rs_grid, write_rs_grid)
 from legged_gym.eval.tables.seed_spread import seed_spread, write_seed_spread
 from legged_gym.eval.tables.teacher_check import TEACHER_CHECK_TILES, teacher_check_rows, write_teacher_check
 
 __all__ = ["COMPARISON_COLUMNS", "COMPARISON_ROWS", "GRID_STATS", "PAPER_COMPARISON", "R_S_VALUES",
-           "TEACHER_CHECK_TILES", "comparison_markdown", "grid_results", "merge_comparisons", "merge_rs_grids",
-           "rs_claims", "rs_grid", "seed_spread", "teacher_check_rows", "write_comparison", "write_rs_grid",
-           "write_seed_spread", "write_teacher_check"]
+           "TEACHER_CHECK_TILES", "check_grid", "check_source_header", "check_table", "comparison_markdown",
+           "grid_results", "merge_comparisons", "merge_rs_grids", "rs_claims", "rs_grid", "seed_spread",
+           "teacher_check_rows", "write_comparison", "write_rs_grid", "write_seed_spread", "write_teacher_check"]

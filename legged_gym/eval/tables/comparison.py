@@ -6,8 +6,8 @@ import os
 from dataclasses import dataclass
 
 from legged_gym.eval.metrics import DIVERGED_AS_FALL, paired_difference, z_score
-from legged_gym.eval.tables.core import (MISSING, check_header, finite, md_cell, md_grid, md_header, merge_results,
-                                         write_csv, write_json)
+from legged_gym.eval.tables.core import (MISSING, check_header, check_summary, finite, md_cell, md_grid, md_header,
+                                         merge_results, write_csv, write_json)
 from legged_gym.sensors.dropout import DropoutMode
 
 
@@ -370,6 +370,22 @@ def _paired_values(paired) -> list:
     if paired is None:
         return [None] * 5
     return [paired["delta"], *(paired["ci95"] or (None, None)), paired["se"], paired.get("paper_delta")]
+
+
+def check_table(table: dict) -> None:
+    """ValueError naming the first row of a parsed comparison.json (its "rows" a list) that is no row of
+    evaluate.py's table: a JSON object with a key of COMPARISON_ROWS (another key would be dropped unseen)
+    and a summary, null where the row was not evaluated (core.check_summary)."""
+    keys = [row.key for row in COMPARISON_ROWS]
+    for i, row in enumerate(table["rows"]):
+        missing = "not a JSON object" if not isinstance(row, dict) else next(
+            (f"no {key!r}" for key in ("key", "summary") if key not in row), None)
+        if missing:
+            raise ValueError(f"rows[{i}] is not a row of evaluate.py ({missing})")
+        if row["key"] not in keys:
+            raise ValueError(f"rows[{i}] has key {row['key']!r}, not a row of the comparison table ({', '.join(keys)})")
+        if row["summary"] is not None:
+            check_summary(f"rows[{i}].summary", row["summary"])
 
 
 def merge_comparisons(tables: dict, command: str) -> tuple[dict, dict]:

@@ -7,8 +7,11 @@ import math
 import re
 
 from legged_gym.eval.metrics import summarize_runs
+from legged_gym.eval.protocols import PROTOCOLS
 
 REQUIRED_HEADER_KEYS = ("card", "checkpoints", "command")
+# What every table reads of a cell's summary (metrics.summarize_runs), in results old and new.
+SUMMARY_KEYS = ("overall", "num_unfinished")
 MISSING = "—"
 
 
@@ -43,6 +46,37 @@ def check_header(header: dict):
     missing = [k for k in REQUIRED_HEADER_KEYS if k not in header]
     if missing:
         raise ValueError(f"result header lacks {missing} (needs {REQUIRED_HEADER_KEYS})")
+
+
+def check_source_header(header) -> None:
+    """ValueError, naming the key, where the header of a result file read back (--merge, --rs_displacement,
+    --seed_spread) lacks what they read or compare: REQUIRED_HEADER_KEYS (check_header), a path per
+    checkpoint, a protocol of eval.protocols (an unknown one would merge or plot as if it were one), a whole
+    seed and a list of merged sources where it has them."""
+    check_header(header)
+    if not isinstance(header["checkpoints"], dict):
+        raise ValueError(f"header.checkpoints is a {type(header['checkpoints']).__name__}, not a JSON object of models")
+    for model, info in header["checkpoints"].items():
+        if not isinstance(info, dict) or "path" not in info:
+            raise ValueError(f"header.checkpoints.{model} names no checkpoint (no 'path')")
+    if header.get("protocol") not in PROTOCOLS:
+        what = f"header.protocol is {header['protocol']!r}, not" if "protocol" in header else "header has no protocol,"
+        raise ValueError(f"{what} one of evaluate.py's protocols ({', '.join(sorted(PROTOCOLS))})")
+    if not isinstance(header.get("seed", 0), int) or isinstance(header.get("seed"), bool):
+        raise ValueError(f"header.seed is {header['seed']!r}, not a whole number")
+    if not isinstance(header.get("merged_from", []), list):
+        raise ValueError(f"header.merged_from is a {type(header['merged_from']).__name__}, not a list of sources")
+
+
+def check_summary(where: str, summary) -> None:
+    """ValueError unless `summary` (a row's or a cell's, at `where`) is a summary of evaluate.py: a JSON object
+    with SUMMARY_KEYS, its "overall" block an object."""
+    if not isinstance(summary, dict):
+        raise ValueError(f"{where} is a {type(summary).__name__}, not a summary of evaluate.py")
+    missing = [key for key in SUMMARY_KEYS if key not in summary]
+    if missing or not isinstance(summary["overall"], dict):
+        what = f"no {missing[0]!r}" if missing else "its 'overall' is no JSON object"
+        raise ValueError(f"{where} is not a summary of evaluate.py ({what})")
 
 
 def _json_safe(x):

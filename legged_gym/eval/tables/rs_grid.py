@@ -4,8 +4,8 @@ against its model's R_s^e = 0 cell, and the paper's claims about the grid cell b
 import os
 
 from legged_gym.eval.metrics import paired_difference
-from legged_gym.eval.tables.core import (MISSING, check_header, finite, md_grid, md_header, merge_results, write_csv,
-                                         write_json)
+from legged_gym.eval.tables.core import (MISSING, check_header, check_summary, finite, md_grid, md_header,
+                                         merge_results, write_csv, write_json)
 
 R_S_VALUES = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)  # m; rows R_s^t (training), columns R_s^e (evaluation)
 GRID_METRICS = ("TSR", "MXD")
@@ -28,6 +28,27 @@ def _by_cell(results: dict) -> dict:
 def grid_results(grid: dict) -> dict:
     """(R_s^t, R_s^e) → summary of a parsed rs_grid.json (its per-cell summaries)."""
     return {(c["rs_train"], c["rs_eval"]): c["summary"] for c in grid["cells"]}
+
+
+def check_grid(grid: dict) -> None:
+    """ValueError naming the first cell of a parsed rs_grid.json that is no cell of evaluate.py's grid: a JSON
+    object with R_s^t and R_s^e among R_S_VALUES (another radius would be dropped unseen) and a summary
+    (core.check_summary). A grid written before its cells were kept has none to check."""
+    if "cells" not in grid:
+        return
+    if not isinstance(grid["cells"], list):
+        raise ValueError(f"cells is a {type(grid['cells']).__name__}, not a list of cells")
+    radii = [_rs_key(r) for r in R_S_VALUES]
+    for i, cell in enumerate(grid["cells"]):
+        missing = "not a JSON object" if not isinstance(cell, dict) else next(
+            (f"no {key!r}" for key in ("rs_train", "rs_eval", "summary") if key not in cell), None)
+        if missing:
+            raise ValueError(f"cells[{i}] is not a cell of evaluate.py ({missing})")
+        for key in ("rs_train", "rs_eval"):
+            value = cell[key]
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or _rs_key(value) not in radii:
+                raise ValueError(f"cells[{i}].{key} is {value!r}, not one of the grid's radii {list(R_S_VALUES)}")
+        check_summary(f"cells[{i}].summary", cell["summary"])
 
 
 def rs_grid(results: dict) -> dict:

@@ -32,6 +32,8 @@ def seed_spread(tables: dict, command: str) -> tuple[dict, dict]:
         paths = {m: c["path"] for m, c in header["checkpoints"].items()}
         if paths != {m: c["path"] for m, c in first["checkpoints"].items()}:
             raise ValueError(f"{name} and {first_name} evaluate different checkpoints")
+        if header.get("seed") is None:  # a spread is keyed by the seed each table was run with
+            raise ValueError(f"{name} records no seed in its header")
         if header["seed"] in by_seed:
             raise ValueError(f"seed {header['seed']} is in both {by_seed[header['seed']][0]} and {name}")
         by_seed[header["seed"]] = (name, {row["key"]: row["summary"] for row in table["rows"] if row["summary"]})
