@@ -148,7 +148,7 @@ def test_a_table_without_a_seed_gives_no_spread(tmp_path):
     assert line == f"error: {tmp_path / 'b.json'} records no seed in its header"
 
 
-@pytest.mark.parametrize("label", ["../../x", "/tmp/abs", "a/b", ".", "..", ""])
+@pytest.mark.parametrize("label", ["../../x", "/abs", "a/b", ".", "..", ""])
 def test_a_curves_label_that_is_no_folder_name_is_refused(tmp_path, label):
     item = f"{label}={tmp_path}"
     line = _one_line(lambda: evaluate.main(["--curves", item, "--out", str(tmp_path / "out")]))
