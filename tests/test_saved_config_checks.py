@@ -54,7 +54,8 @@ def _one_line(call) -> str:
      "env_cfg.env.episode_length_s: expected a finite number, got nan"),
     ("go2_multiview", "env_cfg.exo_camera.offset", [0.27, float("inf"), 1.03],
      "env_cfg.exo_camera.offset: expected a finite number, got [0.27, inf, 1.03]"),
-    ("go2_parkour_teacher", "env_cfg.env.num_goals", -3, "env.num_goals must be a whole number ≥ 1, got -3"),
+    ("go2_parkour_teacher", "env_cfg.env.num_goals", -3, "env.num_goals must be a whole number ≥ 2, got -3"),
+    ("go2_parkour_teacher", "env_cfg.env.num_goals", 1, "env.num_goals must be a whole number ≥ 2, got 1"),
     ("go2_multiview", "env_cfg.sim.decimation", 0, "sim.decimation must be a whole number ≥ 1, got 0"),
     ("go2_parkour_teacher", "train_cfg.actor", "x",
      "train_cfg.actor: expected a section of keys (a JSON object), got 'x'"),  # the value, not an object's repr

@@ -30,8 +30,8 @@ OUT = os.path.join(LEGGED_GYM_ROOT_DIR, "docs", "images", "web_viewer.png")
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", default=OUT)
-    p.add_argument("--steps", type=int, default=100, help="control steps before the picture")
-    p.add_argument("--port", type=int, default=8080)
+    p.add_argument("--steps", type=cli._positive_int, default=100, help="control steps before the picture")
+    p.add_argument("--port", type=cli._port, default=8080)
     args = p.parse_args(argv)
     play_args = play.play_parser().parse_args(
         ["--task", "go2_multiview", "--load_run", RUN, "--device", "cpu", "--num_envs", "1",

@@ -11,15 +11,17 @@ from legged_gym.utils.config import class_to_dict
 from rsl_rl_ext.algorithms.storage_size import planned_storage, storage_bytes
 
 CPU_ENVS = 64  # more worlds than this on a CPU: a task sized for a GPU (CPU runs use 4 to 16)
-# Training-config counts that must be ≥ 1 where a config has them: rsl-rl divides by them, allocates or
-# iterates over them, so a 0 or a negative one (of --set) fails, or learns nothing, far from the flag.
-COUNTS = ("runner.max_iterations", "runner.num_steps_per_env", "runner.save_interval",
-          "algorithm.num_learning_epochs", "algorithm.num_mini_batches", "algorithm.gradient_length",
-          "algorithm.dagger_update_freq")
-# Env-config counts that must be ≥ 1: the env sizes its buffers by them, divides by them (goals reached,
-# physics steps per control step, frames) or ends an episode once num_goals are reached, so a 0 or a
-# negative one (of a run's config.json) fails far from it or, for num_goals, scores every episode a success.
-ENV_COUNTS = ("env.num_envs", "env.num_goals", "env.history_len", "sim.decimation", "depth.update_interval")
+# Training-config counts and the least each takes where a config has them: rsl-rl divides by them, allocates
+# or iterates over them, so a 0 or a negative one (of --set) fails, or learns nothing, far from the flag.
+COUNTS = dict.fromkeys(("runner.max_iterations", "runner.num_steps_per_env", "runner.save_interval",
+                        "algorithm.num_learning_epochs", "algorithm.num_mini_batches", "algorithm.gradient_length",
+                        "algorithm.dagger_update_freq"), 1)
+# Env-config counts and their least values: the env sizes its buffers by them, divides by them (physics steps
+# per control step, frames) or ends an episode once num_goals are reached, so a 0 or a negative one (of a
+# run's config.json) fails far from it or, for num_goals, scores every episode a success; the share of goals
+# reached counts the num_goals − 1 steps between them (0/0 for one goal).
+ENV_COUNTS = {"env.num_envs": 1, "env.num_goals": 2, "env.history_len": 1, "sim.decimation": 1,
+              "depth.update_interval": 1}
 
 
 def runner_cfg(train_cfg) -> dict:
@@ -68,14 +70,14 @@ def check_train_cfg(train_cfg, registered=None):
             _check_family(dotted, value, cls, defaults.get(dotted))
 
 
-def check_counts(cfg, counts) -> None:
+def check_counts(cfg, counts: dict) -> None:
     """ValueError, in one line naming the key, unless each SECTION.KEY of `counts` that `cfg` has is a whole
-    number ≥ 1 (COUNTS of a train config, ENV_COUNTS of an env config)."""
-    for dotted in counts:
+    number of at least its value there (COUNTS of a train config, ENV_COUNTS of an env config)."""
+    for dotted, least in counts.items():
         section, key = dotted.split(".")
-        value = getattr(getattr(cfg, section, None), key, 1)  # 1: a config without the key
-        if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
-            raise ValueError(f"{dotted} must be a whole number ≥ 1, got {value!r}")
+        value = getattr(getattr(cfg, section, None), key, least)  # a config without the key
+        if not (isinstance(value, int) and not isinstance(value, bool) and value >= least):
+            raise ValueError(f"{dotted} must be a whole number ≥ {least}, got {value!r}")
 
 
 def _check_family(dotted: str, value, cls, default) -> None:
