@@ -92,6 +92,14 @@ class EpisodeSet:
         return int(self.reward_sum.shape[0])
 
 
+# The columns an EpisodeRecorder keeps per finished episode, and per disconnection spell.
+EPISODE_COLUMNS = dict(reward_sum=torch.float64, failed=torch.bool, goal_index=torch.long, terrain_type=torch.long,
+                       length_steps=torch.long, since_change=torch.long, tile=torch.long, edge_contacts=torch.long,
+                       edge_contacts_sq=torch.long, env=torch.long, serial=torch.long, diverged=torch.bool,
+                       distance=torch.float32, friction=torch.float32)
+SPELL_COLUMNS = dict(steps=torch.long, env=torch.long, serial=torch.long)
+
+
 class _Buffer:
     """Preallocated device columns plus one spare slot that absorbs the writes of non-ending rows."""
 
@@ -144,20 +152,14 @@ class EpisodeRecorder:
         # The reference's MEV window: the last ⌈1000 / n⌉ steps' per-env counts, a ring of rows.
         self._reference_edges = torch.zeros(-(-REFERENCE_EDGE_WINDOW // n), n, dtype=torch.long, device=dev)
         self._steps = 0
-        self._episodes = _Buffer(capacity, dev, reward_sum=torch.float64, failed=torch.bool,
-                                 goal_index=torch.long, terrain_type=torch.long, length_steps=torch.long,
-                                 since_change=torch.long, tile=torch.long, edge_contacts=torch.long,
-                                 edge_contacts_sq=torch.long, env=torch.long, serial=torch.long, diverged=torch.bool,
-                                 distance=torch.float32, friction=torch.float32)
-        self._spells = _Buffer(capacity, dev, steps=torch.long, env=torch.long, serial=torch.long)
+        self._episodes = _Buffer(capacity, dev, **EPISODE_COLUMNS)
+        self._spells = _Buffer(capacity, dev, **SPELL_COLUMNS)
 
     @staticmethod
     def bytes_for(num_episodes: int) -> int:
         """The device memory of a recorder whose capacity is `num_episodes` (its episode and spell columns,
         each with its spare slot): what a caller checks against the free memory before allocating one."""
-        one = EpisodeRecorder(1, 1.0, capacity=0)
-        per_slot = sum(column.element_size() for buffer in (one._episodes, one._spells)
-                       for column in buffer.columns.values())
+        per_slot = sum(dtype.itemsize for dtype in (*EPISODE_COLUMNS.values(), *SPELL_COLUMNS.values()))
         return per_slot * (num_episodes + 1)
 
     @torch.no_grad()

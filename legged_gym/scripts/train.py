@@ -35,8 +35,9 @@ TEACHER_EXPERIMENT = "go2_parkour_teacher"
 RESUMED_TRAIN_SECTIONS = ("algorithm", "student")  # what --set (and --backbone) may change
 RESUME_FLAGS = {"student.backbone": "--backbone "}
 SHIPPED_TEACHER = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_parkour_teacher")  # students' default
-# The package each of rsl-rl's log writers imports (runner.logger: --logger, or --set runner.logger=neptune).
-LOGGER_PACKAGES = {"tensorboard": "tensorboard", "wandb": "wandb", "neptune": "neptune"}
+# rsl-rl's log writers (runner.logger: --logger, or --set runner.logger=neptune), each importing the package
+# of its name.
+LOGGERS = ("tensorboard", "wandb", "neptune")
 
 
 def setup(args):
@@ -127,9 +128,8 @@ def train(args):
 def _check_logger_installed(logger):
     """ValueError, one line, when the log writer's package is missing: rsl-rl imports it only in its first
     iteration, after the env is built and config.json written."""
-    package = LOGGER_PACKAGES.get(logger) if isinstance(logger, str) else None
-    if package is not None and importlib.util.find_spec(package) is None:
-        raise ValueError(f"--logger {logger} needs the {package} package (pip install {package})")
+    if logger in LOGGERS and importlib.util.find_spec(logger) is None:
+        raise ValueError(f"--logger {logger} needs the {logger} package (pip install {logger})")
 
 
 def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):

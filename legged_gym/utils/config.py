@@ -96,7 +96,7 @@ def checked_value(dotted: str, current, value):
         value = json.dumps(value)  # a string key takes the text as typed (head_velocity=true)
     if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
-    if not _finite(value):
+    if not _all_finite(value):
         raise ValueError(f"{dotted}: expected a finite number, got {value!r}")
     also = ALSO_TAKES.get(".".join(dotted.split(".")[-2:]))
     if current is not None and type(value) is not type(current) and type(value) is not also and not (
@@ -105,12 +105,12 @@ def checked_value(dotted: str, current, value):
     return value
 
 
-def _finite(value) -> bool:
+def _all_finite(value) -> bool:
     """No NaN or infinity in a value (a number, or the numbers of a list or a dict)."""
     if isinstance(value, float):
         return math.isfinite(value)
     if isinstance(value, (list, tuple, dict)):
-        return all(map(_finite, value.values() if isinstance(value, dict) else value))
+        return all(map(_all_finite, value.values() if isinstance(value, dict) else value))
     return True
 
 

@@ -6,8 +6,8 @@ import os
 from dataclasses import dataclass
 
 from legged_gym.eval.metrics import DIVERGED_AS_FALL, paired_difference, z_score
-from legged_gym.eval.tables.core import (MISSING, check_header, check_summary, finite, md_cell, md_grid, md_header,
-                                         merge_results, write_csv, write_json)
+from legged_gym.eval.tables.core import (MISSING, check_header, check_summary, entry_fault, finite, md_cell, md_grid,
+                                         md_header, merge_results, write_csv, write_json)
 from legged_gym.sensors.dropout import DropoutMode
 
 
@@ -378,8 +378,7 @@ def check_table(table: dict) -> None:
     and a summary, null where the row was not evaluated (core.check_summary)."""
     keys = [row.key for row in COMPARISON_ROWS]
     for i, row in enumerate(table["rows"]):
-        missing = "not a JSON object" if not isinstance(row, dict) else next(
-            (f"no {key!r}" for key in ("key", "summary") if key not in row), None)
+        missing = entry_fault(row, ("key", "summary"))
         if missing:
             raise ValueError(f"rows[{i}] is not a row of evaluate.py ({missing})")
         if row["key"] not in keys:

@@ -68,6 +68,13 @@ def check_source_header(header) -> None:
         raise ValueError(f"header.merged_from is a {type(header['merged_from']).__name__}, not a list of sources")
 
 
+def entry_fault(entry, keys) -> str | None:
+    """Why `entry` (a row or a cell read back) is no JSON object holding `keys`, or None."""
+    if not isinstance(entry, dict):
+        return "not a JSON object"
+    return next((f"no {key!r}" for key in keys if key not in entry), None)
+
+
 def check_summary(where: str, summary) -> None:
     """ValueError unless `summary` (a row's or a cell's, at `where`) is a summary of evaluate.py: a JSON object
     with SUMMARY_KEYS, its "overall" block an object."""

@@ -4,8 +4,8 @@ against its model's R_s^e = 0 cell, and the paper's claims about the grid cell b
 import os
 
 from legged_gym.eval.metrics import paired_difference
-from legged_gym.eval.tables.core import (MISSING, check_header, check_summary, finite, md_grid, md_header,
-                                         merge_results, write_csv, write_json)
+from legged_gym.eval.tables.core import (MISSING, check_header, check_summary, entry_fault, finite, md_grid,
+                                         md_header, merge_results, write_csv, write_json)
 
 R_S_VALUES = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)  # m; rows R_s^t (training), columns R_s^e (evaluation)
 GRID_METRICS = ("TSR", "MXD")
@@ -40,8 +40,7 @@ def check_grid(grid: dict) -> None:
         raise ValueError(f"cells is a {type(grid['cells']).__name__}, not a list of cells")
     radii = [_rs_key(r) for r in R_S_VALUES]
     for i, cell in enumerate(grid["cells"]):
-        missing = "not a JSON object" if not isinstance(cell, dict) else next(
-            (f"no {key!r}" for key in ("rs_train", "rs_eval", "summary") if key not in cell), None)
+        missing = entry_fault(cell, ("rs_train", "rs_eval", "summary"))
         if missing:
             raise ValueError(f"cells[{i}] is not a cell of evaluate.py ({missing})")
         for key in ("rs_train", "rs_eval"):
