@@ -155,3 +155,18 @@ def test_a_curves_label_that_is_no_folder_name_is_refused(tmp_path, label):
     line = _one_line(lambda: evaluate.main(["--curves", item, "--out", str(tmp_path / "out")]))
     assert line.startswith(f"error: --curves {item}: the label {label!r} is not a name"), line
     assert not os.path.exists(tmp_path / "out" / "curves")
+
+
+def test_a_key_under_its_older_and_its_new_name_must_agree(tmp_path):
+    """control.decimation is sim.decimation now (runs/migrate.py): a config.json giving both with different
+    values is refused in one line naming it (which one the run had is unknown), by play's lenient reading too;
+    giving both alike loads."""
+    run = _run(tmp_path, "go2_multiview", {"env_cfg.control.decimation": 2, "env_cfg.sim.decimation": 4})
+    for read in (lambda: compose(RunSpec(checkpoint=run)), lambda: compose(RunSpec(checkpoint=run, strict=False)),
+                 lambda: saved_run(run)):
+        with pytest.raises(ValueError) as err:
+            read()
+        assert error_line(err.value) == (f"{os.path.join(run, 'config.json')}: env_cfg gives control.decimation "
+                                         "(the older name) and sim.decimation with different values (2, 4): keep one")
+    alike = _run(tmp_path, "go2_multiview", {"env_cfg.control.decimation": 4, "env_cfg.sim.decimation": 4}, "alike")
+    assert compose(RunSpec(checkpoint=alike))[0].sim.decimation == 4

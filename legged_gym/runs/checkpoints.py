@@ -20,7 +20,11 @@ def saved_run(checkpoint: str, check: bool = True) -> dict:
     checks it as it applies it), so that every reader of a run (a resume, slim_checkpoint, evaluate's
     headers) refuses a corrupt one in one line. A task this install does not register is left to the
     caller, which names it."""
-    config = migrate_run(run_config(checkpoint))
+    config = run_config(checkpoint)
+    try:
+        config = migrate_run(config)
+    except ValueError as err:  # a bad value, as apply_saved_run's (play too refuses it, not only a strict reader)
+        raise ValueError(f"{_config_file(checkpoint)}: {err}") from None
     if check and config["task"] in task_registry.task_classes:
         apply_saved_run(config, *task_registry.get_cfgs(config["task"]), checkpoint)
     return config

@@ -31,12 +31,20 @@ EARLIER_TRAIN_DEFAULTS = {
 
 
 def migrate_env_cfg(saved: dict) -> dict:
-    """A saved env config (a run's config.json) with its keys where today's configs have them."""
+    """A saved env config (a run's config.json) with its keys where today's configs have them. ValueError
+    where it gives a key under both names with different values (an old config edited by hand): which
+    one it ran with is unknown."""
     out = {section: dict(values) if isinstance(values, dict) else values for section, values in saved.items()}
     for (section, key), (new_section, new_key, convert) in MOVED_ENV_KEYS.items():
         if isinstance(out.get(section), dict) and key in out[section]:
             value = out[section].pop(key)
-            out.setdefault(new_section, {})[new_key] = value if convert is None else convert(value)
+            value = value if convert is None else convert(value)
+            target = out.setdefault(new_section, {})
+            if isinstance(target, dict) and new_key in target and target[new_key] != value:
+                raise ValueError(f"env_cfg gives {section}.{key} (the older name) and {new_section}.{new_key} "
+                                 f"with different values ({value!r}, {target[new_key]!r}): keep one")
+            if isinstance(target, dict):
+                target[new_key] = value
     return out
 
 
