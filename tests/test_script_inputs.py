@@ -137,6 +137,10 @@ def test_play_versus_finds_both_checkpoints_before_the_first_rollout(tmp_path, n
     truncated.write_bytes(b"PK\x03\x04 not a whole checkpoint")
     _one_line_error(lambda: play.main([*PLAY, "--versus", f"go2_parkour_teacher={truncated}"]),
                     f"error: cannot read checkpoint {truncated}")
+    student = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_multiview", "model_234.pt")
+    _one_line_error(lambda: play.main([*PLAY, "--versus", f"go2_parkour_teacher={student}"]),
+                    f"error: checkpoint {student} is a student checkpoint (trained for task 'go2_multiview'), but "
+                    "this task plays a teacher")
 
 
 @pytest.fixture
@@ -154,7 +158,7 @@ def test_the_screenshot_tool_finds_its_run_and_picture_from_another_folder(scree
     pytest.importorskip("playwright")
     assert screenshot_tool.OUT == os.path.join(LEGGED_GYM_ROOT_DIR, "docs", "images", "web_viewer.png")
 
-    def reached(args, cfgs):  # in place of the env: the run found is the repository's
+    def reached(args, cfgs, saved=None):  # in place of the env: the run found is the repository's
         raise Built(cfgs[2])
 
     monkeypatch.setattr(play, "make_env_and_policy", reached)

@@ -34,9 +34,9 @@ def play_cfgs(args):
     return env_cfg, train_cfg, path
 
 
-def make_env_and_policy(args, cfgs=None):
+def make_env_and_policy(args, cfgs=None, saved=None):
     """(env, env_cfg, InferencePolicy, checkpoint path); the checkpoint is found before the env is built
-    (or given: `cfgs`, play_cfgs(args) made already).
+    (or given: `cfgs`, play_cfgs(args) made already; `saved`, the checkpoint already read).
 
     With --drop_at the remote link of world 0 is forced off (RemoteDropout.force_disconnect) and the env
     reset once more, so the hold applies from the rollout's very first depth frame.
@@ -45,7 +45,7 @@ def make_env_and_policy(args, cfgs=None):
     if args.device == "cpu":
         wp.set_device("cpu")
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
-    policy = load_policy(path, env, train_cfg)
+    policy = load_policy(path, env, train_cfg, saved)
     if getattr(args, "drop_at", None) is not None:
         world_zero = torch.arange(env.num_envs, device=env.device) == 0
         env.dropout.force_disconnect(world_zero, args.drop_at, lambda: env.episode_length_buf * env.dt)

@@ -137,15 +137,11 @@ def build_model(env, train_cfg, kind: str) -> torch.nn.Module:
     return model_class(obs, groups, section, env.num_actions, **model_cfg).to(env.device)
 
 
-def load_policy(checkpoint_path: str, env, train_cfg) -> InferencePolicy:
-    """The checkpoint's policy for `env` (kind from `train_cfg`), in eval mode on the env's device.
-
-    Raises CheckpointError when the file is missing or unreadable, when it holds the other kind of
-    policy (e.g. a teacher checkpoint for a student task), or when its weights do not fit the model
-    this env and train config build (another task's cameras, observation size, ...).
-    """
+def check_policy_kind(checkpoint_path: str, saved: dict, train_cfg) -> str:
+    """The kind `train_cfg` plays ("teacher" or "student"); CheckpointError when `saved` (the checkpoint as
+    read) holds the other kind (e.g. a teacher checkpoint for a student task). Needs no env, so a script
+    checks it before building one."""
     kind = policy_kind(train_cfg)
-    saved = read_checkpoint(checkpoint_path, env.device)
     found = checkpoint_kind(saved)
     if found != kind:
         hint = ("train a student from it: train.py --task <student task> --teacher <its run>" if found == "teacher"
@@ -154,6 +150,19 @@ def load_policy(checkpoint_path: str, env, train_cfg) -> InferencePolicy:
             f"checkpoint {checkpoint_path} is a {found} checkpoint (trained for task "
             f"'{trained_task(checkpoint_path)}'), but this task plays {_describe(kind, train_cfg)}; {hint}"
         )
+    return kind
+
+
+def load_policy(checkpoint_path: str, env, train_cfg, saved: dict | None = None) -> InferencePolicy:
+    """The checkpoint's policy for `env` (kind from `train_cfg`), in eval mode on the env's device;
+    `saved`: the checkpoint as already read (read_checkpoint), else it is read now.
+
+    Raises CheckpointError when the file is missing or unreadable, when it holds the other kind of
+    policy (check_policy_kind), or when its weights do not fit the model this env and train config
+    build (another task's cameras, observation size, ...).
+    """
+    saved = read_checkpoint(checkpoint_path, env.device) if saved is None else saved
+    kind = check_policy_kind(checkpoint_path, saved, train_cfg)
     model = build_model(env, train_cfg, kind)
     try:
         model.load_state_dict(saved[KINDS[kind][1]])

@@ -45,6 +45,7 @@ import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.eval.episodes import EpisodeRecorder, episode_outcomes
 from legged_gym.eval.metrics import waypoints
 from legged_gym.eval.playback import describe, export_policy, make_env_and_policy, play_cfgs, world_zero_step
+from legged_gym.eval.policy_io import check_policy_kind
 from legged_gym.eval.runner import StepProbe
 from legged_gym.sensors.dropout import DropoutMode
 from legged_gym.sim.mirror import WorldMirror
@@ -106,13 +107,15 @@ class PlayResult:
 
 
 def prepare(args) -> tuple:
-    """(play_cfgs, the video's path) of a rollout, all checked before any env is built: the display, the
-    checkpoint (found and read) and its configs, the output paths and the episode recorder's memory."""
+    """(play_cfgs, the video's path, the checkpoint as read) of a rollout, all checked before any env is
+    built: the display, the checkpoint (found, read, of the kind the task plays) and its configs, the output
+    paths and the episode recorder's memory."""
     if not args.headless and not HAS_DISPLAY:
         raise SystemExit("error: no display for the interactive viewer; pass --headless to only write the video, "
                          "or --viewer web to watch in a browser")
     cfgs = play_cfgs(args)
-    checkpoints.read_checkpoint(cfgs[2])  # a truncated or foreign file now, not after a --versus's first rollout
+    saved = checkpoints.read_checkpoint(cfgs[2])  # a truncated, foreign or wrong-kind file now, not after a
+    check_policy_kind(cfgs[2], saved, cfgs[1])      # --versus's first rollout
     run_dir, name = os.path.dirname(cfgs[2]), os.path.splitext(os.path.basename(cfgs[2]))[0]
     video = args.video or os.path.join(run_dir, "videos", f"play_{name}.mp4")
     check_file(video, "--video")
@@ -121,7 +124,7 @@ def prepare(args) -> tuple:
     if not args.no_export:
         check_folder(os.path.join(run_dir, "exported"), "the export folder (--no_export: none)")
     check_recorder_fits(cfgs[0].env.num_envs, args.steps, args.device)
-    return cfgs, video
+    return cfgs, video, saved
 
 
 def check_recorder_fits(num_envs: int, steps: int, device: str):
@@ -137,8 +140,8 @@ def check_recorder_fits(num_envs: int, steps: int, device: str):
 
 def play(args, prepared: tuple | None = None) -> PlayResult:
     """One rollout; `prepared`: what prepare(args) returned (made now if None)."""
-    cfgs, video = prepared or prepare(args)
-    env, env_cfg, policy, path = make_env_and_policy(args, cfgs)
+    cfgs, video, saved = prepared or prepare(args)
+    env, env_cfg, policy, path = make_env_and_policy(args, cfgs, saved)
     student = policy.kind == "student"
     print(describe(args, env, env_cfg, policy, path))
 
