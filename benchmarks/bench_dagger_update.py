@@ -18,7 +18,12 @@ Variants (`--variants`, each from the same seed):
 - slots_bf16: slots under torch.autocast(bfloat16), a probe of what mixed precision would give (DAgger
   trains in float32; on CUDA only);
 - slots_cudnn_benchmark: slots with cuDNN's autotuner picking the convolutions' algorithms for the
-  update's fixed shapes (torch.backends.cudnn.benchmark; on CUDA only).
+  update's fixed shapes (torch.backends.cudnn.benchmark; on CUDA only);
+- slots_cuda_graph: slots with algorithm.cuda_graph on, each window's step replayed as a CUDA graph (on
+  CUDA only). It is also checked against the eager update: one rollout learnt from one state both ways
+  (the tensors restored in place, the RNG rewound), the largest gap over the student's parameters and
+  Adam's states relative to the change the update made to that tensor, within --rtol as
+  check_cuda_graph.py asks of the teacher's graphs.
 Per variant: seconds per update (mean and SD over `--repeats`), its split (the windows' student passes,
 backward and Adam steps, the rest), Adam steps, GRU steps and peak memory.
 """
@@ -40,11 +45,12 @@ from rsl_rl_ext.algorithms.dagger import DAgger
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, update_breakdown, write_result  # noqa: E402
+from common import command_line, commit, device_name, max_gap, update_breakdown, write_result  # noqa: E402
 
-VARIANTS = {  # name → (frame slots reported, bfloat16 autocast, cuDNN autotuner)
-    "slots": (True, False, False), "frame_steps": (False, False, False), "slots_bf16": (True, True, False),
-    "slots_cudnn_benchmark": (True, False, True),
+VARIANTS = {  # name → (frame slots reported, bfloat16 autocast, cuDNN autotuner, CUDA graphs)
+    "slots": (True, False, False, False), "frame_steps": (False, False, False, False),
+    "slots_bf16": (True, True, False, False), "slots_cudnn_benchmark": (True, False, True, False),
+    "slots_cuda_graph": (True, False, False, True),
 }
 IMAGE_SHAPE = (58, 87)  # DepthCameraCfg.resize: the network's input
 
@@ -123,10 +129,39 @@ def collect(alg: DAgger, env: ScheduledStudentEnv) -> None:
             obs = transition[0]
 
 
+def graph_check(alg: DAgger, env: ScheduledStudentEnv, rtol: float) -> dict:
+    """The graphed update against the eager one on one rollout from one state (module docstring)."""
+    collect(alg, env)
+    tensors = [*alg.student.state_dict(keep_vars=True).values(),
+               *(v for state in alg.optimizer.state.values() for v in state.values() if torch.is_tensor(v))]
+    saved = [t.detach().clone() for t in tensors]
+    rollout = list(alg._rollout_frames_hints), list(alg._rollout_frame_slots), alg.storage.step, alg.last_hidden_states
+    rng = torch.cuda.get_rng_state(alg.device)
+    graphed = alg.update()
+    after_graph = [t.detach().clone() for t in tensors]
+    with torch.no_grad():
+        for t, s in zip(tensors, saved):
+            t.copy_(s)
+    alg._rollout_frames_hints, alg._rollout_frame_slots, alg.storage.step, alg.last_hidden_states = rollout
+    torch.cuda.set_rng_state(rng, alg.device)
+    graphs, alg._graphed = alg._graphed, None
+    try:
+        eager = alg.update()
+    finally:
+        alg._graphed = graphs
+    worst = 0.0
+    for g, e, before in zip(after_graph, tensors, saved):
+        gap, change = max_gap(g, e), max_gap(g, before)
+        if gap > 0.0:
+            worst = max(worst, gap / change if change > 0.0 else float("inf"))
+    return {"worst_gap_over_change": worst, "rtol": rtol, "agree": worst <= rtol, "graphs": len(graphs.graphs),
+            "losses": {"graphed": graphed, "eager": eager}}
+
+
 def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
-    slots, bf16, autotune = VARIANTS[variant]
+    slots, bf16, autotune, cuda_graph = VARIANTS[variant]
     cuda = args.device.startswith("cuda")
-    if (bf16 or autotune) and not cuda:
+    if (bf16 or autotune or cuda_graph) and not cuda:
         return {"skipped": "a CUDA-only probe"}
     torch.backends.cudnn.benchmark = autotune
     torch.manual_seed(args.seed)
@@ -136,6 +171,7 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
     cfg = runner_dict(train_cfg)
     if args.num_mini_batches is not None:
         cfg["algorithm"]["num_mini_batches"] = args.num_mini_batches
+    cfg["algorithm"]["cuda_graph"] = cuda_graph
     alg = DAgger.construct_algorithm(env.get_observations(), env, cfg, args.device)
     gru_steps = []
     alg.student.depth_encoder.gru.register_forward_hook(lambda *_: gru_steps.append(1))
@@ -161,8 +197,9 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
             alg.update()
         sync()
         seconds.append(time.perf_counter() - t0)
-    steps_per_update = len(gru_steps)
-    split = update_breakdown(alg, iteration, cuda)
+    steps_per_update = len(gru_steps)  # a replayed graph runs no Python: its GRU steps are not counted
+    split = None if cuda_graph else update_breakdown(alg, iteration, cuda)  # (nor its regions timed)
+    check = graph_check(alg, env, args.rtol) if cuda_graph else None
     return {
         "update_s": statistics.mean(seconds),
         "update_s_sd": statistics.stdev(seconds) if len(seconds) > 1 else None,
@@ -170,6 +207,7 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
         "split_ms": split,
         "gru_steps_per_update": steps_per_update,
         "gpu_peak_memory_gb": torch.cuda.max_memory_allocated() / 1e9 if cuda else None,
+        **({"graph_check": check} if check else {}),
     }
 
 
@@ -186,6 +224,8 @@ def main():
     p.add_argument("--reset_rate", type=float, default=0.003,
                    help="per step and world, the chance an episode ends (0.003: ~330 steps, a parkour episode)")
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--rtol", type=float, default=1e-2, help="slots_cuda_graph's check: the largest gap allowed, "
+                   "relative to the update's change of each tensor")
     args = p.parse_args()
     variants = [v.strip() for v in args.variants.split(",") if v.strip()]
     unknown = [v for v in variants if v not in VARIANTS]

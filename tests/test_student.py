@@ -16,6 +16,7 @@ from tensordict import TensorDict
 from torch.overrides import TorchFunctionMode
 
 from legged_gym.sensors.frame_buffer import DelayedFrameBuffer
+from rsl_rl_ext.algorithms.dagger import Window
 from rsl_rl_ext.algorithms.storage_size import planned_storage, storage_bytes
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 from rsl_rl.env import VecEnv
@@ -587,6 +588,57 @@ def test_windowed_replay_takes_the_steps_of_a_step_by_step_tbptt():
     assert sum(d.sum() for _, _, d in rollout) > 0
     for reference, windowed in zip(student.trainable_parameters(), updated):
         assert torch.allclose(reference, windowed, atol=1e-6)
+
+
+def test_a_windows_graph_is_keyed_by_its_schedule_not_by_its_frame_ids():
+    """algorithm.cuda_graph replays one graph per window position: the env's slot ids grow from rollout to
+    rollout, so the key holds where each slot first occurs in the window, with the window's start and
+    which of its steps may bring a frame (what shapes the student pass)."""
+    def key(start, frame_steps, slots):
+        return Window(*(None,) * 5, frame_steps, slots).schedule_key(start)
+
+    steps = [False, True, True, False, True]
+    assert key(0, steps, [None, 7, 7, None, 8]) == key(0, steps, [None, 31, 31, None, 32])
+    assert key(0, steps, [None, 7, 7, None, 8]) == (0, tuple(steps), (None, 1, 1, None, 4))
+    assert key(0, steps, [None, 7, 8, None, 8]) != key(0, steps, [None, 7, 7, None, 8])  # other slot groups
+    assert key(5, steps, [None, 7, 7, None, 8]) != key(0, steps, [None, 7, 7, None, 8])
+    assert key(0, [True, *steps[1:]], [6, 7, 7, None, 8]) != key(0, steps, [None, 7, 7, None, 8])
+
+
+def test_a_graphed_window_step_reads_only_its_window_and_trains_as_the_eager_replay():
+    """What a captured window's replay computes, on the CPU (no graphs there): the window step on copies
+    of the window's tensors, with none of the student's Python state carried over from the window before
+    (a replay runs no Python), into the same output tensors at every replay of a key. Routed so, an update
+    moves the weights exactly as the eager replay, and the second update's windows take one key each, the
+    same for every env group."""
+    class ReplayLike:
+        def __init__(self, alg):
+            self.alg, self.keys, self.outputs = alg, [], {}
+
+        def __call__(self, key, window):
+            self.keys.append(key)
+            self.alg.student.reset(hidden_state=(window.hidden * float("nan"), window.frame * float("nan")))
+            new = self.alg._window_step(window.clone())
+            static = self.outputs.setdefault(key, tuple(torch.empty_like(t) for t in new))
+            for out, value in zip(static, new):
+                out.copy_(value)
+            return static
+
+    eager, env = make_alg(num_envs=8, num_steps=20, gradient_length=10, num_mini_batches=2)
+    for _ in range(2):
+        collect(eager, env)
+        graphed = copy.deepcopy(eager)
+        graphed._graphed = ReplayLike(graphed)
+        losses = []
+        for alg in (eager, graphed):
+            torch.manual_seed(1)  # the same env groups
+            losses.append(alg.update())
+        assert losses[0] == losses[1]
+        for a, b in zip(eager.student.trainable_parameters(), graphed.student.trainable_parameters()):
+            assert torch.equal(a, b)
+        assert all(torch.equal(a, b) for a, b in zip(eager.last_hidden_states[0], graphed.last_hidden_states[0]))
+    keys = graphed._graphed.keys
+    assert len(keys) == 4 and len(set(keys)) == 2 and keys[:2] == keys[2:]  # 2 groups × windows at 0 and 10
 
 
 def test_mixed_precision_runs_the_replay_in_bfloat16_and_trains_as_float32_does():

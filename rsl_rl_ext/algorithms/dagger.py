@@ -17,7 +17,11 @@ under bfloat16 autocast, the loss and the Adam step in float32, as rsl-rl's Dist
 frozen estimator is left out of the optimiser. Each window is one ``forward_sequence`` pass of the
 student (the GRU steps in order over the window's frames, the rest batched over its steps): the
 step-by-step replay took ~180 small kernels per step and was launch-bound on a GPU (5.7 s of a 7.6 s
-iteration at 4,096 envs in 8 groups on an H200).
+iteration at 4,096 envs in 8 groups on an H200). Windowed, the update is still bound by the host that
+issues its kernels (docs/performance.md); ``cuda_graph`` (default off, CUDA on one device) captures each
+window position's step (student pass, loss, backward, clipping, Adam step) as a CUDA graph once and
+replays it for every env group, the group's window and recurrent state copied into the graph's inputs
+(cuda_graph.py; the optimiser is then a capturable Adam).
 
 Env minibatches: each epoch replays the rollout for ``num_mini_batches`` random groups of envs in
 turn (each group's sequences whole, from its own start state), so one rollout gives
@@ -36,6 +40,8 @@ keeps only the groups that ``obs_groups`` names: a one-camera student's task lea
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 import torch.nn as nn
 from tensordict import TensorDict
@@ -45,11 +51,39 @@ from rsl_rl.env import VecEnv
 from rsl_rl.storage import RolloutStorage
 from rsl_rl.utils import resolve_optimizer
 
+from rsl_rl_ext.algorithms.cuda_graph import GraphedUpdate
 from rsl_rl_ext.algorithms.rollout_checks import assert_finite_rollout
 from rsl_rl_ext.modules.student import FRESH_GROUP, IMAGE_GROUPS, MultiViewStudent, frame_steps_of
 from rsl_rl_ext.modules.teacher import ParkourTeacher
 
 DEFAULT_FLOAT16_OBS_GROUPS = tuple(IMAGE_GROUPS.values())
+
+
+@dataclass
+class Window:
+    """One TBPTT window of one env group: its stored steps (K, n), the recurrent state it starts from and
+    the env's frame schedule over it (host lists, which shape the student pass: part of a graph's key)."""
+
+    observations: TensorDict
+    dones: torch.Tensor
+    privileged_actions: torch.Tensor
+    hidden: torch.Tensor
+    frame: torch.Tensor
+    frame_steps: list
+    frame_slots: list
+
+    def clone(self) -> Window:
+        return Window(*(t.clone() for t in self.tensors()), self.frame_steps, self.frame_slots)
+
+    def tensors(self) -> tuple:
+        return self.observations, self.dones, self.privileged_actions, self.hidden, self.frame
+
+    def schedule_key(self, start: int) -> tuple:
+        """What the student pass's code path depends on: the window's place and which of its steps may
+        bring a frame and share a slot (slots as the position of their first step: the env's slot ids grow)."""
+        first = {}
+        slots = tuple(None if s is None else first.setdefault(s, t) for t, s in enumerate(self.frame_slots))
+        return start, tuple(self.frame_steps), slots
 
 
 def dagger_loss(
@@ -77,6 +111,7 @@ class DAgger(Distillation):
         max_grad_norm: float = 1.0,
         optimizer: str = "adam",
         use_mixed_precision: bool = False,
+        cuda_graph: bool = False,
         **kwargs,
     ) -> None:
         if not isinstance(student, MultiViewStudent):
@@ -101,8 +136,17 @@ class DAgger(Distillation):
             use_mixed_precision=use_mixed_precision,
             **kwargs,
         )
-        # Distillation's optimiser holds every student parameter; leave the frozen estimator out.
-        self.optimizer = resolve_optimizer(optimizer)(student.trainable_parameters(), lr=learning_rate)  # type: ignore
+        self.cuda_graph = cuda_graph and torch.device(self.device).type == "cuda" and not self.is_multi_gpu
+        # Distillation's optimiser holds every student parameter; leave the frozen estimator out. A captured
+        # step needs its step count on the device (capturable).
+        capturable = {"capturable": True} if self.cuda_graph else {}
+        try:
+            self.optimizer = resolve_optimizer(optimizer)(student.trainable_parameters(), lr=learning_rate,
+                                                          **capturable)  # type: ignore
+        except TypeError as err:
+            raise ValueError(f"algorithm.cuda_graph needs an optimiser with capturable steps (adam, adamw), "
+                             f"got {optimizer!r}") from err
+        self._graphed = self._new_graphed_update()
         self.num_mini_batches = num_mini_batches
         # The env's host-side frame schedule (extras["frames_may_arrive"]) for the next observation,
         # and per stored step, so neither the rollout nor its replay reads depth_fresh back per step.
@@ -176,23 +220,54 @@ class DAgger(Distillation):
             return x if group is None else x[:, group]
 
         storage, length = self.storage, self.gradient_length
-        yaw_slice = slice(*self._raw_student.layout.yaw_slice)
-        self.student.reset(hidden_state=self._select_state(self.last_hidden_states[0], group))
+        state = self._select_state(self.last_hidden_states[0], group)
         for start in range(0, storage.num_transitions_per_env, length):
             window = slice(start, start + length)
-            obs, dones = pick(storage.observations[window]), pick(storage.dones[window])
-            with torch.amp.autocast(device_type=torch.device(self.device).type, dtype=torch.bfloat16,
-                                    enabled=self.use_mixed_precision):
-                actions = self._raw_student.forward_sequence(obs, dones, self._frame_steps(window, obs),
-                                                             self._rollout_frame_slots[window])
-            terms = dagger_loss(  # in float32: the norms of bfloat16 differences would round the loss
-                actions.float(), pick(storage.privileged_actions[window]), self._raw_student.predicted_yaw.float(),
-                obs["policy"][..., yaw_slice],
-            )
-            totals += length * torch.stack(terms).detach()  # each term is the mean over the window's steps
-            self._gradient_step(terms[0] + terms[1])
-            self.student.reset(dones[-1].view(-1))
-        return self.student.get_hidden_state()
+            obs = pick(storage.observations[window])
+            inputs = obs, pick(storage.dones[window]), pick(storage.privileged_actions[window])
+            schedule = self._frame_steps(window, obs), self._rollout_frame_slots[window]
+            if state is None:  # the first update's start: no state to copy into a graph
+                self.student.reset()
+                terms = self._window_step_from(*inputs, *schedule)
+                state = self.student.get_hidden_state()
+            else:
+                batch = Window(*inputs, *state, *schedule)
+                terms, *state = (self._window_step(batch) if self._graphed is None
+                                 else self._graphed(batch.schedule_key(start), batch))
+            totals += length * terms  # each term is the mean over the window's steps
+        # A graph's outputs are overwritten by its next replay (the next group's same window).
+        return state if self._graphed is None else tuple(s.clone() for s in state)
+
+    def _window_step(self, window: Window) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """One window's student pass from its start state, loss and Adam step: (the detached (L_a, L_ψ),
+        the recurrent state after it, done worlds zeroed). Reads no host value, so it can be captured."""
+        self.student.reset(hidden_state=(window.hidden, window.frame))
+        terms = self._window_step_from(window.observations, window.dones, window.privileged_actions,
+                                       window.frame_steps, window.frame_slots)
+        return (terms, *self.student.get_hidden_state())
+
+    def _window_step_from(self, obs: TensorDict, dones: torch.Tensor, privileged_actions: torch.Tensor,
+                          frame_steps: list, frame_slots: list) -> torch.Tensor:
+        """The window's student pass from the student's current state, its loss and the Adam step; leaves
+        the state at the window's end (done worlds zeroed) and returns the detached (L_a, L_ψ)."""
+        yaw_slice = slice(*self._raw_student.layout.yaw_slice)
+        with torch.amp.autocast(device_type=torch.device(self.device).type, dtype=torch.bfloat16,
+                                enabled=self.use_mixed_precision):
+            actions = self._raw_student.forward_sequence(obs, dones, frame_steps, frame_slots)
+        terms = dagger_loss(  # in float32: the norms of bfloat16 differences would round the loss
+            actions.float(), privileged_actions, self._raw_student.predicted_yaw.float(), obs["policy"][..., yaw_slice],
+        )
+        self._gradient_step(terms[0] + terms[1])
+        self.student.reset(dones[-1].view(-1))
+        return torch.stack(terms).detach()
+
+    def _new_graphed_update(self) -> GraphedUpdate | None:
+        """The window step as CUDA graphs keyed by the window's schedule (one per window position), which
+        every env group's same window replays in turn: one memory pool for all."""
+        if not self.cuda_graph:
+            return None
+        return GraphedUpdate(self._window_step, lambda: self.optimizer.zero_grad(set_to_none=True), self.device,
+                             clone=Window.clone, tensors=Window.tensors, share_pool=True, max_graphs=16)
 
     def _frame_steps(self, window: slice, obs: TensorDict) -> list[bool]:
         """Whether a frame may arrive at each step of the window: the env's schedule as recorded in the
@@ -234,4 +309,8 @@ class DAgger(Distillation):
         load_iteration = super().load(loaded_dict, load_cfg, strict)
         if "actor_state_dict" in loaded_dict:
             self._raw_student.load_teacher_parts(loaded_dict["actor_state_dict"])
+        for group in self.optimizer.param_groups:  # a loaded state dict brings its own flag
+            if "capturable" in group:
+                group["capturable"] = self.cuda_graph
+        self._graphed = self._new_graphed_update()  # the graphs held the replaced optimiser states
         return load_iteration

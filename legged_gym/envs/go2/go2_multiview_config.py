@@ -73,6 +73,9 @@ class Go2MultiviewCfgDAgger(BaseConfig):
         # losses within 0.4% and the gradient's cosine 0.9996 of float32's (tests/test_student.py); off: on
         # an H100 the update took 0.97 s instead of 0.77 (docs/performance.md)
         use_mixed_precision = False
+        # each window's step replayed as a CUDA graph (dagger.py); off until a card has checked it against
+        # the eager update (benchmarks/bench_dagger_update.py --variants slots,slots_cuda_graph)
+        cuda_graph = False
 
     class student:
         class_name = "rsl_rl_ext.modules.student:MultiViewStudent"
