@@ -136,9 +136,10 @@ def graph_check(alg: DAgger, env: ScheduledStudentEnv, rtol: float) -> dict:
                *(v for state in alg.optimizer.state.values() for v in state.values() if torch.is_tensor(v))]
     saved = [t.detach().clone() for t in tensors]
     rollout = list(alg._rollout_frames_hints), list(alg._rollout_frame_slots), alg.storage.step, alg.last_hidden_states
+    start_state = [t.clone() for t in alg.last_hidden_states[0]]
     rng = torch.cuda.get_rng_state(alg.device)
     graphed = alg.update()
-    after_graph = [t.detach().clone() for t in tensors]
+    after_graph = [t.detach().clone() for t in tensors] + [t.clone() for t in alg.last_hidden_states[0]]
     with torch.no_grad():
         for t, s in zip(tensors, saved):
             t.copy_(s)
@@ -149,13 +150,18 @@ def graph_check(alg: DAgger, env: ScheduledStudentEnv, rtol: float) -> dict:
         eager = alg.update()
     finally:
         alg._graphed = graphs
-    worst = 0.0
-    for g, e, before in zip(after_graph, tensors, saved):
+    worst = 0.0  # over the weights, Adam's states and the recurrent state the next rollout starts from
+    for g, e, before in zip(after_graph, [*tensors, *alg.last_hidden_states[0]], [*saved, *start_state]):
         gap, change = max_gap(g, e), max_gap(g, before)
         if gap > 0.0:
             worst = max(worst, gap / change if change > 0.0 else float("inf"))
-    return {"worst_gap_over_change": worst, "rtol": rtol, "agree": worst <= rtol, "graphs": len(graphs.graphs),
-            "losses": {"graphed": graphed, "eager": eager}}
+    windows = alg.storage.num_transitions_per_env // alg.gradient_length
+    # Every window replayed: each key was captured before the checked update (a captured key always replays).
+    replayed = len(graphs.graphs) == windows
+    return {"worst_gap_over_change": worst, "rtol": rtol, "graphs": len(graphs.graphs), "windows": windows,
+            "every_window_replayed": replayed, "agree": replayed and worst <= rtol,
+            "losses": {"graphed": graphed, "eager": eager},
+            "baseline": "the eager replay with the same capturable Adam (cuda_graph off uses a non-capturable one)"}
 
 
 def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
@@ -198,6 +204,7 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
         sync()
         seconds.append(time.perf_counter() - t0)
     steps_per_update = len(gru_steps)  # a replayed graph runs no Python: its GRU steps are not counted
+    peak = torch.cuda.max_memory_allocated() / 1e9 if cuda else None  # before the check's eager update
     split = None if cuda_graph else update_breakdown(alg, iteration, cuda)  # (nor its regions timed)
     check = graph_check(alg, env, args.rtol) if cuda_graph else None
     return {
@@ -206,7 +213,7 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
         "update_s_each": seconds,
         "split_ms": split,
         "gru_steps_per_update": steps_per_update,
-        "gpu_peak_memory_gb": torch.cuda.max_memory_allocated() / 1e9 if cuda else None,
+        "gpu_peak_memory_gb": peak,
         **({"graph_check": check} if check else {}),
     }
 

@@ -593,13 +593,15 @@ def test_windowed_replay_takes_the_steps_of_a_step_by_step_tbptt():
 def test_a_windows_graph_is_keyed_by_its_schedule_not_by_its_frame_ids():
     """algorithm.cuda_graph replays one graph per window position: the env's slot ids grow from rollout to
     rollout, so the key holds where each slot first occurs in the window, with the window's start and
-    which of its steps may bring a frame (what shapes the student pass)."""
-    def key(start, frame_steps, slots):
-        return Window(*(None,) * 5, frame_steps, slots).schedule_key(start)
+    which of its steps may bring a frame and its steps × envs (what shapes the student pass)."""
+    def key(start, frame_steps, slots, envs=4):
+        dones = torch.zeros(len(frame_steps), envs)
+        return Window(None, dones, None, None, None, frame_steps, slots).schedule_key(start)
 
     steps = [False, True, True, False, True]
     assert key(0, steps, [None, 7, 7, None, 8]) == key(0, steps, [None, 31, 31, None, 32])
-    assert key(0, steps, [None, 7, 7, None, 8]) == (0, tuple(steps), (None, 1, 1, None, 4))
+    assert key(0, steps, [None, 7, 7, None, 8]) == (0, (5, 4), tuple(steps), (None, 1, 1, None, 4))
+    assert key(0, steps, [None, 7, 7, None, 8], envs=3) != key(0, steps, [None, 7, 7, None, 8])  # a smaller group
     assert key(0, steps, [None, 7, 8, None, 8]) != key(0, steps, [None, 7, 7, None, 8])  # other slot groups
     assert key(5, steps, [None, 7, 7, None, 8]) != key(0, steps, [None, 7, 7, None, 8])
     assert key(0, [True, *steps[1:]], [6, 7, 7, None, 8]) != key(0, steps, [None, 7, 7, None, 8])

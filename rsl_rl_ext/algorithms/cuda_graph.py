@@ -11,6 +11,7 @@ way, their batch being a window's inputs and start state (``clone`` and ``tensor
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Hashable
 
 import torch
@@ -86,6 +87,7 @@ class GraphedUpdate:
             graph.replay()
             return output
         if self.max_graphs is not None and len(self.graphs) >= self.max_graphs:
+            warnings.warn(f"{self.max_graphs} CUDA graphs captured already: a new code path runs eagerly", stacklevel=3)
             return self.step(batch)
         if self.eager_calls.get(key, 0) < self.warmup:
             self.eager_calls[key] = self.eager_calls.get(key, 0) + 1

@@ -40,6 +40,7 @@ keeps only the groups that ``obs_groups`` names: a one-camera student's task lea
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 
 import torch
@@ -79,11 +80,12 @@ class Window:
         return self.observations, self.dones, self.privileged_actions, self.hidden, self.frame
 
     def schedule_key(self, start: int) -> tuple:
-        """What the student pass's code path depends on: the window's place and which of its steps may
-        bring a frame and share a slot (slots as the position of their first step: the env's slot ids grow)."""
+        """What the student pass's code path and shapes depend on: the window's place, its steps × envs
+        (a last env group may be smaller) and which of its steps may bring a frame and share a slot (slots
+        as the position of their first step: the env's slot ids grow)."""
         first = {}
         slots = tuple(None if s is None else first.setdefault(s, t) for t, s in enumerate(self.frame_slots))
-        return start, tuple(self.frame_steps), slots
+        return start, tuple(self.dones.shape), tuple(self.frame_steps), slots
 
 
 def dagger_loss(
@@ -139,13 +141,12 @@ class DAgger(Distillation):
         self.cuda_graph = cuda_graph and torch.device(self.device).type == "cuda" and not self.is_multi_gpu
         # Distillation's optimiser holds every student parameter; leave the frozen estimator out. A captured
         # step needs its step count on the device (capturable).
-        capturable = {"capturable": True} if self.cuda_graph else {}
-        try:
-            self.optimizer = resolve_optimizer(optimizer)(student.trainable_parameters(), lr=learning_rate,
-                                                          **capturable)  # type: ignore
-        except TypeError as err:
+        optimizer_class = resolve_optimizer(optimizer)
+        if self.cuda_graph and "capturable" not in inspect.signature(optimizer_class).parameters:
             raise ValueError(f"algorithm.cuda_graph needs an optimiser with capturable steps (adam, adamw), "
-                             f"got {optimizer!r}") from err
+                             f"got {optimizer!r}")
+        capturable = {"capturable": True} if self.cuda_graph else {}
+        self.optimizer = optimizer_class(student.trainable_parameters(), lr=learning_rate, **capturable)  # type: ignore
         self._graphed = self._new_graphed_update()
         self.num_mini_batches = num_mini_batches
         # The env's host-side frame schedule (extras["frames_may_arrive"]) for the next observation,
@@ -232,8 +233,9 @@ class DAgger(Distillation):
                 state = self.student.get_hidden_state()
             else:
                 batch = Window(*inputs, *state, *schedule)
-                terms, *state = (self._window_step(batch) if self._graphed is None
-                                 else self._graphed(batch.schedule_key(start), batch))
+                terms, hidden, frame = (self._window_step(batch) if self._graphed is None
+                                        else self._graphed(batch.schedule_key(start), batch))
+                state = hidden, frame
             totals += length * terms  # each term is the mean over the window's steps
         # A graph's outputs are overwritten by its next replay (the next group's same window).
         return state if self._graphed is None else tuple(s.clone() for s in state)
@@ -309,8 +311,12 @@ class DAgger(Distillation):
         load_iteration = super().load(loaded_dict, load_cfg, strict)
         if "actor_state_dict" in loaded_dict:
             self._raw_student.load_teacher_parts(loaded_dict["actor_state_dict"])
-        for group in self.optimizer.param_groups:  # a loaded state dict brings its own flag
-            if "capturable" in group:
-                group["capturable"] = self.cuda_graph
+        for group in self.optimizer.param_groups:  # a loaded state dict brings its own flag and step places:
+            if "capturable" in group:                # a capturable step counts on the device, an eager one on
+                group["capturable"] = self.cuda_graph  # the host (else a host read per parameter and step)
+                for param in group["params"]:
+                    state = self.optimizer.state.get(param, {})
+                    if torch.is_tensor(state.get("step")):
+                        state["step"] = state["step"].to(param.device if self.cuda_graph else "cpu")
         self._graphed = self._new_graphed_update()  # the graphs held the replaced optimiser states
         return load_iteration
