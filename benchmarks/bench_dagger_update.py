@@ -25,7 +25,9 @@ Variants (`--variants`, each from the same seed):
   Adam's states relative to the change the update made to that tensor, within --rtol as
   check_cuda_graph.py asks of the teacher's graphs.
 Per variant: seconds per update (mean and SD over `--repeats`), its split (the windows' student passes,
-backward and Adam steps, the rest), Adam steps, GRU steps and peak memory.
+backward and Adam steps, the rest), Adam steps, GRU steps, peak memory and the torch operators one update
+dispatches from the host (counted with a TorchDispatchMode over one more update: the host's work, which
+bounds the update where the stream waits on it; a replayed graph is one launch, its copies a few ops).
 """
 
 import argparse
@@ -38,6 +40,7 @@ import time
 
 import torch
 from tensordict import TensorDict
+from torch.utils._python_dispatch import TorchDispatchMode
 
 from legged_gym.sensors.frame_buffer import DelayedFrameBuffer
 from rsl_rl.env import VecEnv
@@ -129,6 +132,25 @@ def collect(alg: DAgger, env: ScheduledStudentEnv) -> None:
             obs = transition[0]
 
 
+class OpCount(TorchDispatchMode):
+    """Counts the ATen operators dispatched inside it."""
+
+    def __init__(self):
+        super().__init__()
+        self.count = 0
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        self.count += 1
+        return func(*args, **(kwargs or {}))
+
+
+def ops_per_update(alg: DAgger, env: ScheduledStudentEnv) -> int:
+    collect(alg, env)
+    with OpCount() as ops:
+        alg.update()
+    return ops.count
+
+
 def graph_check(alg: DAgger, env: ScheduledStudentEnv, rtol: float) -> dict:
     """The graphed update against the eager one on one rollout from one state (module docstring)."""
     collect(alg, env)
@@ -206,6 +228,7 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
     steps_per_update = len(gru_steps)  # a replayed graph runs no Python: its GRU steps are not counted
     peak = torch.cuda.max_memory_allocated() / 1e9 if cuda else None  # before the check's eager update
     split = None if cuda_graph else update_breakdown(alg, iteration, cuda)  # (nor its regions timed)
+    ops = ops_per_update(alg, env)
     check = graph_check(alg, env, args.rtol) if cuda_graph else None
     return {
         "update_s": statistics.mean(seconds),
@@ -213,6 +236,7 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
         "update_s_each": seconds,
         "split_ms": split,
         "gru_steps_per_update": steps_per_update,
+        "ops_per_update": ops,
         "gpu_peak_memory_gb": peak,
         **({"graph_check": check} if check else {}),
     }
