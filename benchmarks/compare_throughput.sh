@@ -17,6 +17,9 @@ dev=${DEVICE:-cuda:0} n=${NUM_ENVS:-4096} it=${ITERATIONS:-20}  # the last three
 # BENCHES picks the benchmarks (default "physics teacher student"; the student's is the longest, ~2 minutes
 # per tree on an H100): BENCHES=student for a short lease after a student-only change.
 benches=${BENCHES:-physics teacher student}
+# HEAD_STUDENT_FLAGS: more flags for this tree's student benchmark only (e.g. "--set algorithm.cuda_graph=true",
+# an option the baseline's configs lack); its JSON's command records them.
+head_flags=${HEAD_STUDENT_FLAGS:-}
 for b in $benches; do
   case $b in
     physics|teacher|student) ;;
@@ -24,8 +27,8 @@ for b in $benches; do
   esac
 done
 runs() { [[ " $benches " == *" $1 "* ]]; }
-suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to DEST
-  local tree=$1 commit=$2 dest=$3
+suite() {  # suite TREE COMMIT DEST [STUDENT_FLAGS]: the benchmarks, in TREE, results moved to DEST
+  local tree=$1 commit=$2 dest=$3 student_flags=${4:-}
   mkdir -p "$dest"
   (
     cd "$tree" && export BENCH_COMMIT=$commit PYTHONPATH=$tree:${PYTHONPATH#"$here":}
@@ -35,7 +38,7 @@ suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to D
     ! runs teacher || timeout 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations $it \
       --warmup 3
     ! runs student || timeout 300 python benchmarks/bench_student.py --device $dev --num_envs $n \
-      --iterations $((it / 2)) --warmup 2 --teacher "$teacher"
+      --iterations $((it / 2)) --warmup 2 --teacher "$teacher" $student_flags  # unquoted: a flag per word
     find results/benchmarks benchmarks/results -maxdepth 1 -name '*.json' -newer "$dest/.started" \
       -exec mv {} "$dest/" \;
   ) > "$dest/log.txt" 2>&1
@@ -44,5 +47,5 @@ suite() {  # suite TREE COMMIT DEST: the benchmarks, in TREE, results moved to D
 }
 out=results/benchmarks/compare/$BENCH_COMMIT
 suite "$base" "$BASE_COMMIT" "$here/$out/base_$round"
-suite "$here" "$BENCH_COMMIT" "$here/$out/head_$round"
+suite "$here" "$BENCH_COMMIT" "$here/$out/head_$round" "$head_flags"
 python benchmarks/compare_throughput.py "$out"
