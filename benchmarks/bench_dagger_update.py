@@ -21,9 +21,9 @@ Variants (`--variants`, each from the same seed):
   update's fixed shapes (torch.backends.cudnn.benchmark; on CUDA only);
 - slots_cuda_graph: slots with algorithm.cuda_graph on, each window's step replayed as a CUDA graph (on
   CUDA only). It is also checked against the eager update: one rollout learnt from one state both ways
-  (the tensors restored in place, the RNG rewound), the largest gap over the student's parameters and
-  Adam's states relative to the change the update made to that tensor, within --rtol as
-  check_cuda_graph.py asks of the teacher's graphs.
+  (the tensors restored in place, the RNG rewound), every window a replay, and the largest gap over the
+  student's parameters, Adam's states and the recurrent state the next rollout starts from, relative to
+  the change the update made to that tensor, within --rtol as check_cuda_graph.py asks of the teacher's.
 Per variant: seconds per update (mean and SD over `--repeats`), its split (the windows' student passes,
 backward and Adam steps, the rest), Adam steps, GRU steps, peak memory and the torch operators one update
 dispatches from the host (counted with a TorchDispatchMode over one more update: the host's work, which
@@ -48,7 +48,7 @@ from rsl_rl_ext.algorithms.dagger import DAgger
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, max_gap, update_breakdown, write_result  # noqa: E402
+from common import command_line, commit, device_name, update_breakdown, worst_gap_over_change, write_result  # noqa: E402
 
 VARIANTS = {  # name → (frame slots reported, bfloat16 autocast, cuDNN autotuner, CUDA graphs)
     "slots": (True, False, False, False), "frame_steps": (False, False, False, False),
@@ -172,11 +172,8 @@ def graph_check(alg: DAgger, env: ScheduledStudentEnv, rtol: float) -> dict:
         eager = alg.update()
     finally:
         alg._graphed = graphs
-    worst = 0.0  # over the weights, Adam's states and the recurrent state the next rollout starts from
-    for g, e, before in zip(after_graph, [*tensors, *alg.last_hidden_states[0]], [*saved, *start_state]):
-        gap, change = max_gap(g, e), max_gap(g, before)
-        if gap > 0.0:
-            worst = max(worst, gap / change if change > 0.0 else float("inf"))
+    # over the weights, Adam's states and the recurrent state the next rollout starts from
+    worst = worst_gap_over_change(after_graph, [*tensors, *alg.last_hidden_states[0]], [*saved, *start_state])
     windows = alg.storage.num_transitions_per_env // alg.gradient_length
     # Every window replayed: each key was captured before the checked update (a captured key always replays).
     replayed = len(graphs.graphs) == windows

@@ -26,7 +26,7 @@ from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, max_gap, timed, write_result  # noqa: E402
+from common import command_line, commit, device_name, timed, worst_gap_over_change, write_result  # noqa: E402
 
 
 def state_tensors(alg) -> list:
@@ -57,11 +57,7 @@ def compare(alg, update, iteration: int) -> dict:
         eager = update()
     finally:
         alg._graphed = graphs
-    worst = 0.0
-    for g, e, before in zip(after_graph, state_tensors(alg), saved):
-        gap, change = max_gap(g, e), max_gap(g, before)
-        if gap > 0.0:
-            worst = max(worst, gap / change if change > 0.0 else float("inf"))
+    worst = worst_gap_over_change(after_graph, state_tensors(alg), saved)
     return {"worst_gap_over_change": worst, "losses": {"graphed": graphed, "eager": eager}}
 
 
