@@ -40,11 +40,12 @@ def migrate_env_cfg(saved: dict) -> dict:
             value = out[section].pop(key)
             value = value if convert is None else convert(value)
             target = out.setdefault(new_section, {})
-            if isinstance(target, dict) and new_key in target and target[new_key] != value:
+            if not isinstance(target, dict):  # not a section: apply_saved_run names it
+                continue
+            if new_key in target and target[new_key] != value:
                 raise ValueError(f"env_cfg gives {section}.{key} (the older name) and {new_section}.{new_key} "
                                  f"with different values ({value!r}, {target[new_key]!r}): keep one")
-            if isinstance(target, dict):
-                target[new_key] = value
+            target[new_key] = value
     return out
 
 

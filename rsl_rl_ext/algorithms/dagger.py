@@ -62,14 +62,15 @@ DEFAULT_FLOAT16_OBS_GROUPS = tuple(IMAGE_GROUPS.values())
 
 @dataclass
 class Window:
-    """One TBPTT window of one env group: its stored steps (K, n), the recurrent state it starts from and
-    the env's frame schedule over it (host lists, which shape the student pass: part of a graph's key)."""
+    """One TBPTT window of one env group: its stored steps (K, n), the recurrent state it starts from (None
+    at the first update's start) and the env's frame schedule over it (host lists, which shape the student
+    pass: part of a graph's key)."""
 
     observations: TensorDict
     dones: torch.Tensor
     privileged_actions: torch.Tensor
-    hidden: torch.Tensor
-    frame: torch.Tensor
+    hidden: torch.Tensor | None
+    frame: torch.Tensor | None
     frame_steps: list
     frame_slots: list
 
@@ -225,17 +226,13 @@ class DAgger(Distillation):
         for start in range(0, storage.num_transitions_per_env, length):
             window = slice(start, start + length)
             obs = pick(storage.observations[window])
-            inputs = obs, pick(storage.dones[window]), pick(storage.privileged_actions[window])
-            schedule = self._frame_steps(window, obs), self._rollout_frame_slots[window]
-            if state is None:  # the first update's start: no state to copy into a graph
-                self.student.reset()
-                terms = self._window_step_from(*inputs, *schedule)
-                state = self.student.get_hidden_state()
+            batch = Window(obs, pick(storage.dones[window]), pick(storage.privileged_actions[window]),
+                           *(state or (None, None)), self._frame_steps(window, obs), self._rollout_frame_slots[window])
+            if self._graphed is None or state is None:  # the first update's start: no state to copy in
+                terms, *state = self._window_step(batch)
             else:
-                batch = Window(*inputs, *state, *schedule)
-                terms, hidden, frame = (self._window_step(batch) if self._graphed is None
-                                        else self._graphed(batch.schedule_key(start), batch))
-                state = hidden, frame
+                terms, *state = self._graphed(batch.schedule_key(start), batch)
+            state = tuple(state)
             totals += length * terms  # each term is the mean over the window's steps
         # A graph's outputs are overwritten by its next replay (the next group's same window).
         return state if self._graphed is None else tuple(s.clone() for s in state)
@@ -243,25 +240,18 @@ class DAgger(Distillation):
     def _window_step(self, window: Window) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """One window's student pass from its start state, loss and Adam step: (the detached (L_a, L_ψ),
         the recurrent state after it, done worlds zeroed). Reads no host value, so it can be captured."""
-        self.student.reset(hidden_state=(window.hidden, window.frame))
-        terms = self._window_step_from(window.observations, window.dones, window.privileged_actions,
-                                       window.frame_steps, window.frame_slots)
-        return (terms, *self.student.get_hidden_state())
-
-    def _window_step_from(self, obs: TensorDict, dones: torch.Tensor, privileged_actions: torch.Tensor,
-                          frame_steps: list, frame_slots: list) -> torch.Tensor:
-        """The window's student pass from the student's current state, its loss and the Adam step; leaves
-        the state at the window's end (done worlds zeroed) and returns the detached (L_a, L_ψ)."""
-        yaw_slice = slice(*self._raw_student.layout.yaw_slice)
+        self.student.reset(hidden_state=None if window.hidden is None else (window.hidden, window.frame))
+        obs, yaw_slice = window.observations, slice(*self._raw_student.layout.yaw_slice)
         with torch.amp.autocast(device_type=torch.device(self.device).type, dtype=torch.bfloat16,
                                 enabled=self.use_mixed_precision):
-            actions = self._raw_student.forward_sequence(obs, dones, frame_steps, frame_slots)
+            actions = self._raw_student.forward_sequence(obs, window.dones, window.frame_steps, window.frame_slots)
         terms = dagger_loss(  # in float32: the norms of bfloat16 differences would round the loss
-            actions.float(), privileged_actions, self._raw_student.predicted_yaw.float(), obs["policy"][..., yaw_slice],
+            actions.float(), window.privileged_actions, self._raw_student.predicted_yaw.float(),
+            obs["policy"][..., yaw_slice],
         )
         self._gradient_step(terms[0] + terms[1])
-        self.student.reset(dones[-1].view(-1))
-        return torch.stack(terms).detach()
+        self.student.reset(window.dones[-1].view(-1))
+        return (torch.stack(terms).detach(), *self.student.get_hidden_state())
 
     def _new_graphed_update(self) -> GraphedUpdate | None:
         """The window step as CUDA graphs keyed by the window's schedule (one per window position), which
