@@ -883,3 +883,37 @@ def test_export_matches_the_checkpoint(tmp_path):
     assert policy_io["outputs"] == {"actions": [1, 12], "hidden_out": [1, 1, 512]}
     encoder_outputs = {"depth_latent": [1, 32], "yaw": [1, 2], "hidden_out": [1, 1, 512]}
     assert written["modules"]["encoder"]["outputs"] == encoder_outputs
+
+
+def live_graph_tensors(alg: DAgger) -> list[str]:
+    """Names of the tensors the algorithm and the student's modules hold that still carry an autograd graph."""
+    def walk(name, value, depth=0):
+        if isinstance(value, torch.Tensor):
+            return [name] if value.grad_fn is not None else []
+        if depth < 2 and isinstance(value, (tuple, list)):
+            return [n for i, v in enumerate(value) for n in walk(f"{name}[{i}]", v, depth + 1)]
+        if depth < 2 and isinstance(value, dict):
+            return [n for k, v in value.items() for n in walk(f"{name}.{k}", v, depth + 1)]
+        return []
+    holders = [("alg", alg)] + [(f"student.{n}" if n else "student", m) for n, m in alg.student.named_modules()]
+    return [n for prefix, obj in holders for k, v in vars(obj).items() for n in walk(f"{prefix}.{k}", v)]
+
+
+def test_an_update_leaves_no_autograd_graph_alive():
+    """After each window's step nothing the algorithm or the student keeps refers to that step's autograd graph.
+    A graph kept alive keeps the parameters' gradient accumulators of the first, eager window, which belong to
+    the stream that window ran on; a CUDA graph's backward then waits on that stream, which a capture refuses
+    ("operation would make the legacy stream depend on a capturing blocking stream", as the first capture on
+    an H100 failed)."""
+    alg, env = make_alg(num_envs=4, num_steps=10, gradient_length=5)
+    steps, window_step = [], alg._window_step
+
+    def step_and_look(window):
+        out = window_step(window)
+        steps.append(live_graph_tensors(alg))
+        return out
+
+    alg._window_step = step_and_look
+    collect(alg, env)
+    alg.update()
+    assert steps == [[], []]

@@ -250,6 +250,9 @@ class DAgger(Distillation):
             obs["policy"][..., yaw_slice],
         )
         self._gradient_step(terms[0] + terms[1])
+        # Nothing may keep this step's graph alive: it would keep the parameters' gradient accumulators of the
+        # first (eager) window, and their stream, which a CUDA graph's backward may not wait on.
+        self._raw_student.predicted_yaw = self._raw_student.predicted_yaw.detach()
         self.student.reset(window.dones[-1].view(-1))
         return (torch.stack(terms).detach(), *self.student.get_hidden_state())
 
