@@ -566,6 +566,33 @@ def test_moving_average_partial_window():
     np.testing.assert_allclose(moving_average([1.0, 3.0, 5.0, 7.0], window=2), [1.0, 2.0, 4.0, 6.0])
 
 
+def test_curves_read_xz_compressed_event_files_as_the_plain_ones(tmp_path):
+    """The training legs under results/curves/ are committed with their event files xz-compressed: a folder
+    of compressed files, alone or in a chain beside a plain one, reads as its plain original."""
+    import lzma
+
+    from torch.utils.tensorboard import SummaryWriter
+
+    from legged_gym.eval import plots
+
+    for name, (lo, hi) in {"plain": (0, 12), "leg2": (12, 20)}.items():
+        with SummaryWriter(str(tmp_path / name)) as w:
+            for it in range(lo, hi):
+                w.add_scalar("Loss/action", 1.0 / (it + 1), it)
+                w.add_scalar("Episode/terrain_level", it % 3, it)
+    packed = tmp_path / "packed"
+    packed.mkdir()
+    for event_file in (tmp_path / "plain").iterdir():
+        (packed / (event_file.name + ".xz")).write_bytes(lzma.compress(event_file.read_bytes()))
+    plain, compressed = plots.read_scalars(str(tmp_path / "plain")), plots.read_scalars(str(packed))
+    assert set(plain) == set(compressed) == {"Loss/action", "Episode/terrain_level"}
+    for tag in plain:
+        for a, b in zip(plain[tag], compressed[tag]):
+            np.testing.assert_array_equal(a, b)
+    steps, values = plots.read_scalars([str(packed), str(tmp_path / "leg2")])["Loss/action"]
+    np.testing.assert_array_equal(steps, np.arange(20))
+    np.testing.assert_allclose(values, 1.0 / (np.arange(20) + 1), rtol=1e-6)
+
 def test_curves_follow_a_resumed_run(tmp_path):
     """A run resumed twice (each in its own folder, its config.json naming the checkpoint it resumed
     from, as written on another machine) reads as one curve; an overlapping step keeps the later run."""

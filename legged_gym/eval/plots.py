@@ -4,7 +4,10 @@ Matplotlib runs on the Agg backend (files only, no display).
 """
 
 import csv
+import lzma
 import os
+import shutil
+import tempfile
 
 import matplotlib
 
@@ -91,20 +94,38 @@ def read_scalars(run_dirs, tags=None) -> dict:
     """{tag: (steps, values)} for the tags (None: every scalar) present in the event files of `run_dirs`
     (one run folder, or a resumed run's folders oldest first); tags never logged are absent. Steps are
     sorted; a step logged twice (a run resumed from an earlier checkpoint) keeps the later run's value.
-    The event files are read once here: the curves, the exports and the cost all take its result."""
+    The event files are read once here: the curves, the exports and the cost all take its result. An
+    event file may be xz-compressed (``events.out.tfevents.*.xz``, as the training legs under
+    results/curves/ are committed: a sixth of the size)."""
     latest = {}
-    for run_dir in [run_dirs] if isinstance(run_dirs, str) else run_dirs:
-        acc = event_accumulator.EventAccumulator(run_dir, size_guidance={event_accumulator.SCALARS: 0})
-        acc.Reload()
-        available = acc.Tags().get("scalars", ())
-        for tag in available if tags is None else [t for t in tags if t in available]:
-            for e in sorted(acc.Scalars(tag), key=lambda e: (e.step, e.wall_time)):
-                latest.setdefault(tag, {})[e.step] = e.value
+    with tempfile.TemporaryDirectory() as scratch:
+        for i, run_dir in enumerate([run_dirs] if isinstance(run_dirs, str) else run_dirs):
+            acc = event_accumulator.EventAccumulator(_plain_events(run_dir, os.path.join(scratch, str(i))),
+                                                     size_guidance={event_accumulator.SCALARS: 0})
+            acc.Reload()
+            available = acc.Tags().get("scalars", ())
+            for tag in available if tags is None else [t for t in tags if t in available]:
+                for e in sorted(acc.Scalars(tag), key=lambda e: (e.step, e.wall_time)):
+                    latest.setdefault(tag, {})[e.step] = e.value
     out = {}
     for tag, values in latest.items():
         steps = np.array(sorted(values), dtype=np.int64)
         out[tag] = (steps, np.array([values[s] for s in steps], dtype=np.float64))
     return out
+
+
+def _plain_events(run_dir: str, scratch: str) -> str:
+    """`run_dir`, or, where it holds xz-compressed event files, `scratch` with every event file of it
+    uncompressed (TensorBoard reads only plain ones)."""
+    names = [n for n in os.listdir(run_dir) if n.startswith("events.out.tfevents")]
+    if not any(n.endswith(".xz") for n in names):
+        return run_dir
+    os.makedirs(scratch)
+    for name in names:
+        source, target = os.path.join(run_dir, name), os.path.join(scratch, name.removesuffix(".xz"))
+        with (lzma.open if name.endswith(".xz") else open)(source, "rb") as f, open(target, "wb") as out:
+            shutil.copyfileobj(f, out)
+    return scratch
 
 
 COST_TAGS = ("Perf/collection_time", "Perf/learning_time", "Perf/total_fps")
