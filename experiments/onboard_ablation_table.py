@@ -32,7 +32,8 @@ VARIANTS = {
              ("Dec24_08-24-48_bptt", "Dec24_08-33-40_bptt2")),
     "initlvl": ("(f) the curriculum started over every level", "NVIDIA H200",
                 ("Dec24_11-22-12_initlvl", "Dec24_13-02-08_initlvl2")),
-    "freezephi": ("(g) the teacher's ROA history encoder kept frozen (pretrained/go2_multiview_ego)", "NVIDIA H200",
+    "freezephi": ("(g) the teacher's ROA history encoder kept frozen (pretrained/go2_multiview_ego at 5297243)",
+                  "NVIDIA H200",
                   ("Dec24_13-05-47_freezephi", "Dec24_13-11-32_freezephi2")),
 }
 

@@ -1,8 +1,10 @@
 """The evaluation protocols against their specification, docs/protocols.md: every setting of every
-protocol's table, applied over the shipped runs' configs of a student with both cameras, one with one
-camera and the teacher; and the tile layouts of the two that follow the released code, built."""
+protocol's table, applied over the runs of a student with both cameras, one with one camera (trained
+under the paper's laws) and the shipped teacher; and the tile layouts of the two that follow the
+released code, built."""
 
 import ast
+import dataclasses
 import os
 import re
 
@@ -15,8 +17,10 @@ from legged_gym.runs import Condition, Evaluation, RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
 from terrain import TerrainType, task_terrain_cfg
 
-# pretrained/ models of each kind trained under the paper's laws, which the tables' "trained" values describe
-MODEL_KINDS = {"both": "go2_multiview_nord", "one": "go2_multiview_exo", "none": "go2_parkour_teacher"}
+# A run of each kind as the tables' "trained" values describe it: the students as their tasks train under the
+# paper's laws (the registered configs; the shipped students are released-law models), the shipped teacher.
+MODEL_KINDS = {"both": RunSpec(task="go2_multiview_nord"), "one": RunSpec(task="go2_multiview_exo"),
+               "none": RunSpec(checkpoint=os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_parkour_teacher"))}
 CAMERA_SETTINGS = ("depth_latency_steps", "ego_pitch_deg", "exo_angles_deg", "exo_pose_table", "exo_pose_grid",
                    "dropout_law", "sphere_law")
 ROW = re.compile(r"^\| (\w+) \| `(.+?)` \|")
@@ -30,11 +34,10 @@ def documented(protocol: str) -> dict:
     return {m.group(1): ast.literal_eval(m.group(2)) for m in map(ROW.match, section.splitlines()) if m}
 
 
-def built(protocol: str, model: str) -> dict:
-    """The same settings, read off the env config the protocol builds for a pretrained model."""
+def built(protocol: str, run: RunSpec) -> dict:
+    """The same settings, read off the env config the protocol builds for a run."""
     proto = get_protocol(protocol)
-    run = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", model)
-    env_cfg, _, _ = compose(RunSpec(checkpoint=run, variant=Evaluation(proto)))
+    env_cfg, _, _ = compose(dataclasses.replace(run, variant=Evaluation(proto)))
     t, dr = task_terrain_cfg(env_cfg.terrain, env_cfg.seed), env_cfg.domain_rand
     out = {
         "env_count": env_cfg.env.num_envs, "steps": proto.steps, "seed": env_cfg.seed,
@@ -59,7 +62,7 @@ def built(protocol: str, model: str) -> dict:
         out.update(depth_latency_steps=depth.latency_steps, ego_pitch_deg=tuple(env_cfg.ego_camera.pitch_range_deg),
                    exo_angles_deg=exo.angle_range_deg[0], exo_pose_table=exo.resample,
                    dropout_law=env_cfg.remote_dropout.law, sphere_law=exo.sphere_law,
-                   exo_pose_grid=compose(RunSpec(checkpoint=run, variant=Evaluation(proto, (Condition("off", 0.1),))))[
+                   exo_pose_grid=compose(dataclasses.replace(run, variant=Evaluation(proto, (Condition("off", 0.1),))))[
                        0].exo_camera.resample)
     return out
 
@@ -146,5 +149,7 @@ def test_released_randomisation_is_drawn_once_per_env():
 @pytest.mark.parametrize("protocol", sorted(PROTOCOLS))
 def test_a_released_law_run_keeps_its_depth_latency(protocol):
     """What a protocol leaves to training stays the run's: a run trained under the released code's laws
-    (pretrained/go2_multiview, `--laws reference`) is evaluated with its frame before the newest, 100 ms."""
-    assert built(protocol, "go2_multiview")["depth_latency_steps"] == 5
+    (pretrained/go2_multiview, `--laws reference`) is evaluated with its frame before the newest, 100 ms,
+    and its exo pose drawn once per run."""
+    actual = built(protocol, RunSpec(checkpoint=os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_multiview")))
+    assert (actual["depth_latency_steps"], actual["exo_pose_table"]) == (5, "run")
