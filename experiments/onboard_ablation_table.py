@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
-from legged_gym.eval.plots import read_scalars, training_cost
+from legged_gym.eval.plots import chain_cost, read_scalars
 
 RUNS = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "onboard_ablation", "gpu_runs")
 LEGS = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "curves", "ablation_legs")
@@ -54,7 +54,7 @@ def cells(variant: str, protocol: str) -> dict:
 
 
 def training(legs: tuple) -> dict | None:
-    """The cost and last readings of a variant's legs (legged_gym.eval.plots.training_cost); None where
+    """The cost and last readings of a variant's legs (legged_gym.eval.plots.chain_cost); None where
     its events are not committed."""
     if not legs:
         return None
@@ -62,7 +62,7 @@ def training(legs: tuple) -> dict | None:
     for folder in folders:
         if not glob.glob(os.path.join(folder, "events.*")):
             raise SystemExit(f"error: no TensorBoard events in {folder}")
-    return training_cost(read_scalars(folders))
+    return chain_cost(folders, read_scalars(folders))
 
 
 def markdown(table: dict) -> str:

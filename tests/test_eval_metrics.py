@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 
+from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval import metrics
 from legged_gym.eval.episodes import EpisodeRecorder
 from legged_gym.eval.tables import (
@@ -592,6 +593,36 @@ def test_curves_read_xz_compressed_event_files_as_the_plain_ones(tmp_path):
     steps, values = plots.read_scalars([str(packed), str(tmp_path / "leg2")])["Loss/action"]
     np.testing.assert_array_equal(steps, np.arange(20))
     np.testing.assert_allclose(values, 1.0 / (np.arange(20) + 1), rtol=1e-6)
+    name = next(packed.iterdir()).name
+    (packed / name).write_bytes((packed / name).read_bytes()[:40])  # cut short, as by an interrupted copy
+    with pytest.raises(ValueError, match="not a whole xz-compressed event file"):
+        plots.read_scalars(str(packed))
+
+def test_last_readings_leave_out_the_episodes_after_a_resume():
+    """Every env restarts its episode at a resume, so goals reached drops to ~1% and climbs back over about
+    an episode and a half (the released-law legs). The last-10 readings leave out two episode lengths after
+    each later leg's start, read from the legs' config.json files, and say which iterations they averaged."""
+    from legged_gym.eval import plots
+    from legged_gym.runs.checkpoints import episode_iterations, leg_starts, resume_chain
+
+    steps = np.arange(60)
+    goals = np.where(steps < 40, 0.8, np.minimum(0.8, 0.01 + 0.1 * (steps - 40)))
+    ones = (steps, np.ones(60))
+    scalars = {"Perf/collection_time": ones, "Perf/learning_time": ones, "Perf/total_fps": ones,
+               "Episode/goals_reached": (steps, goals)}
+    assert plots.training_cost(scalars)["last_10"]["Episode/goals_reached"] == pytest.approx(0.8)
+    settled = plots.training_cost(scalars, [40], 5.0)  # 10 iterations left out: 40-49
+    assert settled["last_10_iterations"] == [50, 59] and settled["last_10"]["Episode/goals_reached"] == 0.8
+    short_leg = plots.training_cost(scalars, [55], 5.0)  # a last leg too short to settle: the 10 before it
+    assert short_leg["last_10_iterations"] == [45, 54]
+    assert plots.training_cost({**scalars, "Episode/goals_reached": (steps, steps)}, [55], 5.0)[
+        "last_10"]["Episode/goals_reached"] == pytest.approx(49.5)
+
+    legs = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "curves", "released_legs")
+    chain = resume_chain(os.path.join(legs, "Dec25_00-54-14_released_exob"))
+    assert [os.path.basename(leg) for leg in chain] == ["Dec25_00-48-58_released_exo", "Dec25_00-54-14_released_exob"]
+    assert leg_starts(chain) == [135]  # resumed from model_134.pt
+    assert episode_iterations(chain[-1]) == pytest.approx(20.0 / 0.02 / 120)  # 20 s episodes, 120 steps of 20 ms
 
 def test_curves_follow_a_resumed_run(tmp_path):
     """A run resumed twice (each in its own folder, its config.json naming the checkpoint it resumed

@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 from tensorboard.backend.event_processing import event_accumulator  # noqa: E402
 
 from legged_gym.eval.tables import R_S_VALUES, rs_grid  # noqa: E402
+from legged_gym.runs.checkpoints import episode_iterations, leg_starts  # noqa: E402
 from legged_gym.sensors.remote_camera import mean_offset_norm  # noqa: E402
 
 REWARD_TAG = "Train/mean_reward"
@@ -123,8 +124,11 @@ def _plain_events(run_dir: str, scratch: str) -> str:
     os.makedirs(scratch)
     for name in names:
         source, target = os.path.join(run_dir, name), os.path.join(scratch, name.removesuffix(".xz"))
-        with (lzma.open if name.endswith(".xz") else open)(source, "rb") as f, open(target, "wb") as out:
-            shutil.copyfileobj(f, out)
+        try:
+            with (lzma.open if name.endswith(".xz") else open)(source, "rb") as f, open(target, "wb") as out:
+                shutil.copyfileobj(f, out)
+        except (lzma.LZMAError, EOFError) as err:
+            raise ValueError(f"{source}: not a whole xz-compressed event file ({err})") from err
     return scratch
 
 
@@ -132,21 +136,43 @@ COST_TAGS = ("Perf/collection_time", "Perf/learning_time", "Perf/total_fps")
 LAST_TAGS = ("Episode/terrain_level", "Episode/goals_reached", "Loss/action")
 
 
-def training_cost(scalars: dict) -> dict:
+# A resume restarts every env's episode at once, so the episodes that end next are the early ones: goals
+# reached falls to about 1% at a resumed leg's first iteration and is back at its plateau about 1.4 episode
+# lengths later (the released-law legs, results/curves/released_legs/). Two are left out of the last readings.
+SETTLE_EPISODES = 2
+
+
+def training_cost(scalars: dict, leg_starts=(), episode_iterations: float = 0.0) -> dict:
     """What a training cost and where it ended, from its scalars (read_scalars of one folder, or of a
     resumed run's folders oldest first): GPU minutes (train.py's collection + update time per iteration,
     summed, so a leg's start-up and the time between legs are left out), the mean collection and update
     seconds per iteration, the mean env-steps/s, and the mean over the last 10 iterations of the terrain
-    level, goals reached and (a student's) action loss. A run that logged no timing raises KeyError."""
+    level, goals reached and (a student's) action loss. Those last 10 leave out the SETTLE_EPISODES episode
+    lengths (`episode_iterations` each) after each later leg's start (`leg_starts`, runs.checkpoints), and
+    `last_10_iterations` says which they are. A run that logged no timing raises KeyError."""
     missing = [tag for tag in COST_TAGS if tag not in scalars]
     if missing:
         raise KeyError(f"no scalar {missing[0]!r}")
     steps, collection = scalars["Perf/collection_time"]
     learning = scalars["Perf/learning_time"][1]
+    settle, settling = int(np.ceil(SETTLE_EPISODES * episode_iterations)), np.zeros(steps.size, dtype=bool)
+    for start in leg_starts:
+        settling |= (steps >= start) & (steps < start + settle)
+    last = steps[~settling][-10:]
     return {"iterations": int(steps.size), "gpu_minutes": float((collection + learning).sum() / 60),
             "collection_s": float(collection.mean()), "update_s": float(learning.mean()),
             "env_steps_per_s": float(scalars["Perf/total_fps"][1].mean()),
-            "last_10": {tag: float(scalars[tag][1][-10:].mean()) for tag in LAST_TAGS if tag in scalars}}
+            "last_10_iterations": [int(last[0]), int(last[-1])] if last.size else None,
+            "last_10": {tag: float(scalars[tag][1][np.isin(scalars[tag][0], last)].mean())
+                        for tag in LAST_TAGS if tag in scalars}}
+
+
+def chain_cost(chain: list, scalars: dict) -> dict:
+    """training_cost of a run's legs (resume_chain's folders, oldest first, and their read_scalars), where
+    its later legs started and its episode length read from their config.json files (a run of one leg needs
+    none)."""
+    starts = leg_starts(chain)
+    return training_cost(scalars, starts, episode_iterations(chain[-1]) if starts else 0.0)
 
 
 def moving_average(values: np.ndarray, window: int = 100) -> np.ndarray:

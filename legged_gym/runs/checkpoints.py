@@ -6,7 +6,7 @@ import os
 
 import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym.runs.migrate import migrate_run
-from legged_gym.utils.checkpoints import CheckpointError, read_checkpoint, resolve_model, run_config
+from legged_gym.utils.checkpoints import CheckpointError, model_iteration, read_checkpoint, resolve_model, run_config
 from legged_gym.utils.cli import error_line
 from legged_gym.utils.config import update_from_dict
 from legged_gym.utils.task_registry import task_registry
@@ -85,6 +85,28 @@ def _run_that_wrote(experiment_dir: str, checkpoint_name: str) -> str | None:
     runs = [d for d in (os.path.join(experiment_dir, r) for r in sorted(os.listdir(experiment_dir)))
             if os.path.isfile(os.path.join(d, checkpoint_name)) and _has_events(d)]
     return runs[0] if len(runs) == 1 else None
+
+
+def leg_starts(chain: list) -> list:
+    """The first iteration of each leg after the first of a resumed training (resume_chain's folders, oldest
+    first): the one after the model_N.pt its config.json resumed from."""
+    starts = []
+    for leg in chain[1:]:
+        parent = run_config(leg).get("resumed_from") or ""
+        if model_iteration(parent) is None:
+            raise CheckpointError(f"{leg}: its config.json's resumed_from is not a model_N.pt: {parent!r}")
+        starts.append(model_iteration(parent) + 1)
+    return starts
+
+
+def episode_iterations(run_dir: str) -> float:
+    """Training iterations a full-length episode of the run spans (its episode length over the control step
+    and the steps per env of an iteration), from its config.json over its task's configs."""
+    config = saved_run(run_dir, check=False)
+    env_cfg, train_cfg = task_registry.get_cfgs(config["task"])
+    apply_saved_run(config, env_cfg, train_cfg, run_dir)
+    control_dt = env_cfg.sim.dt * env_cfg.sim.decimation
+    return env_cfg.env.episode_length_s / control_dt / train_cfg.runner.num_steps_per_env
 
 
 def training_budget(checkpoint: str, config: dict) -> dict:

@@ -53,7 +53,7 @@ import warp as wp
 
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.eval.plots import (REWARD_TAG, export_scalars, plot_rs, plot_rs_displacement, plot_training_curves,
-                                   read_scalars, training_cost)
+                                   chain_cost, read_scalars)
 from legged_gym.eval.protocols import PROTOCOLS, QUICK, get_protocol, quick
 from legged_gym.eval.runner import Rollouts, check_loads, device_card, evaluate, one_line
 from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_TILES, check_grid, check_source_header,
@@ -305,7 +305,7 @@ def run_curves(ev: Invocation, items) -> dict:
     cost = {}
     for label, chain in runs.items():  # a run from before train.py logged its timing has no cost
         try:
-            cost[label] = {"legs": [os.path.basename(leg) for leg in chain], **training_cost(scalars[label])}
+            cost[label] = {"legs": [os.path.basename(leg) for leg in chain], **chain_cost(chain, scalars[label])}
         except KeyError:
             continue
         print(f"[evaluate] {label}: {cost[label]['iterations']} iterations in {len(chain)} legs, "

@@ -74,7 +74,13 @@ def _runs(experiment_dir: str) -> list:
 
 
 def checkpoint_iterations(run_dir: str) -> list:
-    return sorted(int(m.group(1)) for f in os.listdir(run_dir) if (m := _MODEL_RE.match(f)))
+    return sorted(n for f in os.listdir(run_dir) if (n := model_iteration(f)) is not None)
+
+
+def model_iteration(path: str) -> int | None:
+    """N of a model_N.pt path (the iteration it was saved at), else None."""
+    m = _MODEL_RE.match(os.path.basename(path))
+    return int(m.group(1)) if m else None
 
 
 def resolve_checkpoint(experiment: str, load_run=None, checkpoint=None, root: str | None = None) -> str:
