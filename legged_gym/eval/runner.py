@@ -28,7 +28,7 @@ from legged_gym.eval.episodes import EpisodeRecorder, EpisodeSet
 from legged_gym.eval.metrics import run_stats, summarize_runs
 from legged_gym.eval.protocols import eval_settings, get_protocol, has_remote_camera
 from legged_gym.runs import Evaluation, RunSpec, compose
-from legged_gym.runs.checkpoints import describe_checkpoint, saved_run
+from legged_gym.runs.checkpoints import describe_checkpoint, trained_sphere_radius
 from legged_gym.utils.checkpoints import recorded_path
 from legged_gym.utils.task_registry import task_registry
 
@@ -175,7 +175,7 @@ def evaluate(checkpoint: str, evaluation: Evaluation, rollouts: Rollouts = Rollo
     block_envs, device = provenance["block_envs"], rollouts.device
     meta = {"task": info["task"], "checkpoint": recorded_path(info["path"]), "policy_kind": policy_kind,
             "training_budget": info["training_budget"], "protocol": provenance["protocol"],
-            "rs_train": saved_run(info["path"]).get("env_cfg", {}).get("exo_camera", {}).get("sphere_radius"),
+            "rs_train": trained_sphere_radius(info["path"]),
             "ego_pitch_range_deg": list(env_cfg.ego_camera.pitch_range_deg) if env_cfg.env.kind == "student" else None,
             "assignments": provenance["assignments"], "steps": steps, "num_envs": block_envs, "device": str(device),
             "card": device_card(device), "wall_s": wall,

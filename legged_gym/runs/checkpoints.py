@@ -130,6 +130,12 @@ def check_task(checkpoint: str, task: str, expected) -> None:
                               f"but this evaluation needs one of: {', '.join(expected)}")
 
 
+def trained_sphere_radius(checkpoint: str):
+    """R_s^t of the run that saved `checkpoint`: its exo camera's sphere radius (m), None for a run without
+    a remote camera."""
+    return saved_run(checkpoint).get("env_cfg", {}).get("exo_camera", {}).get("sphere_radius")
+
+
 def describe_checkpoint(spec: str, expected_tasks=None) -> dict:
     """{"path", "task", "training_budget"} of a run folder or model_N.pt, checked against the tasks the
     caller accepts: everything a result header records, and every checkpoint error, before any rollout."""

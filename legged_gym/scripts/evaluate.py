@@ -60,7 +60,7 @@ from legged_gym.eval.tables import (COMPARISON_ROWS, R_S_VALUES, TEACHER_CHECK_T
                                    check_table, merge_comparisons, grid_results, merge_rs_grids, seed_spread,
                                    write_comparison, write_rs_grid, write_seed_spread, write_teacher_check)
 from legged_gym.runs import Condition, Evaluation
-from legged_gym.runs.checkpoints import resume_chain, saved_run
+from legged_gym.runs.checkpoints import resume_chain, trained_sphere_radius
 from legged_gym.utils import checkpoints, cli
 from legged_gym.utils.config import assignment_text
 from legged_gym.utils.outputs import check_folder, is_folder_name
@@ -243,7 +243,7 @@ def run_rs_grid(ev: Invocation, items) -> dict:
     models = parse_rs_models(items)
     described = {rs_t: ev.check(f"--rs_models {rs_t}", spec, RS_TASKS) for rs_t, spec in models.items()}
     for rs_t, info in described.items():
-        trained = saved_run(info["path"]).get("env_cfg", {}).get("exo_camera", {}).get("sphere_radius")
+        trained = trained_sphere_radius(info["path"])
         if trained is not None and round(trained, 3) != rs_t:
             print(f"[evaluate] warning: {info['path']} was trained with R_s = {trained} m, listed as R_s^t = {rs_t}")
     results = {}
