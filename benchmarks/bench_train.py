@@ -10,6 +10,8 @@ cameras at 10 Hz), runs `--warmup` iterations (kernel compilation, graph capture
 """
 
 import argparse
+import contextlib
+import gc
 import json
 import os
 import sys
@@ -66,10 +68,12 @@ def main():
         if args.teacher:
             runner.load(resolve_checkpoint(TEACHER_EXPERIMENT, args.teacher))
         runner.learn(args.warmup, init_at_random_ep_len=True)
-        learn_s = time_updates(runner.alg, sync)
+        phase = ["collection"]
+        learn_s = time_updates(runner.alg, sync, phase)
         sync()
         t0 = time.time()
-        runner.learn(args.iterations)
+        with gc_pauses(phase) as gc_s:
+            runner.learn(args.iterations)
         sync()
         elapsed = time.time() - t0
         learn_total = learn_s[0]  # before the sync count's extra iteration
@@ -91,6 +95,7 @@ def main():
         "timed_iterations": args.iterations,
         "warmup_iterations": args.warmup,
         "setup_s": setup_s,
+        "gc_s_per_iteration": {name: gc_s[name] / args.iterations for name in ("collection", "update")},
         "bad_worlds_reset": int(env.bad_world_count),
         "host_syncs_per_iteration": None if syncs is None else sum(syncs.values()),
         "host_sync_sites": syncs,
@@ -111,22 +116,45 @@ def main():
     write_result("student" if student else "train", result, suffix)
 
 
-def time_updates(alg, sync) -> list:
+def time_updates(alg, sync, phase: list) -> list:
     """Wraps the algorithm's update so that the seconds spent learning accumulate in the returned cell;
-    collection time is the rest of each iteration."""
+    collection time is the rest of each iteration. `phase[0]` says "update" while it runs."""
     spent = [0.0]
     update = alg.update
 
     def timed_update(*args, **kwargs):
         sync()
         t0 = time.time()
-        out = update(*args, **kwargs)
+        phase[0] = "update"
+        try:
+            out = update(*args, **kwargs)
+        finally:
+            phase[0] = "collection"
         sync()
         spent[0] += time.time() - t0
         return out
 
     alg.update = timed_update
     return spent
+
+
+@contextlib.contextmanager
+def gc_pauses(phase: list):
+    """Seconds the host spends in Python's garbage collector (gc.callbacks), summed by the phase (`phase[0]`)
+    each collection starts in: a pause there delays every kernel the host has still to issue."""
+    totals, started = Counter(), {}
+
+    def callback(stage, info):
+        if stage == "start":
+            started["t"], started["phase"] = time.perf_counter(), phase[0]
+        else:
+            totals[started["phase"]] += time.perf_counter() - started["t"]
+
+    gc.callbacks.append(callback)
+    try:
+        yield totals
+    finally:
+        gc.callbacks.remove(callback)
 
 
 def learn_without_saves(runner, iterations: int) -> None:
