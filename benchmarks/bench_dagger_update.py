@@ -24,7 +24,8 @@ Variants (`--variants`, each from the same seed):
   (the tensors restored in place, the RNG rewound), every window a replay, and the largest gap over the
   student's parameters, Adam's states and the recurrent state the next rollout starts from, relative to
   the change the update made to that tensor, within --rtol as check_cuda_graph.py asks of the teacher's.
-Per variant: seconds per update (mean and SD over `--repeats`), its split (the windows' student passes,
+Per variant: seconds per update (mean and SD over `--repeats`), the host's milliseconds per rollout step in
+DAgger.act and process_env_step (`collect`), its split (the windows' student passes,
 backward and Adam steps, the rest), Adam steps, GRU steps, peak memory and the torch operators one update
 dispatches from the host (counted with a TorchDispatchMode over one more update: the host's work, which
 bounds the update where the stream waits on it; a replayed graph is one launch, its copies a few ops).
@@ -122,14 +123,22 @@ def runner_dict(train_cfg: dict) -> dict:
             "teacher": dict(train_cfg["teacher"]), "multi_gpu": None}
 
 
-def collect(alg: DAgger, env: ScheduledStudentEnv) -> None:
-    """One rollout into the algorithm's storage, the student acting (the update's input, untimed)."""
-    obs = env.get_observations()
+def collect(alg: DAgger, env: ScheduledStudentEnv) -> float:
+    """One rollout into the algorithm's storage, the student acting (the update's input); returns the host's
+    milliseconds per step in DAgger.act and process_env_step (no sync: on a card, the time to issue them
+    plus any wait for room in the launch queue; on the CPU at a few envs, mostly the cost of issuing)."""
+    obs, host = env.get_observations(), 0.0
     with torch.inference_mode():
         for _ in range(alg.storage.num_transitions_per_env):
-            transition = env.step(alg.act(obs))
+            start = time.perf_counter()
+            actions = alg.act(obs)
+            host += time.perf_counter() - start
+            transition = env.step(actions)
+            start = time.perf_counter()
             alg.process_env_step(*transition)
+            host += time.perf_counter() - start
             obs = transition[0]
+    return 1e3 * host / alg.storage.num_transitions_per_env
 
 
 class OpCount(TorchDispatchMode):
@@ -212,9 +221,9 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
         iteration()
     if cuda:
         torch.cuda.reset_peak_memory_stats()
-    seconds = []
+    seconds, act_ms = [], []
     for _ in range(args.repeats):
-        collect(alg, env)
+        act_ms.append(collect(alg, env))
         gru_steps.clear()
         sync()
         t0 = time.perf_counter()
@@ -231,6 +240,7 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
         "update_s": statistics.mean(seconds),
         "update_s_sd": statistics.stdev(seconds) if len(seconds) > 1 else None,
         "update_s_each": seconds,
+        "act_host_ms_per_step": statistics.mean(act_ms),
         "split_ms": split,
         "gru_steps_per_update": steps_per_update,
         "ops_per_update": ops,
