@@ -6,8 +6,9 @@ envs by column; the randomisation: pushes that set the velocity every 6 s, mass 
 drawn once per env, the contacts' friction averaged with the terrain's; the camera laws: the exo pose
 held for the run, the released angle, dropout and sphere laws; the friction, the pushes or the mass
 and CoM draws alone), under the reference protocol, and under the reference protocol with the drawn
-friction as the contact's (the protocol as defined before `friction_law`), in one RD mode, each
-`--runs` times on the same tiles.
+friction as the contact's (the protocol as defined before `friction_law`), and under the reference protocol
+with the frames delivered 20 ms after their render (for a model trained with the released code's 100 ms), in
+one RD mode, each `--runs` times on the same tiles.
 Prints a line per variant and writes ablation.json and ablation.md to --out.
 
     python experiments/protocol_ablation.py pretrained/go2_multiview --rd full --device cpu \
@@ -62,6 +63,9 @@ VARIANTS = {
     "reference": ("all of the reference protocol (also its env count)", REFERENCE),
     "reference_contact": ("the reference protocol with the drawn friction as the contact's",
                           with_friction_law(REFERENCE, "contact", "reference+contact_friction")),
+    "reference_latency_20ms": ("the reference protocol with each depth frame delivered 20 ms after its render (the "
+                               "paper's latency), whatever the model trained with",
+                               dataclasses.replace(REFERENCE, name="reference+latency_20ms", depth_latency_steps=1)),
 }
 METRICS = ("AER", "TSR", "TSR_goal", "MXD", "MEV")
 

@@ -153,3 +153,17 @@ def test_a_released_law_run_keeps_its_depth_latency(protocol):
     and its exo pose drawn once per run."""
     actual = built(protocol, RunSpec(checkpoint=os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_multiview")))
     assert (actual["depth_latency_steps"], actual["exo_pose_table"]) == (5, "run")
+
+
+def test_a_probe_protocol_may_set_the_depth_latency():
+    """`depth_latency_steps` left to training (the default) keeps a released-law run's 100 ms; a probe that sets
+    it (experiments/protocol_ablation.py's reference_latency_20ms) delivers each frame that many steps after
+    its render, and the results record it."""
+    from legged_gym.eval.protocols import eval_settings
+
+    run = RunSpec(checkpoint=os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_multiview_ego"))
+    reference = get_protocol("reference")
+    probe = dataclasses.replace(reference, depth_latency_steps=1)
+    kept, probed = (compose(dataclasses.replace(run, variant=Evaluation(p)))[0] for p in (reference, probe))
+    assert (kept.depth.latency_steps, probed.depth.latency_steps) == (5, 1)
+    assert eval_settings(probed)["depth"]["latency_steps"] == 1

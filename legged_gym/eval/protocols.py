@@ -93,6 +93,7 @@ class Protocol:
     exo_resample_at_radius: str = "frame"  # an evaluation at a given R_s^e (the grid): at every depth frame
     dropout_law: str = "paper"
     sphere_law: str = "paper"
+    depth_latency_steps: int | str = TRAINED  # control steps from a frame's render to the policy (probes set it)
 
     def domain_rand(self) -> dict:
         """The `domain_rand` config values this protocol sets."""
@@ -182,6 +183,8 @@ def apply_protocol(env_cfg, protocol: Protocol, num_envs: int | None = None, see
         env_cfg.remote_dropout.law, exo.sphere_law = protocol.dropout_law, protocol.sphere_law
         if protocol.exo_resample != TRAINED:
             exo.resample = protocol.exo_resample
+        if protocol.depth_latency_steps != TRAINED:
+            env_cfg.depth.latency_steps = protocol.depth_latency_steps
     return env_cfg
 
 
@@ -202,5 +205,6 @@ def eval_settings(env_cfg) -> dict:
                         "sphere_radius": exo.sphere_radius, "sphere_law": exo.sphere_law,
                         "exo_resample": exo.resample, "ego_pitch_range_deg": env_cfg.ego_camera.pitch_range_deg,
                         "exo_angle_noise_deg": exo.angle_range_deg[0], "exo_angle_law": exo.angle_law,
-                        "use_remote_flag": depth.use_remote_flag, "training_laws": env_cfg.env.training_laws}
+                        "use_remote_flag": depth.use_remote_flag, "training_laws": env_cfg.env.training_laws,
+                        "latency_steps": depth.latency_steps}
     return out
