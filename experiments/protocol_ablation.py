@@ -85,7 +85,7 @@ def main(argv=None):
     for name in args.variants:
         swapped, protocol = VARIANTS[name]
         summary = evaluate(args.checkpoint, Evaluation(protocol, (Condition(args.rd),), args.num_envs),
-                           Rollouts(args.steps, args.device, runs=args.runs, progress=False))[0]
+                           Rollouts(args.steps, args.device, runs=args.runs, label=name))[0]
         overall = summary["overall"]
         results[name] = {"swapped_in": swapped, "num_episodes": overall["num_episodes"],
                          **{m: overall[m] for m in METRICS},

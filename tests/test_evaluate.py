@@ -191,7 +191,10 @@ def test_quick_table_of_the_pretrained_models_writes_the_nine_rows(runs, tmp_pat
     assert sorted(os.listdir(out)) == ["comparison.csv", "comparison.json", "comparison.md", "comparison_paired.csv"]
     assert written["csv"] == str(out / "comparison.csv")
     printed = capsys.readouterr().out
-    assert printed.count("[evaluate] ") == 1 + 9 + 1  # the quick notice, a line per row, the files
+    lines = [line for line in printed.splitlines() if line.startswith("[evaluate] ")]
+    progress = [line for line in lines if ": step " in line]
+    assert len(lines) - len(progress) == 1 + 9 + 1  # the quick notice, a line per row, the files
+    assert len(progress) == 5 * 9  # each model's one rollout, a line per tenth of its steps (not a terminal)
     assert "--quick: 8 envs, 100 steps, 1 s episodes" in printed
     assert re.search(r"over \d+ finished episodes \(\d+ more still running, left out\)", printed), printed
 
@@ -342,9 +345,13 @@ def test_quick_rs_grid_writes_tables_and_plots(runs, tmp_path, capsys):
     assert {"rs_grid.md", "rs_grid.csv", "rs_grid.json", "rs_tsr.png", "rs_mxd.png", "rs_displacement.png"} <= set(
         os.listdir(out))
     assert all((out / f).stat().st_size > 1000 for f in ("rs_tsr.png", "rs_mxd.png"))
-    lines = [line for line in capsys.readouterr().out.splitlines() if "R_s^e" in line]
+    printed = capsys.readouterr().out.splitlines()
+    lines = [line for line in printed if "R_s^e" in line]
     assert len(lines) == 2 * len(R_S_VALUES)
     assert all("RD off" in line for line in lines)
+    # stderr is not a terminal here: each model's one rollout prints its progress at every tenth of its 60 steps
+    progress = [line.split(",")[0] for line in printed if ": step " in line]
+    assert progress == [f"[evaluate] R_s^t {rs:.1f}: step {k}/60" for rs in (0.0, 0.3) for k in range(6, 60, 6)]
     cells = _csv_rows(out / "rs_grid.csv")
     assert len(cells) == 36 and list(cells[0])[:2] == ["rs_train", "rs_eval"]
     grid = json.loads((out / "rs_grid.json").read_text())

@@ -17,6 +17,7 @@ import contextlib
 import dataclasses
 import io
 import os
+import sys
 import time
 from dataclasses import dataclass
 
@@ -67,12 +68,36 @@ class StepProbe:
                     diverged=step.diverged & done, distance=self._distance, friction=self._friction)
 
 
+class _ProgressLines:
+    """The progress of a rollout whose stderr is not a terminal (a log file, nohup): a line at every tenth
+    of the steps, with the time spent and the time left, where a bar would fill a log with redraws."""
+
+    def __init__(self, steps: int, label: str, parts: int = 10):
+        self.steps, self.label, self.done, self.start = steps, label or "rollout", 0, time.monotonic()
+        self.marks = {round(steps * k / parts) for k in range(1, parts)}
+
+    def update(self):
+        self.done += 1
+        if self.done in self.marks:
+            spent = time.monotonic() - self.start
+            print(f"[evaluate] {self.label}: step {self.done}/{self.steps}, {spent:.0f} s, "
+                  f"~{spent * (self.steps - self.done) / self.done:.0f} s left", flush=True)
+
+    def close(self):
+        pass
+
+
 def _progress(steps: int, label: str, enabled: bool):
+    """A bar on a terminal, lines in a log, nothing when disabled."""
+    if not enabled:
+        return None
+    if not sys.stderr.isatty():
+        return _ProgressLines(steps, label)
     try:
         from tqdm import tqdm
     except ImportError:
-        return None
-    return tqdm(total=steps, desc=label, unit="step", disable=not enabled, leave=False, mininterval=1.0)
+        return _ProgressLines(steps, label)
+    return tqdm(total=steps, desc=label, unit="step", leave=False, mininterval=1.0)
 
 
 @torch.no_grad()
@@ -104,8 +129,9 @@ def rollout(env, policy, steps: int, label: str = "", progress: bool = True, blo
 @dataclass(frozen=True)
 class Rollouts:
     """How an evaluation is rolled out: `steps` control steps (None: the protocol's) on `device`, `runs`
-    runs from run `first_run` (each its own env seed, protocols.env_seed), a progress bar over the steps
-    labelled `label`, and `quiet` hiding what building the env and the models prints (model summaries)."""
+    runs from run `first_run` (each its own env seed, protocols.env_seed), the steps' progress (a bar on a
+    terminal, a line per tenth in a log) labelled `label`, and `quiet` hiding what building the env and
+    the models prints (model summaries)."""
 
     steps: int | None = None
     device: str = "cpu"

@@ -174,7 +174,6 @@ class Invocation:
                   f"{proto.episode_length_s:g} s episodes (a smoke run: its numbers say nothing of the protocol's)",
                   flush=True)
         self.seed = proto.seed if args.seed is None else args.seed
-        self.progress = sys.stderr.isatty()
         default_out = os.path.join(LEGGED_GYM_ROOT_DIR, "results", "quick" if args.quick else "")
         self.out = os.path.normpath(args.out or default_out)
         check_folder(self.out, "--out")
@@ -192,7 +191,7 @@ class Invocation:
         """One summary per Condition of `conditions`, evaluated in one env (a block of worlds each)."""
         evaluation = Evaluation(self.protocol, tuple(conditions), self.num_envs, self.seed, tiles=tiles,
                                 assignments=self.assignments)
-        rollouts = Rollouts(self.steps, self.device, self.runs, self.first_run, labels[0], self.progress)
+        rollouts = Rollouts(self.steps, self.device, self.runs, self.first_run, labels[0])
         summaries = evaluate(spec, evaluation, rollouts, expected_tasks=tasks)
         for summary, label in zip(summaries, labels, strict=True):
             print(one_line(summary, label), flush=True)
