@@ -7,8 +7,8 @@ drawn once per env, the contacts' friction averaged with the terrain's; the came
 held for the run, the released angle, dropout and sphere laws; the friction, the pushes or the mass
 and CoM draws alone), under the reference protocol, and under the reference protocol with the drawn
 friction as the contact's (the protocol as defined before `friction_law`), and under the reference protocol
-with the frames delivered 20 ms after their render (for a model trained with the released code's 100 ms), in
-one RD mode, each `--runs` times on the same tiles.
+with the frames delivered 20 ms or 100 ms after their render (the paper's latency and the released code's,
+whichever the model trained with), in one RD mode, each `--runs` times on the same tiles.
 Prints a line per variant and writes ablation.json and ablation.md to --out.
 
     python experiments/protocol_ablation.py pretrained/go2_multiview --rd full --device cpu \
@@ -63,9 +63,11 @@ VARIANTS = {
     "reference": ("all of the reference protocol (also its env count)", REFERENCE),
     "reference_contact": ("the reference protocol with the drawn friction as the contact's",
                           with_friction_law(REFERENCE, "contact", "reference+contact_friction")),
-    "reference_latency_20ms": ("the reference protocol with each depth frame delivered 20 ms after its render (the "
-                               "paper's latency), whatever the model trained with",
-                               dataclasses.replace(REFERENCE, name="reference+latency_20ms", depth_latency_steps=1)),
+    **{f"reference_latency_{steps * 20}ms": (
+        f"the reference protocol with each depth frame delivered {steps * 20} ms after its render ({source}), "
+        "whatever the model trained with",
+        dataclasses.replace(REFERENCE, name=f"reference+latency_{steps * 20}ms", depth_latency_steps=steps))
+       for steps, source in ((1, "the paper's latency"), (5, "the released code's"))},
 }
 METRICS = ("AER", "TSR", "TSR_goal", "MXD", "MEV")
 

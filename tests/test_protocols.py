@@ -157,8 +157,8 @@ def test_a_released_law_run_keeps_its_depth_latency(protocol):
 
 def test_a_probe_protocol_may_set_the_depth_latency():
     """`depth_latency_steps` left to training (the default) keeps a released-law run's 100 ms; a probe that sets
-    it (experiments/protocol_ablation.py's reference_latency_20ms) delivers each frame that many steps after
-    its render, and the results record it."""
+    it (experiments/protocol_ablation.py's reference_latency_20ms and _100ms) delivers each frame that many
+    steps after its render, and the results record it."""
     from legged_gym.eval.protocols import eval_settings
 
     run = RunSpec(checkpoint=os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained", "go2_multiview_ego"))
