@@ -3,6 +3,7 @@
 import glob
 import json
 import os
+import re
 import signal
 
 import pytest
@@ -174,12 +175,38 @@ def test_env_set_overrides_an_env_value_that_a_resume_must_repeat(log_root):
         train_script.main(args + ["--env_set", "domain_rand.push_interval_s=6"])
 
 
+def test_env_set_trains_the_released_laws_at_the_papers_depth_latency(log_root):
+    """`--laws reference --env_set depth.latency_steps=1` (the released laws at the paper's 20 ms) reaches the
+    depth pipeline and config.json; a resume must repeat both, the laws asked for first (they set the
+    latency too); a teacher, which has no camera, and another depth key are refused in one line."""
+    args = ["--task", "go2_multiview_ego", "--num_envs", "4", "--device", "cpu", "--max_iterations", "1",
+            "--experiment_name", "latency", "--laws", "reference"]
+    runner, run, _ = train_script.setup(train_script.cli.train_parser().parse_args(
+        args + ["--env_set", "depth.latency_steps=1"]))
+    assert runner.env.depth.images.delay == 1
+    with open(os.path.join(run, "config.json")) as f:
+        env_cfg = json.load(f)["env_cfg"]
+    assert (env_cfg["env"]["training_laws"], env_cfg["depth"]["latency_steps"]) == ("reference", 1)
+    runner.save(os.path.join(run, "model_0.pt"))
+    resume = ["--resume", "--load_run", run]
+    with pytest.raises(SystemExit, match=r"depth.latency_steps = 1, .* use 5: pass --env_set depth.latency_steps=1$"):
+        train_script.main(args + resume)
+    with pytest.raises(SystemExit, match=r"pass --laws reference$"):
+        train_script.main(args[:-2] + resume)
+    with pytest.raises(SystemExit, match=r"--env_set depth.latency_steps is for student tasks; "
+                                         r"'go2_parkour_teacher' trains without cameras"):
+        train_script.main(ARGS + ["--env_set", "depth.latency_steps=1"])
+    with pytest.raises(SystemExit, match=r"--env_set depth.cameras: only terrain.KEY, depth.latency_steps"):
+        train_script.main(args + ["--env_set", "depth.cameras=exo"])
+
+
 def test_a_student_task_without_teacher_distils_from_the_shipped_one(log_root, capsys):
     """The design card's command as written: no --teacher takes pretrained/go2_parkour_teacher and says so."""
     run = train_script.train(train_script.cli.train_parser().parse_args(
         ["--task", "go2_multiview", "--num_envs", "2", "--device", "cpu", "--max_iterations", "1",
          "--experiment_name", "shipped"]))
-    assert "no --teacher: distilling from the shipped teacher pretrained/go2_parkour_teacher" in capsys.readouterr().out
+    printed = capsys.readouterr().out  # the teacher's path as given, relative to the working folder
+    assert re.search(r"no --teacher: distilling from the shipped teacher \S*pretrained/go2_parkour_teacher\n", printed)
     with open(os.path.join(run, "config.json")) as f:
         assert json.load(f)["teacher"].endswith(os.path.join("pretrained", "go2_parkour_teacher", "model_3296.pt"))
 

@@ -7,8 +7,10 @@ from legged_gym.utils.config import set_value
 from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training_laws import apply_training_laws
 
-# The env-config sections --env_set may change: a resume checks them against the run's (train.py).
-ENV_SET_SECTIONS = ("terrain",)
+# What --env_set may change, section → its keys (None: any), the depth keys on students only: a resume
+# checks them against the run's (train.py). depth.latency_steps trains, say, under the released laws at the
+# paper's 20 ms (`--laws reference --env_set depth.latency_steps=1`).
+ENV_SET_KEYS = {"terrain": None, "depth": ("latency_steps",)}
 RUNNER_FLAGS = ("experiment_name", "run_name", "load_run", "checkpoint", "max_iterations", "logger")
 # Student-only flags and what a teacher task lacks for them; the remote camera's flags are refused on an
 # onboard-only student too.
@@ -58,9 +60,13 @@ def apply_command_line(args, env_cfg, train_cfg) -> list:
         set_value(train_cfg, key, value)
         applied.append(f"set {key}")
     for key, value in getattr(args, "env_assignments", []):
-        if key.split(".", 1)[0] not in ENV_SET_SECTIONS:
-            raise ValueError(f"--env_set {key}: only {', '.join(s + '.KEY' for s in ENV_SET_SECTIONS)} "
-                             "(the sections a resume checks)")
+        section, _, name = key.partition(".")
+        if section not in ENV_SET_KEYS or name not in (ENV_SET_KEYS[section] or (name,)):
+            allowed = (f"{s}.KEY" if keys is None else ", ".join(f"{s}.{k}" for k in keys)
+                       for s, keys in ENV_SET_KEYS.items())
+            raise ValueError(f"--env_set {key}: only {', '.join(allowed)} (what a resume checks)")
+        if section == "depth" and env_cfg.env.kind != "student":
+            raise ValueError(f"--env_set {key} is for student tasks; '{args.task}' trains without cameras")
         set_value(env_cfg, key, value)
         applied.append(f"env_set {key}")
     return applied + [flag for flag in given if flag != "drop_at"]

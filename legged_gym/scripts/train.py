@@ -22,7 +22,7 @@ import legged_gym.envs  # noqa: F401  (registers the tasks)
 from legged_gym import LEGGED_GYM_ROOT_DIR
 from legged_gym.runs import RunSpec, compose
 from legged_gym.runs.checkpoints import saved_run
-from legged_gym.runs.command_line import ENV_SET_SECTIONS
+from legged_gym.runs.command_line import ENV_SET_KEYS
 from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.task_registry import task_registry
@@ -134,24 +134,14 @@ def _check_logger_installed(logger):
 
 def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):
     """A resume keeps what the flags set: the student's R_s^t (--sphere_radius) and training laws (--laws),
-    the action delay (--delay), the learning settings (--backbone, --set) and the terrain (--env_set) must
-    repeat the run's (its config.json beside the checkpoint; unchecked without one)."""
+    the action delay (--delay), the learning settings (--backbone, --set) and the terrain and depth latency
+    (--env_set) must repeat the run's (its config.json beside the checkpoint; unchecked without one). The
+    laws come first: they set values that --env_set may change too."""
     try:
         run = saved_run(resume_path)
     except checkpoints.CheckpointError:
         return
     saved = run.get("env_cfg", {})
-    for cfg, sections, setter, trained in ((train_cfg, RESUMED_TRAIN_SECTIONS, "--set", run.get("train_cfg", {})),
-                                           (env_cfg, ENV_SET_SECTIONS, "--env_set", saved)):
-        current = json.loads(json.dumps(class_to_dict(cfg)))
-        for section in sections:
-            for key, value in trained.get(section, {}).items():
-                if current.get(section, {}).get(key, value) != value:
-                    name = f"{section}.{key}"
-                    flag = RESUME_FLAGS.get(name, f"{setter} {name}=")
-                    flag += value if isinstance(value, str) else json.dumps(value)
-                    raise ValueError(f"{resume_path} was trained with {name} = {value!r}, this resume would use "
-                                     f"{current[section][key]!r}: pass {flag}")
     if env_cfg.env.kind == "student":
         trained = saved.get("exo_camera", {}).get("sphere_radius")
         if trained is not None and float(trained) != float(env_cfg.exo_camera.sphere_radius):
@@ -161,6 +151,18 @@ def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):
         if laws != env_cfg.env.training_laws:
             raise ValueError(f"{resume_path} was trained under the {laws} laws, this resume would use the "
                              f"{env_cfg.env.training_laws} laws: pass --laws {laws}")
+    checked = ((train_cfg, dict.fromkeys(RESUMED_TRAIN_SECTIONS), "--set", run.get("train_cfg", {})),
+               (env_cfg, ENV_SET_KEYS, "--env_set", saved))
+    for cfg, sections, setter, trained in checked:
+        current = json.loads(json.dumps(class_to_dict(cfg)))
+        for section, keys in sections.items():
+            for key, value in trained.get(section, {}).items():
+                if (keys is None or key in keys) and current.get(section, {}).get(key, value) != value:
+                    name = f"{section}.{key}"
+                    flag = RESUME_FLAGS.get(name, f"{setter} {name}=")
+                    flag += value if isinstance(value, str) else json.dumps(value)
+                    raise ValueError(f"{resume_path} was trained with {name} = {value!r}, this resume would use "
+                                     f"{current[section][key]!r}: pass {flag}")
     control = saved.get("control", {})
     delayed_from_start = control.get("action_delay") == 1 and control.get("delay_switch_env_steps") is None
     if delayed_from_start and env_cfg.control.action_delay != 1:

@@ -105,8 +105,8 @@ def train_parser() -> argparse.ArgumentParser:
                         "config.json, and a resume must repeat it)")
     p.add_argument("--env_set", dest="env_assignments", type=assignment, action="append", default=[],
                    metavar="SECTION.KEY=VALUE",
-                   help="set a terrain-config value, e.g. terrain.max_init_terrain_level=9 (repeatable; saved "
-                        "in config.json, and a resume must repeat it)")
+                   help="set a terrain-config value, e.g. terrain.max_init_terrain_level=9, or a student's "
+                        "depth.latency_steps (repeatable; saved in config.json, and a resume must repeat it)")
     p.add_argument("--laws", choices=TRAINING_LAWS,
                    help="student only: the training laws, paper (the paper's text; default) or reference (the "
                         "released code's training); docs/protocols.md, 'Training laws'")
