@@ -30,19 +30,17 @@ class TerrainType(IntEnum):
 TYPE_NAMES = tuple(t.name.lower() for t in TerrainType)
 
 
-def is_real(v) -> bool:
-    """A finite JSON number (bool, a subclass of int, is not one); also deploy.export's manifest check."""
+def _real(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def is_whole(v) -> bool:
-    """A JSON integer, bool excepted."""
+def _whole(v) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
 # What `proportions` takes (a TerrainCfg's, a task's terrain section's), and the test.
 PROPORTIONS = (f"a {{type: share}} dict over {', '.join(TYPE_NAMES)} (shares ≥ 0, a positive sum)",
-               lambda v: isinstance(v, dict) and set(v) <= set(TYPE_NAMES) and all(map(is_real, v.values()))
+               lambda v: isinstance(v, dict) and set(v) <= set(TYPE_NAMES) and all(map(_real, v.values()))
                and min(v.values(), default=0) >= 0 and sum(v.values()) > 0)
 
 
@@ -127,15 +125,15 @@ PRESETS = {"teacher": teacher_terrain_cfg, "camera": camera_terrain_cfg, "eval":
 # their type is not the default's): the field, what the key takes and the test, checked before any tile is
 # built (a bad --env_set value fails here, not deep in the tile generators).
 SECTION_FIELDS = {
-    "num_rows": ("num_rows", "a whole number ≥ 1", lambda v: is_whole(v) and v >= 1),
-    "num_cols": ("num_cols", "a whole number ≥ 1", lambda v: is_whole(v) and v >= 1),
-    "horizontal_scale": ("horizontal_scale", "a number > 0 (m)", lambda v: is_real(v) and v > 0),
+    "num_rows": ("num_rows", "a whole number ≥ 1", lambda v: _whole(v) and v >= 1),
+    "num_cols": ("num_cols", "a whole number ≥ 1", lambda v: _whole(v) and v >= 1),
+    "horizontal_scale": ("horizontal_scale", "a number > 0 (m)", lambda v: _real(v) and v > 0),
     "y_range": ("y_range", "[lo, hi] (m) with lo ≤ hi", lambda v: isinstance(v, (list, tuple)) and len(v) == 2
-                and all(map(is_real, v)) and v[0] <= v[1]),
+                and all(map(_real, v)) and v[0] <= v[1]),
     "proportions": ("proportions", *PROPORTIONS),
     "only_type": ("fixed_type", f"one of {', '.join(TYPE_NAMES)}", lambda v: v in TYPE_NAMES),
-    "difficulty": ("fixed_difficulty", "a number in [0, 1]", lambda v: is_real(v) and 0 <= v <= 1),
-    "seed": ("seed", "a whole number ≥ 0", lambda v: is_whole(v) and v >= 0),
+    "difficulty": ("fixed_difficulty", "a number in [0, 1]", lambda v: _real(v) and 0 <= v <= 1),
+    "seed": ("seed", "a whole number ≥ 0", lambda v: _whole(v) and v >= 0),
 }
 
 

@@ -10,39 +10,49 @@ onnxruntime only.
 """
 
 import json
+import math
 import os
 from dataclasses import dataclass
 
 from legged_gym.deploy.networks import ExportError, OnnxModule
 from legged_gym.deploy.observations import NUM_JOINTS, PROPRIO_TERMS
-from terrain.config import is_real, is_whole
 
 CAMERAS = ("ego", "exo")
 
 
+def _real(v) -> bool:
+    """A finite JSON number, bool excepted. The runtime keeps its own (terrain.config has the same test):
+    it imports nothing of the training stack (tests/test_deploy.py)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _whole(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
 # (what a value must be, the test) by kind of value
-POSITIVE = ("a number > 0", lambda v: is_real(v) and v > 0)
-NON_NEGATIVE = ("a number ≥ 0", lambda v: is_real(v) and v >= 0)
-REAL = ("a finite number", is_real)
-COUNT = ("a whole number ≥ 0", lambda v: is_whole(v) and v >= 0)
-POSITIVE_COUNT = ("a whole number ≥ 1", lambda v: is_whole(v) and v >= 1)
+POSITIVE = ("a number > 0", lambda v: _real(v) and v > 0)
+NON_NEGATIVE = ("a number ≥ 0", lambda v: _real(v) and v >= 0)
+REAL = ("a finite number", _real)
+COUNT = ("a whole number ≥ 0", lambda v: _whole(v) and v >= 0)
+POSITIVE_COUNT = ("a whole number ≥ 1", lambda v: _whole(v) and v >= 1)
 TEXT = ("a non-empty string", lambda v: isinstance(v, str) and bool(v))
 FLAG = ("true or false", lambda v: isinstance(v, bool))
-REALS = ("a non-empty list of finite numbers", lambda v: isinstance(v, list) and bool(v) and all(map(is_real, v)))
+REALS = ("a non-empty list of finite numbers", lambda v: isinstance(v, list) and bool(v) and all(map(_real, v)))
 SPAN = ("[start, stop] with 0 ≤ start ≤ stop", lambda v: isinstance(v, list) and len(v) == 2
-        and all(map(is_whole, v)) and 0 <= v[0] <= v[1])
+        and all(map(_whole, v)) and 0 <= v[0] <= v[1])
 SIZE = ("[rows, columns], whole numbers ≥ 1", lambda v: isinstance(v, list) and len(v) == 2
-        and all(is_whole(x) and x >= 1 for x in v))
+        and all(_whole(x) and x >= 1 for x in v))
 CLIP_RANGE = ("[d_min, d_max] with 0 ≤ d_min < d_max", lambda v: isinstance(v, list) and len(v) == 2
-              and all(map(is_real, v)) and 0 <= v[0] < v[1])
+              and all(map(_real, v)) and 0 <= v[0] < v[1])
 SHAPES = ("a mapping of names to shapes (lists of whole numbers)", lambda v: isinstance(v, dict) and bool(v)
-          and all(isinstance(s, list) and all(map(is_whole, s)) for s in v.values()))
+          and all(isinstance(s, list) and all(map(_whole, s)) for s in v.values()))
 JOINT_NAMES = (f"a list of {NUM_JOINTS} distinct joint names", lambda v: isinstance(v, list) and len(v) == NUM_JOINTS
                and all(isinstance(n, str) for n in v) and len(set(v)) == NUM_JOINTS)
 JOINT_VALUES = (f"a list of {NUM_JOINTS} finite numbers", lambda v: isinstance(v, list) and len(v) == NUM_JOINTS
-                and all(map(is_real, v)))
+                and all(map(_real, v)))
 TERMS = ("a list of [name, size ≥ 1] pairs", lambda v: isinstance(v, list) and bool(v) and all(
-    isinstance(t, list) and len(t) == 2 and isinstance(t[0], str) and is_whole(t[1]) and t[1] >= 1 for t in v))
+    isinstance(t, list) and len(t) == 2 and isinstance(t[0], str) and _whole(t[1]) and t[1] >= 1 for t in v))
 CAMERA_LIST = (f"a non-empty list of distinct cameras of {list(CAMERAS)}", lambda v: isinstance(v, list) and bool(v)
                and all(c in CAMERAS for c in v) and len(set(v)) == len(v))
 INTERPOLATION = ("'bicubic' or 'bilinear'", lambda v: v in ("bicubic", "bilinear"))
@@ -51,7 +61,7 @@ INTERPOLATION = ("'bicubic' or 'bilinear'", lambda v: v in ("bicubic", "bilinear
 def _count_in(low: int, high: int) -> tuple:
     """A whole number in low…high: a count that sizes what the runtime allocates, bounded so that a corrupt
     value is refused here instead of running the runtime out of memory."""
-    return (f"a whole number in {low}…{high}", lambda v: is_whole(v) and low <= v <= high)
+    return (f"a whole number in {low}…{high}", lambda v: _whole(v) and low <= v <= high)
 
 
 # Training delays an action by 0 or 1 control step (LeggedRobot keeps two actions); 50 steps, a second of the
