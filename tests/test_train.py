@@ -198,6 +198,9 @@ def test_env_set_trains_the_released_laws_at_the_papers_depth_latency(log_root):
         train_script.main(ARGS + ["--env_set", "depth.latency_steps=1"])
     with pytest.raises(SystemExit, match=r"--env_set depth.cameras: only terrain.KEY, depth.latency_steps"):
         train_script.main(args + ["--env_set", "depth.cameras=exo"])
+    with pytest.raises(SystemExit, match=r"--env_set depth.latency_steps: control steps from a frame's render to "
+                                         r"the policy, 0 to the 5 between frames, got 7$"):
+        train_script.main(args + ["--env_set", "depth.latency_steps=7"])
 
 
 def test_a_student_task_without_teacher_distils_from_the_shipped_one(log_root, capsys):

@@ -68,6 +68,9 @@ def apply_command_line(args, env_cfg, train_cfg) -> list:
         if section == "depth" and env_cfg.env.kind != "student":
             raise ValueError(f"--env_set {key} is for student tasks; '{args.task}' trains without cameras")
         set_value(env_cfg, key, value)
+        if key == "depth.latency_steps" and not 0 <= env_cfg.depth.latency_steps <= env_cfg.depth.update_interval:
+            raise ValueError(f"--env_set {key}: control steps from a frame's render to the policy, 0 to the "
+                             f"{env_cfg.depth.update_interval} between frames, got {env_cfg.depth.latency_steps}")
         applied.append(f"env_set {key}")
     return applied + [flag for flag in given if flag != "drop_at"]
 
