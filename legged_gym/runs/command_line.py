@@ -61,9 +61,10 @@ def apply_command_line(args, env_cfg, train_cfg) -> list:
         applied.append(f"set {key}")
     for key, value in getattr(args, "env_assignments", []):
         section, _, name = key.partition(".")
-        if section not in ENV_SET_KEYS or name not in (ENV_SET_KEYS[section] or (name,)):
-            allowed = (f"{s}.KEY" if keys is None else ", ".join(f"{s}.{k}" for k in keys)
-                       for s, keys in ENV_SET_KEYS.items())
+        keys = ENV_SET_KEYS.get(section, ())  # an unknown section: no key
+        if keys is not None and name not in keys:
+            allowed = (f"{s}.KEY" if names is None else ", ".join(f"{s}.{n}" for n in names)
+                       for s, names in ENV_SET_KEYS.items())
             raise ValueError(f"--env_set {key}: only {', '.join(allowed)} (what a resume checks)")
         if section == "depth" and env_cfg.env.kind != "student":
             raise ValueError(f"--env_set {key} is for student tasks; '{args.task}' trains without cameras")
