@@ -7,7 +7,6 @@ import subprocess
 import time
 
 import torch
-import warp as wp
 
 from legged_gym.utils.config import assignment_text
 
@@ -173,6 +172,8 @@ def update_breakdown(alg, run_iteration, cuda: bool) -> dict:
 def make_env(task: str, num_envs: int, device: str, configure=None):
     """The task's env of `num_envs` worlds on `device` (Warp put on the CPU for a CPU run); `configure`
     may edit the composed env config before the env is built."""
+    import warp as wp  # here: the learning-only benchmarks run on a host without MuJoCo Warp
+
     import legged_gym.envs  # noqa: F401  (registers the tasks)
     from legged_gym.runs import RunSpec, compose
     from legged_gym.utils.task_registry import task_registry

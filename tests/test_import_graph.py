@@ -85,3 +85,13 @@ def test_importing_the_learning_library_loads_no_legged_gym():
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('legged_gym', 'terrain')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip() == "[]"
+
+
+def test_the_dagger_update_benchmark_loads_no_simulator():
+    """bench_dagger_update.py runs on a GPU host staged with the learning packages only (stage_gpu_site.sh
+    SITE=learning): importing it may not load Warp or MuJoCo."""
+    code = ("import runpy, sys; sys.path.insert(0, 'benchmarks'); "
+            "runpy.run_path('benchmarks/bench_dagger_update.py', run_name='bench'); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('warp', 'mujoco', 'mujoco_warp')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.strip() == "[]"
