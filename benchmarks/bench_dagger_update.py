@@ -23,7 +23,11 @@ Variants (`--variants`, each from the same seed):
   CUDA only). It is also checked against the eager update: one rollout learnt from one state both ways
   (the tensors restored in place, the RNG rewound), every window a replay, and the largest gap over the
   student's parameters, Adam's states and the recurrent state the next rollout starts from, relative to
-  the change the update made to that tensor, within --rtol as check_cuda_graph.py asks of the teacher's.
+  the change the update made to that tensor, within --rtol as check_cuda_graph.py asks of the teacher's;
+  beside it the same gap between two eager updates from that state (`eager_against_itself`: the floor
+  that atomics in cuDNN's and the gathers' backward kernels set) and the tensor with the worst gap;
+- slots_cuda_graph_deterministic: the same with deterministic kernels (torch.use_deterministic_algorithms,
+  cudnn.deterministic), where the eager update repeats itself and the graph's gap is its own.
 Per variant: seconds per update (mean and SD over `--repeats`), the host's milliseconds per rollout step in
 DAgger.act and process_env_step (`collect`), its split (the windows' student passes,
 backward and Adam steps, the rest), Adam steps, GRU steps, peak memory and the torch operators one update
@@ -49,12 +53,14 @@ from rsl_rl_ext.algorithms.dagger import DAgger
 from rsl_rl_ext.modules.obs_layout import ObsLayout
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, update_breakdown, worst_gap_over_change, write_result  # noqa: E402
+from common import (command_line, commit, device_name, gaps_over_change, update_breakdown,  # noqa: E402
+                    worst_gap_over_change, write_result)
 
-VARIANTS = {  # name → (frame slots reported, bfloat16 autocast, cuDNN autotuner, CUDA graphs)
-    "slots": (True, False, False, False), "frame_steps": (False, False, False, False),
-    "slots_bf16": (True, True, False, False), "slots_cudnn_benchmark": (True, False, True, False),
-    "slots_cuda_graph": (True, False, False, True),
+VARIANTS = {  # name → (frame slots reported, bfloat16 autocast, cuDNN autotuner, CUDA graphs, deterministic kernels)
+    "slots": (True, False, False, False, False), "frame_steps": (False, False, False, False, False),
+    "slots_bf16": (True, True, False, False, False), "slots_cudnn_benchmark": (True, False, True, False, False),
+    "slots_cuda_graph": (True, False, False, True, False),
+    "slots_cuda_graph_deterministic": (True, False, False, True, True),
 }
 IMAGE_SHAPE = (58, 87)  # DepthCameraCfg.resize: the network's input
 
@@ -161,43 +167,59 @@ def ops_per_update(alg: DAgger, env: ScheduledStudentEnv) -> int:
 
 
 def graph_check(alg: DAgger, env: ScheduledStudentEnv, rtol: float) -> dict:
-    """The graphed update against the eager one on one rollout from one state (module docstring)."""
+    """The graphed update against the eager one on one rollout from one state, and the eager one against
+    itself (the floor that the kernels' own run-to-run differences set; module docstring)."""
     collect(alg, env)
-    tensors = [*alg.student.state_dict(keep_vars=True).values(),
-               *(v for state in alg.optimizer.state.values() for v in state.values() if torch.is_tensor(v))]
+    named = {**{f"student.{k}": v for k, v in alg.student.state_dict(keep_vars=True).items()},
+             **{f"adam.{n}.{k}": v for n, p in alg.student.named_parameters() if p in alg.optimizer.state
+                for k, v in alg.optimizer.state[p].items() if torch.is_tensor(v)}}
+    names, tensors = [*named, "state.hidden", "state.frame"], list(named.values())
     saved = [t.detach().clone() for t in tensors]
     rollout = list(alg._rollout_frames_hints), list(alg._rollout_frame_slots), alg.storage.step, alg.last_hidden_states
     start_state = [t.clone() for t in alg.last_hidden_states[0]]
     rng = torch.cuda.get_rng_state(alg.device)
-    graphed = alg.update()
-    after_graph = [t.detach().clone() for t in tensors] + [t.clone() for t in alg.last_hidden_states[0]]
-    with torch.no_grad():
-        for t, s in zip(tensors, saved):
-            t.copy_(s)
-    alg._rollout_frames_hints, alg._rollout_frame_slots, alg.storage.step, alg.last_hidden_states = rollout
-    torch.cuda.set_rng_state(rng, alg.device)
-    graphs, alg._graphed = alg._graphed, None
+
+    def update(graphs) -> tuple[dict, list]:
+        """One update from the saved state (with `graphs`, or eagerly for None): its losses and tensors after."""
+        with torch.no_grad():
+            for t, s in zip(tensors, saved):
+                t.copy_(s)
+        alg._rollout_frames_hints, alg._rollout_frame_slots, alg.storage.step, alg.last_hidden_states = rollout
+        torch.cuda.set_rng_state(rng, alg.device)
+        alg._graphed = graphs
+        losses = alg.update()
+        return losses, [t.detach().clone() for t in tensors] + [t.clone() for t in alg.last_hidden_states[0]]
+
+    graphs = alg._graphed
     try:
-        eager = alg.update()
+        (graphed, after_graph), (eager, after_eager), (_, after_eager_again) = (
+            update(graphs), update(None), update(None))
     finally:
         alg._graphed = graphs
-    # over the weights, Adam's states and the recurrent state the next rollout starts from
-    worst = worst_gap_over_change(after_graph, [*tensors, *alg.last_hidden_states[0]], [*saved, *start_state])
+    before = [*saved, *start_state]
+    gaps = gaps_over_change(after_graph, after_eager, before)
+    floor = worst_gap_over_change(after_eager, after_eager_again, before)
+    worst = max(gaps, default=0.0)
     windows = alg.storage.num_transitions_per_env // alg.gradient_length
     # Every window replayed: each key was captured before the checked update (a captured key always replays).
     replayed = len(graphs.graphs) == windows
-    return {"worst_gap_over_change": worst, "rtol": rtol, "graphs": len(graphs.graphs), "windows": windows,
+    return {"worst_gap_over_change": worst, "worst_tensor": names[gaps.index(worst)] if worst else None,
+            "eager_against_itself": floor, "rtol": rtol, "graphs": len(graphs.graphs), "windows": windows,
             "every_window_replayed": replayed, "agree": replayed and worst <= rtol,
             "losses": {"graphed": graphed, "eager": eager},
             "baseline": "the eager replay with the same capturable Adam (cuda_graph off uses a non-capturable one)"}
 
 
 def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
-    slots, bf16, autotune, cuda_graph = VARIANTS[variant]
+    slots, bf16, autotune, cuda_graph, deterministic = VARIANTS[variant]
     cuda = args.device.startswith("cuda")
     if (bf16 or autotune or cuda_graph) and not cuda:
         return {"skipped": "a CUDA-only probe"}
     torch.backends.cudnn.benchmark = autotune
+    # Deterministic kernels (cuDNN's and PyTorch's, e.g. a sorted index_add for the gathers' backward): the two
+    # paths can then be compared to within the graph's own error, not the atomics' run-to-run noise.
+    torch.use_deterministic_algorithms(deterministic, warn_only=True)
+    torch.backends.cudnn.deterministic = deterministic
     torch.manual_seed(args.seed)
     depth = env_cfg["depth"]
     env = ScheduledStudentEnv(args.num_envs, env_cfg["env"]["num_actions"], depth["update_interval"],
@@ -290,8 +312,13 @@ def main():
         "commit": commit(),
         "command": command_line("bench_dagger_update.py", args),
     }
+    if any(VARIANTS[v][4] for v in variants):  # deterministic cuBLAS needs a fixed workspace, set before its start
+        os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")
     for variant in variants:
-        result["variants"][variant] = measure(variant, args, train_cfg, env_cfg, sync)
+        try:
+            result["variants"][variant] = measure(variant, args, train_cfg, env_cfg, sync)
+        except RuntimeError as err:  # a failed capture: the other variants' figures still count
+            result["variants"][variant] = {"error": f"{type(err).__name__}: {err}"}
         print(variant, json.dumps(result["variants"][variant], indent=1), flush=True)
     base = result["variants"].get("frame_steps", {}).get("update_s")
     for out in result["variants"].values():

@@ -67,16 +67,20 @@ def max_gap(a: torch.Tensor, b: torch.Tensor) -> float:
     return float(torch.where(same, 0.0, (a - b).abs().nan_to_num(nan=float("inf"), posinf=float("inf"))).max())
 
 
-def worst_gap_over_change(first: list, second: list, before: list) -> float:
-    """The largest gap between two results of one update (`first`, `second`: the tensors after it by two
-    paths, `before`: as it found them), each relative to the change the update made to that tensor; a
-    tensor the update left unchanged must come out identical (inf otherwise)."""
-    worst = 0.0
+def gaps_over_change(first: list, second: list, before: list) -> list:
+    """Per tensor, the gap between two results of one update (`first`, `second`: the tensors after it by two
+    paths, `before`: as it found them) relative to the change the update made to that tensor; a tensor the
+    update left unchanged must come out identical (inf otherwise)."""
+    gaps = []
     for a, b, start in zip(first, second, before):
         gap, change = max_gap(a, b), max_gap(a, start)
-        if gap > 0.0:
-            worst = max(worst, gap / change if change > 0.0 else float("inf"))
-    return worst
+        gaps.append(0.0 if gap == 0.0 else gap / change if change > 0.0 else float("inf"))
+    return gaps
+
+
+def worst_gap_over_change(first: list, second: list, before: list) -> float:
+    """The largest of gaps_over_change."""
+    return max(gaps_over_change(first, second, before), default=0.0)
 
 
 def timed(fn) -> tuple:
