@@ -14,7 +14,7 @@ from legged_gym.utils.task_registry import task_registry
 
 PRETRAINED = os.path.join(LEGGED_GYM_ROOT_DIR, "pretrained")
 MODELS = sorted(d for d in os.listdir(PRETRAINED) if os.path.isdir(os.path.join(PRETRAINED, d)))
-TRAINING_ITERATIONS = {"go2_parkour_teacher": 3297, "go2_multiview_nord": 236}  # else the students' 235
+TRAINING_ITERATIONS = {"go2_parkour_teacher": 3297}  # else the students' 235
 
 
 def test_every_shipped_model_is_documented():
