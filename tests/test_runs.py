@@ -23,9 +23,10 @@ ADDED = {"env.sim.max_qvel": 1000.0, "train.runner.latest_save_interval_s": 30.0
 FREEZE = "train.student.freeze_history_encoder"
 # - and algorithm.use_mixed_precision: False, rsl-rl's constructor default all along, now a config key
 #   (bfloat16 autocast of the DAgger replay, issue 44); and algorithm.cuda_graph: False, the eager replay
-#   every run trained with (the graphed one is an option, issue 44).
+#   every shipped run trained with; a resume composes the task's, the graphed replay (on since issue 44).
+CUDA_GRAPH = "train.algorithm.cuda_graph"
 STUDENT_ADDED = {"train.student.head_velocity": "estimated", FREEZE: False,
-                 "train.algorithm.use_mixed_precision": False, "train.algorithm.cuda_graph": False}
+                 "train.algorithm.use_mixed_precision": False, CUDA_GRAPH: False}
 # - domain_rand.friction_law appears: "contact" (the drawn friction is the contact's, as it always was)
 #   but under the released code's protocols, which take it as the robot's material, averaged with the
 #   terrain's 1.0 at a contact as Isaac Gym's PhysX does (docs/protocols.md).
@@ -59,6 +60,8 @@ def expected(run: str, case: str) -> dict:
     if student and case == "train_resume":
         added[FREEZE] = True  # today's default: train.py's resume check asks such a run for --set ...=false
     out = {**added, **out}  # a run recorded later has them already
+    if student and case == "train_resume":
+        out[CUDA_GRAPH] = True
     if case == "play_flags" and out.get("train.student.cameras") == "ego":
         out.update({key: base[key] for key in REMOTE_CAMERA_KEYS})
     unread = UNREAD_GROUP.get(out.get("train.student.cameras"))

@@ -27,6 +27,9 @@ EARLIER_TRAIN_DEFAULTS = {
     # The students keep the teacher's ROA history encoder frozen since issue 42's variant (g); runs saved
     # before the key existed fine-tuned it (docs/decisions.md).
     ("student", "freeze_history_encoder"): False,
+    # The DAgger replay runs as CUDA graphs by default since issue 44 (the PPO update's key came with its
+    # default on): a run saved without the key ran the eager replay, and a resume keeps it.
+    ("algorithm", "cuda_graph"): False,
 }
 
 

@@ -18,10 +18,10 @@ frozen estimator is left out of the optimiser. Each window is one ``forward_sequ
 student (the GRU steps in order over the window's frames, the rest batched over its steps): the
 step-by-step replay took ~180 small kernels per step and was launch-bound on a GPU (5.7 s of a 7.6 s
 iteration at 4,096 envs in 8 groups on an H200). Windowed, the update is still bound by the host that
-issues its kernels (docs/performance.md); ``cuda_graph`` (default off, CUDA on one device) captures each
-window position's step (student pass, loss, backward, clipping, Adam step) as a CUDA graph once and
-replays it for every env group, the group's window and recurrent state copied into the graph's inputs
-(cuda_graph.py; the optimiser is then a capturable Adam).
+issues its kernels (docs/performance.md); ``cuda_graph`` (off here, on in the students' config; CUDA
+on one device) captures each window position's step (student pass, loss, backward, clipping, Adam step)
+as a CUDA graph once and replays it for every env group, the group's window and recurrent state
+copied into the graph's inputs (cuda_graph.py; the optimiser is then a capturable Adam).
 
 Env minibatches: each epoch replays the rollout for ``num_mini_batches`` random groups of envs in
 turn (each group's sequences whole, from its own start state), so one rollout gives

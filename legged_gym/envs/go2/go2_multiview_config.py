@@ -73,9 +73,10 @@ class Go2MultiviewCfgDAgger(BaseConfig):
         # losses within 0.4% and the gradient's cosine 0.9996 of float32's (tests/test_student.py); off: on
         # an H100 the update took 0.97 s instead of 0.77 (docs/performance.md)
         use_mixed_precision = False
-        # each window's step replayed as a CUDA graph (dagger.py); off until a card has checked it against
-        # the eager update (benchmarks/bench_dagger_update.py --variants slots,slots_cuda_graph)
-        cuda_graph = False
+        # each window's step replayed as a CUDA graph (dagger.py): 0.46 s per update against 1.11 s eager on
+        # an H100. With deterministic kernels the graphed update equals the eager one exactly; without them
+        # the eager update differs from itself as much (benchmarks/bench_dagger_update.py, docs/performance.md)
+        cuda_graph = True
 
     class student:
         class_name = "rsl_rl_ext.modules.student:MultiViewStudent"
