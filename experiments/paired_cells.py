@@ -54,8 +54,11 @@ def reading_pairs() -> list:
 
 def cell_summary(path: str, cell: str) -> dict:
     """The summary of a table row (its key) or of a grid cell ("R_s^t/R_s^e") in a committed result."""
-    with open(os.path.join(LEGGED_GYM_ROOT_DIR, path)) as f:
-        result = json.load(f)
+    try:
+        with open(os.path.join(LEGGED_GYM_ROOT_DIR, path)) as f:
+            result = json.load(f)
+    except (OSError, ValueError) as e:
+        raise SystemExit(f"error: cannot read the result {path}: {e}")
     if "cells" in result:
         rs_train, rs_eval = (float(x) for x in cell.split("/"))
         found = [c["summary"] for c in result["cells"] if (c["rs_train"], c["rs_eval"]) == (rs_train, rs_eval)]

@@ -1,5 +1,6 @@
 """experiments/paired_cells.py: issue 43's cross-result readings are made from committed files only, the
-committed JSON is what the script makes of them, and a cell that is not there is a one-line error."""
+committed JSON is what the script makes of them, and a cell or a file that is not there is a one-line
+error."""
 
 import json
 import os
@@ -30,8 +31,10 @@ def test_the_committed_readings_are_rebuilt_from_the_committed_results(tmp_path)
         assert len(tsr["per_run"]) == 3  # runs 0-2 of each cell, paired by env seeds
 
 
-def test_a_cell_that_is_not_there_is_named():
+def test_a_cell_or_a_result_that_is_not_there_is_named():
     with pytest.raises(SystemExit, match="holds no cell '0.7/0.1'"):
         SCRIPT["cell_summary"](SCRIPT["GRID"], "0.7/0.1")
     with pytest.raises(SystemExit, match="holds no cell 'combined_rd'"):
         SCRIPT["cell_summary"](SCRIPT["_draw"]("ego20ms_s2", "reference"), "combined_rd")
+    with pytest.raises(SystemExit, match="cannot read the result results/none.json"):
+        SCRIPT["cell_summary"]("results/none.json", "baseline")
