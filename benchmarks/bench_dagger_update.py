@@ -27,7 +27,11 @@ Variants (`--variants`, each from the same seed):
   beside it the same gap between two eager updates from that state (`eager_against_itself`: the floor
   that atomics in cuDNN's and the gathers' backward kernels set) and the tensor with the worst gap;
 - slots_cuda_graph_deterministic: the same with deterministic kernels (torch.use_deterministic_algorithms,
-  cudnn.deterministic), where the eager update repeats itself and the graph's gap is its own.
+  cudnn.deterministic), where the eager update repeats itself and the graph's gap is its own;
+- slots_act_graph: slots_cuda_graph with algorithm.cuda_graph_act on, the rollout's student and teacher
+  pass replayed as a CUDA graph per frames hint (on CUDA only). It is also checked against the eager pass:
+  two algorithms from one seed (the same weights), one rollout each over the same observations (the
+  env's do not depend on the actions), the stored actions and teacher labels compared step by step.
 Per variant: seconds per update (mean and SD over `--repeats`), the host's milliseconds per rollout step in
 DAgger.act and process_env_step (`collect`), its split (the windows' student passes,
 backward and Adam steps, the rest), Adam steps, GRU steps, peak memory and the torch operators one update
@@ -56,11 +60,14 @@ sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from common import (command_line, commit, device_name, gaps_over_change, update_breakdown,  # noqa: E402
                     worst_gap_over_change, write_result)
 
-VARIANTS = {  # name → (frame slots reported, bfloat16 autocast, cuDNN autotuner, CUDA graphs, deterministic kernels)
-    "slots": (True, False, False, False, False), "frame_steps": (False, False, False, False, False),
-    "slots_bf16": (True, True, False, False, False), "slots_cudnn_benchmark": (True, False, True, False, False),
-    "slots_cuda_graph": (True, False, False, True, False),
-    "slots_cuda_graph_deterministic": (True, False, False, True, True),
+VARIANTS = {  # name → (frame slots reported, bfloat16 autocast, cuDNN autotuner, CUDA graphs of the update,
+    # deterministic kernels, CUDA graphs of the rollout's pass)
+    "slots": (True, False, False, False, False, False), "frame_steps": (False, False, False, False, False, False),
+    "slots_bf16": (True, True, False, False, False, False),
+    "slots_cudnn_benchmark": (True, False, True, False, False, False),
+    "slots_cuda_graph": (True, False, False, True, False, False),
+    "slots_cuda_graph_deterministic": (True, False, False, True, True, False),
+    "slots_act_graph": (True, False, False, True, False, True),
 }
 IMAGE_SHAPE = (58, 87)  # DepthCameraCfg.resize: the network's input
 
@@ -210,8 +217,38 @@ def graph_check(alg: DAgger, env: ScheduledStudentEnv, rtol: float) -> dict:
             "baseline": "the eager replay with the same capturable Adam (cuda_graph off uses a non-capturable one)"}
 
 
+def build(args, train_cfg: dict, env_cfg: dict, slots: bool, cuda_graph: bool, act_graph: bool):
+    """(DAgger, its random env) from args.seed: the same weights and observations at every call."""
+    torch.manual_seed(args.seed)
+    depth = env_cfg["depth"]
+    env = ScheduledStudentEnv(args.num_envs, env_cfg["env"]["num_actions"], depth["update_interval"],
+                              depth["latency_steps"], args.reset_rate, slots, args.device, args.seed)
+    cfg = runner_dict(train_cfg)
+    if args.num_mini_batches is not None:
+        cfg["algorithm"]["num_mini_batches"] = args.num_mini_batches
+    cfg["algorithm"]["cuda_graph"], cfg["algorithm"]["cuda_graph_act"] = cuda_graph, act_graph
+    return DAgger.construct_algorithm(env.get_observations(), env, cfg, args.device), env
+
+
+def act_check(args, train_cfg: dict, env_cfg: dict) -> dict:
+    """The graphed rollout pass against the eager one (module docstring): the largest gaps of the stored
+    actions and teacher labels over one rollout, and how many of its steps replayed a graph."""
+    stored = []
+    for act_graph in (False, True):
+        alg, env = build(args, train_cfg, env_cfg, True, False, act_graph)
+        collect(alg, env)
+        stored.append((alg.storage.actions.clone(), alg.storage.privileged_actions.clone(), alg._graphed_act))
+    (actions, labels, _), (graphed_actions, graphed_labels, graphs) = stored
+    action_gap = float((graphed_actions - actions).abs().max())
+    label_gap = float((graphed_labels - labels).abs().max())
+    eager_steps = 1 + sum(graphs.eager_calls.values())  # the first step (no state yet) and the warm-ups
+    return {"max_abs_action_gap": action_gap, "max_abs_label_gap": label_gap, "graphs": len(graphs.graphs),
+            "replayed_steps": len(actions) - eager_steps, "steps": len(actions),
+            "agree": action_gap == 0.0 and label_gap == 0.0}
+
+
 def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
-    slots, bf16, autotune, cuda_graph, deterministic = VARIANTS[variant]
+    slots, bf16, autotune, cuda_graph, deterministic, act_graph = VARIANTS[variant]
     cuda = args.device.startswith("cuda")
     if (bf16 or autotune or cuda_graph) and not cuda:
         return {"skipped": "a CUDA-only probe"}
@@ -220,15 +257,7 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
     # paths can then be compared to within the graph's own error, not the atomics' run-to-run noise.
     torch.use_deterministic_algorithms(deterministic, warn_only=True)
     torch.backends.cudnn.deterministic = deterministic
-    torch.manual_seed(args.seed)
-    depth = env_cfg["depth"]
-    env = ScheduledStudentEnv(args.num_envs, env_cfg["env"]["num_actions"], depth["update_interval"],
-                              depth["latency_steps"], args.reset_rate, slots, args.device, args.seed)
-    cfg = runner_dict(train_cfg)
-    if args.num_mini_batches is not None:
-        cfg["algorithm"]["num_mini_batches"] = args.num_mini_batches
-    cfg["algorithm"]["cuda_graph"] = cuda_graph
-    alg = DAgger.construct_algorithm(env.get_observations(), env, cfg, args.device)
+    alg, env = build(args, train_cfg, env_cfg, slots, cuda_graph, act_graph)
     gru_steps = []
     alg.student.depth_encoder.gru.register_forward_hook(lambda *_: gru_steps.append(1))
     autocast = torch.autocast("cuda", dtype=torch.bfloat16) if bf16 else contextlib.nullcontext()
@@ -258,6 +287,7 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
     split = None if cuda_graph else update_breakdown(alg, iteration, cuda)  # (nor its regions timed)
     ops = ops_per_update(alg, env)
     check = graph_check(alg, env, args.rtol) if cuda_graph else None
+    checked_act = act_check(args, train_cfg, env_cfg) if act_graph else None
     return {
         "update_s": statistics.mean(seconds),
         "update_s_sd": statistics.stdev(seconds) if len(seconds) > 1 else None,
@@ -268,6 +298,7 @@ def measure(variant: str, args, train_cfg: dict, env_cfg: dict, sync) -> dict:
         "ops_per_update": ops,
         "gpu_peak_memory_gb": peak,
         **({"graph_check": check} if check else {}),
+        **({"act_check": checked_act} if checked_act else {}),
     }
 
 

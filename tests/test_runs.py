@@ -23,10 +23,12 @@ ADDED = {"env.sim.max_qvel": 1000.0, "train.runner.latest_save_interval_s": 30.0
 FREEZE = "train.student.freeze_history_encoder"
 # - and algorithm.use_mixed_precision: False, rsl-rl's constructor default all along, now a config key
 #   (bfloat16 autocast of the DAgger replay, issue 44); and algorithm.cuda_graph: False, the eager replay
-#   every shipped run trained with; a resume composes the task's, the graphed replay (on since issue 44).
+#   every shipped run trained with; a resume composes the task's, the graphed replay (on since issue 44);
+#   and algorithm.cuda_graph_act: False, the eager rollout pass (the graphed one is an option, issue 44).
 CUDA_GRAPH = "train.algorithm.cuda_graph"
 STUDENT_ADDED = {"train.student.head_velocity": "estimated", FREEZE: False,
-                 "train.algorithm.use_mixed_precision": False, CUDA_GRAPH: False}
+                 "train.algorithm.use_mixed_precision": False, CUDA_GRAPH: False,
+                 "train.algorithm.cuda_graph_act": False}
 # - domain_rand.friction_law appears: "contact" (the drawn friction is the contact's, as it always was)
 #   but under the released code's protocols, which take it as the robot's material, averaged with the
 #   terrain's 1.0 at a contact as Isaac Gym's PhysX does (docs/protocols.md).

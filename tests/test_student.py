@@ -590,6 +590,28 @@ def test_windowed_replay_takes_the_steps_of_a_step_by_step_tbptt():
         assert torch.allclose(reference, windowed, atol=1e-6)
 
 
+class ReplayLike:
+    """A captured graph's replay as the CPU can run it (no graphs there): `step` on copies of its inputs, the
+    student's recurrent state poisoned before (a replay reads only its inputs) and after (it runs no Python:
+    the student keeps what the capture left), into the same output tensors at every replay of a key."""
+
+    def __init__(self, alg, step):
+        self.alg, self.step, self.keys, self.outputs = alg, step, [], {}
+
+    def poison(self, hidden, frame):
+        self.alg.student.reset(hidden_state=(hidden * float("nan"), frame * float("nan")))
+
+    def __call__(self, key, inputs):
+        self.keys.append(key)
+        self.poison(inputs.hidden, inputs.frame)
+        new = self.step(inputs.clone())
+        self.poison(*new[-2:])
+        static = self.outputs.setdefault(key, tuple(torch.empty_like(t) for t in new))
+        for out, value in zip(static, new):
+            out.copy_(value)
+        return static
+
+
 def test_a_windows_graph_is_keyed_by_its_schedule_not_by_its_frame_ids():
     """algorithm.cuda_graph replays one graph per window position: the env's slot ids grow from rollout to
     rollout, so the key holds where each slot first occurs in the window, with the window's start and
@@ -613,24 +635,11 @@ def test_a_graphed_window_step_reads_only_its_window_and_trains_as_the_eager_rep
     (a replay runs no Python), into the same output tensors at every replay of a key. Routed so, an update
     moves the weights exactly as the eager replay, and the second update's windows take one key each, the
     same for every env group."""
-    class ReplayLike:
-        def __init__(self, alg):
-            self.alg, self.keys, self.outputs = alg, [], {}
-
-        def __call__(self, key, window):
-            self.keys.append(key)
-            self.alg.student.reset(hidden_state=(window.hidden * float("nan"), window.frame * float("nan")))
-            new = self.alg._window_step(window.clone())
-            static = self.outputs.setdefault(key, tuple(torch.empty_like(t) for t in new))
-            for out, value in zip(static, new):
-                out.copy_(value)
-            return static
-
     eager, env = make_alg(num_envs=8, num_steps=20, gradient_length=10, num_mini_batches=2)
     for _ in range(2):
         collect(eager, env)
         graphed = copy.deepcopy(eager)
-        graphed._graphed = ReplayLike(graphed)
+        graphed._graphed = ReplayLike(graphed, graphed._window_step)
         losses = []
         for alg in (eager, graphed):
             torch.manual_seed(1)  # the same env groups
@@ -641,6 +650,33 @@ def test_a_graphed_window_step_reads_only_its_window_and_trains_as_the_eager_rep
         assert all(torch.equal(a, b) for a, b in zip(eager.last_hidden_states[0], graphed.last_hidden_states[0]))
     keys = graphed._graphed.keys
     assert len(keys) == 4 and len(set(keys)) == 2 and keys[:2] == keys[2:]  # 2 groups × windows at 0 and 10
+
+
+def test_a_graphed_rollout_step_reads_only_its_inputs_and_acts_as_the_eager_one():
+    """What a captured rollout step's replay computes, on the CPU (no graphs there): the student's and the
+    teacher's pass on copies of the observation and recurrent state, with none of the student's Python state
+    carried over (a replay runs no Python), into the same output tensors at every replay of a key. Routed so,
+    two rollouts store the eager run's actions, labels and states, one key per frames hint, the first step
+    (no state yet) eager."""
+    runs = []
+    for graphed in (False, True):
+        alg, _ = make_alg(num_envs=4, num_steps=10, gradient_length=5)
+        env = HintedStudentEnv(4)
+        if graphed:
+            alg._graphed_act = ReplayLike(alg, alg._act_step)
+        stored = []
+        for _ in range(2):
+            collect(alg, env)
+            storage = alg.storage
+            stored.append((storage.actions.clone(), storage.privileged_actions.clone(),
+                           [t.clone() for t in alg.student.get_hidden_state()]))
+            alg.update()
+        runs.append(stored)
+    for (actions, labels, state), (graphed_actions, graphed_labels, graphed_state) in zip(*runs):
+        assert torch.equal(actions, graphed_actions) and torch.equal(labels, graphed_labels)
+        assert all(torch.equal(a, b) for a, b in zip(state, graphed_state))
+    keys = alg._graphed_act.keys
+    assert len(keys) == 19 and {hint for hint, _ in keys} == {True, False}  # 20 steps, the first eager
 
 
 def test_mixed_precision_runs_the_replay_in_bfloat16_and_trains_as_float32_does():

@@ -22,6 +22,8 @@ issues its kernels (docs/performance.md); ``cuda_graph`` (off here, on in the st
 on one device) captures each window position's step (student pass, loss, backward, clipping, Adam step)
 as a CUDA graph once and replays it for every env group, the group's window and recurrent state
 copied into the graph's inputs (cuda_graph.py; the optimiser is then a capturable Adam).
+``cuda_graph_act`` (off: not yet checked on a card) replays the rollout's student and teacher pass the
+same way, one graph per frames hint, the observation and recurrent state copied in.
 
 Env minibatches: each epoch replays the rollout for ``num_mini_batches`` random groups of envs in
 turn (each group's sequences whole, from its own start state), so one rollout gives
@@ -89,6 +91,22 @@ class Window:
         return start, tuple(self.dones.shape), tuple(self.frame_steps), slots
 
 
+@dataclass
+class StepInputs:
+    """One control step's inputs to the student's and the teacher's pass: the observation and the recurrent
+    state the student starts the step from."""
+
+    observations: TensorDict
+    hidden: torch.Tensor
+    frame: torch.Tensor
+
+    def clone(self) -> StepInputs:
+        return StepInputs(*(t.clone() for t in self.tensors()))
+
+    def tensors(self) -> tuple:
+        return self.observations, self.hidden, self.frame
+
+
 def dagger_loss(
     student_actions: torch.Tensor, teacher_actions: torch.Tensor, student_yaw: torch.Tensor, teacher_yaw: torch.Tensor
 ) -> tuple[torch.Tensor, torch.Tensor]:
@@ -115,6 +133,7 @@ class DAgger(Distillation):
         optimizer: str = "adam",
         use_mixed_precision: bool = False,
         cuda_graph: bool = False,
+        cuda_graph_act: bool = False,
         **kwargs,
     ) -> None:
         if not isinstance(student, MultiViewStudent):
@@ -140,6 +159,7 @@ class DAgger(Distillation):
             **kwargs,
         )
         self.cuda_graph = cuda_graph and torch.device(self.device).type == "cuda" and not self.is_multi_gpu
+        self.cuda_graph_act = cuda_graph_act and torch.device(self.device).type == "cuda" and not self.is_multi_gpu
         # Distillation's optimiser holds every student parameter; leave the frozen estimator out. A captured
         # step needs its step count on the device (capturable).
         optimizer_class = resolve_optimizer(optimizer)
@@ -149,6 +169,7 @@ class DAgger(Distillation):
         capturable = {"capturable": True} if self.cuda_graph else {}
         self.optimizer = optimizer_class(student.trainable_parameters(), lr=learning_rate, **capturable)  # type: ignore
         self._graphed = self._new_graphed_update()
+        self._graphed_act = self._new_graphed_act()
         self.num_mini_batches = num_mini_batches
         # The env's host-side frame schedule (extras["frames_may_arrive"]) for the next observation,
         # and per stored step, so neither the rollout nor its replay reads depth_fresh back per step.
@@ -160,12 +181,37 @@ class DAgger(Distillation):
         self._stored_groups = list(storage.observations.keys())  # storage_template's
 
     def act(self, obs: TensorDict) -> torch.Tensor:
-        self._rollout_frames_hints.append(self._next_frames_hint)
+        hint, state = self._next_frames_hint, self._raw_student.get_hidden_state()
+        self._rollout_frames_hints.append(hint)
         self._rollout_frame_slots.append(self._next_frame_slot)
-        with self._raw_student.frames_hint(self._next_frames_hint):
-            actions = super().act(obs)
+        with self._raw_student.frames_hint(hint):
+            if self._graphed_act is None or hint is None or state is None:  # (the first step encodes every world)
+                actions = super().act(obs)
+            else:  # a graph's outputs are overwritten by its next replay: keep copies
+                key = (bool(hint), self._raw_student.training)  # what the pass's code path depends on
+                outputs = self._graphed_act(key, StepInputs(obs, *state))
+                actions, privileged, hidden, frame = (t.clone() for t in outputs)
+                self.student.reset(hidden_state=(hidden, frame))
+                self.transition.actions, self.transition.privileged_actions = actions, privileged
         self.transition.observations = obs.select(*self._stored_groups)
         return actions
+
+    def _act_step(self, inputs: StepInputs) -> tuple[torch.Tensor, ...]:
+        """The student's and the teacher's pass of one control step from the given recurrent state: (the
+        actions, the teacher's, the state after). The frames hint and the student's mode are its graph's
+        key and it reads no host value, so it can be captured."""
+        self.student.reset(hidden_state=(inputs.hidden, inputs.frame))
+        actions = self.student(inputs.observations, stochastic_output=True).detach()
+        privileged = self.teacher(inputs.observations).detach()
+        return (actions, privileged, *self._raw_student.get_hidden_state())
+
+    def _new_graphed_act(self) -> GraphedUpdate | None:
+        """The rollout's step as CUDA graphs, one per frames hint (a frame may arrive or not) and mode:
+        the host issues one launch for the student's and the teacher's 161 torch ops (docs/performance.md)."""
+        if not self.cuda_graph_act:
+            return None
+        return GraphedUpdate(self._act_step, lambda: None, self.device, clone=StepInputs.clone,
+                             tensors=StepInputs.tensors, max_graphs=4)
 
     def process_env_step(self, obs: TensorDict, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
         self._next_frames_hint = extras.get("frames_may_arrive")
@@ -312,4 +358,5 @@ class DAgger(Distillation):
                     if torch.is_tensor(state.get("step")):
                         state["step"] = state["step"].to(param.device if self.cuda_graph else "cpu")
         self._graphed = self._new_graphed_update()  # the graphs held the replaced optimiser states
+        self._graphed_act = self._new_graphed_act()
         return load_iteration

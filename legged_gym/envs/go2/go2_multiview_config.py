@@ -77,6 +77,9 @@ class Go2MultiviewCfgDAgger(BaseConfig):
         # an H100. With deterministic kernels the graphed update equals the eager one exactly; without them
         # the eager update differs from itself as much (benchmarks/bench_dagger_update.py, docs/performance.md)
         cuda_graph = True
+        # the rollout's student and teacher pass replayed as a CUDA graph per frames hint (dagger.py); off
+        # until a card has checked it against the eager pass (bench_dagger_update.py --variants slots_act_graph)
+        cuda_graph_act = False
 
     class student:
         class_name = "rsl_rl_ext.modules.student:MultiViewStudent"
