@@ -30,6 +30,16 @@ def _draw(model: str, protocol: str) -> str:
     return os.path.join(RESULTS, "training_draw", f"{model}_{protocol}", "comparison.json")
 
 
+def _cpu(folder: str) -> str:
+    return os.path.join(RESULTS, folder, "comparison.json")
+
+
+# The CPU's cells of the onboard-only trainings (a CPU cell does not pair with a card's), per protocol:
+# (the 100-ms first training, the 20-ms first, the 100-ms second, the 20-ms second).
+CPU_DRAWS = {"reference": ("one_camera_reference_cpu", "onboard_cpu/ego20ms_reference",
+                           "onboard_cpu/ego100ms_s2_reference", "onboard_cpu/ego20ms_s2_reference")}
+
+
 GRID = os.path.join(RESULTS, "rs_grid_reference", "rs_grid.json")
 
 
@@ -42,6 +52,12 @@ def reading_pairs() -> list:
         pairs += [(f"{protocol}: onboard 100 ms, second training against the first", ego100, table),
                   (f"{protocol}: onboard 20 ms, second training, against 100 ms, first", ego20, table),
                   (f"{protocol}: onboard, second trainings, 20 ms against 100 ms", ego20, ego100)]
+    for protocol, folders in CPU_DRAWS.items():
+        first100, first20, second100, second20 = ((_cpu(folder), "baseline") for folder in folders)
+        pairs += [(f"{protocol}, CPU: onboard 100 ms, second training against the first", second100, first100),
+                  (f"{protocol}, CPU: onboard 20 ms, second training against the first", second20, first20),
+                  (f"{protocol}, CPU: onboard, second trainings, 20 ms against 100 ms", second20, second100),
+                  (f"{protocol}, CPU: onboard, first trainings, 20 ms against 100 ms", first20, first100)]
     for rs_eval in GRID_RADII:
         pairs.append((f"grid: R_s^t 0.3 against 0.0 at R_s^e {rs_eval}", (GRID, f"0.3/{rs_eval}"),
                       (GRID, f"0.0/{rs_eval}")))
