@@ -123,16 +123,21 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="JSON to write (the Markdown goes beside it)")
     args = p.parse_args(argv)
+    if not args.out.endswith(".json"):
+        p.error(f"--out: a .json path (the Markdown goes beside it), got {args.out!r}")
     command = "python experiments/paired_cells.py " + shlex.join(argv if argv is not None else sys.argv[1:])
     readings = []
     for name, (path_a, cell_a), (path_b, cell_b) in reading_pairs():
         reading = pair_reading(cell_summary(path_a, cell_a), cell_summary(path_b, cell_b))
         readings.append({"name": name, "a": f"{path_a}:{cell_a}", "b": f"{path_b}:{cell_b}", **reading})
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out, "w") as f:
-        json.dump({"command": command, "pairs": readings}, f, indent=1)
-    with open(os.path.splitext(args.out)[0] + ".md", "w") as f:
-        f.write(markdown(readings, command))
+    try:
+        os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+        with open(args.out, "w") as f:
+            json.dump({"command": command, "pairs": readings}, f, indent=1)
+        with open(os.path.splitext(args.out)[0] + ".md", "w") as f:
+            f.write(markdown(readings, command))
+    except OSError as e:
+        raise SystemExit(f"error: cannot write {args.out}: {e}")
     print(markdown(readings, command))
 
 

@@ -457,12 +457,35 @@ def test_merge_inputs_are_clear_errors(tmp_path):
     with pytest.raises(SystemExit, match="--seed_spread runs alone"):
         evaluate.main(["--seed_spread", "results/x", "results/y", "--table",
                        "--baseline", "pretrained/go2_multiview_ego"])
-    (tmp_path / "grid.json").write_text('{"header": {}, "rs_train": []}')
+    for name in ("grid.json", "grid2.json"):
+        (tmp_path / name).write_text('{"header": {}, "rs_train": []}')
     with pytest.raises(SystemExit, match="grid.json is not a comparison table"):
-        evaluate.main(["--seed_spread", str(tmp_path / "grid.json"), str(tmp_path / "grid.json")])
+        evaluate.main(["--seed_spread", str(tmp_path / "grid.json"), str(tmp_path / "grid2.json")])
     (tmp_path / "cut.json").write_text('{"header": {')
     with pytest.raises(SystemExit, match="cut.json is not valid JSON"):
         evaluate.main(["--merge", str(tmp_path / "cut.json")])
+    (tmp_path / "t").mkdir()
+    (tmp_path / "t" / "comparison.json").write_text("{}")
+    with pytest.raises(SystemExit, match=r"t/\./comparison.json is given twice \(also as .*t/comparison.json\): give each"):
+        evaluate.main(["--merge", str(tmp_path / "t"), f"{tmp_path / 't'}/./comparison.json"])
+    # A repeated flag of many values adds its values to the earlier ones (argparse would keep the last only).
+    with pytest.raises(SystemExit, match="cut.json is not valid JSON"):
+        evaluate.main(["--merge", str(tmp_path / "cut.json"), "--merge", str(tmp_path / "empty"),
+                       "--out", str(tmp_path / "m")])
+    args = evaluate.evaluate_parser().parse_args(["--rs_models", "0.1=a", "--rs_models", "0.2=b", "--curves", "x",
+                                                  "--curves", "y"])
+    assert args.rs_models == ["0.1=a", "0.2=b"] and args.curves == ["x", "y"]
+
+
+def test_grids_of_one_protocol_and_law_are_plotted_apart(tmp_path, monkeypatch):
+    """Two model sets evaluated under one protocol and sphere law (the paper-law and the released-law
+    models under `reference`) are two curves told apart by their folders, not one overwriting the other."""
+    plotted = {}
+    monkeypatch.setattr(evaluate, "plot_rs_displacement", lambda grids, path: plotted.update(grids) or path)
+    evaluate.main(["--rs_displacement", "results/rs_grid_gpu_reference", "results/released_laws/rs_grid_reference",
+                   "--out", str(tmp_path)])
+    assert len(plotted) == 2 and all(label.endswith((", rs_grid_gpu_reference", ", rs_grid_reference"))
+                                     for label in plotted)
 
 
 @pytest.mark.parametrize("task", ["go2_parkour_teacher", "go2_multiview"])

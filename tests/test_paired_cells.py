@@ -38,3 +38,12 @@ def test_a_cell_or_a_result_that_is_not_there_is_named():
         SCRIPT["cell_summary"](SCRIPT["_draw"]("ego20ms_s2", "reference"), "combined_rd")
     with pytest.raises(SystemExit, match="cannot read the result results/none.json"):
         SCRIPT["cell_summary"]("results/none.json", "baseline")
+
+
+@pytest.mark.parametrize("out, message", [("readings.md", "--out: a .json path"), ("folder.json", "cannot write")])
+def test_an_output_that_is_no_json_file_is_a_one_line_error(tmp_path, out, message, capsys):
+    (tmp_path / "folder.json").mkdir()
+    with pytest.raises(SystemExit) as stop:
+        SCRIPT["main"](["--out", str(tmp_path / out)])
+    said = f"{stop.value.code} {capsys.readouterr().err}"
+    assert message in said and "Traceback" not in said

@@ -142,6 +142,13 @@ def test_missing_checkpoint_names_the_path(run_dir):
     assert "model_99.pt" in str(err.value) and run_dir in str(err.value)
 
 
+def test_a_checkpoint_number_beside_a_checkpoint_file_is_refused(run_dir):
+    """--load_run names the file itself: an iteration beside it would be dropped without a word."""
+    with pytest.raises(checkpoints.CheckpointError, match="--checkpoint 5 with a checkpoint file"):
+        checkpoints.resolve_checkpoint("", f"{run_dir}/model_1.pt", 5)
+    assert checkpoints.resolve_checkpoint("", f"{run_dir}/model_1.pt", -1) == f"{run_dir}/model_1.pt"
+
+
 def test_checkpoint_errors_of_the_loader(run_dir, env_and_policy, tmp_path):
     env, _ = env_and_policy
     _, train_cfg, _ = playback.play_cfgs(play.play_parser().parse_args(play_argv(run_dir)))

@@ -433,3 +433,19 @@ def test_sync_free_gaussian_samples_the_distributions_law():
     torch.testing.assert_close(x.std(0), torch.full((3,), 0.5), atol=0.005, rtol=0)
     torch.testing.assert_close(dist.log_prob(x), torch.distributions.Normal(mean, 0.5).log_prob(x).sum(-1))
     assert isinstance(make_actor().distribution, SyncFreeGaussianDistribution)  # the teacher's default
+
+
+def test_a_state_dict_that_does_not_fit_is_one_line():
+    """torch lists every mismatch on a line of its own; a script's error keeps the head, the first three,
+    each cut short, and the count of the rest."""
+    from rsl_rl_ext.runners.load_errors import ITEM_CHARS, state_dict_mismatch
+
+    model = torch.nn.Sequential(*(torch.nn.Linear(4, 4) for _ in range(4)))
+    saved = {k: torch.zeros(5, *v.shape[1:]) for k, v in model.state_dict().items()}
+    saved["x" * 400] = torch.zeros(1)
+    with pytest.raises(RuntimeError) as err:
+        model.load_state_dict(saved)
+    line = state_dict_mismatch(err.value)
+    assert "\n" not in line and line.startswith("Error(s) in loading state_dict for Sequential:")
+    assert "size mismatch for" in line and line.endswith("; and 6 more")
+    assert len(line) < 60 + 3 * (ITEM_CHARS + 2) + 20

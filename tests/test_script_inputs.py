@@ -1,5 +1,6 @@
 """Bad input to the user-facing scripts is refused in one line (argparse's usage and error line, or
-`error: ...`) before any env or physics is built: a run name that leaves its experiment's folder, a log
+`error: ...`) before any env or physics is built: a run name that leaves its experiment's folder (by flag
+or by --set), a run to load without --resume, a log
 writer whose package is missing, an --out that is a folder, an endless physics step, a non-finite
 camera shift, a rollout whose episode recorder cannot fit, a --versus run that does not exist, an
 export's model file given for a checkpoint; and tools/web_viewer_screenshot.py finds its run and picture
@@ -46,6 +47,19 @@ def test_train_refuses_a_run_name_that_is_no_folder_name(name, tmp_path, monkeyp
                  f"argument --run_name: a run name is one folder name (no '/', not '.', '..' or empty), got {name!r}",
                  capsys)
     assert os.listdir(tmp_path) == []  # no run folder left behind
+
+
+@pytest.mark.parametrize("assignment, message", [
+    ("runner.run_name=../../escape", "runner.run_name is one folder name"),
+    ("runner.experiment_name=../../escape", "runner.experiment_name is one folder name"),
+    ("runner.experiment_name=", "runner.experiment_name is one folder name"),
+    ("runner.load_run=/nonexistent", "runner.load_run = '/nonexistent' only picks what --resume continues from"),
+    ("runner.checkpoint=5", "runner.checkpoint = 5 only picks what --resume continues from")])
+def test_train_refuses_a_runner_set_that_the_flags_refuse(assignment, message, tmp_path, monkeypatch, no_env):
+    """--set reaches the runner's keys past the flags' checks: the composed runner is checked as well."""
+    monkeypatch.setattr(checkpoints, "LOG_ROOT", str(tmp_path / "logs"))
+    _one_line_error(lambda: train.main([*TRAIN, "--set", assignment]), f"error: {message}")
+    assert os.listdir(tmp_path) == []
 
 
 def test_a_plain_run_name_is_taken():

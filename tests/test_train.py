@@ -87,6 +87,22 @@ def test_missing_checkpoint_and_bad_flags_are_clear_errors(log_root):
         train_script.main(ARGS + ["--num_envs", "0"])
 
 
+def test_a_teacher_checkpoint_whose_weights_do_not_fit_is_one_line(log_root, tmp_path):
+    """A resumed teacher whose saved weights do not fit the network this task builds (here a layer of
+    another width) stops with one line naming the checkpoint and the first mismatch, not torch's listing."""
+    first = train_script.train(train_script.cli.train_parser().parse_args(
+        ARGS + ["--max_iterations", "1", "--run_name", "misfit"]))
+    saved = torch.load(os.path.join(first, "model_0.pt"), weights_only=False)
+    name = next(k for k, v in saved["actor_state_dict"].items() if v.dim() == 2)
+    saved["actor_state_dict"][name] = saved["actor_state_dict"][name][:-1]
+    torch.save(saved, os.path.join(first, "model_0.pt"))
+    with pytest.raises(SystemExit) as stop:
+        train_script.main(ARGS + ["--max_iterations", "1", "--resume", "--load_run", first])
+    message = str(stop.value)
+    assert "does not fit the teacher built for this env" in message and f"size mismatch for {name}" in message
+    assert "\n" not in message
+
+
 def test_student_distils_from_a_teacher_run_and_resumes(log_root, capsys):
     teacher = train_script.train(train_script.cli.train_parser().parse_args(
         ["--task", "go2_parkour_teacher", "--num_envs", "4", "--device", "cpu", "--max_iterations", "1"]))

@@ -24,6 +24,7 @@ from tensordict import TensorDict
 from legged_gym.utils.checkpoints import CheckpointError, checkpoint_kind, read_checkpoint, run_config
 from legged_gym.utils.training import runner_cfg
 from rsl_rl_ext import export_student, export_teacher
+from rsl_rl_ext.runners.load_errors import state_dict_mismatch
 
 # kind → (train-config section and observation set of the played model, its checkpoint key)
 KINDS = {"teacher": ("actor", "actor_state_dict"), "student": ("student", "student_state_dict")}
@@ -170,7 +171,7 @@ def load_policy(checkpoint_path: str, env, train_cfg, saved: dict | None = None)
         raise CheckpointError(
             f"checkpoint {checkpoint_path} (trained for task '{trained_task(checkpoint_path)}') does not fit "
             f"{_describe(kind, train_cfg)} on {env.obs_buf.shape[1]} observations and {env.num_actions} "
-            f"actions: {err}"
+            f"actions: {state_dict_mismatch(err)}"
         ) from err
     # The env continues the training's step count, so schedules that depend on it (the teacher's
     # action-delay switch) are the ones the checkpoint was trained under.

@@ -108,17 +108,18 @@ def evaluate_parser() -> argparse.ArgumentParser:
     for flag, (text, tasks) in ROW_MODELS.items():
         p.add_argument(f"--{flag}", metavar="RUN_OR_PT", help=f"{text}: task {' or '.join(tasks)}")
     p.add_argument("--rs_grid", action="store_true", help="the R_s^t × R_s^e cross-evaluation")
-    p.add_argument("--rs_models", nargs="+", metavar="RS=RUN_OR_PT", help="R_s^t (m) = its checkpoint")
-    p.add_argument("--curves", nargs="+", metavar="[LABEL=]RUN", help="training-reward curves of these runs")
+    # The flags of many values take them all when repeated (extend), as a flag given once does.
+    p.add_argument("--rs_models", nargs="+", action="extend", metavar="RS=RUN_OR_PT", help="R_s^t (m) = its checkpoint")
+    p.add_argument("--curves", nargs="+", action="extend", metavar="[LABEL=]RUN", help="training-reward curves of these runs")
     p.add_argument("--teacher_check", metavar="RUN_OR_PT",
                    help="the teacher on gap and on step tiles at difficulty 0.5 against MXD >= 0.8, TSR >= 70%%")
-    p.add_argument("--merge", nargs="+", metavar="TABLE_OR_GRID",
+    p.add_argument("--merge", nargs="+", action="extend", metavar="TABLE_OR_GRID",
                    help="one table from separate --table runs' comparison.json, or one grid from --rs_grid runs' "
                         "rs_grid.json (or their folders; a merged one too), to --out")
-    p.add_argument("--rs_displacement", nargs="+", metavar="GRID",
+    p.add_argument("--rs_displacement", nargs="+", action="extend", metavar="GRID",
                    help="TSR and MXD of these grids (rs_grid.json or folders) against the remote camera's mean "
                         "actual displacement, so grids of both sphere laws read on one scale; to --out")
-    p.add_argument("--seed_spread", nargs="+", metavar="TABLE",
+    p.add_argument("--seed_spread", nargs="+", action="extend", metavar="TABLE",
                    help="the spread across terrain seeds of these tables (comparison.json or folders) of one "
                         "protocol and the same checkpoints, each run with its own --seed; to --out")
     return p
@@ -333,9 +334,15 @@ def read_results(items, flag: str, file_name: str, kind: str | None = None) -> d
     `kind` (None: either) and checked for what merging, spreading or plotting it reads (its header:
     tables.check_source_header; its rows or cells: RESULT_KINDS), so that a corrupt or foreign file is one
     line naming it and what is wrong."""
+    paths, seen = [os.path.join(item, file_name) if os.path.isdir(item) else item for item in items], {}
+    for path in paths:
+        real = os.path.realpath(path)
+        if real in seen:
+            also = "" if seen[real] == path else f" (also as {seen[real]})"
+            raise ValueError(f"--{flag}: {path} is given twice{also}: give each result once")
+        seen[real] = path
     loaded = {}
-    for item in items:
-        path = os.path.join(item, file_name) if os.path.isdir(item) else item
+    for path in paths:
         try:
             with open(path) as f:
                 loaded[path] = json.load(f)
@@ -370,10 +377,9 @@ def run_merge(ev: Invocation, items) -> dict:
     """One comparison table from separate --table runs (tables.merge_comparisons), or one R_s grid from
     separate --rs_grid runs (tables.merge_rs_grids), with the card, settings and commands of theirs,
     not of this machine. A folder stands for the comparison.json or rs_grid.json inside it."""
-    loaded = {}
-    for item in items:
-        name = "rs_grid.json" if os.path.isfile(os.path.join(item, "rs_grid.json")) else "comparison.json"
-        loaded.update(read_results([item], "merge", name))
+    files = [os.path.join(item, "rs_grid.json" if os.path.isfile(os.path.join(item, "rs_grid.json"))
+                          else "comparison.json") if os.path.isdir(item) else item for item in items]
+    loaded = read_results(files, "merge", "comparison.json")
     kinds = {result_kind(path, result) for path, result in loaded.items()}
     if len(kinds) > 1:
         raise ValueError("--merge: tables and grids given together; merge each kind on its own")
@@ -388,12 +394,16 @@ def run_merge(ev: Invocation, items) -> dict:
 
 def run_rs_displacement(ev: Invocation, items) -> str:
     """The grids' TSR and MXD against the remote camera's mean actual displacement, one figure."""
-    grids = {}
+    read = []
     for path, grid in read_results(items, "rs_displacement", "rs_grid.json", "grid").items():
         if "cells" not in grid:
             raise ValueError(f"--rs_displacement: {path} is not an R_s grid with per-cell summaries")
-        label, law = grid_law(grid["header"])
-        grids[label] = (grid_results(grid), law)
+        read.append((path, *grid_law(grid["header"]), grid_results(grid)))
+    labels = [label for _, label, _, _ in read]
+    grids = {}  # grids of one protocol and sphere law (e.g. two model sets) are told apart by their folders
+    for path, label, law, results in read:
+        named = label if labels.count(label) == 1 else f"{label}, {os.path.basename(os.path.dirname(path))}"
+        grids[named] = (results, law)
     path = plot_rs_displacement(grids, os.path.join(ev.out, "rs_displacement.png"))
     print(f"[evaluate] R_s grids against the mean displacement: {path}")
     return path

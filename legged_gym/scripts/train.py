@@ -26,7 +26,7 @@ from legged_gym.runs.command_line import ENV_SET_KEYS
 from legged_gym.utils import checkpoints, cli, distributed
 from legged_gym.utils.config import class_to_dict
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.outputs import check_folder
+from legged_gym.utils.outputs import check_folder, is_folder_name
 from legged_gym.utils.training import CPU_ENVS, check_rollout_fits, make_runner, save_configs
 from rsl_rl_ext.runners.graceful_stop import TrainingStopped
 
@@ -47,6 +47,7 @@ def setup(args):
         raise ValueError(f"--{given[0]} only picks what --resume continues from: add --resume (a student's "
                          "teacher is given with --teacher)")
     env_cfg, train_cfg, _ = compose(RunSpec(task=args.task, args=args))
+    _check_run_folder(train_cfg.runner)
     _check_logger_installed(train_cfg.runner.logger)
     world, rank, local_rank = distributed.ranks()
     device = distributed.rank_device(args.device, local_rank)
@@ -130,6 +131,19 @@ def _check_logger_installed(logger):
     iteration, after the env is built and config.json written."""
     if logger in LOGGERS and importlib.util.find_spec(logger) is None:
         raise ValueError(f"--logger {logger} needs the {logger} package (pip install {logger})")
+
+
+def _check_run_folder(runner):
+    """What --set may give the runner as the flags do: a run under logs/<experiment>/ (one folder name each)
+    and a run to load only for --resume (it would otherwise be ignored, the run starting from scratch)."""
+    for key in ("experiment_name", "run_name"):
+        name = getattr(runner, key)
+        if (name or key == "experiment_name") and not is_folder_name(str(name)):
+            raise ValueError(f"runner.{key} is one folder name (no '/', not '.', '..' or empty), got {name!r}")
+    picked = [key for key in ("load_run", "checkpoint") if str(getattr(runner, key)) not in ("-1", "None")]
+    if picked and not runner.resume:
+        raise ValueError(f"runner.{picked[0]} = {getattr(runner, picked[0])!r} only picks what --resume continues "
+                         "from: add --resume")
 
 
 def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):

@@ -87,6 +87,9 @@ def resolve_checkpoint(experiment: str, load_run=None, checkpoint=None, root: st
     """Path of model_N.pt: run `load_run` (default latest, or a path), iteration `checkpoint` (default last)."""
     root = LOG_ROOT if root is None else root
     if load_run is not None and os.path.isfile(str(load_run)):
+        if checkpoint not in (None, -1, "-1"):
+            raise CheckpointError(f"--checkpoint {checkpoint} with a checkpoint file ({load_run}): give the run "
+                                  "folder with --checkpoint, or the file alone")
         return str(load_run)
     exp_dir = os.path.join(root, experiment)
     if load_run not in (None, -1, "-1") and not os.path.isdir(str(load_run)) \

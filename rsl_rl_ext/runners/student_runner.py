@@ -19,9 +19,10 @@ from rsl_rl_ext.algorithms.storage_size import storage_bytes_per_env
 from rsl_rl_ext.runners.atomic_save import IterationCheckpoints
 from rsl_rl_ext.runners.distributed import CpuCapableDistributed
 from rsl_rl_ext.runners.episode_logger import DeviceLogging
+from rsl_rl_ext.runners.load_errors import CheckedLoad
 
 
-class StudentRunner(IterationCheckpoints, DeviceLogging, CpuCapableDistributed, DistillationRunner):
+class StudentRunner(CheckedLoad, IterationCheckpoints, DeviceLogging, CpuCapableDistributed, DistillationRunner):
     """rsl-rl's ``DistillationRunner`` with clear checkpoint errors and a checkpoint per iteration."""
 
     alg: DAgger
@@ -34,21 +35,10 @@ class StudentRunner(IterationCheckpoints, DeviceLogging, CpuCapableDistributed, 
             f"{per_env * env.num_envs / 2**30:.2f} GiB for {env.num_envs} envs"
         )
 
-    def load(
-        self, path: str, load_cfg: dict | None = None, strict: bool = True, map_location: str | None = None
-    ) -> dict:
-        """rsl-rl's load (onto this runner's device by default); ValueError if the checkpoint does not fit."""
-        try:
-            return super().load(path, load_cfg, strict, map_location or self.device)
-        except RuntimeError as err:  # load_state_dict: missing/unexpected keys or size mismatches
-            teacher = self.alg.teacher
-            raise ValueError(
-                f"checkpoint {path} does not fit the models built for this env (teacher {type(teacher).__name__} "
-                f"on {teacher.obs_dim} observations, {self.env.num_actions} actions; student "
-                f"{type(self.alg.student).__name__}): {err}"
-            ) from err
-        except KeyError as err:
-            raise ValueError(
-                f"checkpoint {path} is neither a PPO teacher checkpoint (actor_state_dict) nor a student "
-                f"checkpoint (student_state_dict): missing {err}"
-            ) from err
+    def fitted_models(self) -> str:
+        teacher = self.alg.teacher
+        return (f"the models built for this env (teacher {type(teacher).__name__} on {teacher.obs_dim} observations, "
+                f"{self.env.num_actions} actions; student {type(self.alg.student).__name__})")
+
+    def checkpoint_kinds(self) -> str:
+        return "neither a PPO teacher checkpoint (actor_state_dict) nor a student checkpoint (student_state_dict)"
