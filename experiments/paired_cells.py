@@ -74,7 +74,7 @@ def cell_summary(path: str, cell: str) -> dict:
         with open(os.path.join(LEGGED_GYM_ROOT_DIR, path)) as f:
             result = json.load(f)
     except (OSError, ValueError) as e:
-        raise SystemExit(f"error: cannot read the result {path}: {e}")
+        raise SystemExit(f"error: cannot read the result {path}: {e}") from None
     if "cells" in result:
         rs_train, rs_eval = (float(x) for x in cell.split("/"))
         found = [c["summary"] for c in result["cells"] if (c["rs_train"], c["rs_eval"]) == (rs_train, rs_eval)]
@@ -137,7 +137,7 @@ def main(argv=None):
         with open(os.path.splitext(args.out)[0] + ".md", "w") as f:
             f.write(markdown(readings, command))
     except OSError as e:
-        raise SystemExit(f"error: cannot write {args.out}: {e}")
+        raise SystemExit(f"error: cannot write {args.out}: {e}") from None
     print(markdown(readings, command))
 
 

@@ -466,7 +466,8 @@ def test_merge_inputs_are_clear_errors(tmp_path):
         evaluate.main(["--merge", str(tmp_path / "cut.json")])
     (tmp_path / "t").mkdir()
     (tmp_path / "t" / "comparison.json").write_text("{}")
-    with pytest.raises(SystemExit, match=r"t/\./comparison.json is given twice \(also as .*t/comparison.json\): give each"):
+    twice = r"t/\./comparison.json is given twice \(also as .*t/comparison.json\): give each"
+    with pytest.raises(SystemExit, match=twice):
         evaluate.main(["--merge", str(tmp_path / "t"), f"{tmp_path / 't'}/./comparison.json"])
     # A repeated flag of many values adds its values to the earlier ones (argparse would keep the last only).
     with pytest.raises(SystemExit, match="cut.json is not valid JSON"):

@@ -109,8 +109,10 @@ def evaluate_parser() -> argparse.ArgumentParser:
         p.add_argument(f"--{flag}", metavar="RUN_OR_PT", help=f"{text}: task {' or '.join(tasks)}")
     p.add_argument("--rs_grid", action="store_true", help="the R_s^t × R_s^e cross-evaluation")
     # The flags of many values take them all when repeated (extend), as a flag given once does.
-    p.add_argument("--rs_models", nargs="+", action="extend", metavar="RS=RUN_OR_PT", help="R_s^t (m) = its checkpoint")
-    p.add_argument("--curves", nargs="+", action="extend", metavar="[LABEL=]RUN", help="training-reward curves of these runs")
+    p.add_argument("--rs_models", nargs="+", action="extend", metavar="RS=RUN_OR_PT",
+                   help="R_s^t (m) = its checkpoint")
+    p.add_argument("--curves", nargs="+", action="extend", metavar="[LABEL=]RUN",
+                   help="training-reward curves of these runs")
     p.add_argument("--teacher_check", metavar="RUN_OR_PT",
                    help="the teacher on gap and on step tiles at difficulty 0.5 against MXD >= 0.8, TSR >= 70%%")
     p.add_argument("--merge", nargs="+", action="extend", metavar="TABLE_OR_GRID",
