@@ -36,8 +36,9 @@ def _cpu(folder: str) -> str:
 
 # The CPU's cells of the onboard-only trainings (a CPU cell does not pair with a card's), per protocol:
 # (the 100-ms first training, the 20-ms first, the 100-ms second, the 20-ms second).
-CPU_DRAWS = {"reference": ("one_camera_reference_cpu", "onboard_cpu/ego20ms_reference",
-                           "onboard_cpu/ego100ms_s2_reference", "onboard_cpu/ego20ms_s2_reference")}
+CPU_DRAWS = {protocol: (f"one_camera_{protocol}_cpu", f"onboard_cpu/ego20ms_{protocol}",
+                        f"onboard_cpu/ego100ms_s2_{protocol}", f"onboard_cpu/ego20ms_s2_{protocol}")
+             for protocol in ("reference", "released")}
 
 
 GRID = os.path.join(RESULTS, "rs_grid_reference", "rs_grid.json")
