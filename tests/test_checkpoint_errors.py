@@ -108,3 +108,21 @@ def test_a_corrupt_state_dict_a_malformed_config_and_a_slim_into_its_own_folder_
     before = (teacher / "model_234.pt").read_bytes()
     _one_line_error(lambda: slim_checkpoint.main([str(teacher), str(teacher)]), "is the checkpoint's own folder")
     assert (teacher / "model_234.pt").read_bytes() == before
+
+
+@pytest.mark.parametrize("flags", [[], ["--fp32"]])
+def test_a_slim_of_weights_that_fit_no_network_is_refused(tmp_path, flags):
+    """A teacher whose saved layer has another width than its task builds: slim_checkpoint.py says so in
+    one line (with --fp32 too, which skips the float16 check but not the load) and writes no model."""
+    import torch
+
+    misfit = tmp_path / "misfit"
+    misfit.mkdir()
+    shutil.copy(os.path.join(PRETRAINED, "go2_parkour_teacher", "config.json"), misfit / "config.json")
+    saved = torch.load(os.path.join(PRETRAINED, "go2_parkour_teacher", "model_3296.pt"), weights_only=False)
+    name = next(k for k, v in saved["actor_state_dict"].items() if v.dim() == 2)
+    saved["actor_state_dict"][name] = saved["actor_state_dict"][name][:-1]
+    torch.save(saved, misfit / "model_3296.pt")
+    _one_line_error(lambda: slim_checkpoint.main([str(misfit), str(tmp_path / "slim"), "--steps", "2", *flags]),
+                    f"size mismatch for {name}")
+    assert not (tmp_path / "slim" / "model_3296.pt").exists()

@@ -50,12 +50,19 @@ def resumable(saved: dict) -> dict:
             for k, v in saved.items()}
 
 
-def action_gap(checkpoint: str, candidate: str, steps: int) -> float:
-    """max |a(candidate) − a(checkpoint)| over `steps` control steps of the checkpoint's task, the env
-    driven by the checkpoint's policy (4 envs, CPU, the paper protocol's terrain and randomisation)."""
+def checkpoint_env(checkpoint: str):
+    """(env, train config) of the checkpoint's task: 4 envs, CPU, the paper protocol's terrain and
+    randomisation."""
     env_cfg, train_cfg, provenance = compose(RunSpec(checkpoint=checkpoint,
                                                      variant=Evaluation(get_protocol("paper"), num_envs=4)))
     env, _ = task_registry.make_env(provenance["task"], env_cfg, device="cpu")
+    return env, train_cfg
+
+
+def action_gap(checkpoint: str, candidate: str, steps: int) -> float:
+    """max |a(candidate) − a(checkpoint)| over `steps` control steps of the checkpoint's task, the env
+    driven by the checkpoint's policy (checkpoint_env)."""
+    env, train_cfg = checkpoint_env(checkpoint)
     reference, other = load_policy(checkpoint, env, train_cfg), load_policy(candidate, env, train_cfg)
     gap, obs = 0.0, env.get_observations()
     for _ in range(steps):
@@ -98,15 +105,21 @@ def main(argv=None) -> str:
             sys.exit(f"error: {source} is already weights only: nothing to resume")
         return _write(resumable(saved), source, args.out_dir, "resumable, optimiser moments in bfloat16")
     half = not args.fp32
-    if half:
-        with tempfile.TemporaryDirectory() as tmp:
-            candidate = os.path.join(tmp, os.path.basename(source))
-            save_atomically(slim(saved, key, True), candidate)
-            shutil.copy(os.path.join(os.path.dirname(source), "config.json"), tmp)
-            gap = action_gap(source, candidate, args.steps)
-        half = gap <= args.atol
-        print(f"[slim] float16 actions within {gap:.2e} of float32 over {args.steps} steps: "
-              f"{'float16' if half else f'float32 (above --atol {args.atol})'}")
+    try:  # the weights must fit the task's network: a model that loads nowhere is no finished model
+        if half:
+            with tempfile.TemporaryDirectory() as tmp:
+                candidate = os.path.join(tmp, os.path.basename(source))
+                save_atomically(slim(saved, key, True), candidate)
+                shutil.copy(os.path.join(os.path.dirname(source), "config.json"), tmp)
+                gap = action_gap(source, candidate, args.steps)
+            half = gap <= args.atol
+            print(f"[slim] float16 actions within {gap:.2e} of float32 over {args.steps} steps: "
+                  f"{'float16' if half else f'float32 (above --atol {args.atol})'}")
+        else:
+            env, train_cfg = checkpoint_env(source)
+            load_policy(source, env, train_cfg, saved=saved)
+    except CheckpointError as err:
+        sys.exit(f"error: {cli.error_line(err)}")
     return _write(slim(saved, key, half), source, args.out_dir, "weights only")
 
 
