@@ -42,12 +42,8 @@ LOGGERS = ("tensorboard", "wandb", "neptune")
 
 def setup(args):
     """Configs, env and runner of a run (checkpoints loaded); returns (runner, log_dir, max_iterations)."""
-    given = [flag for flag in ("load_run", "checkpoint") if getattr(args, flag) is not None]
-    if given and not args.resume:  # it would otherwise be ignored, the run starting from scratch
-        raise ValueError(f"--{given[0]} only picks what --resume continues from: add --resume (a student's "
-                         "teacher is given with --teacher)")
     env_cfg, train_cfg, _ = compose(RunSpec(task=args.task, args=args))
-    _check_run_folder(train_cfg.runner)
+    _check_run_folder(train_cfg.runner, args)
     _check_logger_installed(train_cfg.runner.logger)
     world, rank, local_rank = distributed.ranks()
     device = distributed.rank_device(args.device, local_rank)
@@ -133,17 +129,21 @@ def _check_logger_installed(logger):
         raise ValueError(f"--logger {logger} needs the {logger} package (pip install {logger})")
 
 
-def _check_run_folder(runner):
-    """What --set may give the runner as the flags do: a run under logs/<experiment>/ (one folder name each)
-    and a run to load only for --resume (it would otherwise be ignored, the run starting from scratch)."""
+def _check_run_folder(runner, args):
+    """The composed runner, whether a flag or --set gave it: a run under logs/<experiment>/ (one folder name
+    each) and a run to load only for --resume (it would otherwise be ignored, the run starting from scratch);
+    the error names the flag where one gave the value."""
     for key in ("experiment_name", "run_name"):
         name = getattr(runner, key)
         if (name or key == "experiment_name") and not is_folder_name(str(name)):
             raise ValueError(f"runner.{key} is one folder name (no '/', not '.', '..' or empty), got {name!r}")
-    picked = [key for key in ("load_run", "checkpoint") if str(getattr(runner, key)) not in ("-1", "None")]
+    picked = [key for key in ("load_run", "checkpoint")
+              if getattr(args, key) is not None or str(getattr(runner, key)) not in ("-1", "None")]
     if picked and not runner.resume:
-        raise ValueError(f"runner.{picked[0]} = {getattr(runner, picked[0])!r} only picks what --resume continues "
-                         "from: add --resume")
+        key = picked[0]
+        given = f"--{key}" if getattr(args, key) is not None else f"runner.{key} = {getattr(runner, key)!r}"
+        raise ValueError(f"{given} only picks what --resume continues from: add --resume (a student's teacher "
+                         "is given with --teacher)")
 
 
 def _check_resume_keeps_the_run(resume_path: str, env_cfg, train_cfg):
