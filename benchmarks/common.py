@@ -92,29 +92,31 @@ def timed(fn) -> tuple:
     return out, time.time() - t0
 
 
+def timed_call(fn, calls: list, cuda: bool):
+    """`fn` wrapped so that each call appends (host s, start event, end event) to `calls`, the events recorded
+    on the stream around the call on CUDA (else None)."""
+    def call(*args, **kwargs):
+        events = ((torch.cuda.Event(enable_timing=True), torch.cuda.Event(enable_timing=True)) if cuda
+                  else (None, None))
+        if cuda:
+            events[0].record()
+        t0 = time.perf_counter()
+        out = fn(*args, **kwargs)
+        host = time.perf_counter() - t0
+        if cuda:
+            events[1].record()
+        calls.append((host, *events))
+        return out
+    return call
+
+
 def timed_regions(regions: dict, owners: dict, run, cuda: bool) -> dict:
-    """Run `run()` with each region's method wrapped; per region the list of its calls' (host s, start
-    event, end event), the events recorded on the stream around the call on CUDA (else None)."""
+    """Run `run()` with each region's method (or callable attribute) wrapped by timed_call; per region the
+    list of its calls."""
     calls = {name: [] for name in regions}
-
-    def timed(name, fn):
-        def call(*args, **kwargs):
-            events = ((torch.cuda.Event(enable_timing=True), torch.cuda.Event(enable_timing=True)) if cuda
-                      else (None, None))
-            if cuda:
-                events[0].record()
-            t0 = time.perf_counter()
-            out = fn(*args, **kwargs)
-            host = time.perf_counter() - t0
-            if cuda:
-                events[1].record()
-            calls[name].append((host, *events))
-            return out
-        return call
-
     own = {name: owners[o].__dict__.get(m) for name, (o, m) in regions.items()}  # instance attributes
     for name, (o, m) in regions.items():
-        setattr(owners[o], m, timed(name, getattr(owners[o], m)))
+        setattr(owners[o], m, timed_call(getattr(owners[o], m), calls[name], cuda))
     try:
         run()
     finally:

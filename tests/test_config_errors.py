@@ -136,6 +136,17 @@ def test_the_training_benchmark_checks_its_set_values_as_train_does(tmp_path):
         assert done.stderr.splitlines()[-1] == message
 
 
+def test_the_update_profile_refuses_a_student_task(tmp_path):
+    """benchmarks/profile_update.py profiles PPO's minibatch updates: a DAgger task is one line, no env built."""
+    env = {**os.environ, "PYTHONPATH": LEGGED_GYM_ROOT_DIR}
+    script = os.path.join(LEGGED_GYM_ROOT_DIR, "benchmarks", "profile_update.py")
+    done = subprocess.run([sys.executable, script, "--device", "cpu", "--num_envs", "2", "--task", "go2_multiview_ego"],
+                          env=env, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
+    assert done.stderr.splitlines()[-1] == ("error: go2_multiview_ego trains by DAgger; bench_train.py times a "
+                                            "student's update by part")
+
+
 def test_a_class_of_the_registered_family_passes_the_check():
     """rsl-rl's PPO is the family of the teacher's PPOROA: naming it is a choice, not a typo."""
     _, registered = task_registry.get_cfgs("go2_parkour_teacher")

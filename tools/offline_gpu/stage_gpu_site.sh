@@ -33,7 +33,7 @@ fi
 if ! ls .devwheels/*.whl > /dev/null 2>&1; then
   download .devwheels "${PINS[@]}"
 fi
-tmp=$(mktemp -d)
+tmp=$(mktemp -d) && trap 'rm -rf "$tmp"' EXIT
 mkdir -p "$tmp/wheels" "$tmp/site"
 cp .devwheels/*.whl "$tmp/wheels/"
 for wheel in "$tmp"/wheels/*.whl; do unzip -q -o "$wheel" -d "$tmp/site"; done
@@ -45,8 +45,10 @@ sum=$(sha256sum "$tmp/site.tar.xz" | cut -d' ' -f1)
 tree=$(git ls-files -z | xargs -0 du -cb | tail -1 | cut -f1)
 cache=$(stat -c %s .devsite/wc/warpcache.tar.xz 2>/dev/null || echo 0)  # tools/offline_gpu/warp_cache.sh, carried by call 1
 room=$((64 * 1024 * 1024 - tree - 2 * 1024 * 1024))  # 2 MiB for files not yet committed
-first=$((room - cache))  # call 1 also carries the kernel cache
-[ "$first" -gt $((8 * 1024 * 1024)) ] || { echo "the tracked tree ($tree B) leaves too little room per call"; exit 1; }
+[ "$room" -gt $((8 * 1024 * 1024)) ] || { echo "the tracked tree ($tree B) leaves too little room per call"; exit 1; }
+first=$((room - cache))  # call 1 also carries the kernel cache, or, where that leaves under 8 MiB, goes first alone
+cache_alone=0
+if [ "$first" -le $((8 * 1024 * 1024)) ]; then cache_alone=1 first=$room; fi
 size=$(stat -c %s "$tmp/site.tar.xz")
 rm -rf .devsite/p* && mkdir -p .devsite/p0  # the kernel cache in .devsite/wc stays
 head -c "$first" "$tmp/site.tar.xz" > .devsite/p0/part.0
@@ -57,10 +59,13 @@ if [ "$size" -gt "$first" ]; then
 fi
 rm -rf "$tmp"
 last=$((parts - 1))
+[ "$cache_alone" -eq 0 ] || echo "call 1, carry .devsite/wc:  bash tools/offline_gpu/warp_cache.sh load"
 for ((i = 0; i < parts; i++)); do
   carry=".devsite/p$i" cmd="mkdir -p \$HOME/ds && cp .devsite/p$i/part.$i \$HOME/ds/"
-  if [ "$i" -eq 0 ] && [ "$cache" -gt 0 ]; then carry+=" .devsite/wc" cmd+=" && bash tools/offline_gpu/warp_cache.sh load"; fi
+  if [ "$i" -eq 0 ] && [ "$cache" -gt 0 ] && [ "$cache_alone" -eq 0 ]; then
+    carry+=" .devsite/wc" cmd+=" && bash tools/offline_gpu/warp_cache.sh load"
+  fi
   [ "$i" -eq "$last" ] && cmd+=" && cat \$HOME/ds/part.* | sha256sum | grep -q $sum && cat \$HOME/ds/part.* | xz -d | tar xf - -C \$HOME && touch \$HOME/site/.staged"
-  echo "call $((i + 1)), carry $carry:  $cmd"
+  echo "call $((i + 1 + cache_alone)), carry $carry:  $cmd"
 done
 echo "every command after:        source tools/offline_gpu/gpu_host_env.sh"
