@@ -160,6 +160,17 @@ def test_a_class_of_the_registered_family_passes_the_check():
         check_train_cfg(chosen, registered)
 
 
+@pytest.mark.parametrize("script, args, typo", [(train, ["--task", "go2_parkour_teacher"], "--num_env"),
+                                                (evaluate, ["--table", "--quick"], "--num_env"),
+                                                (slim_checkpoint, [TEACHER, "slim"], "--ste")])
+def test_a_flag_abbreviation_is_a_usage_error_not_the_flag(script, args, typo, capsys):
+    """argparse took --num_env for --num_envs: a typo ran as the flag it resembles."""
+    with pytest.raises(SystemExit) as err:
+        script.main(args + [typo, "2"])
+    message = capsys.readouterr().err
+    assert err.value.code == 2 and f"unrecognized arguments: {typo} 2" in message
+
+
 @pytest.mark.parametrize("script, seed", [(train, "-1"), (evaluate, str(2**32)), (evaluate, "abc")])
 def test_a_seed_numpy_cannot_take_is_a_usage_error(script, seed, capsys):
     """It was numpy's "Seed must be between 0 and 2**32 - 1", after the env's terrain had started to build."""

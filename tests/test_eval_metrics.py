@@ -598,6 +598,30 @@ def test_curves_read_xz_compressed_event_files_as_the_plain_ones(tmp_path):
     with pytest.raises(ValueError, match="not a whole xz-compressed event file"):
         plots.read_scalars(str(packed))
 
+
+def test_curves_of_a_cut_event_file_warn_and_read_its_whole_records(tmp_path, capsys):
+    """A plain event file cut inside a record (a run still writing, a copy cut short) read silently as a
+    shorter run: now a warning names it and the scalars before the cut are read."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    from legged_gym.eval import plots
+
+    with SummaryWriter(str(tmp_path / "run")) as w:
+        for it in range(10):
+            w.add_scalar("Loss/action", float(it), it)
+    event_file = next((tmp_path / "run").iterdir())
+    assert plots.cut_record_bytes(str(event_file)) == 0
+    whole = event_file.read_bytes()
+    event_file.write_bytes(whole[:-7])  # inside the last record
+    steps, values = plots.read_scalars(str(tmp_path / "run"))["Loss/action"]
+    np.testing.assert_array_equal(steps, np.arange(9))
+    warning = capsys.readouterr().err
+    assert f"warning: {event_file} ends in a cut record" in warning and "read up to the last whole one" in warning
+    event_file.write_bytes(whole)
+    plots.read_scalars(str(tmp_path / "run"))
+    assert "warning" not in capsys.readouterr().err
+
+
 def test_last_readings_leave_out_the_episodes_after_a_resume():
     """Every env restarts its episode at a resume, so goals reached drops to ~1% and climbs back over about
     an episode and a half (the released-law legs). The last-10 readings leave out two episode lengths after

@@ -7,6 +7,8 @@ import csv
 import lzma
 import os
 import shutil
+import struct
+import sys
 import tempfile
 
 import matplotlib
@@ -101,8 +103,13 @@ def read_scalars(run_dirs, tags=None) -> dict:
     latest = {}
     with tempfile.TemporaryDirectory() as scratch:
         for i, run_dir in enumerate([run_dirs] if isinstance(run_dirs, str) else run_dirs):
-            acc = event_accumulator.EventAccumulator(_plain_events(run_dir, os.path.join(scratch, str(i))),
-                                                     size_guidance={event_accumulator.SCALARS: 0})
+            events_dir = _plain_events(run_dir, os.path.join(scratch, str(i)))
+            for name in sorted(os.listdir(events_dir)):
+                cut = cut_record_bytes(os.path.join(events_dir, name)) if name.startswith("events.out") else 0
+                if cut:
+                    print(f"warning: {os.path.join(run_dir, name)} ends in a cut record ({cut} B): its scalars are "
+                          "read up to the last whole one (a run still writing, or a copy cut short)", file=sys.stderr)
+            acc = event_accumulator.EventAccumulator(events_dir, size_guidance={event_accumulator.SCALARS: 0})
             acc.Reload()
             available = acc.Tags().get("scalars", ())
             for tag in available if tags is None else [t for t in tags if t in available]:
@@ -113,6 +120,21 @@ def read_scalars(run_dirs, tags=None) -> dict:
         steps = np.array(sorted(values), dtype=np.int64)
         out[tag] = (steps, np.array([values[s] for s in steps], dtype=np.float64))
     return out
+
+
+def cut_record_bytes(path: str) -> int:
+    """The bytes after an event file's last whole record (0 for a whole file). A record is its data's length
+    (8 B), the length's checksum (4 B), the data and its checksum (4 B); TensorBoard stops at a cut one
+    without a word, so a file still being written, or copied short, would read as a shorter run."""
+    size, at = os.path.getsize(path), 0
+    with open(path, "rb") as f:
+        while size - at >= 12:
+            f.seek(at)
+            (length,) = struct.unpack("<Q", f.read(8))
+            if at + 16 + length > size:
+                break
+            at += 16 + length
+    return size - at
 
 
 def _plain_events(run_dir: str, scratch: str) -> str:

@@ -38,7 +38,7 @@ SIM_OPTIONS = ("terrain", "difficulty", "seed", "seconds", "rd", "sphere_radius"
 
 
 def deploy_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], allow_abbrev=False)
     p.add_argument("--policy", required=True, help="an export's metadata, <run>/exported/<name>.json")
     p.add_argument("--robot", choices=("go2", "sim"), help="go2 (default) or sim: the simulated Go2 of sim_go2.py, "
                                                            "started by --sim or by hand")

@@ -81,7 +81,8 @@ TEACHER_TASKS = ("go2_parkour_teacher",)
 
 def evaluate_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__,
+                                allow_abbrev=False)
     p.add_argument("--device", type=cli._device, default=cli.default_device(), help="cpu or cuda[:N]")
     p.add_argument("--seed", type=cli._seed,
                    help="the tiles' seed, and the first run's env seed (default: the protocol's)")

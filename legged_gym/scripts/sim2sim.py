@@ -65,7 +65,7 @@ def _timestep(text: str) -> float:
 
 
 def sim2sim_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], allow_abbrev=False)
     p.add_argument("--policy", required=True,
                    help="an export's metadata, <run>/exported/<name>.json, or a run folder or model_N.pt "
                         "(exported to <run>/exported/ first if it has no export of that checkpoint)")

@@ -31,7 +31,7 @@ from legged_gym.utils.renamed_flags import add_renamed
 
 
 def sim_go2_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], allow_abbrev=False)
     p.add_argument("--policy", required=True, help="an export's metadata, <run>/exported/<name>.json")
     add_scenario_args(p)
     p.add_argument("--domain", type=int, default=1, help="DDS domain (the real Go2 is on 0)")

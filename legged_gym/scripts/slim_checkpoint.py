@@ -75,7 +75,8 @@ def action_gap(checkpoint: str, candidate: str, steps: int) -> float:
 
 
 def main(argv=None) -> str:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
+                                allow_abbrev=False)
     p.add_argument("checkpoint", help="run folder (its last model_N.pt) or a model_N.pt")
     p.add_argument("out_dir", help="folder for model_N.pt and config.json, e.g. pretrained/go2_multiview")
     p.add_argument("--atol", type=cli._non_negative, default=0.01,

@@ -73,7 +73,7 @@ def sphere_radius_flag(parser, help_text: str):
 
 
 def base_parser(description: str, default_task: str) -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=description)
+    p = argparse.ArgumentParser(description=description, allow_abbrev=False)  # --num_env is a typo, not --num_envs
     p.add_argument("--task", default=default_task, help="registered task name")
     p.add_argument("--num_envs", type=_positive_int, help="override env.num_envs")
     p.add_argument("--seed", type=_seed, help="override the seed")
