@@ -48,6 +48,8 @@ def main():
                    help="override algorithm.num_mini_batches (PPO minibatches; DAgger env groups)")
     p.add_argument("--set", dest="assignments", type=cli.assignment, action="append", default=[],
                    metavar="SECTION.KEY=VALUE", help="a training-config value, as train.py --set")
+    p.add_argument("--env_set", dest="env_assignments", type=cli.assignment, action="append", default=[],
+                   metavar="SECTION.KEY=VALUE", help="an env-config value, as train.py --env_set")
     args = p.parse_args()
     if args.device == "cpu":
         wp.set_device("cpu")
@@ -112,7 +114,7 @@ def main():
     # the file names the task unless it is the kind's usual one (the teacher, the combined student)
     suffix = "" if args.task in ("go2_parkour_teacher", "go2_multiview") else f"_{args.task}"
     suffix += "" if args.num_mini_batches is None else f"_mb{args.num_mini_batches}"
-    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments)
+    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments + args.env_assignments)
     write_result("student" if student else "train", result, suffix)
 
 

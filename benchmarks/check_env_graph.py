@@ -7,16 +7,20 @@ steps it under random actions. At each of --check_steps steps it runs the physic
 every tensor of the env's state and the RNG, runs the post-physics step eagerly, restores, and
 replays the graph; every state tensor must then match (exit 1 otherwise). Resets happen along
 the way (random actions fall). Then it times --steps env steps (the whole `env.step`) with the
-graph and eagerly. JSON: results/benchmarks/check_env_graph_<card>_<envs>.json.
+graph and eagerly. With --compile (sim.compile_env_step) the graph replays the compiled phases and the
+eager reference runs the plain methods, so the check covers torch.compile too; the timings both use them.
+JSON: results/benchmarks/check_env_graph_<card>_<envs>[_compiled].json.
 """
 
 import argparse
+import contextlib
 import json
 import sys
 
 import torch
 
 import legged_gym.envs  # noqa: F401
+from legged_gym.envs.base.legged_robot import COMPILED_PHASES
 from legged_gym.utils.step_graph import GraphedStep, StateSlots
 from legged_gym.runs import RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
@@ -35,6 +39,16 @@ def restore(slots: StateSlots, saved: dict):
         slots.bind(k, tensor)
 
 
+@contextlib.contextmanager
+def uncompiled(env):
+    """The env's phases as the plain methods (sim.compile_env_step binds compiled ones on the instance)."""
+    own = {name: env.__dict__.pop(name) for name in COMPILED_PHASES if name in env.__dict__}
+    try:
+        yield
+    finally:
+        env.__dict__.update(own)
+
+
 def compare_step(env, graphed: GraphedStep, actions: torch.Tensor) -> dict:
     """Physics once, then the post-physics step eagerly and by replay from the same state."""
     env._apply_actions(actions)
@@ -43,7 +57,8 @@ def compare_step(env, graphed: GraphedStep, actions: torch.Tensor) -> dict:
     push = env._push_due()
     slots = graphed.slots
     saved, rng = snapshot(slots), env.gen.get_state()
-    env._post_physics_step(push)
+    with uncompiled(env):
+        env._post_physics_step(push)
     eager = {k: t.clone() for k, t in slots.tensors().items()}
     restore(slots, saved)
     env.gen.set_state(rng)
@@ -71,11 +86,13 @@ def main():
     p.add_argument("--check_steps", type=int, default=60)
     p.add_argument("--steps", type=int, default=200)
     p.add_argument("--atol", type=float, default=1e-5)
+    p.add_argument("--compile", action="store_true", help="sim.compile_env_step on (the eager reference plain)")
     args = p.parse_args()
     if not args.device.startswith("cuda"):
         raise SystemExit("check_env_graph.py needs a CUDA device: the graphs exist only there")
     env_cfg, _, _ = compose(RunSpec(task=args.task))
     env_cfg.env.num_envs = args.num_envs
+    env_cfg.sim.compile_env_step = args.compile
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     graphed = env._post_physics
     if not isinstance(graphed, GraphedStep):
@@ -83,7 +100,7 @@ def main():
     env.push_interval = 7  # both keys within the first steps
     gen = torch.Generator(device=args.device).manual_seed(0)
     with torch.inference_mode():
-        for _ in range(20):  # each key's eager call and its capture
+        for _ in range(30):  # each key's eager call (and homed warm-up) and its capture
             env.step(torch.randn(env.num_envs, env.num_actions, device=env.device, generator=gen))
         if len(graphed.graphs) != 2:
             raise SystemExit(f"expected the push and no-push graphs, captured {list(graphed.graphs)}")
@@ -115,11 +132,12 @@ def main():
         "checked_push_steps": sum(c["push"] for c in checks),
         "graph_state_tensors": len(graphed.bound),
         "graph_homes": len(graphed.homes),
+        "compile_env_step": args.compile,
         "commit": commit(),
         "command": command_line("check_env_graph.py", args),
     }
     print(json.dumps(result, indent=2))
-    write_result("check_env_graph", result)
+    write_result("check_env_graph", result, "_compiled" if args.compile else "")
     sys.exit(0 if agree else 1)
 
 

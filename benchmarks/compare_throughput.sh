@@ -20,6 +20,8 @@ benches=${BENCHES:-physics teacher student}
 # HEAD_STUDENT_FLAGS: more flags for this tree's student benchmark only (e.g. "--set algorithm.cuda_graph=true",
 # an option the baseline's configs lack); its JSON's command records them.
 head_flags=${HEAD_STUDENT_FLAGS:-}
+# HEAD_TEACHER_FLAGS: the same for this tree's teacher benchmark (e.g. "--env_set sim.compile_env_step=true").
+head_teacher_flags=${HEAD_TEACHER_FLAGS:-}
 for b in $benches; do
   case $b in
     physics|teacher|student) ;;
@@ -27,8 +29,8 @@ for b in $benches; do
   esac
 done
 runs() { [[ " $benches " == *" $1 "* ]]; }
-suite() {  # suite TREE COMMIT DEST [STUDENT_FLAGS]: the benchmarks, in TREE, results moved to DEST
-  local tree=$1 commit=$2 dest=$3 student_flags=${4:-}
+suite() {  # suite TREE COMMIT DEST [STUDENT_FLAGS [TEACHER_FLAGS]]: the benchmarks, in TREE, results moved to DEST
+  local tree=$1 commit=$2 dest=$3 student_flags=${4:-} teacher_flags=${5:-}
   mkdir -p "$dest"
   (
     cd "$tree" && export BENCH_COMMIT=$commit PYTHONPATH=$tree:${PYTHONPATH#"$here":}
@@ -36,7 +38,7 @@ suite() {  # suite TREE COMMIT DEST [STUDENT_FLAGS]: the benchmarks, in TREE, re
     mkdir -p results/benchmarks benchmarks/results && touch "$dest/.started"
     ! runs physics || timeout 200 python benchmarks/bench_sim.py --device $dev --num_envs $n
     ! runs teacher || timeout 200 python benchmarks/bench_train.py --device $dev --num_envs $n --iterations $it \
-      --warmup 3
+      --warmup 3 $teacher_flags
     ! runs student || timeout 300 python benchmarks/bench_student.py --device $dev --num_envs $n \
       --iterations $((it / 2)) --warmup 2 --teacher "$teacher" $student_flags  # unquoted: a flag per word
     find results/benchmarks benchmarks/results -maxdepth 1 -name '*.json' -newer "$dest/.started" \
@@ -47,5 +49,5 @@ suite() {  # suite TREE COMMIT DEST [STUDENT_FLAGS]: the benchmarks, in TREE, re
 }
 out=results/benchmarks/compare/$BENCH_COMMIT
 suite "$base" "$BASE_COMMIT" "$here/$out/base_$round"
-suite "$here" "$BENCH_COMMIT" "$here/$out/head_$round" "$head_flags"
+suite "$here" "$BENCH_COMMIT" "$here/$out/head_$round" "$head_flags" "$head_teacher_flags"
 python benchmarks/compare_throughput.py "$out"

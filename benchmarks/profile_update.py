@@ -101,7 +101,9 @@ def main():
         print(f"  {kind:12s} {ms:8.2f} ms")
     for row in result["top_kernels"]:
         print(f"  {row['ms']:8.2f} ms {row['count']:6d}×  {row['name'][:110]}")
-    write_result("profile_update", result, "" if args.task == "go2_parkour_teacher" else f"_{args.task}")
+    suffix = "" if args.task == "go2_parkour_teacher" else f"_{args.task}"
+    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments)
+    write_result("profile_update", result, suffix)
 
 
 def profiled_update(runner, cuda: bool):

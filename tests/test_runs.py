@@ -15,7 +15,8 @@ MOVED = {"env.control.decimation": "env.sim.decimation"}
 #   field of the section instead of a value the env config could not see or set.
 # - runner.latest_save_interval_s appears: how often the latest checkpoint is written (it was every
 #   iteration; the setting of a run's checkpoints, not of its training).
-ADDED = {"env.sim.max_qvel": 1000.0, "train.runner.latest_save_interval_s": 30.0}
+# - sim.compile_env_step appears: False, the eager phases every run so far stepped with (issue 44's option).
+ADDED = {"env.sim.max_qvel": 1000.0, "train.runner.latest_save_interval_s": 30.0, "env.sim.compile_env_step": False}
 # - a student's student.head_velocity appears: the constructor's default all along, now a config key that
 #   evaluate.py --set can change (the true-velocity probe of issue 42).
 # - and student.freeze_history_encoder: False for a run saved before the key existed, the history encoder

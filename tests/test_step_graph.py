@@ -136,6 +136,30 @@ def test_in_place_state_gives_the_eager_rollout(task):
     assert resets > 0 and len(homed._post_physics.homes) > 20
 
 
+def test_compiled_phases_give_the_eager_rollout_to_float32_rounding():
+    """sim.compile_env_step (issue 44): torch.compile fuses the phases that draw no random numbers; under the
+    graph's state handling the rollout is the plain one to rounding, resets included."""
+    from legged_gym.envs.base.legged_robot import COMPILED_PHASES
+
+    env_cfg, _ = task_registry.get_cfgs("go2_parkour_teacher")
+    env_cfg.env.num_envs = 3
+    env_cfg.terrain.num_rows, env_cfg.terrain.num_cols = 2, 5
+    env_cfg.sim.compile_env_step = True
+    compiled, plain = _homed(task_registry.make_env("go2_parkour_teacher", env_cfg, device="cpu")[0]), _env(
+        "go2_parkour_teacher")
+    assert all(name in vars(compiled) and name not in vars(plain) for name in COMPILED_PHASES)
+    gen = torch.Generator().manual_seed(0)
+    resets = 0
+    for k in range(40):
+        actions = 3.0 * torch.randn(3, 12, generator=gen)
+        (obs_a, rew_a, done_a, _), (obs_b, rew_b, done_b, _) = plain.step(actions), compiled.step(actions)
+        torch.testing.assert_close(obs_b["policy"], obs_a["policy"], rtol=1e-5, atol=1e-5, msg=lambda m: f"{k}: {m}")
+        torch.testing.assert_close(rew_b, rew_a, rtol=1e-5, atol=1e-6)
+        assert torch.equal(done_a, done_b), k
+        resets += int(done_a.sum())
+    assert resets > 0
+
+
 def test_rsl_rl_stores_the_observation_each_action_was_taken_on(tmp_path):
     """PPO stores (o_t, a_t) after the step that produced o_{t+1}: with state written in place, the
     env must hand out observations that the next step does not overwrite. Two logged iterations:

@@ -130,12 +130,19 @@ class GraphedStep:
     ``capture=False`` runs every later call eagerly but with the graph's state handling (homes,
     adoption, the refusals): what a replay computes, on any device. The CPU tests use it to check the
     env and its consumers against state that is updated in place.
+
+    ``homed_warmup``: one such call per key before its capture, so that code which compiles itself for
+    the tensors it meets (torch.compile: the homes are normal tensors where the eager call's were made
+    under inference mode) has compiled before the capture, which could not record a compilation.
     """
 
-    def __init__(self, fn: Callable, holders: Callable[[], list], device, generators=(), capture: bool = True):
+    def __init__(self, fn: Callable, holders: Callable[[], list], device, generators=(), capture: bool = True,
+                 homed_warmup: bool = False):
         self.fn, self.holders, self.device = fn, holders, torch.device(device)
         self.generators = tuple(generators)
         self.capture = capture
+        self.homed_warmup = homed_warmup
+        self.warmed: set = set()
         self.slots: StateSlots | None = None
         self.homes: dict = {}  # slot → the fixed tensor that carries a rebound value between replays
         self.bound: dict = {}  # slot → the tensor every graph reads (homes included)
@@ -154,10 +161,11 @@ class GraphedStep:
             before = self.slots.tensors()
             self.fn(*args)
             self.moved[key] = rebound(before, self.slots.tensors())
-        elif self.capture:
+        elif self.capture and (key in self.warmed or not self.homed_warmup):
             with torch.cuda.device(self.device):
                 self._capture(key, args)
         else:
+            self.warmed.add(key)
             before, plain = self._homes_for(key)
             self._settle(key, before, plain, self._homed_step(args, before))
 
@@ -170,6 +178,7 @@ class GraphedStep:
         slots.check_closed()
         self.slots = slots
         self.homes, self.bound, self.moved, self.graphs, self.pool = {}, {}, {}, {}, None
+        self.warmed = set()
 
     def _homes_for(self, key) -> tuple[dict, dict]:
         """Bind every slot the key's step rebinds to its home; returns the tensor and plain slots then."""

@@ -42,6 +42,10 @@ PROPRIO_TERMS = (("ang_vel", 3), ("roll", 1), ("pitch", 1), ("delta_yaw", 1), ("
 CONTACT_FORCE_N = 2.0  # a foot touches above this contact force (the baseline's filter)
 FALL_ANGLE = 1.5  # rad of roll or pitch: a fall
 FALL_HEIGHT = -0.25  # m: a base below this has fallen into a gap
+# The post-physics phases sim.compile_env_step hands to torch.compile: those that draw no random numbers
+# (dynamo cannot trace a torch.Generator's draws, so the reset and the command sampling stay eager).
+COMPILED_PHASES = ("_refresh_state", "_update_contacts", "_update_goals", "_check_termination", "_compute_reward",
+                   "_compute_observations")
 
 
 class LeggedRobot(VecEnv):
@@ -70,9 +74,13 @@ class LeggedRobot(VecEnv):
         self.layout = ObsLayout(n_scan=self.scandots.num_points, history_len=cfg.env.history_len)
         self._init_buffers()
         self._init_sensors()
+        if cfg.sim.compile_env_step:
+            for name in COMPILED_PHASES:  # instance attributes: the methods stay the eager reference
+                setattr(self, name, torch.compile(getattr(self, name)))
         self._post_physics = self._post_physics_step
         if self.device.type == "cuda" and cfg.sim.graph_env_step:
-            self._post_physics = GraphedStep(self._post_physics_step, self.state_holders, self.device, [self.gen])
+            self._post_physics = GraphedStep(self._post_physics_step, self.state_holders, self.device, [self.gen],
+                                             homed_warmup=cfg.sim.compile_env_step)
         self.reset()
 
     def state_holders(self) -> list:

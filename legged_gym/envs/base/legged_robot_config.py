@@ -111,6 +111,10 @@ class Go2ParkourCfg(BaseConfig):
         # On a GPU, replay the post-physics step (observations, rewards, resets) as one CUDA graph;
         # benchmarks/check_env_graph.py compares it with the eager step.
         graph_env_step = True
+        # torch.compile the post-physics phases that draw no random numbers (COMPILED_PHASES in
+        # legged_robot.py), so that their ~400 small kernels, which a CUDA graph still runs one by one,
+        # become a few fused ones; each compiles once per process (about a minute on a GPU host).
+        compile_env_step = False
 
 
 class Go2ParkourCfgPPO(BaseConfig):
