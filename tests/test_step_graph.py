@@ -153,7 +153,8 @@ def test_compiled_phases_give_the_eager_rollout_to_float32_rounding():
     for k in range(40):
         actions = 3.0 * torch.randn(3, 12, generator=gen)
         (obs_a, rew_a, done_a, _), (obs_b, rew_b, done_b, _) = plain.step(actions), compiled.step(actions)
-        torch.testing.assert_close(obs_b["policy"], obs_a["policy"], rtol=1e-5, atol=1e-5, msg=lambda m: f"{k}: {m}")
+        torch.testing.assert_close(obs_b["policy"], obs_a["policy"], rtol=1e-5, atol=1e-5,
+                                   msg=lambda m, k=k: f"step {k}: {m}")
         torch.testing.assert_close(rew_b, rew_a, rtol=1e-5, atol=1e-6)
         assert torch.equal(done_a, done_b), k
         resets += int(done_a.sum())
