@@ -4,8 +4,8 @@ host or the card bounds it.
     python benchmarks/profile_update.py --device cuda:0 --num_envs 4096 [--task go2_parkour_teacher]
 
 Builds the task and its runner as train.py does, runs `--warmup` iterations (graph capture), then one
-more under the torch profiler with its update timed by part: the minibatch generator's gathers (`batches`),
-the minibatch updates (replayed CUDA graphs, or eager steps with `--set algorithm.cuda_graph=false`),
+more under the torch profiler with its update timed by part: the minibatch updates (each its rows' gathers
+and its step; replayed CUDA graphs, or eager with `--set algorithm.cuda_graph=false`),
 the ROA adaptation regression when that iteration runs it, and the rest. Each part has its host time and
 its time on the stream. The kernels the update ran are summed by name (count and milliseconds) and by
 kind (matrix products, elementwise, reductions, copies and gathers, optimiser, other).
@@ -32,7 +32,7 @@ from legged_gym.utils.task_registry import task_registry
 from legged_gym.utils.training import make_runner
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, per_call_ms, timed_call, timed_regions, write_result  # noqa: E402
+from common import command_line, commit, device_name, per_call_ms, timed_regions, write_result  # noqa: E402
 
 KINDS = (  # kernel name pattern → kind, the first match wins
     ("matmul", re.compile(r"gemm|sm90|cutlass|cublas|ampere|xmma|splitK", re.I)),
@@ -111,22 +111,8 @@ def profiled_update(runner, cuda: bool):
     {kernel: (count, ms)}, the update's seconds)."""
     alg = runner.alg
     graphed = getattr(alg, "_graphed", None) is not None
-    regions = {"minibatches": ("alg", "_graphed" if graphed else "_update_minibatch"),
+    regions = {"minibatches": ("alg", "_graphed" if graphed else "_update_stored_minibatch"),
                "adaptation": ("alg", "update_adaptation")}
-    batches = []
-    storage = alg.storage
-    generator = storage.mini_batch_generator
-
-    def timed_batches(*args, **kwargs):
-        """The generator with each next() (a minibatch's gathers) timed as `batches`."""
-        timed_next = timed_call(next, batches, cuda)
-        batches_left = generator(*args, **kwargs)
-        while True:
-            try:
-                yield timed_next(batches_left)
-            except StopIteration:
-                return
-
     update, spent = alg.update, []
     profiler = profile(activities=[ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if cuda else []))
 
@@ -142,17 +128,17 @@ def profiled_update(runner, cuda: bool):
         profiler.stop()
         return out
 
-    alg.update, storage.mini_batch_generator = profiled, timed_batches
+    alg.update = profiled
     try:
         calls = timed_regions(regions, {"alg": alg}, lambda: runner.learn(1), cuda)
     finally:
-        del alg.update, storage.mini_batch_generator
+        del alg.update
     kernels = {}
     for event in profiler.events():
         if event.device_type == torch.autograd.DeviceType.CUDA:
             count, ms = kernels.get(event.name, (0, 0.0))
             kernels[event.name] = (count + 1, ms + event.device_time_total / 1e3)
-    return {"batches": batches, **calls}, kernels, spent[0]
+    return calls, kernels, spent[0]
 
 
 if __name__ == "__main__":

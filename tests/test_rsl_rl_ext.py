@@ -4,8 +4,10 @@ The environment is a tiny random VecEnv with the 714-d teacher layout: a fixture
 code only, the real env is tested elsewhere.
 """
 
+import copy
 import json
 import os
+from itertools import chain
 
 import numpy as np
 import onnx
@@ -285,24 +287,44 @@ def test_learning_rate_stays_shared_after_load():
     assert all(group["lr"] is other._lr for group in other.optimizer.param_groups)
 
 
-def test_minibatch_update_reads_beta_from_the_device_and_leaves_its_batch_unchanged():
-    """The update is replayed from static copies of each batch on a GPU (``cuda_graph``), so it must
-    not rebind the batch's fields (here with per-minibatch advantage normalisation) and must take β
-    from a tensor. On the CPU it runs eagerly."""
-    from rsl_rl_ext.algorithms.cuda_graph import batch_tensors, clone_batch
-
+def test_minibatch_update_reads_beta_from_the_device_and_leaves_the_storage_unchanged():
+    """The update is replayed on a GPU (``cuda_graph``), each replay gathering its rows from the rollout
+    storage, so it must not write the storage (here with per-minibatch advantage normalisation) and must
+    take β from a tensor. On the CPU it runs eagerly."""
     alg, env = make_alg()
     assert alg._graphed is None and not alg.cuda_graph
     alg.normalize_advantage_per_mini_batch = True
     fill_storage(alg, env)
-    batch = next(alg.storage.mini_batch_generator(alg.num_mini_batches, 1))
-    before = clone_batch(batch)
-    alg._update_minibatch(batch)
-    for after, saved in zip(batch_tensors(batch), batch_tensors(before)):
-        assert (after == saved).all()
+    st = alg.storage
+    stored = [t.clone() for t in (st.observations["policy"], st.actions, st.values, st.advantages, st.returns,
+                                  st.actions_log_prob, *st.distribution_params)]
+    alg._advantages = st.advantages.clone()  # what update() keeps
+    alg._update_stored_minibatch(next(alg._minibatch_indices()))
+    for after, saved in zip((st.observations["policy"], st.actions, st.values, st.advantages, st.returns,
+                             st.actions_log_prob, *st.distribution_params), stored):
+        assert torch.equal(after, saved)
     alg.set_iteration(3500)
     alg.update()  # on the rollout already stored
     assert float(alg._coef) == pytest.approx(priv_reg_coef(3500, alg.priv_reg_coef_schedule))
+
+
+def test_the_update_learns_rsl_rls_minibatches():
+    """The rows of each minibatch are gathered inside the update (inside its graph on a GPU): on the CPU
+    the update equals, to the bit, one over rsl-rl's mini_batch_generator with the same random state."""
+    alg, env = make_alg()
+    alg.set_iteration(1)  # no adaptation update (it draws its own minibatches)
+    fill_storage(alg, env)
+    saved, rng = copy.deepcopy(alg.save()), torch.get_rng_state()
+    before = [p.detach().clone() for p in chain(alg.actor.parameters(), alg.critic.parameters())]
+    alg.update()
+    gathered = [p.detach().clone() for p in chain(alg.actor.parameters(), alg.critic.parameters())]
+    alg.load(saved, None, strict=True)
+    torch.set_rng_state(rng)
+    for batch in alg.storage.mini_batch_generator(alg.num_mini_batches, alg.num_learning_epochs):
+        alg._update_minibatch(batch)
+    reference = list(chain(alg.actor.parameters(), alg.critic.parameters()))
+    assert all(torch.equal(a, b) for a, b in zip(gathered, reference))
+    assert any(not torch.equal(a, b) for a, b in zip(gathered, before))
 
 
 def test_nan_in_the_rollout_stops_the_update_with_its_name():

@@ -3,10 +3,10 @@
 One PPO + ROA minibatch update (forward of actor and critic, two backward passes, two fused Adam
 steps, gradient clipping, the adaptive learning rate) issues about 400 small kernels. At 4,096
 envs their launches, not their arithmetic, bound the learning phase on a GPU; a captured graph
-launches them all at once. Replay needs fixed addresses, so each batch is copied into static
-buffers first (about 16 copies), and every value that changes between calls lives in a tensor.
-DAgger's TBPTT windows (a student pass, a backward, clipping and an Adam step each) replay the same
-way, their batch being a window's inputs and start state (``clone`` and ``tensors`` name its fields).
+launches them all at once. Replay needs fixed addresses, so each call's input is copied into static
+buffers first, and every value that changes between calls lives in a tensor: PPO's input is the
+minibatch's row indices (the graph gathers the rows from the rollout storage), DAgger's TBPTT windows
+(a student pass, a backward, clipping and an Adam step each) a window's inputs and start state.
 """
 
 from __future__ import annotations
@@ -15,27 +15,6 @@ import warnings
 from collections.abc import Callable, Hashable
 
 import torch
-
-from rsl_rl.storage import RolloutStorage
-
-
-def clone_batch(batch: RolloutStorage.Batch) -> RolloutStorage.Batch:
-    """A batch with its own storage for every field a feed-forward PPO update reads."""
-    return RolloutStorage.Batch(
-        observations=batch.observations.clone(),
-        actions=batch.actions.clone(),
-        values=batch.values.clone(),
-        advantages=batch.advantages.clone(),
-        returns=batch.returns.clone(),
-        old_actions_log_prob=batch.old_actions_log_prob.clone(),
-        old_distribution_params=tuple(p.clone() for p in batch.old_distribution_params),
-    )
-
-
-def batch_tensors(batch: RolloutStorage.Batch) -> tuple:
-    """The batch's fields in a fixed order (observations as one TensorDict)."""
-    return (batch.observations, batch.actions, batch.values, batch.advantages, batch.returns,
-            batch.old_actions_log_prob, *batch.old_distribution_params)
 
 
 class GraphedUpdate:
@@ -54,22 +33,21 @@ class GraphedUpdate:
     creates are those of the capture: e.g. the policy's last distribution stays the rollout's, so
     the action std the runner logs after a replayed update is the one the rollout acted with.
 
-    ``clone`` and ``tensors`` (default: a PPO minibatch's, clone_batch and batch_tensors) give a batch with
-    its own storage and its tensors in a fixed order (each with ``copy_``: a tensor or a TensorDict).
+    ``clone`` and ``tensors`` give an input with its own storage and its tensors in a fixed order (each with
+    ``copy_``: a tensor or a TensorDict).
     ``share_pool``: all keys' graphs allocate from one memory pool, for keys replayed in the order they
     were captured and never side by side (DAgger's windows), so their activations take the room of one.
     ``max_graphs``: keys past that many run eagerly, so a key that keeps changing cannot fill the memory.
     """
 
-    def __init__(self, step: Callable, clear_grads: Callable[[], None], device: torch.device | str, warmup: int = 3,
-                 clone: Callable = None, tensors: Callable = None, share_pool: bool = False,
-                 max_graphs: int | None = None) -> None:
+    def __init__(self, step: Callable, clear_grads: Callable[[], None], device: torch.device | str, clone: Callable,
+                 tensors: Callable, warmup: int = 3, share_pool: bool = False, max_graphs: int | None = None) -> None:
         self.step = step
         self.device = torch.device(device)  # streams and captures belong to it, whatever the current device
         self.clear_grads = clear_grads
         self.warmup = warmup
-        self.clone = clone or clone_batch
-        self.tensors = tensors or batch_tensors
+        self.clone = clone
+        self.tensors = tensors
         self.pool = torch.cuda.graph_pool_handle() if share_pool else None
         self.max_graphs = max_graphs
         self.eager_calls: dict[Hashable, int] = {}

@@ -100,6 +100,7 @@ class PPOROA(PPO):
         self.adaptation_optimizer = torch.optim.Adam(actor.history_encoder.parameters(), lr=adaptation_learning_rate,
                                                      fused=True)
         self._coef = torch.zeros((), device=self.device)  # β of this iteration, read by the (captured) update
+        self._advantages: torch.Tensor | None = None  # the rollout's, at a fixed address
         self._graphed = self._new_graphed_update()
         self.priv_reg_coef_schedule = tuple(priv_reg_coef_schedule)
         self.dagger_update_freq = dagger_update_freq
@@ -126,7 +127,10 @@ class PPOROA(PPO):
     # --- CUDA graph -------------------------------------------------------------------------------
     def _new_graphed_update(self) -> GraphedUpdate | None:
         """The minibatch update as a CUDA graph, keyed by the latent source (two code paths)."""
-        return GraphedUpdate(self._update_minibatch, self._clear_grads, self.device) if self.cuda_graph else None
+        if not self.cuda_graph:
+            return None
+        return GraphedUpdate(self._update_stored_minibatch, self._clear_grads, self.device, clone=torch.clone,
+                             tensors=lambda index: (index,))
 
     def _clear_grads(self) -> None:
         for optimizer in (self.optimizer, self.estimator_optimizer):
@@ -183,11 +187,13 @@ class PPOROA(PPO):
         coef = self.priv_reg_coef()
         self._coef.fill_(coef)
         totals = torch.zeros(5, device=self.device)
-        for batch in self.storage.mini_batch_generator(self.num_mini_batches, self.num_learning_epochs):
+        self._advantages = self.storage.advantages.clone() if self._advantages is None else self._advantages.copy_(
+            self.storage.advantages)  # compute_returns rebinds them: a graph reads them here
+        for index in self._minibatch_indices():
             if self._graphed is not None:
-                totals += self._graphed(self._raw_actor.use_history_latent, batch)
+                totals += self._graphed(self._raw_actor.use_history_latent, index)
             else:
-                totals += self._update_minibatch(batch)
+                totals += self._update_stored_minibatch(index)
         # One host sync for all logged means.
         surrogate, value, entropy, priv_reg, estimator = (totals / self._num_minibatch_updates()).tolist()
         loss_dict = {
@@ -204,6 +210,31 @@ class PPOROA(PPO):
         self.storage.clear()
         self.set_iteration(self.iteration + 1)
         return loss_dict
+
+    def _minibatch_indices(self):
+        """The rows of each minibatch update, in rsl-rl's order (``mini_batch_generator``: one permutation of
+        the rollout, its minibatches in turn, for every epoch)."""
+        st = self.storage
+        size = st.num_envs * st.num_transitions_per_env // self.num_mini_batches
+        indices = torch.randperm(self.num_mini_batches * size, requires_grad=False, device=self.device)
+        for _ in range(self.num_learning_epochs):
+            for i in range(self.num_mini_batches):
+                yield indices[i * size:(i + 1) * size]
+
+    def _update_stored_minibatch(self, index: torch.Tensor) -> torch.Tensor:
+        """``_update_minibatch`` on the stored rows ``index``: gathered here, inside a captured graph, from
+        the storage's fixed tensors (a minibatch gathered outside would be copied into the graph's)."""
+        st = self.storage
+
+        def rows(t):
+            return t.flatten(0, 1)[index]
+
+        return self._update_minibatch(RolloutStorage.Batch(
+            observations=rows(st.observations), actions=rows(st.actions), values=rows(st.values),
+            advantages=rows(self._advantages), returns=rows(st.returns),
+            old_actions_log_prob=rows(st.actions_log_prob),
+            old_distribution_params=tuple(rows(p) for p in st.distribution_params),
+        ))
 
     def _update_minibatch(self, batch: RolloutStorage.Batch) -> torch.Tensor:
         """One PPO step (with the ROA term β = ``_coef``) and one estimator step; returns the detached
