@@ -27,6 +27,8 @@ FREEZE = "train.student.freeze_history_encoder"
 #   every shipped run trained with; a resume composes the task's, the graphed replay (on since issue 44);
 #   and algorithm.cuda_graph_act: False, the eager rollout pass (the graphed one is an option, issue 44).
 CUDA_GRAPH = "train.algorithm.cuda_graph"
+# - the teacher's algorithm.compile_update appears: False, the eager loss every teacher trained with.
+TEACHER_ADDED = {"train.algorithm.compile_update": False}
 STUDENT_ADDED = {"train.student.head_velocity": "estimated", FREEZE: False,
                  "train.algorithm.use_mixed_precision": False, CUDA_GRAPH: False,
                  "train.algorithm.cuda_graph_act": False}
@@ -59,7 +61,7 @@ def expected(run: str, case: str) -> dict:
     student = any(key.startswith("train.student.") for key in out)
     if FRICTION_LAW not in out:  # recorded before the key: a run recorded later (e.g. under --laws reference) has it
         out[FRICTION_LAW] = "average" if case.startswith(RELEASED_CASES) else "contact"
-    added = {**ADDED, **(STUDENT_ADDED if student else {})}
+    added = {**ADDED, **(STUDENT_ADDED if student else TEACHER_ADDED)}
     if student and case == "train_resume":
         added[FREEZE] = True  # today's default: train.py's resume check asks such a run for --set ...=false
     out = {**added, **out}  # a run recorded later has them already
