@@ -25,13 +25,14 @@ FREEZE = "train.student.freeze_history_encoder"
 # - and algorithm.use_mixed_precision: False, rsl-rl's constructor default all along, now a config key
 #   (bfloat16 autocast of the DAgger replay, issue 44); and algorithm.cuda_graph: False, the eager replay
 #   every shipped run trained with; a resume composes the task's, the graphed replay (on since issue 44);
-#   and algorithm.cuda_graph_act: False, the eager rollout pass (the graphed one is an option, issue 44).
+#   and algorithm.cuda_graph_act: False, the eager rollout pass (the graphed one on since issue 44's card check).
 CUDA_GRAPH = "train.algorithm.cuda_graph"
+CUDA_GRAPH_ACT = "train.algorithm.cuda_graph_act"
 # - the teacher's algorithm.compile_update appears: False, the eager loss every teacher trained with.
 TEACHER_ADDED = {"train.algorithm.compile_update": False}
 STUDENT_ADDED = {"train.student.head_velocity": "estimated", FREEZE: False,
                  "train.algorithm.use_mixed_precision": False, CUDA_GRAPH: False,
-                 "train.algorithm.cuda_graph_act": False}
+                 CUDA_GRAPH_ACT: False}
 # - domain_rand.friction_law appears: "contact" (the drawn friction is the contact's, as it always was)
 #   but under the released code's protocols, which take it as the robot's material, averaged with the
 #   terrain's 1.0 at a contact as Isaac Gym's PhysX does (docs/protocols.md).
@@ -66,7 +67,7 @@ def expected(run: str, case: str) -> dict:
         added[FREEZE] = True  # today's default: train.py's resume check asks such a run for --set ...=false
     out = {**added, **out}  # a run recorded later has them already
     if student and case == "train_resume":
-        out[CUDA_GRAPH] = True
+        out[CUDA_GRAPH] = out[CUDA_GRAPH_ACT] = True
     if case == "play_flags" and out.get("train.student.cameras") == "ego":
         out.update({key: base[key] for key in REMOTE_CAMERA_KEYS})
     unread = UNREAD_GROUP.get(out.get("train.student.cameras"))

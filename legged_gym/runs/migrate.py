@@ -22,14 +22,18 @@ MOVED_ENV_KEYS = {
 }
 
 
-# (section, key) of a train config whose default changed → the value a config saved without it ran with.
-EARLIER_TRAIN_DEFAULTS = {
+# (section, key) of a student's train config whose default changed → the value a config saved without it ran
+# with (a teacher's config has no student section and saved these algorithm keys from the start).
+EARLIER_STUDENT_DEFAULTS = {
     # The students keep the teacher's ROA history encoder frozen since issue 42's variant (g); runs saved
     # before the key existed fine-tuned it (docs/decisions.md).
     ("student", "freeze_history_encoder"): False,
     # The DAgger replay runs as CUDA graphs by default since issue 44 (the PPO update's key came with its
     # default on): a run saved without the key ran the eager replay, and a resume keeps it.
     ("algorithm", "cuda_graph"): False,
+    # The rollout's student and teacher pass too (checked on a card in issue 44): a run saved without the
+    # key acted eagerly.
+    ("algorithm", "cuda_graph_act"): False,
 }
 
 
@@ -55,7 +59,9 @@ def migrate_env_cfg(saved: dict) -> dict:
 def migrate_train_cfg(saved: dict) -> dict:
     """A saved train config with the earlier default of every changed key it does not name."""
     out = {section: dict(values) if isinstance(values, dict) else values for section, values in saved.items()}
-    for (section, key), value in EARLIER_TRAIN_DEFAULTS.items():
+    if not isinstance(out.get("student"), dict):
+        return out
+    for (section, key), value in EARLIER_STUDENT_DEFAULTS.items():
         if isinstance(out.get(section), dict):
             out[section].setdefault(key, value)
     return out

@@ -77,9 +77,10 @@ class Go2MultiviewCfgDAgger(BaseConfig):
         # an H100. With deterministic kernels the graphed update equals the eager one exactly; without them
         # the eager update differs from itself as much (benchmarks/bench_dagger_update.py, docs/performance.md)
         cuda_graph = True
-        # the rollout's student and teacher pass replayed as a CUDA graph per frames hint (dagger.py); off
-        # until a card has checked it against the eager pass (bench_dagger_update.py --variants slots_act_graph)
-        cuda_graph_act = False
+        # the rollout's student and teacher pass replayed as a CUDA graph per frames hint (dagger.py): on an
+        # H100 at 4,096 envs the stored actions and labels equal the eager pass's to the bit, and the host
+        # issues a step in 0.58 ms instead of 6.3 (bench_dagger_update.py --variants slots_act_graph)
+        cuda_graph_act = True
 
     class student:
         class_name = "rsl_rl_ext.modules.student:MultiViewStudent"
