@@ -9,13 +9,11 @@ iteration and once as a history-latent one (whose eager adaptation update follow
 parameter, buffer, optimiser state and the learning rate, the gap between the two results must
 stay within --rtol of the change the update made to that tensor (exit 1 otherwise; 0 when both
 paths run the same kernels bit for bit). Each path is then timed on that rollout --repeats times.
-JSON: results/benchmarks/check_cuda_graph_<card>_<envs>[_compiled].json, where env_steps_per_s is the
-learning phase's (rollout env-steps / graphed update seconds). With --compile (algorithm.compile_update)
-the graphs replay the compiled loss and the eager reference runs the plain methods; the timings both use it.
+JSON: results/benchmarks/check_cuda_graph_<card>_<envs>.json, where env_steps_per_s is the
+learning phase's (rollout env-steps / graphed update seconds).
 """
 
 import argparse
-import contextlib
 import json
 import sys
 import tempfile
@@ -40,19 +38,6 @@ def state_tensors(alg) -> list:
     return tensors + [alg._lr]
 
 
-COMPILED = ("_minibatch_loss", "_estimator_loss")  # what algorithm.compile_update binds on the instance
-
-
-@contextlib.contextmanager
-def uncompiled(alg):
-    """The algorithm's loss methods as the plain ones."""
-    own = {name: alg.__dict__.pop(name) for name in COMPILED if name in alg.__dict__}
-    try:
-        yield
-    finally:
-        alg.__dict__.update(own)
-
-
 def compare(alg, update, iteration: int) -> dict:
     """Learn the stored rollout as `iteration` by graph replay and, from the same state (tensors
     restored in place, the RNG rewound), eagerly. Returns the largest gap/change ratio over the
@@ -69,8 +54,7 @@ def compare(alg, update, iteration: int) -> dict:
     alg.set_iteration(iteration)
     graphs, alg._graphed = alg._graphed, None
     try:
-        with uncompiled(alg):
-            eager = update()
+        eager = update()
     finally:
         alg._graphed = graphs
     worst = worst_gap_over_change(after_graph, state_tensors(alg), saved)
@@ -83,13 +67,11 @@ def main():
     p.add_argument("--num_envs", type=int, default=4096)
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--rtol", type=float, default=1e-2)
-    p.add_argument("--compile", action="store_true", help="algorithm.compile_update on (the eager reference plain)")
     args = p.parse_args()
     if not args.device.startswith("cuda"):
         raise SystemExit("check_cuda_graph.py needs a CUDA device: the graphs exist only there")
     env_cfg, train_cfg, _ = compose(RunSpec(task="go2_parkour_teacher"))
     env_cfg.env.num_envs = args.num_envs
-    train_cfg.algorithm.compile_update = args.compile
     env, _ = task_registry.make_env("go2_parkour_teacher", env_cfg, device=args.device)
     with tempfile.TemporaryDirectory() as log_dir:
         runner = make_runner(env, train_cfg, log_dir, args.device)
@@ -126,14 +108,13 @@ def main():
         "update_seconds_eager": eager_s,
         "speedup": eager_s / graphed_s,
         "worst_gap_over_change": worst,
-        "compile_update": args.compile,
         "agree": worst <= args.rtol,
         "paths": {k: report[k] for k in ("privileged", "history")},
         "commit": commit(),
         "command": command_line("check_cuda_graph.py", args),
     }
     print(json.dumps(result, indent=2))
-    write_result("check_cuda_graph", result, "_compiled" if args.compile else "")
+    write_result("check_cuda_graph", result)
     sys.exit(0 if result["agree"] else 1)
 
 

@@ -327,31 +327,6 @@ def test_the_update_learns_rsl_rls_minibatches():
     assert any(not torch.equal(a, b) for a, b in zip(gathered, before))
 
 
-def test_the_compiled_loss_learns_what_the_eager_one_does():
-    """algorithm.compile_update (issue 44) hands the minibatch loss to torch.compile: from one state and
-    rollout, the losses agree to float32 rounding and every parameter lands within 1% of its change."""
-    env = RandomParkourEnv()
-    cfgs = [train_cfg(20, 8) for _ in range(2)]
-    for cfg, compiled in zip(cfgs, (False, True)):
-        cfg["multi_gpu"] = None
-        cfg["algorithm"]["compile_update"] = compiled
-    eager, compiled = (PPOROA.construct_algorithm(env.get_observations(), env, cfg, "cpu") for cfg in cfgs)
-    assert "_minibatch_loss" in vars(compiled) and "_minibatch_loss" not in vars(eager)
-    compiled.load(copy.deepcopy(eager.save()), None, strict=True)
-    before = [p.detach().clone() for p in chain(eager.actor.parameters(), eager.critic.parameters())]
-    for alg in (eager, compiled):
-        alg.set_iteration(1)
-    fill_storage(eager, env)
-    compiled.storage = eager.storage
-    rng = torch.get_rng_state()
-    losses = eager.update()
-    torch.set_rng_state(rng)
-    assert compiled.update() == pytest.approx(losses, rel=1e-5, abs=1e-6)
-    for start, a, b in zip(before, chain(eager.actor.parameters(), eager.critic.parameters()),
-                           chain(compiled.actor.parameters(), compiled.critic.parameters())):
-        assert (a - b).abs().max() <= 1e-2 * (a - start).abs().max() + 1e-7
-
-
 def test_nan_in_the_rollout_stops_the_update_with_its_name():
     alg, env = make_alg()
     fill_storage(alg, env)

@@ -28,8 +28,6 @@ FREEZE = "train.student.freeze_history_encoder"
 #   and algorithm.cuda_graph_act: False, the eager rollout pass (the graphed one on since issue 44's card check).
 CUDA_GRAPH = "train.algorithm.cuda_graph"
 CUDA_GRAPH_ACT = "train.algorithm.cuda_graph_act"
-# - the teacher's algorithm.compile_update appears: False, the eager loss every teacher trained with.
-TEACHER_ADDED = {"train.algorithm.compile_update": False}
 STUDENT_ADDED = {"train.student.head_velocity": "estimated", FREEZE: False,
                  "train.algorithm.use_mixed_precision": False, CUDA_GRAPH: False,
                  CUDA_GRAPH_ACT: False}
@@ -62,7 +60,7 @@ def expected(run: str, case: str) -> dict:
     student = any(key.startswith("train.student.") for key in out)
     if FRICTION_LAW not in out:  # recorded before the key: a run recorded later (e.g. under --laws reference) has it
         out[FRICTION_LAW] = "average" if case.startswith(RELEASED_CASES) else "contact"
-    added = {**ADDED, **(STUDENT_ADDED if student else TEACHER_ADDED)}
+    added = {**ADDED, **(STUDENT_ADDED if student else {})}
     if student and case == "train_resume":
         added[FREEZE] = True  # today's default: train.py's resume check asks such a run for --set ...=false
     out = {**added, **out}  # a run recorded later has them already

@@ -72,7 +72,6 @@ class PPOROA(PPO):
         adaptation_learning_rate: float = 2e-4,
         dagger_update_freq: int = 20,
         cuda_graph: bool = True,
-        compile_update: bool = False,
         **ppo_kwargs,
     ) -> None:
         super().__init__(actor, critic, storage, learning_rate=learning_rate, optimizer=optimizer, **ppo_kwargs)
@@ -102,9 +101,6 @@ class PPOROA(PPO):
                                                      fused=True)
         self._coef = torch.zeros((), device=self.device)  # β of this iteration, read by the (captured) update
         self._advantages: torch.Tensor | None = None  # the rollout's, at a fixed address
-        if compile_update:  # instance attributes: the methods stay the eager reference
-            self._minibatch_loss = torch.compile(self._minibatch_loss)
-            self._estimator_loss = torch.compile(self._estimator_loss)
         self._graphed = self._new_graphed_update()
         self.priv_reg_coef_schedule = tuple(priv_reg_coef_schedule)
         self.dagger_update_freq = dagger_update_freq
@@ -243,21 +239,6 @@ class PPOROA(PPO):
     def _update_minibatch(self, batch: RolloutStorage.Batch) -> torch.Tensor:
         """One PPO step (with the ROA term β = ``_coef``) and one estimator step; returns the detached
         loss terms. Leaves ``batch`` unchanged and reads no host value, so it can be graph-captured."""
-        loss, surrogate, value, entropy, priv_reg, flat_obs = self._minibatch_loss(batch)
-        self.optimizer.zero_grad()
-        loss.backward()
-        if self.is_multi_gpu:
-            self.reduce_parameters()
-        nn.utils.clip_grad_norm_(self._raw_actor.rl_parameters(), self.max_grad_norm)
-        nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
-        self.optimizer.step()
-
-        estimator = self._update_estimator(flat_obs)
-        return torch.stack([surrogate, value, entropy, priv_reg, estimator]).detach()
-
-    def _minibatch_loss(self, batch: RolloutStorage.Batch) -> tuple[torch.Tensor, ...]:
-        """The PPO + ROA loss of a minibatch, its terms and the flat observation; adapts the learning rate
-        (the forward pass alone: what ``compile_update`` hands to torch.compile)."""
         advantages = batch.advantages
         if self.normalize_advantage_per_mini_batch:
             with torch.no_grad():
@@ -274,21 +255,27 @@ class PPOROA(PPO):
         value = self._value_loss(batch, values)
         priv_reg = self.priv_reg_loss(flat_obs)
         loss = surrogate + self.value_loss_coef * value - self.entropy_coef * entropy + self._coef * priv_reg
-        return loss, surrogate, value, entropy, priv_reg, flat_obs
+        self.optimizer.zero_grad()
+        loss.backward()
+        if self.is_multi_gpu:
+            self.reduce_parameters()
+        nn.utils.clip_grad_norm_(self._raw_actor.rl_parameters(), self.max_grad_norm)
+        nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+        self.optimizer.step()
+
+        estimator = self._update_estimator(flat_obs)
+        return torch.stack([surrogate, value, entropy, priv_reg, estimator]).detach()
 
     def _update_estimator(self, x: torch.Tensor) -> torch.Tensor:
         """One step of MSE(v̂(proprio), true priv_explicit) on the estimator alone; x is the flat obs."""
-        loss = self._estimator_loss(x)
+        actor = self._raw_actor
+        loss = F.mse_loss(actor.estimate_velocity(x), x[:, actor.layout.priv_explicit])
         self.estimator_optimizer.zero_grad()
         loss.backward()
-        self._average_gradients(self._raw_actor.estimator)
-        nn.utils.clip_grad_norm_(self._raw_actor.estimator.parameters(), self.max_grad_norm)
+        self._average_gradients(actor.estimator)
+        nn.utils.clip_grad_norm_(actor.estimator.parameters(), self.max_grad_norm)
         self.estimator_optimizer.step()
         return loss.detach()
-
-    def _estimator_loss(self, x: torch.Tensor) -> torch.Tensor:
-        actor = self._raw_actor
-        return F.mse_loss(actor.estimate_velocity(x), x[:, actor.layout.priv_explicit])
 
     def update_adaptation(self) -> float:
         """Regress z_hist onto sg(z_priv) over the stored rollout (epochs × minibatches); mean loss."""

@@ -143,9 +143,6 @@ class Go2ParkourCfgPPO(BaseConfig):
         # On one CUDA device, replay each minibatch update as a captured CUDA graph (same numbers,
         # a fraction of the launches; benchmarks/check_cuda_graph.py compares it with the eager update).
         cuda_graph = True
-        # torch.compile the minibatch's loss (forward, and by AOTAutograd its backward): fuses the bias-gradient
-        # sums and the activations with their neighbours; compiles once per process.
-        compile_update = False
 
     class actor:
         class_name = "rsl_rl_ext.modules.teacher:ParkourTeacher"
