@@ -9,7 +9,7 @@ replays the graph; every state tensor must then match (exit 1 otherwise). Resets
 the way (random actions fall). Then it times --steps env steps (the whole `env.step`) with the
 graph and eagerly. With --compile (sim.compile_env_step) the graph replays the compiled phases and the
 eager reference runs the plain methods, so the check covers torch.compile too; the timings both use them.
-JSON: results/benchmarks/check_env_graph_<card>_<envs>[_compiled].json.
+JSON: results/benchmarks/check_env_graph_<card>_<envs>[_<task>][_compiled].json (the task named unless the teacher).
 """
 
 import argparse
@@ -137,7 +137,8 @@ def main():
         "command": command_line("check_env_graph.py", args),
     }
     print(json.dumps(result, indent=2))
-    write_result("check_env_graph", result, "_compiled" if args.compile else "")
+    suffix = "" if args.task == "go2_parkour_teacher" else f"_{args.task}"
+    write_result("check_env_graph", result, suffix + ("_compiled" if args.compile else ""))
     sys.exit(0 if agree else 1)
 
 

@@ -14,14 +14,17 @@ RESULTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 
 def commit() -> str:
-    """The checkout's short hash; `$BENCH_COMMIT` names it where the tree travels without .git."""
+    """The checkout's short hash, with "-dirty" where the tracked files differ from it (a GPU host's copy of
+    the tree may carry an older .git); `$BENCH_COMMIT` names it where the tree travels without one."""
     if os.environ.get("BENCH_COMMIT"):
         return os.environ["BENCH_COMMIT"]
+    root = os.path.dirname(os.path.dirname(RESULTS))
     try:
-        return subprocess.check_output(["git", "rev-parse", "--short", "HEAD"], text=True,
-                                       cwd=os.path.dirname(RESULTS)).strip()
+        head = subprocess.check_output(["git", "rev-parse", "--short", "HEAD"], text=True, cwd=root).strip()
+        clean = subprocess.run(["git", "diff", "--quiet", "HEAD"], cwd=root).returncode == 0
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
+    return head if clean else f"{head}-dirty"
 
 
 def device_name(device: str) -> str:

@@ -34,12 +34,13 @@ from legged_gym.utils.training import make_runner
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from common import command_line, commit, device_name, per_call_ms, timed_regions, write_result  # noqa: E402
 
-KINDS = (  # kernel name pattern → kind, the first match wins
-    ("matmul", re.compile(r"gemm|sm90|cutlass|cublas|ampere|xmma|splitK", re.I)),
-    ("optimizer", re.compile(r"adam|multi_tensor|foreach|fused_", re.I)),
-    ("reduction", re.compile(r"reduce|norm|sum|mean|max|min|softmax|std|var", re.I)),
-    ("copy_gather", re.compile(r"copy|index|gather|scatter|cat|memcpy|memset|fill|take", re.I)),
-    ("elementwise", re.compile(r"elementwise|vectorized|unrolled|pointwise", re.I)),
+KINDS = (  # kernel name pattern → kind, the first match wins (templates name std::array, so whole words only)
+    ("matmul", re.compile(r"gemm|cutlass|cublas|xmma|splitKreduce|implicit_gemm", re.I)),
+    ("optimizer", re.compile(r"adam|multi_tensor_apply", re.I)),
+    ("copy_gather", re.compile(r"memcpy|memset|index_elementwise|gather|scatter|copy_kernel|CatArray|fill_kernel|"
+                               r"nchwToNhwc|nhwcToNchw", re.I)),
+    ("reduction", re.compile(r"reduce_kernel|norm_kernel|softmax", re.I)),
+    ("elementwise", re.compile(r"elementwise|unrolled|pointwise", re.I)),
 )
 
 
