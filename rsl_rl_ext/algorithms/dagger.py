@@ -22,8 +22,9 @@ issues its kernels (docs/performance.md); ``cuda_graph`` (off here, on in the st
 on one device) captures each window position's step (student pass, loss, backward, clipping, Adam step)
 as a CUDA graph once and replays it for every env group, the group's window and recurrent state
 copied into the graph's inputs (cuda_graph.py; the optimiser is then a capturable Adam).
-``cuda_graph_act`` (off: not yet checked on a card) replays the rollout's student and teacher pass the
-same way, one graph per frames hint, the observation and recurrent state copied in.
+``cuda_graph_act`` (off here, on in the students' config since a card checked it) replays the rollout's
+student and teacher pass the same way, one graph per frames hint, the observation and recurrent state
+copied in.
 
 Env minibatches: each epoch replays the rollout for ``num_mini_batches`` random groups of envs in
 turn (each group's sequences whole, from its own start state), so one rollout gives
