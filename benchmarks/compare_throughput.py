@@ -64,7 +64,7 @@ def compare(folder: str, tolerance: float) -> dict:
             "tolerance": tolerance, "rows": rows, "all_within": all(r["within_tolerance"] for r in rows)}
 
 
-def tolerance(text: str) -> float:
+def tolerance_arg(text: str) -> float:
     value = float(text)
     if not 0.0 <= value < 1.0:  # NaN too
         raise argparse.ArgumentTypeError(f"a shortfall in [0, 1), got {text}")
@@ -74,7 +74,7 @@ def tolerance(text: str) -> float:
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("folder")
-    p.add_argument("--tolerance", type=tolerance, default=0.03, help="the ratio's allowed shortfall, in [0, 1)")
+    p.add_argument("--tolerance", type=tolerance_arg, default=0.03, help="the ratio's allowed shortfall, in [0, 1)")
     args = p.parse_args()
     result = compare(args.folder, args.tolerance)
     print(f"{result['device']}: {result['commit']} against {result['baseline_commit']}")

@@ -64,4 +64,4 @@ def test_trees_of_two_cards_a_foreign_round_and_a_zero_rate_are_refused(tmp_path
         _module().compare(str(tmp_path / "zero"), 0.03)
     for bad in ("nan", "-1", "1"):
         with pytest.raises(Exception, match="a shortfall in"):
-            _module().tolerance(bad)
+            _module().tolerance_arg(bad)
