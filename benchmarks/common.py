@@ -143,12 +143,14 @@ UPDATE_REGIONS = {  # the DAgger update's parts, per Adam step: the window's stu
     "forward_sequence": ("student", "forward_sequence"),
     "backward_and_step": ("alg", "_gradient_step"),
 }
+GRAPHED_UPDATE_REGION = ("window_replays", ("alg", "_graphed"))  # algorithm.cuda_graph: a window's step replayed
 
 
 def update_breakdown(alg, run_iteration, cuda: bool) -> dict:
-    """Milliseconds per iteration of each part of the DAgger `alg`'s update (UPDATE_REGIONS) over
-    `run_iteration()` (one more collection and update), with `adam_steps` and the whole update's time;
-    `other` is the update's rest (the rollout's gathers per env group, the loss, the state merge)."""
+    """Milliseconds per iteration of each part of the DAgger `alg`'s update (UPDATE_REGIONS, and the window
+    replays where the update is graphed) over `run_iteration()` (one more collection and update), with
+    `adam_steps` and the whole update's time; `other` is the update's rest (the rollout's gathers per env
+    group, the loss, the state merge)."""
     owners = {"alg": alg, "student": alg._raw_student}
     total = []
     update = alg.update
@@ -163,18 +165,21 @@ def update_breakdown(alg, run_iteration, cuda: bool) -> dict:
 
     own = alg.__dict__.get("update")  # time_updates' wrapper, if any
     alg.update = timed_update
+    regions = dict(UPDATE_REGIONS)
+    if getattr(alg, "_graphed", None) is not None:  # the replays run no student pass or step of their own
+        regions.update([GRAPHED_UPDATE_REGION])
     try:
-        calls = timed_regions(UPDATE_REGIONS, owners, run_iteration, cuda)
+        calls = timed_regions(regions, owners, run_iteration, cuda)
     finally:
         if own is None:
             del alg.update
         else:
             alg.update = own
     out = {name: per_call_ms(c, 1, cuda) for name, c in calls.items()}
-    out["adam_steps"] = len(calls["backward_and_step"])
+    out["adam_steps"] = len(calls["backward_and_step"]) + len(calls.get("window_replays", []))
     out["update_ms"] = 1e3 * total[0]
     clock = "gpu" if cuda else "host"
-    out["other_ms"] = out["update_ms"] - sum(out[name][clock] for name in UPDATE_REGIONS)
+    out["other_ms"] = out["update_ms"] - sum(out[name][clock] for name in regions)
     return out
 
 
