@@ -24,16 +24,14 @@ import torch
 import warp as wp
 
 import legged_gym.envs  # noqa: F401
-from legged_gym.scripts.train import TEACHER_EXPERIMENT
-from legged_gym.utils.checkpoints import resolve_checkpoint
 from legged_gym.utils import cli
 from legged_gym.utils.cli import default_device
-from legged_gym.runs import RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.training import make_runner, runner_cfg
+from legged_gym.utils.training import runner_cfg
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, per_call_ms, timed_regions, update_breakdown, write_result  # noqa: E402
+from common import (add_config_flags, assignment_suffix, command_line, commit, composed_configs,  # noqa: E402
+                    device_name, per_call_ms, runner_of, timed_regions, update_breakdown, write_result)
 
 
 def main():
@@ -46,17 +44,11 @@ def main():
     p.add_argument("--teacher", help="student tasks: teacher run folder or model_N.pt")
     p.add_argument("--num_mini_batches", type=cli._positive_int,
                    help="override algorithm.num_mini_batches (PPO minibatches; DAgger env groups)")
-    p.add_argument("--set", dest="assignments", type=cli.assignment, action="append", default=[],
-                   metavar="SECTION.KEY=VALUE", help="a training-config value, as train.py --set")
-    p.add_argument("--env_set", dest="env_assignments", type=cli.assignment, action="append", default=[],
-                   metavar="SECTION.KEY=VALUE", help="an env-config value, as train.py --env_set")
+    add_config_flags(p)
     args = p.parse_args()
     if args.device == "cpu":
         wp.set_device("cpu")
-    try:  # the command line's layer of compose sets --num_envs and --set, and checks the config, as train.py's
-        env_cfg, train_cfg, _ = compose(RunSpec(task=args.task, args=args))
-    except (KeyError, ValueError) as err:
-        sys.exit(f"error: --set: {cli.error_line(err)}")
+    env_cfg, train_cfg = composed_configs(args)
     if args.num_mini_batches is not None:
         train_cfg.algorithm.num_mini_batches = args.num_mini_batches
     t0 = time.time()
@@ -66,9 +58,7 @@ def main():
     cuda = args.device.startswith("cuda")
     sync = torch.cuda.synchronize if cuda else (lambda: None)
     with tempfile.TemporaryDirectory() as log_dir:
-        runner = make_runner(env, train_cfg, log_dir, args.device)
-        if args.teacher:
-            runner.load(resolve_checkpoint(TEACHER_EXPERIMENT, args.teacher))
+        runner = runner_of(env, train_cfg, log_dir, args.device, args.teacher)
         runner.learn(args.warmup, init_at_random_ep_len=True)
         phase = ["collection"]
         learn_s = time_updates(runner.alg, sync, phase)
@@ -114,7 +104,7 @@ def main():
     # the file names the task unless it is the kind's usual one (the teacher, the combined student)
     suffix = "" if args.task in ("go2_parkour_teacher", "go2_multiview") else f"_{args.task}"
     suffix += "" if args.num_mini_batches is None else f"_mb{args.num_mini_batches}"
-    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments + args.env_assignments)
+    suffix += assignment_suffix(args)
     write_result("student" if student else "train", result, suffix)
 
 

@@ -4,6 +4,7 @@ import json
 import os
 import shlex
 import subprocess
+import sys
 import time
 
 import torch
@@ -181,6 +182,47 @@ def update_breakdown(alg, run_iteration, cuda: bool) -> dict:
     clock = "gpu" if cuda else "host"
     out["other_ms"] = out["update_ms"] - sum(out[name][clock] for name in regions)
     return out
+
+
+def add_config_flags(parser) -> None:
+    """--set and --env_set, as train.py's."""
+    from legged_gym.utils import cli  # here: the learning-only benchmarks run on a host without MuJoCo Warp
+
+    parser.add_argument("--set", dest="assignments", type=cli.assignment, action="append", default=[],
+                        metavar="SECTION.KEY=VALUE", help="a training-config value, as train.py --set")
+    parser.add_argument("--env_set", dest="env_assignments", type=cli.assignment, action="append", default=[],
+                        metavar="SECTION.KEY=VALUE", help="an env-config value, as train.py --env_set")
+
+
+def composed_configs(args) -> tuple:
+    """(env_cfg, train_cfg) of `args.task` as train.py composes them (the command line's layer sets
+    --num_envs, --set and --env_set and checks them); a bad value is one line and exit 1."""
+    from legged_gym.runs import RunSpec, compose
+    from legged_gym.utils import cli
+
+    try:
+        env_cfg, train_cfg, _ = compose(RunSpec(task=args.task, args=args))
+    except (KeyError, ValueError) as err:
+        sys.exit(f"error: --set: {cli.error_line(err)}")
+    return env_cfg, train_cfg
+
+
+def assignment_suffix(args) -> str:
+    """The result file's name part for each --set and --env_set value (_KEYVALUE)."""
+    return "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments + args.env_assignments)
+
+
+def runner_of(env, train_cfg, log_dir: str, device: str, teacher: str | None):
+    """The task's runner as train.py makes it, a student's distilling from `teacher` (run folder or
+    model_N.pt) when given."""
+    from legged_gym.scripts.train import TEACHER_EXPERIMENT
+    from legged_gym.utils.checkpoints import resolve_checkpoint
+    from legged_gym.utils.training import make_runner
+
+    runner = make_runner(env, train_cfg, log_dir, device)
+    if teacher:
+        runner.load(resolve_checkpoint(TEACHER_EXPERIMENT, teacher))
+    return runner
 
 
 def make_env(task: str, num_envs: int, device: str, configure=None):

@@ -21,13 +21,10 @@ from torch.profiler import ProfilerActivity, profile
 
 import legged_gym.envs  # noqa: F401
 from legged_gym.runs import RunSpec, compose
-from legged_gym.scripts.train import TEACHER_EXPERIMENT
-from legged_gym.utils.checkpoints import resolve_checkpoint
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.training import make_runner
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, write_result  # noqa: E402
+from common import command_line, commit, runner_of, write_result  # noqa: E402
 
 
 def main():
@@ -45,9 +42,8 @@ def main():
     env_cfg.env.num_envs = args.num_envs
     env, _ = task_registry.make_env(args.task, env_cfg, device="cpu")
     with tempfile.TemporaryDirectory() as log_dir:
-        runner = make_runner(env, train_cfg, log_dir, "cpu")
+        runner = runner_of(env, train_cfg, log_dir, "cpu", args.teacher)
         runner.save = lambda *a, **k: None
-        runner.load(resolve_checkpoint(TEACHER_EXPERIMENT, args.teacher))
         runner.learn(args.warmup, init_at_random_ep_len=True)
         steps = rollout_work(runner.alg, env, args.steps)
     kinds = {}

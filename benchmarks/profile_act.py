@@ -19,16 +19,12 @@ import warp as wp
 from torch.profiler import ProfilerActivity, profile, record_function
 
 import legged_gym.envs  # noqa: F401
-from legged_gym.runs import RunSpec, compose
-from legged_gym.scripts.train import TEACHER_EXPERIMENT
-from legged_gym.utils import cli
-from legged_gym.utils.checkpoints import resolve_checkpoint
 from legged_gym.utils.cli import default_device
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.training import make_runner
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, write_result  # noqa: E402
+from common import (add_config_flags, assignment_suffix, command_line, commit, composed_configs,  # noqa: E402
+                    device_name, runner_of, write_result)
 
 
 def main():
@@ -40,27 +36,19 @@ def main():
     p.add_argument("--steps", type=int, default=20)
     p.add_argument("--teacher", help="student tasks: teacher run folder or model_N.pt")
     p.add_argument("--rows", type=int, default=25, help="policy kernels listed, the longest first")
-    p.add_argument("--set", dest="assignments", type=cli.assignment, action="append", default=[],
-                   metavar="SECTION.KEY=VALUE", help="a training-config value, as train.py --set")
-    p.add_argument("--env_set", dest="env_assignments", type=cli.assignment, action="append", default=[],
-                   metavar="SECTION.KEY=VALUE", help="an env-config value, as train.py --env_set")
+    add_config_flags(p)
     args = p.parse_args()
     cuda = args.device.startswith("cuda")
     if not cuda:  # a dry run of the script: the CPU has no kernels to count
         wp.set_device("cpu")
-    try:
-        env_cfg, train_cfg, _ = compose(RunSpec(task=args.task, args=args))
-    except (KeyError, ValueError) as err:
-        sys.exit(f"error: --set: {cli.error_line(err)}")
+    env_cfg, train_cfg = composed_configs(args)
     env_cfg.sim.graph_env_step = False  # every kernel launched by an op of its range
     if hasattr(train_cfg.algorithm, "cuda_graph_act"):
         train_cfg.algorithm.cuda_graph_act = False
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     with tempfile.TemporaryDirectory() as log_dir:
-        runner = make_runner(env, train_cfg, log_dir, args.device)
+        runner = runner_of(env, train_cfg, log_dir, args.device, args.teacher)
         runner.save = lambda *a, **k: None
-        if args.teacher:
-            runner.load(resolve_checkpoint(TEACHER_EXPERIMENT, args.teacher))
         runner.learn(args.warmup, init_at_random_ep_len=True)
         parts, policy_kernels = profiled_steps(runner, env, args.steps, cuda)
     per_step = {name: {"ms": ms / args.steps, "launches": n / args.steps} for name, (n, ms) in parts.items()}
@@ -77,7 +65,7 @@ def main():
     for row in result["policy_top_kernels"]:
         print(f"  {row['ms_per_step']:7.3f} ms {row['launches_per_step']:6.1f}×  {row['name'][:110]}")
     suffix = "" if args.task == "go2_multiview" else f"_{args.task}"
-    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments + args.env_assignments)
+    suffix += assignment_suffix(args)
     write_result("profile_act", result, suffix)
 
 

@@ -23,16 +23,12 @@ import warp as wp
 from torch.profiler import ProfilerActivity, profile
 
 import legged_gym.envs  # noqa: F401
-from legged_gym.runs import RunSpec, compose
-from legged_gym.scripts.train import TEACHER_EXPERIMENT
-from legged_gym.utils import cli
-from legged_gym.utils.checkpoints import resolve_checkpoint
 from legged_gym.utils.cli import default_device
 from legged_gym.utils.task_registry import task_registry
-from legged_gym.utils.training import make_runner
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, device_name, per_call_ms, timed_regions, write_result  # noqa: E402
+from common import (add_config_flags, assignment_suffix, command_line, commit, composed_configs,  # noqa: E402
+                    device_name, per_call_ms, runner_of, timed_regions, write_result)
 
 KINDS = (  # kernel name pattern → kind, the first match wins (templates name std::array, so whole words only)
     ("matmul", re.compile(r"gemm|cutlass|cublas|xmma|splitKreduce|implicit_gemm", re.I)),
@@ -56,24 +52,18 @@ def main():
     p.add_argument("--warmup", type=int, default=4)
     p.add_argument("--teacher", help="student tasks: teacher run folder or model_N.pt")
     p.add_argument("--rows", type=int, default=30, help="kernels listed, the longest first")
-    p.add_argument("--set", dest="assignments", type=cli.assignment, action="append", default=[],
-                   metavar="SECTION.KEY=VALUE", help="a training-config value, as train.py --set")
+    add_config_flags(p)
     args = p.parse_args()
     if args.device == "cpu":
         wp.set_device("cpu")
-    try:
-        env_cfg, train_cfg, _ = compose(RunSpec(task=args.task, args=args))
-    except (KeyError, ValueError) as err:
-        sys.exit(f"error: --set: {cli.error_line(err)}")
+    env_cfg, train_cfg = composed_configs(args)
     cuda = args.device.startswith("cuda")
     if env_cfg.env.kind == "student":
         sys.exit(f"error: {args.task} trains by DAgger; bench_train.py times a student's update by part")
     env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
     with tempfile.TemporaryDirectory() as log_dir:
-        runner = make_runner(env, train_cfg, log_dir, args.device)
+        runner = runner_of(env, train_cfg, log_dir, args.device, args.teacher)
         runner.save = lambda *a, **k: None  # a checkpoint's copies to the host are not the update's
-        if args.teacher:
-            runner.load(resolve_checkpoint(TEACHER_EXPERIMENT, args.teacher))
         runner.learn(args.warmup, init_at_random_ep_len=True)
         parts, kernels, update_s = profiled_update(runner, cuda)
     clock = "gpu" if cuda else "host"
@@ -103,7 +93,7 @@ def main():
     for row in result["top_kernels"]:
         print(f"  {row['ms']:8.2f} ms {row['count']:6d}×  {row['name'][:110]}")
     suffix = "" if args.task == "go2_parkour_teacher" else f"_{args.task}"
-    suffix += "".join(f"_{key.rsplit('.', 1)[-1]}{value}" for key, value in args.assignments)
+    suffix += assignment_suffix(args)
     write_result("profile_update", result, suffix)
 
 
