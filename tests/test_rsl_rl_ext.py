@@ -296,12 +296,15 @@ def test_minibatch_update_reads_beta_from_the_device_and_leaves_the_storage_unch
     alg.normalize_advantage_per_mini_batch = True
     fill_storage(alg, env)
     st = alg.storage
-    stored = [t.clone() for t in (st.observations["policy"], st.actions, st.values, st.advantages, st.returns,
-                                  st.actions_log_prob, *st.distribution_params)]
+
+    def stored():
+        return (st.observations["policy"], st.actions, st.values, st.advantages, st.returns, st.actions_log_prob,
+                *st.distribution_params)
+
+    before = [t.clone() for t in stored()]
     alg._advantages = st.advantages.clone()  # what update() keeps
     alg._update_stored_minibatch(next(alg._minibatch_indices()))
-    for after, saved in zip((st.observations["policy"], st.actions, st.values, st.advantages, st.returns,
-                             st.actions_log_prob, *st.distribution_params), stored):
+    for after, saved in zip(stored(), before):
         assert torch.equal(after, saved)
     alg.set_iteration(3500)
     alg.update()  # on the rollout already stored
