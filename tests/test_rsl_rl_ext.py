@@ -357,6 +357,42 @@ def test_device_logger_keeps_rsl_rl_episode_statistics():
     assert int(ours._finished) > 2 * ours.capacity
 
 
+class RecordingWriter:
+    """Stands in for TensorBoard's SummaryWriter: the last value logged under each tag."""
+
+    def __init__(self) -> None:
+        self.scalars = {}
+
+    def add_scalar(self, tag, value, step) -> None:
+        self.scalars[tag] = float(value)
+
+
+def test_device_logger_logs_rsl_rl_episode_extras_means():
+    """Each episode extra logged as rsl-rl's Logger logs it (the mean over every value the steps gave,
+    scalars, 0-d and 1-d tensors, keys some steps lack), the other scalars alike, the device kept."""
+    n = 8
+    kwargs = dict(log_dir=None, cfg=train_cfg(), env_cfg={}, num_envs=n, is_distributed=False,
+                  gpu_world_size=1, gpu_global_rank=0, device="cpu")
+    ours, reference = DeviceEpisodeLogger(**kwargs), Logger(**kwargs)
+    gen = torch.Generator().manual_seed(1)
+    for logger in (ours, reference):
+        logger.writer = RecordingWriter()
+    for step in range(6):
+        rewards, dones = torch.randn(n, generator=gen), (torch.rand(n, generator=gen) < 0.3).long()
+        episode = {"rew_torques": torch.randn((), generator=gen), "terrain_level": torch.rand(3, generator=gen),
+                   "goals_reached": 0.25 * step}
+        if step % 2:
+            episode["Sim/diverged_worlds_reset"] = torch.tensor(float(step))
+        for logger in (ours, reference):
+            logger.process_env_step(rewards, dones, {"episode": dict(episode)})
+    for logger in (ours, reference):
+        logger.log(it=0, start_it=0, total_it=1, collect_time=1.0, learn_time=0.5, loss_dict={"value": 0.5},
+                   learning_rate=1e-3, action_std=torch.ones(12), rnd_weight=None)
+    assert ours.writer.scalars == reference.writer.scalars
+    assert {"Episode/terrain_level", "Sim/diverged_worlds_reset"} <= set(ours.writer.scalars)
+    assert ours.device == "cpu" and not ours.ep_extras
+
+
 def test_roa_coefficient_follows_iteration():
     alg, _ = make_alg()
     alg.set_iteration(3500)

@@ -5,6 +5,11 @@ to a host deque every step: two host syncs per step, which stall the GPU pipelin
 the last ``capacity`` finished episodes' return and length in device ring buffers and hands them to
 rsl-rl's deques once per iteration, at ``log()``; the printed and logged means are the same statistic
 (mean over the last 100 finished episodes).
+
+Its ``log()`` averages each episode extra (the reward terms, terrain level, ...) over the iteration's
+steps with a ``cat`` per key and step and two host reads per key: ~400 small ops while the GPU waits
+for the next iteration. This logger takes the same means in one pass and one host read and hands
+them to rsl-rl's loop as host numbers.
 """
 
 from __future__ import annotations
@@ -63,12 +68,30 @@ class DeviceEpisodeLogger(Logger):
 
     def log(self, *args, **kwargs) -> None:
         if self.writer is not None:
-            n = min(int(self._finished), self.capacity)  # the one host read of the iteration
+            n = min(int(self._finished), self.capacity)  # a host read, as are the extras' means
             self.rewbuffer = deque(self._returns[:n].tolist(), maxlen=self.capacity)
             self.lenbuffer = deque(self._lengths[:n].tolist(), maxlen=self.capacity)
-        super().log(*args, **kwargs)
+            self.ep_extras = self._episode_extras_means()
+        device, self.device = self.device, "cpu"  # where rsl-rl's log averages the (now host) extras
+        try:
+            super().log(*args, **kwargs)
+        finally:
+            self.device = device
         self.last_complete_iteration = kwargs["it"]
         self.stop_request.check(self.last_complete_iteration)
+
+    def _episode_extras_means(self) -> list[dict]:
+        """rsl-rl's statistic of each episode extra, its mean over every value the iteration's steps gave,
+        as one step's extras of (1,) host tensors (rsl-rl's mean of it is the value itself)."""
+        keys = list(dict.fromkeys(k for info in self.ep_extras for k in info))
+        if not keys:
+            return []
+        means = torch.stack([
+            torch.cat([torch.as_tensor(info[k], dtype=torch.float, device=self.device).reshape(-1)
+                       for info in self.ep_extras if k in info]).mean()
+            for k in keys
+        ])
+        return [dict(zip(keys, means.cpu().unsqueeze(1), strict=True))]
 
 
 class DeviceLogging:
