@@ -4,10 +4,11 @@ its rollout, measured on any machine with torch, rsl-rl and tensordict (no MuJoC
     python benchmarks/bench_dagger_update.py --run pretrained/go2_multiview --num_envs 4096 --device cuda:0
 
 The run's config.json gives the update: the student, teacher and algorithm sections, the rollout length,
-TF32, and the depth frames' schedule (env_cfg.depth.update_interval, latency_steps). The rollout is
-collected by DAgger.act from random observations of the student env's shapes, the images delivered
-through the env's own DelayedFrameBuffer (a frame every update_interval steps, latency_steps later, a
-new episode's first frame at once) and episodes ending at random (`--reset_rate` per step). The
+TF32, and the depth frames' schedule (env_cfg.depth.update_interval, latency_steps, max_first_frames). The
+rollout is collected by DAgger.act from random observations of the student env's shapes, the images
+delivered through the env's own DelayedFrameBuffer (a frame every update_interval steps, latency_steps
+later, a new episode's first frame at once to at most max_first_frames worlds, `--max_first_frames` or the
+run's) and episodes ending at random (`--reset_rate` per step). The
 update's work depends on the shapes, the frame schedule and the resets, not on the values.
 
 Variants (`--variants`, each from the same seed):
@@ -29,7 +30,7 @@ Variants (`--variants`, each from the same seed):
 - slots_cuda_graph_deterministic: the same with deterministic kernels (torch.use_deterministic_algorithms,
   cudnn.deterministic), where the eager update repeats itself and the graph's gap is its own;
 - slots_act_graph: slots_cuda_graph with algorithm.cuda_graph_act on, the rollout's student and teacher
-  pass replayed as a CUDA graph per frames hint (on CUDA only). It is also checked against the eager pass:
+  pass replayed as a CUDA graph per bound on the fresh worlds (on CUDA only). It is also checked against the eager pass:
   two algorithms from one seed (the same weights), one rollout each over the same observations (the
   env's do not depend on the actions), the stored actions and teacher labels compared step by step.
 Per variant: seconds per update (mean and SD over `--repeats`), the host's milliseconds per rollout step in
@@ -77,13 +78,14 @@ class ScheduledStudentEnv(VecEnv):
     delivers them, its host-side schedule in extras, episodes ending with probability `reset_rate`."""
 
     def __init__(self, num_envs: int, num_actions: int, update_interval: int, delay: int, reset_rate: float,
-                 slots: bool, device: str, seed: int) -> None:
+                 slots: bool, device: str, seed: int, max_first_frames: int | None = None) -> None:
         self.num_envs, self.num_actions, self.device, self.cfg = num_envs, num_actions, device, {}
         self.max_episode_length = 1000
         self.episode_length_buf = torch.zeros(num_envs, dtype=torch.long, device=device)
         self.update_interval, self.reset_rate, self.slots = update_interval, reset_rate, slots
         self.gen = torch.Generator(device=device).manual_seed(seed)
-        self.images = DelayedFrameBuffer(num_envs, (2, *IMAGE_SHAPE), update_interval, delay, device, torch.float16)
+        self.images = DelayedFrameBuffer(num_envs, (2, *IMAGE_SHAPE), update_interval, delay, device, torch.float16,
+                                         max_first_frames=max_first_frames)
         self.num_obs = ObsLayout().num_obs
         self.counter = 0
         self.obs = self._observe()
@@ -113,7 +115,7 @@ class ScheduledStudentEnv(VecEnv):
         dones = self._rand(self.num_envs) < self.reset_rate
         self.images.reset(dones)
         self.obs = self._observe()
-        extras = {"time_outs": torch.zeros_like(dones), "frames_may_arrive": self.images.may_be_fresh}
+        extras = {"time_outs": torch.zeros_like(dones), "max_fresh": self.images.max_fresh}
         if self.slots:
             extras["frame_slot"] = self.images.arrival_slot
         return self.obs, torch.zeros(self.num_envs, device=self.device), dones.long(), extras
@@ -182,7 +184,7 @@ def graph_check(alg: DAgger, env: ScheduledStudentEnv, rtol: float) -> dict:
                 for k, v in alg.optimizer.state[p].items() if torch.is_tensor(v)}}
     names, tensors = [*named, "state.hidden", "state.frame"], list(named.values())
     saved = [t.detach().clone() for t in tensors]
-    rollout = list(alg._rollout_frames_hints), list(alg._rollout_frame_slots), alg.storage.step, alg.last_hidden_states
+    rollout = list(alg._rollout_max_fresh), list(alg._rollout_frame_slots), alg.storage.step, alg.last_hidden_states
     start_state = [t.clone() for t in alg.last_hidden_states[0]]
     rng = torch.cuda.get_rng_state(alg.device)
 
@@ -191,7 +193,7 @@ def graph_check(alg: DAgger, env: ScheduledStudentEnv, rtol: float) -> dict:
         with torch.no_grad():
             for t, s in zip(tensors, saved):
                 t.copy_(s)
-        alg._rollout_frames_hints, alg._rollout_frame_slots, alg.storage.step, alg.last_hidden_states = rollout
+        alg._rollout_max_fresh, alg._rollout_frame_slots, alg.storage.step, alg.last_hidden_states = rollout
         torch.cuda.set_rng_state(rng, alg.device)
         alg._graphed = graphs
         losses = alg.update()
@@ -222,7 +224,8 @@ def build(args, train_cfg: dict, env_cfg: dict, slots: bool, cuda_graph: bool, a
     torch.manual_seed(args.seed)
     depth = env_cfg["depth"]
     env = ScheduledStudentEnv(args.num_envs, env_cfg["env"]["num_actions"], depth["update_interval"],
-                              depth["latency_steps"], args.reset_rate, slots, args.device, args.seed)
+                              depth["latency_steps"], args.reset_rate, slots, args.device, args.seed,
+                              args.max_first_frames or depth.get("max_first_frames"))
     cfg = runner_dict(train_cfg)
     if args.num_mini_batches is not None:
         cfg["algorithm"]["num_mini_batches"] = args.num_mini_batches
@@ -314,6 +317,8 @@ def main():
     p.add_argument("--warmup", type=int, default=2)
     p.add_argument("--reset_rate", type=float, default=0.003,
                    help="per step and world, the chance an episode ends (0.003: ~330 steps, a parkour episode)")
+    p.add_argument("--max_first_frames", type=int, help="the most worlds a frame starts at once (default: the "
+                   "run's depth.max_first_frames, else all)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--rtol", type=float, default=1e-2, help="slots_cuda_graph's check: the largest gap allowed, "
                    "relative to the update's change of each tensor")

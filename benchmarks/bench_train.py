@@ -71,6 +71,7 @@ def main():
         learn_total = learn_s[0]  # before the sync count's extra iteration
         syncs = host_syncs(runner) if cuda else None
         breakdown = collection_breakdown(runner, env, cuda)
+        iteration = iteration_split(runner, cuda)
         update_split = update_breakdown(runner.alg, lambda: learn_without_saves(runner, 1), cuda) if student else None
     steps = args.iterations * train_cfg.runner.num_steps_per_env * args.num_envs
     render = render_ms(env, sync) if student else None
@@ -92,6 +93,7 @@ def main():
         "host_syncs_per_iteration": None if syncs is None else sum(syncs.values()),
         "host_sync_sites": syncs,
         "collection_ms_per_step": breakdown,
+        "iteration_ms": iteration,
         "update_ms_per_iteration": update_split,
         "render_ms_per_frame": render,
         "gpu_peak_memory_gb": peak_gb,
@@ -196,6 +198,37 @@ def collection_breakdown(runner, env, cuda: bool) -> dict:
     if cuda:
         span = timed_calls["policy"][0][1].elapsed_time(timed_calls["storage"][-1][2])
         out["gpu_outside_regions"] = span / n - sum(v["gpu"] for v in out.values())
+    return out
+
+
+ITERATION_REGIONS = {  # region → (object, method) of an iteration after its rollout, in the order they run
+    "returns": ("alg", "compute_returns"),
+    "update": ("alg", "update"),
+    "log": ("logger", "log"),
+}
+
+
+def iteration_split(runner, cuda: bool) -> dict:
+    """Milliseconds of one more iteration (the runner's loop, saves aside, drained before and after): `wall`,
+    and host and GPU time of each region of ITERATION_REGIONS; `rollout` is the wall time before them
+    (the steps, as the iteration's first region starts once the last step is issued)."""
+    owners = {"alg": runner.alg, "logger": runner.logger}
+    wall = []
+
+    def one_iteration():
+        if cuda:
+            torch.cuda.synchronize()
+        t0 = time.perf_counter()
+        learn_without_saves(runner, 1)
+        if cuda:
+            torch.cuda.synchronize()
+        wall.append(time.perf_counter() - t0)
+
+    calls = timed_regions(ITERATION_REGIONS, owners, one_iteration, cuda)
+    out = {name: per_call_ms(c, 1, cuda) for name, c in calls.items()}
+    out["wall"] = 1e3 * wall[0]
+    clock = "gpu" if cuda else "host"
+    out["rollout"] = out["wall"] - sum(out[name][clock] for name in ITERATION_REGIONS)
     return out
 
 

@@ -1,13 +1,15 @@
 """The student's rollout pass, step by step: its arithmetic (the profiler's FLOP count of matrix products
 and convolutions) and how many worlds receive a depth frame, at frame steps and between them.
 
-    python benchmarks/frame_step_work.py --num_envs 64 --steps 40 [--task go2_multiview]
+    python benchmarks/frame_step_work.py --num_envs 64 --steps 40 [--task go2_multiview] [--env_set ...]
 
 Builds the task and its runner as train.py does (on the CPU), trains `--warmup` iterations so that
 episodes are under way, then runs `--steps` rollout steps, each policy pass (`alg.act`) under the
 profiler. A frame reaches the worlds at two steps (the render step: the worlds whose episode began since
-the last frame; the next step: the others), and the student's encoder runs on every world at both; the
-JSON says what share of the pass's arithmetic each kind of step carries and how many worlds were fresh.
+the last frame, at most `depth.max_first_frames`; the next step: the others). The student's encoder runs
+on every world at the second and on a batch of `depth.max_first_frames` at the first (on all of them
+where that is the number of worlds); the JSON says what share of the pass's arithmetic each kind of step
+carries and how many worlds were fresh.
 """
 
 import argparse
@@ -20,11 +22,11 @@ import warp as wp
 from torch.profiler import ProfilerActivity, profile
 
 import legged_gym.envs  # noqa: F401
-from legged_gym.runs import RunSpec, compose
 from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from common import command_line, commit, runner_of, write_result  # noqa: E402
+from common import (add_config_flags, assignment_suffix, command_line, commit, composed_configs,  # noqa: E402
+                    runner_of, write_result)
 
 
 def main():
@@ -34,12 +36,12 @@ def main():
     p.add_argument("--steps", type=int, default=40)
     p.add_argument("--warmup", type=int, default=1)
     p.add_argument("--teacher", default="pretrained/go2_parkour_teacher", help="teacher run folder or model_N.pt")
+    add_config_flags(p)
     args = p.parse_args()
     wp.set_device("cpu")
-    env_cfg, train_cfg, _ = compose(RunSpec(task=args.task))
+    env_cfg, train_cfg = composed_configs(args)
     if env_cfg.env.kind != "student":
         sys.exit(f"error: {args.task} has no depth frames; frame_step_work.py profiles a student's rollout")
-    env_cfg.env.num_envs = args.num_envs
     env, _ = task_registry.make_env(args.task, env_cfg, device="cpu")
     with tempfile.TemporaryDirectory() as log_dir:
         runner = runner_of(env, train_cfg, log_dir, "cpu", args.teacher)
@@ -62,7 +64,7 @@ def main():
               f"fresh worlds {100 * kind['mean_fresh_share']:.1f}%")
     result = {"benchmark": "frame_step_work", "task": args.task, "device": "cpu", "num_envs": args.num_envs,
               "kinds": kinds, "steps": steps, "commit": commit(), "command": command_line("frame_step_work.py", args)}
-    write_result("frame_step_work", result)
+    write_result("frame_step_work", result, assignment_suffix(args))
 
 
 def rollout_work(alg, env, steps: int) -> list:
@@ -71,7 +73,7 @@ def rollout_work(alg, env, steps: int) -> list:
     obs, out, last_frame = env.get_observations(), [], None
     with torch.inference_mode():
         for k in range(steps):
-            hint = alg._next_frames_hint
+            hint = alg._next_max_fresh
             with profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:
                 actions = alg.act(obs)
             flops = Counter()

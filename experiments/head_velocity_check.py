@@ -58,7 +58,7 @@ def main(argv=None):
             action = policy.act(obs, hint)
             gaps.append(float((true_head.act(obs, hint) - action).abs().mean()))
             obs, _, dones, extras = env.step(action)
-            hint = extras.get("frames_may_arrive")
+            hint = extras.get("max_fresh")
             policy.reset(dones)
             true_head.reset(dones)
     t, e = torch.cat(true), torch.cat(estimated)

@@ -154,19 +154,19 @@ def test_delay_flag_gives_the_one_step_delay_from_the_start():
     torch.testing.assert_close(env.sim.ctrl, env.default_dof_pos.expand(2, -1))
 
 
-def test_student_env_reports_when_frames_may_arrive():
-    """extras: whether a frame may arrive (frame steps and deliveries 20 ms later), and the frame slot that
-    pairs them (a frame's render step and its delivery share one)."""
+def test_student_env_reports_how_many_worlds_a_frame_may_reach():
+    """extras: how many worlds' frames may be fresh (all of these 2 at frame steps and deliveries 20 ms later,
+    none between), and the frame slot that pairs them (a frame's render step and its delivery share one)."""
     env_cfg, _ = task_registry.get_cfgs("go2_multiview")
     env_cfg.env.num_envs, env_cfg.terrain.num_rows, env_cfg.terrain.num_cols = 2, 2, 5
     env, _ = task_registry.make_env("go2_multiview", env_cfg, device="cpu")
     slots = {}
     for _ in range(12):
         obs, _, _, extras = env.step(torch.zeros(2, 12))
-        hint = extras["frames_may_arrive"]
-        assert hint is (env.common_step_counter % 5 in (0, 1))
-        assert hint or not obs["depth_fresh"].any()
-        assert (extras["frame_slot"] is None) is not hint
+        max_fresh = extras["max_fresh"]
+        assert max_fresh == (2 if env.common_step_counter % 5 in (0, 1) else 0)
+        assert int(obs["depth_fresh"].sum()) <= max_fresh
+        assert (extras["frame_slot"] is None) is (max_fresh == 0)
         slots[env.common_step_counter] = extras["frame_slot"]
     renders = [k for k in slots if k % 5 == 0 and k + 1 in slots]
     assert len(renders) == 2 and all(slots[k] == slots[k + 1] != slots[k + 5] for k in renders[:1])

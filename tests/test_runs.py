@@ -26,11 +26,14 @@ FREEZE = "train.student.freeze_history_encoder"
 #   (bfloat16 autocast of the DAgger replay, issue 44); and algorithm.cuda_graph: False, the eager replay
 #   every shipped run trained with; a resume composes the task's, the graphed replay (on since issue 44);
 #   and algorithm.cuda_graph_act: False, the eager rollout pass (the graphed one on since issue 44's card check).
+# - and depth.max_first_frames: 0 (no bound), the first frames every shipped run was given at once (bounded
+#   since issue 44 so that the student's pass at a render step encodes fewer worlds).
+FIRST_FRAMES = "env.depth.max_first_frames"
 CUDA_GRAPH = "train.algorithm.cuda_graph"
 CUDA_GRAPH_ACT = "train.algorithm.cuda_graph_act"
 STUDENT_ADDED = {"train.student.head_velocity": "estimated", FREEZE: False,
                  "train.algorithm.use_mixed_precision": False, CUDA_GRAPH: False,
-                 CUDA_GRAPH_ACT: False}
+                 CUDA_GRAPH_ACT: False, FIRST_FRAMES: 0}
 # - domain_rand.friction_law appears: "contact" (the drawn friction is the contact's, as it always was)
 #   but under the released code's protocols, which take it as the robot's material, averaged with the
 #   terrain's 1.0 at a contact as Isaac Gym's PhysX does (docs/protocols.md).
@@ -63,6 +66,7 @@ def expected(run: str, case: str) -> dict:
     added = {**ADDED, **(STUDENT_ADDED if student else {})}
     if student and case == "train_resume":
         added[FREEZE] = True  # today's default: train.py's resume check asks such a run for --set ...=false
+        added[FIRST_FRAMES] = 256  # and for --env_set depth.max_first_frames=0
     out = {**added, **out}  # a run recorded later has them already
     if student and case == "train_resume":
         out[CUDA_GRAPH] = out[CUDA_GRAPH_ACT] = True

@@ -641,7 +641,7 @@ def test_a_world_reset_between_render_and_delivery_never_sees_the_old_frame():
 
 @pytest.mark.parametrize("delay", [0, 1, 3, 5])
 def test_an_arrival_slot_delivers_each_world_at_most_one_frame(delay):
-    """arrival_slot (host int) is None exactly where may_be_fresh is False; the steps that share one
+    """arrival_slot (host int) is None exactly where max_fresh is 0; the steps that share one
     (a frame's render step and its delivery `delay` steps later) give each world at most one fresh
     frame between them, so a replay may encode them as one step."""
     gen = torch.Generator().manual_seed(5)
@@ -650,7 +650,7 @@ def test_an_arrival_slot_delivers_each_world_at_most_one_frame(delay):
     for k in range(80):
         buf.reset(torch.rand(16, generator=gen) < 0.15)
         buf.step(k, torch.full((16, 1), float(k)) if buf.is_frame_step(k) else None)
-        assert (buf.arrival_slot is None) == (not buf.may_be_fresh), k
+        assert (buf.arrival_slot is None) == (buf.max_fresh == 0), k
         if buf.arrival_slot is not None:
             slot = buf.arrival_slot
             fresh_per_slot[slot] = fresh_per_slot.get(slot, 0) + buf.fresh.long()
@@ -660,14 +660,33 @@ def test_an_arrival_slot_delivers_each_world_at_most_one_frame(delay):
     assert all(len(steps) == (2 if shared else 1) for steps in list(steps_per_slot.values())[1:-1])
 
 
-def test_may_be_fresh_is_set_whenever_a_world_is_fresh_and_clear_between_frames():
-    """The host-side hint a consumer may skip its encoder on: never False while some world is fresh."""
+def test_max_fresh_bounds_the_fresh_worlds_and_is_zero_between_frames():
+    """The host-side bound a consumer may skip its encoder on: never below the fresh worlds' count."""
     gen = torch.Generator().manual_seed(3)
     buf = DelayedFrameBuffer(4, (1,), update_interval=5, delay=1)
     hints = []
     for k in range(60):
         buf.reset(torch.rand(4, generator=gen) < 0.1)  # episode starts at random steps
         buf.step(k, torch.full((4, 1), float(k)) if buf.is_frame_step(k) else None)
-        assert buf.may_be_fresh or not buf.fresh.any(), k
-        hints.append(buf.may_be_fresh)
-    assert hints == [k % 5 in (0, 1) for k in range(60)]  # frame steps (first frames) and deliveries only
+        assert int(buf.fresh.sum()) <= buf.max_fresh, k
+        hints.append(buf.max_fresh)
+    assert hints == [4 if k % 5 in (0, 1) else 0 for k in range(60)]  # frame steps (first frames) and deliveries
+
+
+def test_a_frame_reaches_at_most_max_first_frames_new_episodes_at_once():
+    """Of the worlds a frame starts (their episode's first), the lowest-numbered max_first_frames get it at
+    its render step and the rest one latency later with every world, each once; max_fresh says so."""
+    buf = DelayedFrameBuffer(6, (1,), update_interval=5, delay=1, max_first_frames=2)
+    fresh, bounds = [], []
+    for k in range(8):
+        if k == 4:
+            buf.reset(torch.tensor([False, True, False, True, True, False]))
+        delivered = buf.step(k, torch.full((6, 1), float(k)) if buf.is_frame_step(k) else None)
+        fresh.append(buf.fresh.nonzero().flatten().tolist())
+        bounds.append(buf.max_fresh)
+        assert len(fresh[-1]) <= buf.max_fresh
+    assert fresh == [[0, 1], [2, 3, 4, 5], [], [], [], [1, 3], [0, 2, 4, 5], []]
+    assert bounds == [2, 6, 0, 0, 0, 2, 6, 0]
+    assert delivered.flatten().tolist() == [5.0] * 6
+    with pytest.raises(ValueError, match="max_first_frames"):
+        DelayedFrameBuffer(6, (1,), max_first_frames=0)

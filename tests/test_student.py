@@ -446,7 +446,7 @@ class HintedStudentEnv(RandomStudentEnv):
 
     def step(self, actions: torch.Tensor):
         obs, rewards, dones, extras = super().step(actions)
-        extras["frames_may_arrive"] = self.counter % FRAME_PERIOD == 0
+        extras["max_fresh"] = self.num_envs if self.counter % FRAME_PERIOD == 0 else 0
         return obs, rewards, dones, extras
 
 
@@ -474,7 +474,7 @@ def test_env_frame_hints_skip_host_reads_without_changing_the_training(monkeypat
         for _ in range(2):
             collect(alg, env)
             losses.append(alg.update())
-        assert alg.student.frames_may_arrive is None
+        assert alg.student.max_fresh is None
         results.append((losses, [p.clone() for p in alg.student.parameters()], list(reads)))
     (plain_losses, plain_weights, plain_reads), (hinted_losses, hinted_weights, hinted_reads) = results
     assert hinted_losses == plain_losses
@@ -487,11 +487,14 @@ def test_env_frame_hints_skip_host_reads_without_changing_the_training(monkeypat
 class BufferedStudentEnv(RandomStudentEnv):
     """RandomStudentEnv whose images reach the worlds as MultiViewParkour's do: through a DelayedFrameBuffer
     (a frame every 5th step, 1 step of latency, a new episode's first frame at once), with its host-side
-    schedule in extras; `slots=False` leaves extras["frame_slot"] out."""
+    schedule in extras; `slots=False` leaves extras["frame_slot"] out; `max_first_frames` bounds the worlds a
+    frame starts at once."""
 
-    def __init__(self, num_envs: int = 6, episode_length: int = 7, slots: bool = True) -> None:
+    def __init__(self, num_envs: int = 6, episode_length: int = 7, slots: bool = True,
+                 max_first_frames: int | None = None) -> None:
         self.slots = slots
-        self.buffer = DelayedFrameBuffer(num_envs, (2, *IMAGE), update_interval=FRAME_PERIOD, delay=1)
+        self.buffer = DelayedFrameBuffer(num_envs, (2, *IMAGE), update_interval=FRAME_PERIOD, delay=1,
+                                         max_first_frames=max_first_frames)
         super().__init__(num_envs, episode_length)
 
     def _observe(self, fresh: bool) -> TensorDict:
@@ -508,7 +511,7 @@ class BufferedStudentEnv(RandomStudentEnv):
         self.episode_length_buf[dones] = 0
         self.buffer.reset(dones)
         self._obs = self._observe(fresh=self.counter % FRAME_PERIOD == 0)
-        extras = {"time_outs": dones.clone(), "frames_may_arrive": self.buffer.may_be_fresh}
+        extras = {"time_outs": dones.clone(), "max_fresh": self.buffer.max_fresh}
         if self.slots:
             extras["frame_slot"] = self.buffer.arrival_slot
         return self._obs, -actions.pow(2).mean(dim=-1), dones.long(), extras
@@ -541,7 +544,7 @@ def test_frames_of_one_slot_replay_as_one_gru_step_with_the_same_training():
     collect(alg, env)  # the last (slotted) run's next rollout, replayed both ways from its start state
     storage, student = alg.storage, alg.student
     obs, dones = storage.observations[:10], storage.dones[:10]
-    hints, slots = alg._rollout_frames_hints[:10], alg._rollout_frame_slots[:10]
+    hints, slots = [bound > 0 for bound in alg._rollout_max_fresh[:10]], alg._rollout_frame_slots[:10]
     assert slots[0] == slots[1] and slots[0] is not None and (storage.observations["depth_fresh"][:2].sum(1) > 0).all()
     replays = []
     with torch.no_grad():
@@ -550,6 +553,34 @@ def test_frames_of_one_slot_replay_as_one_gru_step_with_the_same_training():
             replays.append((student.forward_sequence(obs, dones, hints, frame_slots), *student.get_hidden_state()))
     for plain, slotted in zip(*replays):
         assert torch.allclose(plain, slotted, atol=1e-6)
+
+
+def test_a_render_step_encodes_only_the_worlds_it_may_reach_with_the_same_actions():
+    """Given the env's bound (max_fresh: at a render step, the most worlds it starts at once), the pass
+    encodes a batch of that size, gathered and scattered on the device: the actions and the state are
+    those of the pass over every world, also where more worlds start an episode than the bound."""
+    env = BufferedStudentEnv(8, episode_length=3, max_first_frames=2)
+    compact, full = make_student().eval(), make_student().eval()
+    obs, sizes, started = env.get_observations(), [], []
+    hook = compact.depth_encoder.gru.register_forward_hook(lambda m, a, o: sizes.append(a[0].shape[1]))
+    bound = None
+    with torch.no_grad():
+        for _ in range(30):
+            with compact.frames_hint(bound):
+                actions = compact(obs)
+            with full.frames_hint(None if bound is None else 8 * (bound > 0)):
+                expected = full(obs)
+            torch.testing.assert_close(actions, expected, rtol=0, atol=1e-6)
+            for a, b in zip(compact.get_hidden_state(), full.get_hidden_state(), strict=True):
+                torch.testing.assert_close(a, b, rtol=0, atol=1e-6)
+            obs, _, dones, extras = env.step(actions)
+            started.append(int(dones.sum()))
+            bound = extras["max_fresh"]
+            compact.reset(dones)
+            full.reset(dones)
+    hook.remove()
+    assert 2 in sizes and 8 in sizes  # render steps in batches of 2, deliveries of all 8
+    assert max(sum(started[k:k + FRAME_PERIOD]) for k in range(len(started))) > 2  # more starts than the bound
 
 
 def test_windowed_replay_takes_the_steps_of_a_step_by_step_tbptt():
@@ -656,12 +687,12 @@ def test_a_graphed_rollout_step_reads_only_its_inputs_and_acts_as_the_eager_one(
     """What a captured rollout step's replay computes, on the CPU (no graphs there): the student's and the
     teacher's pass on copies of the observation and recurrent state, with none of the student's Python state
     carried over (a replay runs no Python), into the same output tensors at every replay of a key. Routed so,
-    two rollouts store the eager run's actions, labels and states, one key per frames hint, the first step
-    (no state yet) eager."""
+    two rollouts store the eager run's actions, labels and states, one key per bound on the fresh worlds (none,
+    a render step's, all), the first step (no state yet) eager."""
     runs = []
     for graphed in (False, True):
         alg, _ = make_alg(num_envs=4, num_steps=10, gradient_length=5)
-        env = HintedStudentEnv(4)
+        env = BufferedStudentEnv(4, episode_length=3, max_first_frames=1)
         if graphed:
             alg._graphed_act = ReplayLike(alg, alg._act_step)
         stored = []
@@ -676,7 +707,7 @@ def test_a_graphed_rollout_step_reads_only_its_inputs_and_acts_as_the_eager_one(
         assert torch.equal(actions, graphed_actions) and torch.equal(labels, graphed_labels)
         assert all(torch.equal(a, b) for a, b in zip(state, graphed_state))
     keys = alg._graphed_act.keys
-    assert len(keys) == 19 and {hint for hint, _ in keys} == {True, False}  # 20 steps, the first eager
+    assert len(keys) == 19 and {bound for bound, _ in keys} == {0, 1, 4}  # 20 steps, the first eager
 
 
 def test_mixed_precision_runs_the_replay_in_bfloat16_and_trains_as_float32_does():
@@ -688,14 +719,14 @@ def test_mixed_precision_runs_the_replay_in_bfloat16_and_trains_as_float32_does(
     collect(alg, env)
     student, storage = alg.student, alg.storage
     start, rollout = alg.last_hidden_states, {k: v.clone() for k, v in storage.observations.items()}
-    labels, hints, slots = storage.privileged_actions.clone(), alg._rollout_frames_hints, alg._rollout_frame_slots
+    labels, hints, slots = storage.privileged_actions.clone(), alg._rollout_max_fresh, alg._rollout_frame_slots
     runs = []
     for mixed in (False, True):
         storage.step = storage.num_transitions_per_env  # the same rollout again (update clears the storage)
         for key, value in rollout.items():
             storage.observations[key].copy_(value)
         storage.privileged_actions.copy_(labels)
-        alg._rollout_frames_hints, alg._rollout_frame_slots, alg.last_hidden_states = list(hints), list(slots), start
+        alg._rollout_max_fresh, alg._rollout_frame_slots, alg.last_hidden_states = list(hints), list(slots), start
         alg.use_mixed_precision = mixed
         dtypes = []
         hook = student.depth_encoder.backbones["ego"][0].register_forward_hook(

@@ -43,15 +43,16 @@ class InferencePolicy:
     def __init__(self, model: torch.nn.Module):
         self.model = model.eval()
 
-    def act(self, obs: TensorDict, frames_may_arrive: bool | None = None) -> torch.Tensor:
+    def act(self, obs: TensorDict, max_fresh: int | None = None) -> torch.Tensor:
         """Actions (N, 12) for the env's observation; a normal tensor, so the env may modify it in place.
-        `frames_may_arrive`: the env's `extras["frames_may_arrive"]` of the step that produced `obs`
-        (students skip their encoder between frames without a GPU read), or None."""
+        `max_fresh`: the env's `extras["max_fresh"]` of the step that produced `obs` (students skip their
+        encoder between frames without a GPU read, and encode only the worlds a render step may reach),
+        or None."""
         with torch.inference_mode():
-            actions = self._act(obs, frames_may_arrive)
+            actions = self._act(obs, max_fresh)
         return actions.clone()  # outside inference mode: not an inference tensor
 
-    def _act(self, obs: TensorDict, frames_may_arrive: bool | None) -> torch.Tensor:
+    def _act(self, obs: TensorDict, max_fresh: int | None) -> torch.Tensor:
         raise NotImplementedError
 
     def reset(self, dones: torch.Tensor) -> None:
@@ -65,7 +66,7 @@ class InferencePolicy:
 class TeacherPolicy(InferencePolicy):
     kind = "teacher"
 
-    def _act(self, obs: TensorDict, frames_may_arrive: bool | None) -> torch.Tensor:
+    def _act(self, obs: TensorDict, max_fresh: int | None) -> torch.Tensor:
         x, lay = obs["policy"], self.model.layout
         return self.model.act_inference(x[:, lay.proprio], x[:, lay.history], x[:, lay.scan])
 
@@ -94,10 +95,10 @@ class StudentPolicy(InferencePolicy):
         self._groups = list(model.obs_groups)
         model.reset()  # no state until the first frame
 
-    def _act(self, obs: TensorDict, frames_may_arrive: bool | None) -> torch.Tensor:
+    def _act(self, obs: TensorDict, max_fresh: int | None) -> torch.Tensor:
         deployable = {g: obs[g] for g in self._groups}
         deployable["policy"] = obs["policy"] * self._keep
-        with self.model.frames_hint(frames_may_arrive):
+        with self.model.frames_hint(max_fresh):
             return self.model(TensorDict(deployable, batch_size=obs.batch_size, device=obs.device))
 
     def reset(self, dones: torch.Tensor) -> None:

@@ -113,7 +113,7 @@ def rollout(env, policy, steps: int, label: str = "", progress: bool = True, blo
     for _ in range(steps):
         probe.before()
         obs, rewards, dones, extras = env.step(policy.act(obs, hint))
-        hint = extras.get("frames_may_arrive")
+        hint = extras.get("max_fresh")
         step = probe.after(rewards, dones, extras)
         for b, recorder in enumerate(recorders):
             recorder.step(**{k: v[b * size:(b + 1) * size] for k, v in step.items()})

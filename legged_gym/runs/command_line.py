@@ -10,8 +10,9 @@ from legged_gym.utils.training_laws import apply_training_laws
 # What --env_set may change, section → its keys (None: any), the depth keys on students only: a resume
 # checks them against the run's (train.py). depth.latency_steps trains, say, under the released laws at the
 # paper's 20 ms (`--laws reference --env_set depth.latency_steps=1`).
+# depth.max_first_frames bounds the worlds a frame starts at once (DelayedFrameBuffer).
 # sim.compile_env_step fuses the env step's kernels (the same numbers to float32 rounding).
-ENV_SET_KEYS = {"terrain": None, "depth": ("latency_steps",), "sim": ("compile_env_step",)}
+ENV_SET_KEYS = {"terrain": None, "depth": ("latency_steps", "max_first_frames"), "sim": ("compile_env_step",)}
 RUNNER_FLAGS = ("experiment_name", "run_name", "load_run", "checkpoint", "max_iterations", "logger")
 # Student-only flags and what a teacher task lacks for them; the remote camera's flags are refused on an
 # onboard-only student too.

@@ -22,6 +22,14 @@ MOVED_ENV_KEYS = {
 }
 
 
+# (section, key) of a student's env config whose default changed → the value a config saved without it ran with.
+EARLIER_STUDENT_ENV_DEFAULTS = {
+    # A frame reaches at most 256 worlds at once as their episode's first since issue 44 (the rest one latency
+    # later); a run saved without the key gave it to all of them at once (0: no bound).
+    ("depth", "max_first_frames"): 0,
+}
+
+
 # (section, key) of a student's train config whose default changed → the value a config saved without it ran
 # with (a teacher's config has no student section and saved these algorithm keys from the start).
 EARLIER_STUDENT_DEFAULTS = {
@@ -38,7 +46,8 @@ EARLIER_STUDENT_DEFAULTS = {
 
 
 def migrate_env_cfg(saved: dict) -> dict:
-    """A saved env config (a run's config.json) with its keys where today's configs have them. ValueError
+    """A saved env config (a run's config.json) with its keys where today's configs have them and the earlier
+    default of every changed student key it does not name. ValueError
     where it gives a key under both names with different values (an old config edited by hand): which
     one it ran with is unknown."""
     out = {section: dict(values) if isinstance(values, dict) else values for section, values in saved.items()}
@@ -53,6 +62,9 @@ def migrate_env_cfg(saved: dict) -> dict:
                 raise ValueError(f"env_cfg gives {section}.{key} (the older name) and {new_section}.{new_key} "
                                  f"with different values ({value!r}, {target[new_key]!r}): keep one")
             target[new_key] = value
+    for (section, key), value in EARLIER_STUDENT_ENV_DEFAULTS.items():
+        if isinstance(out.get(section), dict):  # (a teacher's env config has no depth section)
+            out[section].setdefault(key, value)
     return out
 
 

@@ -211,10 +211,12 @@ class DepthPipeline:
     buffers. Every step returns the delivered (images (N, S, 58, 87), b_t (N, 1)); the flag travels
     with its frame through the latency.
     `reset(mask)` starts new episodes: camera perturbations, dropout and buffers of the masked worlds.
+    `max_first_frames`: the most worlds a frame reaches at once as their episode's first (DelayedFrameBuffer).
     """
 
     def __init__(self, sensor: DepthSensor, update_interval: int = 5, delay: int = 1, exo_pose=None,
-                 ego_pitch=None, dropout=None, exo_stream: int = 1, streams=None, num_streams: int | None = None):
+                 ego_pitch=None, dropout=None, exo_stream: int = 1, streams=None, num_streams: int | None = None,
+                 max_first_frames: int | None = None):
         self.sensor, self.exo_pose, self.ego_pitch, self.dropout = sensor, exo_pose, ego_pitch, dropout
         self.exo_stream = exo_stream
         n, dev = sensor.sim.num_worlds, sensor.sim.device
@@ -227,8 +229,10 @@ class DepthPipeline:
             raise ValueError(f"streams {streams} must give each of the {rendered} rendered cameras its own slot of {s}")
         self._slots = None if streams == list(range(s)) else torch.tensor(streams, device=dev)
         self._frame_shape = (n, s, *sensor.cfg.resize)
-        self.images = DelayedFrameBuffer(n, (s, *sensor.cfg.resize), update_interval, delay, dev)
-        self.flags = DelayedFrameBuffer(n, (1,), update_interval, delay, dev)
+        # The flag travels with its frame: both buffers deliver a new episode's first frame to the same worlds.
+        self.images = DelayedFrameBuffer(n, (s, *sensor.cfg.resize), update_interval, delay, dev,
+                                         max_first_frames=max_first_frames)
+        self.flags = DelayedFrameBuffer(n, (1,), update_interval, delay, dev, max_first_frames=max_first_frames)
         self._all_available = torch.ones(n, dtype=torch.bool, device=dev)
 
     def reset(self, mask: torch.Tensor):

@@ -23,8 +23,8 @@ on one device) captures each window position's step (student pass, loss, backwar
 as a CUDA graph once and replays it for every env group, the group's window and recurrent state
 copied into the graph's inputs (cuda_graph.py; the optimiser is then a capturable Adam).
 ``cuda_graph_act`` (off here, on in the students' config since a card checked it) replays the rollout's
-student and teacher pass the same way, one graph per frames hint, the observation and recurrent state
-copied in.
+student and teacher pass the same way, one graph per bound on the fresh worlds (extras["max_fresh"]), the
+observation and recurrent state copied in.
 
 Env minibatches: each epoch replays the rollout for ``num_mini_batches`` random groups of envs in
 turn (each group's sequences whole, from its own start state), so one rollout gives
@@ -172,24 +172,24 @@ class DAgger(Distillation):
         self._graphed = self._new_graphed_update()
         self._graphed_act = self._new_graphed_act()
         self.num_mini_batches = num_mini_batches
-        # The env's host-side frame schedule (extras["frames_may_arrive"]) for the next observation,
-        # and per stored step, so neither the rollout nor its replay reads depth_fresh back per step.
-        self._next_frames_hint: bool | None = None
-        self._rollout_frames_hints: list = []
+        # The env's host-side frame schedule (extras["max_fresh"]) for the next observation, and per
+        # stored step, so neither the rollout nor its replay reads depth_fresh back per step.
+        self._next_max_fresh: int | None = None
+        self._rollout_max_fresh: list = []
         # ... and extras["frame_slot"]: the frame steps that deliver one frame replay as one encoder step.
         self._next_frame_slot = None
         self._rollout_frame_slots: list = []
         self._stored_groups = list(storage.observations.keys())  # storage_template's
 
     def act(self, obs: TensorDict) -> torch.Tensor:
-        hint, state = self._next_frames_hint, self._raw_student.get_hidden_state()
-        self._rollout_frames_hints.append(hint)
+        max_fresh, state = self._next_max_fresh, self._raw_student.get_hidden_state()
+        self._rollout_max_fresh.append(max_fresh)
         self._rollout_frame_slots.append(self._next_frame_slot)
-        with self._raw_student.frames_hint(hint):
-            if self._graphed_act is None or hint is None or state is None:  # (the first step encodes every world)
+        with self._raw_student.frames_hint(max_fresh):
+            if self._graphed_act is None or max_fresh is None or state is None:  # (the first step encodes all)
                 actions = super().act(obs)
             else:  # a graph's outputs are overwritten by its next replay: keep copies
-                key = (bool(hint), self._raw_student.training)  # what the pass's code path depends on
+                key = (max_fresh, self._raw_student.training)  # what the pass's code path depends on
                 outputs = self._graphed_act(key, StepInputs(obs, *state))
                 actions, privileged, hidden, frame = (t.clone() for t in outputs)
                 self.student.reset(hidden_state=(hidden, frame))
@@ -199,7 +199,7 @@ class DAgger(Distillation):
 
     def _act_step(self, inputs: StepInputs) -> tuple[torch.Tensor, ...]:
         """The student's and the teacher's pass of one control step from the given recurrent state: (the
-        actions, the teacher's, the state after). The frames hint and the student's mode are its graph's
+        actions, the teacher's, the state after). The fresh-world bound and the student's mode are its graph's
         key and it reads no host value, so it can be captured."""
         self.student.reset(hidden_state=(inputs.hidden, inputs.frame))
         actions = self.student(inputs.observations, stochastic_output=True).detach()
@@ -207,15 +207,16 @@ class DAgger(Distillation):
         return (actions, privileged, *self._raw_student.get_hidden_state())
 
     def _new_graphed_act(self) -> GraphedUpdate | None:
-        """The rollout's step as CUDA graphs, one per frames hint (a frame may arrive or not) and mode:
-        the host issues one launch for the student's and the teacher's 161 torch ops (docs/performance.md)."""
+        """The rollout's step as CUDA graphs, one per bound on the fresh worlds (none, a render step's, all)
+        and mode: the host issues one launch for the student's and the teacher's 161 torch ops
+        (docs/performance.md)."""
         if not self.cuda_graph_act:
             return None
         return GraphedUpdate(self._act_step, lambda: None, self.device, clone=StepInputs.clone,
-                             tensors=StepInputs.tensors, max_graphs=4)
+                             tensors=StepInputs.tensors, max_graphs=6)
 
     def process_env_step(self, obs: TensorDict, rewards: torch.Tensor, dones: torch.Tensor, extras: dict) -> None:
-        self._next_frames_hint = extras.get("frames_may_arrive")
+        self._next_max_fresh = extras.get("max_fresh")
         self._next_frame_slot = extras.get("frame_slot")
         super().process_env_step(obs, rewards, dones, extras)
 
@@ -239,8 +240,8 @@ class DAgger(Distillation):
         """Replay the rollout in order from its start state, per env group; one optimiser step per
         ``gradient_length`` steps of a group."""
         assert_finite_rollout(self.storage)
-        if len(self._rollout_frames_hints) != self.storage.num_transitions_per_env:
-            raise RuntimeError(f"DAgger.act ran {len(self._rollout_frames_hints)} times for a rollout of "
+        if len(self._rollout_max_fresh) != self.storage.num_transitions_per_env:
+            raise RuntimeError(f"DAgger.act ran {len(self._rollout_max_fresh)} times for a rollout of "
                                f"{self.storage.num_transitions_per_env} stored steps")
         self.num_updates += 1
         totals = torch.zeros(2, device=self.device)
@@ -250,7 +251,7 @@ class DAgger(Distillation):
             self.student.reset(hidden_state=self._merge_states(groups, end_states))
         self.last_hidden_states = (self.student.get_hidden_state(), None)
         self.storage.clear()
-        self._rollout_frames_hints, self._rollout_frame_slots = [], []
+        self._rollout_max_fresh, self._rollout_frame_slots = [], []
         replays = self.num_learning_epochs * len(groups) * self.storage.num_transitions_per_env
         action, yaw = (totals / replays).tolist()
         return {"action": action, "yaw": yaw}
@@ -314,10 +315,10 @@ class DAgger(Distillation):
     def _frame_steps(self, window: slice, obs: TensorDict) -> list[bool]:
         """Whether a frame may arrive at each step of the window: the env's schedule as recorded in the
         rollout, with one host read of depth_fresh only where it gave none."""
-        hints = self._rollout_frames_hints[window]
-        if None in hints:
+        bounds = self._rollout_max_fresh[window]
+        if None in bounds:
             return frame_steps_of(obs[FRESH_GROUP])
-        return hints
+        return [bound > 0 for bound in bounds]
 
     @staticmethod
     def _select_state(state, group: torch.Tensor | None):

@@ -25,9 +25,11 @@ Recurrent state, per world: (h (1, N, 512), [z | Δψ̂] (N, 34)). A world whose
 its h and (z, Δψ̂). Frames come every 5th control step for all worlds together, so the encoder runs
 for the whole batch only on steps where some world is fresh and
 its result is kept for the fresh worlds alone (a world reset between frames is not fresh until its
-new episode's first frame). Whether some world is fresh comes from the env's host-side frame
-schedule when the caller passes it (``frames_may_arrive``, as DAgger does), else from one host
-read of depth_fresh. The very first step after a full ``reset()`` encodes whatever image it
+new episode's first frame). How many worlds may be fresh comes from the env's host-side frame
+schedule when the caller passes it (``max_fresh``, as DAgger does), else from one host read of
+depth_fresh. Where that bound is below the batch (a render step, whose frame reaches only the worlds
+that began an episode since the last one), the encoder runs on that many worlds, gathered and
+scattered back on the device. The very first step after a full ``reset()`` encodes whatever image it
 gets, since there is no frame to hold yet. ``reset(dones)`` zeroes h of the done worlds only (EP
 never reset it); their held (z, Δψ̂) stays until their next frame, from which their GRU restarts at zero.
 
@@ -74,7 +76,7 @@ HEAD_VELOCITIES = ("estimated", "true")
 
 def frame_steps_of(fresh: torch.Tensor) -> list[bool]:
     """Per step of ``depth_fresh`` (K, N, 1): did some world get a new frame? One host read, for
-    callers without the env's schedule (``extras["frames_may_arrive"]``)."""
+    callers without the env's schedule (``extras["max_fresh"]``)."""
     return (fresh > 0).flatten(1).any(dim=1).tolist()
 
 
@@ -161,10 +163,10 @@ class MultiViewStudent(MLPModel):
         # Training only: the head takes the true (Δψ, Δψ_next) where |Δψ| ≥ true_yaw_from (None: never).
         self.true_yaw_from = true_yaw_from
         self.head_velocity = head_velocity
-        # Host-side hint for the next forward, set by its caller (DAgger, from the env's schedule):
-        # False: no world's frame is fresh (skip the encoder); True: some may be (masked encoder);
-        # None: read depth_fresh back from the GPU to decide (one host sync).
-        self.frames_may_arrive: bool | None = None
+        # Host-side bound for the next forward, set by its caller (DAgger, from the env's schedule): how
+        # many worlds' frames may be fresh (0: skip the encoder; below the batch: encode that many worlds;
+        # None: read depth_fresh back from the GPU, one host sync, and encode all if any is fresh).
+        self.max_fresh: int | None = None
 
     # --- teacher weights ---------------------------------------------------------------------------
     def load_teacher_parts(self, teacher_actor_state_dict: dict[str, torch.Tensor]) -> None:
@@ -193,24 +195,26 @@ class MultiViewStudent(MLPModel):
 
     # --- one control step --------------------------------------------------------------------------
     @contextlib.contextmanager
-    def frames_hint(self, hint: bool | None):
-        """``frames_may_arrive`` for the forwards inside, cleared after them (a stale hint would make a
-        later caller skip real frames). ``hint`` is the env's ``extras["frames_may_arrive"]`` of the
-        step that produced the observation, or None."""
-        self.frames_may_arrive = hint
+    def frames_hint(self, max_fresh: int | None):
+        """``max_fresh`` for the forwards inside, cleared after them (a stale bound would make a later
+        caller skip real frames). It is the env's ``extras["max_fresh"]`` of the step that produced the
+        observation, or None; it must bound the worlds that depth_fresh marks."""
+        if isinstance(max_fresh, bool):
+            raise TypeError("max_fresh counts worlds (extras['max_fresh']), not a bool")
+        self.max_fresh = max_fresh
         try:
             yield
         finally:
-            self.frames_may_arrive = None
+            self.max_fresh = None
 
     def get_latent(self, obs: TensorDict, masks: torch.Tensor | None = None, hidden_state=None) -> torch.Tensor:
         """Head input of this control step (a sequence of one); runs the encoder only if a new depth frame arrived."""
         if masks is not None:
             raise NotImplementedError("MultiViewStudent steps one control step at a time (no padded trajectories)")
-        hint = self.frames_may_arrive
-        if hint is None and self.hidden_state is not None:  # (the first step encodes in any case)
-            hint = frame_steps_of(obs[FRESH_GROUP].unsqueeze(0))[0]
-        latent, yaw = self._sequence_latent(obs.unsqueeze(0), None, [bool(hint)])
+        max_fresh = self.max_fresh
+        if max_fresh is None and self.hidden_state is not None:  # (the first step encodes in any case)
+            max_fresh = obs.batch_size[0] if frame_steps_of(obs[FRESH_GROUP].unsqueeze(0))[0] else 0
+        latent, yaw = self._sequence_latent(obs.unsqueeze(0), None, [bool(max_fresh)], max_fresh=max_fresh)
         self.predicted_yaw = yaw[0]
         return latent[0]
 
@@ -231,9 +235,12 @@ class MultiViewStudent(MLPModel):
         return self.mlp(latent)
 
     def _sequence_latent(
-        self, obs: TensorDict, dones: torch.Tensor | None, frame_steps: list[bool], frame_slots: list | None = None
+        self, obs: TensorDict, dones: torch.Tensor | None, frame_steps: list[bool], frame_slots: list | None = None,
+        max_fresh: int | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Head inputs (K, N, D) and held Δψ̂ (K, N, 2) of K steps; advances the recurrent state."""
+        """Head inputs (K, N, D) and held Δψ̂ (K, N, 2) of K steps; advances the recurrent state.
+        ``max_fresh``: the most worlds fresh over the K steps (None: any number); below N, with one
+        frame slot, the encoder runs on that many worlds only (``_encode_few``)."""
         policy = obs[POLICY_GROUP]
         num_steps, num_envs = policy.shape[:2]
         proprio = policy[..., self.layout.proprio]
@@ -245,6 +252,7 @@ class MultiViewStudent(MLPModel):
             frame = proprio.new_zeros(num_envs, self.depth_encoder.latent_dim + 2)
             fresh = torch.cat([torch.ones_like(fresh[:1]), fresh[1:]])
             frame_steps, slots[0] = [True, *frame_steps[1:]], object()  # every world fresh: a slot of its own
+            max_fresh = None
         else:
             hidden, frame = self.hidden_state
         keep = None if dones is None else (dones.view(num_steps, num_envs) == 0).to(hidden.dtype)
@@ -254,14 +262,22 @@ class MultiViewStudent(MLPModel):
             groups.setdefault(("step", t) if slots[t] is None else slots[t], []).append(t)
         groups = list(groups.values())
         held = [frame]  # the (z, Δψ̂) held from each frame step on
-        if groups:
+        reset_through = 0
+        if len(groups) == 1 and max_fresh is not None and max_fresh < num_envs:
+            t = groups[0][0]
+            if keep is not None and t > 0:  # h ← 0 for the worlds done before the slot
+                hidden, reset_through = hidden * keep[:t].prod(dim=0).view(1, -1, 1), t
+            hidden, encoded = self._encode_few(obs, proprio, fresh, hidden, groups[0], max_fresh)
+            for t in groups[0]:
+                held.append(torch.where(fresh[t].view(-1, 1), encoded, held[-1]))
+        elif groups:
             at = torch.stack([self._fresh_step(fresh, group) for group in groups])  # (G, N): each world's step
             envs = torch.arange(num_envs, device=at.device)
             images = {c: obs[IMAGE_GROUPS[c]][at, envs].flatten(0, 1).float() for c in self.cameras}  # float16 stored
             ego, exo = images.get("ego", images.get("exo")), images.get("exo", images.get("ego"))  # unused slot: any
             flag = obs[FLAG_GROUP][at, envs].flatten(0, 1).float() if self.use_remote_flag else None
             u = self.depth_encoder.fuse(ego, exo, proprio[at, envs].flatten(0, 1), flag).view(len(groups), num_envs, -1)
-            outputs, reset_through = [], 0
+            outputs = []
             for i, group in enumerate(groups):
                 t = group[0]
                 if keep is not None and t > reset_through:  # h ← 0 for the worlds done at steps reset_through..t−1
@@ -288,6 +304,37 @@ class MultiViewStudent(MLPModel):
             velocity,
         )
         return head_input.view(num_steps, num_envs, -1), yaw.view(num_steps, num_envs, 2)
+
+    def _encode_few(self, obs: TensorDict, proprio: torch.Tensor, fresh: torch.Tensor, hidden: torch.Tensor,
+                    group: list, max_fresh: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """One frame slot's encoder step for at most ``max_fresh`` fresh worlds: their inputs gathered into a
+        batch of that size, then (h (1, N, H) with theirs stepped, [z | Δψ̂] (N, 34), set in their rows).
+        Without a host read of how many there are, the batch is padded; its spare rows read the last
+        world's inputs and are written to a spare row dropped after. Fresh worlds beyond ``max_fresh``
+        would be left out: the bound is the env's schedule (DelayedFrameBuffer.max_fresh)."""
+        num_envs = fresh.shape[1]
+        at = self._fresh_step(fresh, group)
+        rows = self._rows_of(fresh[group].any(dim=0), max_fresh)
+        envs = rows.clamp(max=num_envs - 1)
+        steps = at[envs]
+        images = {c: obs[IMAGE_GROUPS[c]][steps, envs].float() for c in self.cameras}
+        ego, exo = images.get("ego", images.get("exo")), images.get("exo", images.get("ego"))
+        flag = obs[FLAG_GROUP][steps, envs].float() if self.use_remote_flag else None
+        u = self.depth_encoder.fuse(ego, exo, proprio[steps, envs], flag)
+        out, stepped = self.depth_encoder.gru(u.unsqueeze(0), hidden[:, envs])
+        depth_latent, yaw = self.depth_encoder.readout(out[0])
+        hidden = torch.cat([hidden, hidden[:, :1]], dim=1).index_copy(1, rows, stepped)[:, :num_envs]
+        encoded = torch.cat([depth_latent, yaw], dim=-1)
+        return hidden, encoded.new_zeros(num_envs + 1, encoded.shape[1]).index_copy(0, rows, encoded)[:num_envs]
+
+    @staticmethod
+    def _rows_of(mask: torch.Tensor, size: int) -> torch.Tensor:
+        """(size,) the indices of ``mask``'s first ``size`` True entries in order, then len(mask) for the
+        rest; cumsum and scatter only, so no host read (capturable)."""
+        n = mask.shape[0]
+        place = torch.where(mask, torch.cumsum(mask, 0) - 1, size).clamp(max=size)
+        return torch.full((size + 1,), n, dtype=torch.long, device=mask.device).scatter(
+            0, place, torch.arange(n, device=mask.device))[:size]
 
     @staticmethod
     def _fresh_step(fresh: torch.Tensor, group: list) -> torch.Tensor:

@@ -52,6 +52,10 @@ class Go2MultiviewCfg(Go2ParkourCfg):
         cameras = "both"  # both | ego | exo
         update_interval = 5  # control steps per frame: 10 Hz
         latency_steps = 1  # 20 ms: a frame reaches the policy one control step after rendering
+        # A new episode's first frame reaches at most this many worlds at once (the rest one latency later),
+        # so the student's pass at a render step encodes a batch of this size (~1% of 4,096 worlds start
+        # an episode per frame in training); 0: no bound, all at once.
+        max_first_frames = 256
         use_remote_flag = True
 
 

@@ -39,7 +39,7 @@ class MultiViewParkour(LeggedRobot):
                              use_cuda_graph=cfg.sim.use_cuda_graph)
         self.depth = DepthPipeline(sensor, cfg.depth.update_interval, cfg.depth.latency_steps, exo_pose=exo,
                                    ego_pitch=ego, dropout=self.dropout, streams=[STREAMS.index(c) for c in read],
-                                   num_streams=len(STREAMS))
+                                   num_streams=len(STREAMS), max_first_frames=cfg.depth.max_first_frames or None)
 
     def state_holders(self) -> list:
         d = self.depth
@@ -76,7 +76,8 @@ class MultiViewParkour(LeggedRobot):
     def step(self, actions: torch.Tensor):
         obs, rew, dones, extras = super().step(actions)
         extras["episode"] = {**extras["episode"], **self.dropout.log_dict()}
-        # Host bool: can any world's depth_fresh be set? (lets the student skip its encoder unread)
-        extras["frames_may_arrive"] = self.depth.images.may_be_fresh
+        # Host int: how many worlds' depth_fresh may be set (0: none; lets the student skip its encoder
+        # unread, or encode only that many worlds)
+        extras["max_fresh"] = self.depth.images.max_fresh
         extras["frame_slot"] = self.depth.images.arrival_slot  # groups the frame steps of one frame (DAgger's replay)
         return obs, rew, dones, extras
