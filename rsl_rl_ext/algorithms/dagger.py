@@ -190,7 +190,9 @@ class DAgger(Distillation):
                 actions = super().act(obs)
             else:  # a graph's outputs are overwritten by its next replay: keep copies
                 key = (max_fresh, self._raw_student.training)  # what the pass's code path depends on
-                outputs = self._graphed_act(key, StepInputs(obs, *state))
+                # A step between frames reads no image: none is copied into its graph (330 MB at 4,096 envs).
+                step_obs = obs if max_fresh else obs.exclude(*IMAGE_GROUPS.values())
+                outputs = self._graphed_act(key, StepInputs(step_obs, *state))
                 actions, privileged, hidden, frame = (t.clone() for t in outputs)
                 self.student.reset(hidden_state=(hidden, frame))
                 self.transition.actions, self.transition.privileged_actions = actions, privileged
