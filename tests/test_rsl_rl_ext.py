@@ -150,6 +150,14 @@ def test_subnetwork_and_output_shapes():
         assert actor.get_latent(obs).shape == (b, 105)
 
 
+def test_the_flat_observation_of_one_group_is_that_group_uncopied():
+    """observation(obs): the policy group itself where it is the only one (a minibatch's 70 MB not copied)."""
+    actor = make_actor()
+    policy = torch.randn(4, LAYOUT.num_obs)
+    assert actor.observation(TensorDict({"policy": policy}, batch_size=[4])) is policy
+    assert actor.observation(policy) is policy
+
+
 def test_wrong_observation_size_is_rejected():
     obs = TensorDict({"policy": torch.randn(3, 700)}, batch_size=[3])
     with pytest.raises(ValueError):

@@ -108,8 +108,12 @@ class ParkourTeacher(MLPModel):
 
     # --- pieces the algorithm and the student use -------------------------------------------------
     def observation(self, obs: TensorDict | torch.Tensor) -> torch.Tensor:
-        """The flat (B, 714) observation, from the TensorDict or as given."""
-        return obs if isinstance(obs, torch.Tensor) else torch.cat([obs[g] for g in self.obs_groups], dim=-1)
+        """The flat (B, 714) observation, from the TensorDict or as given; one group's tensor itself (a cat
+        would copy it: 70 MB per PPO minibatch at 4,096 envs, twice per step)."""
+        if isinstance(obs, torch.Tensor):
+            return obs
+        groups = [obs[g] for g in self.obs_groups]
+        return groups[0] if len(groups) == 1 else torch.cat(groups, dim=-1)
 
     def privileged_latent(self, obs: TensorDict | torch.Tensor) -> torch.Tensor:
         """z_priv = E_priv(priv_latent), (B, 20)."""
