@@ -42,6 +42,11 @@ def test_a_terrain_key_whose_default_is_none_takes_what_its_preset_field_takes(a
     _one_line_error(lambda: train.main(TEACHER_ARGS + ["--env_set", assignment]), message)
 
 
+def test_a_negative_bound_on_first_frames_is_refused():
+    _one_line_error(lambda: train.main(STUDENT_ARGS + ["--env_set", "depth.max_first_frames=-3"]),
+                    "--env_set depth.max_first_frames: the most worlds a frame starts at once, 0 for no bound, got -3")
+
+
 def test_a_negative_starting_level_is_refused():
     tiny = ["--env_set", "terrain.num_rows=1", "--env_set", "terrain.num_cols=1"]
     _one_line_error(lambda: train.main(TEACHER_ARGS + tiny + ["--env_set", "terrain.max_init_terrain_level=-1"]),

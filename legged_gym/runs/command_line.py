@@ -74,6 +74,9 @@ def apply_command_line(args, env_cfg, train_cfg) -> list:
         if key == "depth.latency_steps" and not 0 <= env_cfg.depth.latency_steps <= env_cfg.depth.update_interval:
             raise ValueError(f"--env_set {key}: control steps from a frame's render to the policy, 0 to the "
                              f"{env_cfg.depth.update_interval} between frames, got {env_cfg.depth.latency_steps}")
+        if key == "depth.max_first_frames" and env_cfg.depth.max_first_frames < 0:
+            raise ValueError(f"--env_set {key}: the most worlds a frame starts at once, 0 for no bound, got "
+                             f"{env_cfg.depth.max_first_frames}")
         applied.append(f"env_set {key}")
     return applied + [flag for flag in given if flag != "drop_at"]
 
