@@ -1,10 +1,12 @@
 """What every benchmark records: the card, the commit, where results go."""
 
+import contextlib
 import json
 import os
 import shlex
 import subprocess
 import sys
+import tempfile
 import time
 
 import torch
@@ -223,6 +225,21 @@ def runner_of(env, train_cfg, log_dir: str, device: str, teacher: str | None):
     if teacher:
         runner.load(resolve_checkpoint(TEACHER_EXPERIMENT, teacher))
     return runner
+
+
+@contextlib.contextmanager
+def warmed_runner(task: str, env_cfg, train_cfg, device: str, teacher: str | None, warmup: int):
+    """(env, runner) of `task` as train.py makes them (runner_of), logging to a temporary folder and with
+    checkpoint saves stubbed (a save's copies to the host are no part of what a profile looks at), after
+    `warmup` iterations from random episode lengths (captures and compilations done, episodes under way)."""
+    from legged_gym.utils.task_registry import task_registry  # here: see add_config_flags
+
+    env, _ = task_registry.make_env(task, env_cfg, device=device)
+    with tempfile.TemporaryDirectory() as log_dir:
+        runner = runner_of(env, train_cfg, log_dir, device, teacher)
+        runner.save = lambda *a, **k: None
+        runner.learn(warmup, init_at_random_ep_len=True)
+        yield env, runner
 
 
 def make_env(task: str, num_envs: int, device: str, configure=None):

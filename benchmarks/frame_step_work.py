@@ -14,7 +14,6 @@ carries and how many worlds were fresh.
 
 import argparse
 import sys
-import tempfile
 from collections import Counter
 
 import torch
@@ -22,11 +21,10 @@ import warp as wp
 from torch.profiler import ProfilerActivity, profile
 
 import legged_gym.envs  # noqa: F401
-from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from common import (add_config_flags, assignment_suffix, command_line, commit, composed_configs,  # noqa: E402
-                    runner_of, write_result)
+                    warmed_runner, write_result)
 
 
 def main():
@@ -42,11 +40,7 @@ def main():
     env_cfg, train_cfg = composed_configs(args)
     if env_cfg.env.kind != "student":
         sys.exit(f"error: {args.task} has no depth frames; frame_step_work.py profiles a student's rollout")
-    env, _ = task_registry.make_env(args.task, env_cfg, device="cpu")
-    with tempfile.TemporaryDirectory() as log_dir:
-        runner = runner_of(env, train_cfg, log_dir, "cpu", args.teacher)
-        runner.save = lambda *a, **k: None
-        runner.learn(args.warmup, init_at_random_ep_len=True)
+    with warmed_runner(args.task, env_cfg, train_cfg, "cpu", args.teacher, args.warmup) as (env, runner):
         steps = rollout_work(runner.alg, env, args.steps)
     kinds = {}
     for step in steps:

@@ -12,7 +12,6 @@ graph are tied to no op, and on a card this profile credited the graphed policy 
 
 import argparse
 import sys
-import tempfile
 
 import torch
 import warp as wp
@@ -20,11 +19,10 @@ from torch.profiler import ProfilerActivity, profile, record_function
 
 import legged_gym.envs  # noqa: F401
 from legged_gym.utils.cli import default_device
-from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from common import (add_config_flags, assignment_suffix, command_line, commit, composed_configs,  # noqa: E402
-                    device_name, runner_of, write_result)
+                    device_name, warmed_runner, write_result)
 
 
 def main():
@@ -45,11 +43,7 @@ def main():
     env_cfg.sim.graph_env_step = False  # every kernel launched by an op of its range
     if hasattr(train_cfg.algorithm, "cuda_graph_act"):
         train_cfg.algorithm.cuda_graph_act = False
-    env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
-    with tempfile.TemporaryDirectory() as log_dir:
-        runner = runner_of(env, train_cfg, log_dir, args.device, args.teacher)
-        runner.save = lambda *a, **k: None
-        runner.learn(args.warmup, init_at_random_ep_len=True)
+    with warmed_runner(args.task, env_cfg, train_cfg, args.device, args.teacher, args.warmup) as (env, runner):
         parts, policy_kernels = profiled_steps(runner, env, args.steps, cuda)
     per_step = {name: {"ms": ms / args.steps, "launches": n / args.steps} for name, (n, ms) in parts.items()}
     top = sorted(policy_kernels.items(), key=lambda item: -item[1][1])[: args.rows]

@@ -15,7 +15,6 @@ import argparse
 import collections
 import re
 import sys
-import tempfile
 import time
 
 import torch
@@ -24,11 +23,10 @@ from torch.profiler import ProfilerActivity, profile
 
 import legged_gym.envs  # noqa: F401
 from legged_gym.utils.cli import default_device
-from legged_gym.utils.task_registry import task_registry
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from common import (add_config_flags, assignment_suffix, command_line, commit, composed_configs,  # noqa: E402
-                    device_name, per_call_ms, runner_of, timed_regions, write_result)
+                    device_name, per_call_ms, timed_regions, warmed_runner, write_result)
 
 KINDS = (  # kernel name pattern → kind, the first match wins (templates name std::array, so whole words only)
     ("matmul", re.compile(r"gemm|cutlass|cublas|xmma|splitKreduce|implicit_gemm", re.I)),
@@ -60,11 +58,7 @@ def main():
     cuda = args.device.startswith("cuda")
     if env_cfg.env.kind == "student":
         sys.exit(f"error: {args.task} trains by DAgger; bench_train.py times a student's update by part")
-    env, _ = task_registry.make_env(args.task, env_cfg, device=args.device)
-    with tempfile.TemporaryDirectory() as log_dir:
-        runner = runner_of(env, train_cfg, log_dir, args.device, args.teacher)
-        runner.save = lambda *a, **k: None  # a checkpoint's copies to the host are not the update's
-        runner.learn(args.warmup, init_at_random_ep_len=True)
+    with warmed_runner(args.task, env_cfg, train_cfg, args.device, args.teacher, args.warmup) as (_, runner):
         parts, kernels, update_s = profiled_update(runner, cuda)
     clock = "gpu" if cuda else "host"
     split = {name: per_call_ms(calls, 1, cuda) for name, calls in parts.items()}
