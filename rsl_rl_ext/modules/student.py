@@ -264,35 +264,25 @@ class MultiViewStudent(MLPModel):
         held = [frame]  # the (z, Δψ̂) held from each frame step on
         reset_through = 0
         if len(groups) == 1 and max_fresh is not None and max_fresh < num_envs:
-            t = groups[0][0]
-            if keep is not None and t > 0:  # h ← 0 for the worlds done before the slot
-                hidden, reset_through = hidden * keep[:t].prod(dim=0).view(1, -1, 1), t
+            reset_through = groups[0][0]
+            hidden = self._zero_done(hidden, keep, 0, reset_through)  # the worlds done before the slot
             hidden, encoded = self._encode_few(obs, proprio, fresh, hidden, groups[0], max_fresh)
-            for t in groups[0]:
-                held.append(torch.where(fresh[t].view(-1, 1), encoded, held[-1]))
         elif groups:
             at = torch.stack([self._fresh_step(fresh, group) for group in groups])  # (G, N): each world's step
             envs = torch.arange(num_envs, device=at.device)
-            images = {c: obs[IMAGE_GROUPS[c]][at, envs].flatten(0, 1).float() for c in self.cameras}  # float16 stored
-            ego, exo = images.get("ego", images.get("exo")), images.get("exo", images.get("ego"))  # unused slot: any
-            flag = obs[FLAG_GROUP][at, envs].flatten(0, 1).float() if self.use_remote_flag else None
-            u = self.depth_encoder.fuse(ego, exo, proprio[at, envs].flatten(0, 1), flag).view(len(groups), num_envs, -1)
+            u = self._fuse(obs, proprio, at, envs).view(len(groups), num_envs, -1)
             outputs = []
             for i, group in enumerate(groups):
-                t = group[0]
-                if keep is not None and t > reset_through:  # h ← 0 for the worlds done at steps reset_through..t−1
-                    hidden = hidden * keep[reset_through:t].prod(dim=0).view(1, -1, 1)
-                    reset_through = t
+                hidden = self._zero_done(hidden, keep, reset_through, group[0])
+                reset_through = max(reset_through, group[0])
                 out, new_hidden = self.depth_encoder.gru(u[i : i + 1], hidden)
                 outputs.append(out[0])
                 updated = fresh[at[i], envs]  # fresh at some step of the slot (device indices: no host copy)
                 hidden = torch.where(updated.view(1, -1, 1), new_hidden, hidden)
-            depth_latent, yaw = self.depth_encoder.readout(torch.stack(outputs))
-            encoded = torch.cat([depth_latent, yaw], dim=-1)  # (G, N, 34)
-            for t, i in sorted((t, i) for i, group in enumerate(groups) for t in group):
-                held.append(torch.where(fresh[t].view(-1, 1), encoded[i], held[-1]))
-        if keep is not None and num_steps - 1 > reset_through:
-            hidden = hidden * keep[reset_through : num_steps - 1].prod(dim=0).view(1, -1, 1)
+            encoded = torch.cat(self.depth_encoder.readout(torch.stack(outputs)), dim=-1)  # (G, N, 34)
+        for t, i in sorted((t, i) for i, group in enumerate(groups) for t in group):
+            held.append(torch.where(fresh[t].view(-1, 1), encoded[i], held[-1]))
+        hidden = self._zero_done(hidden, keep, reset_through, num_steps - 1)
         self.hidden_state = (hidden, held[-1])
         lengths = [b - a for a, b in zip([0, *steps], [*steps, num_steps])]
         frames = torch.cat([f.expand(n, -1, -1) for f, n in zip(held, lengths)]).flatten(0, 1)  # (K·N, 34)
@@ -308,24 +298,36 @@ class MultiViewStudent(MLPModel):
     def _encode_few(self, obs: TensorDict, proprio: torch.Tensor, fresh: torch.Tensor, hidden: torch.Tensor,
                     group: list, max_fresh: int) -> tuple[torch.Tensor, torch.Tensor]:
         """One frame slot's encoder step for at most ``max_fresh`` fresh worlds: their inputs gathered into a
-        batch of that size, then (h (1, N, H) with theirs stepped, [z | Δψ̂] (N, 34), set in their rows).
+        batch of that size, then (h (1, N, H) with theirs stepped, [z | Δψ̂] (1, N, 34), set in their rows).
         Without a host read of how many there are, the batch is padded; its spare rows read the last
         world's inputs and are written to a spare row dropped after. Fresh worlds beyond ``max_fresh``
         would be left out: the bound is the env's schedule (DelayedFrameBuffer.max_fresh)."""
         num_envs = fresh.shape[1]
-        at = self._fresh_step(fresh, group)
         rows = self._rows_of(fresh[group].any(dim=0), max_fresh)
         envs = rows.clamp(max=num_envs - 1)
-        steps = at[envs]
-        images = {c: obs[IMAGE_GROUPS[c]][steps, envs].float() for c in self.cameras}
-        ego, exo = images.get("ego", images.get("exo")), images.get("exo", images.get("ego"))
-        flag = obs[FLAG_GROUP][steps, envs].float() if self.use_remote_flag else None
-        u = self.depth_encoder.fuse(ego, exo, proprio[steps, envs], flag)
+        u = self._fuse(obs, proprio, self._fresh_step(fresh, group)[envs], envs)
         out, stepped = self.depth_encoder.gru(u.unsqueeze(0), hidden[:, envs])
-        depth_latent, yaw = self.depth_encoder.readout(out[0])
+        encoded = torch.cat(self.depth_encoder.readout(out), dim=-1)  # (1, max_fresh, 34)
         hidden = torch.cat([hidden, hidden[:, :1]], dim=1).index_copy(1, rows, stepped)[:, :num_envs]
-        encoded = torch.cat([depth_latent, yaw], dim=-1)
-        return hidden, encoded.new_zeros(num_envs + 1, encoded.shape[1]).index_copy(0, rows, encoded)[:num_envs]
+        return hidden, encoded.new_zeros(1, num_envs + 1, encoded.shape[-1]).index_copy(1, rows, encoded)[:, :num_envs]
+
+    def _fuse(self, obs: TensorDict, proprio: torch.Tensor, steps: torch.Tensor, envs: torch.Tensor) -> torch.Tensor:
+        """The fusion's u of each world ``envs`` at its step ``steps`` (index tensors broadcast together),
+        flattened over them: the images (stored in float16), b_t and the proprioception read there."""
+        def read(x: torch.Tensor) -> torch.Tensor:
+            return x[steps, envs].flatten(0, steps.dim() - 1)
+
+        images = {c: read(obs[IMAGE_GROUPS[c]]).float() for c in self.cameras}
+        ego, exo = images.get("ego", images.get("exo")), images.get("exo", images.get("ego"))  # unused slot: any
+        flag = read(obs[FLAG_GROUP]).float() if self.use_remote_flag else None
+        return self.depth_encoder.fuse(ego, exo, read(proprio), flag)
+
+    @staticmethod
+    def _zero_done(hidden: torch.Tensor, keep: torch.Tensor | None, start: int, stop: int) -> torch.Tensor:
+        """h ← 0 for the worlds done at steps start … stop−1 (``keep``: 0 where done; None: no dones)."""
+        if keep is None or stop <= start:
+            return hidden
+        return hidden * keep[start:stop].prod(dim=0).view(1, -1, 1)
 
     @staticmethod
     def _rows_of(mask: torch.Tensor, size: int) -> torch.Tensor:
